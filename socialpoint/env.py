@@ -1,0 +1,401 @@
+"""The shared table as a PettingZoo parallel environment.
+
+Robot arms sit with scripted humans around a round table in pybullet (paper:
+Sheldon & Lee, "A developmental approach to the emergence of communication in
+socially situated embodied agents", §III, §IV.F, §VI). Each robot moves its
+finger over the table by choosing a *motor field* (a joint configuration of its
+two planar joints, or a lifted pose at the outer limit of its reach) and may
+utter word tokens. There is no "point", "touch" or "give" action: a lifted
+finger only *looks* like pointing to a human observer, and the scripted humans
+are the ones who interpret it.
+
+This environment is part of the socialpoint library.
+
+| Import             | ``from socialpoint import parallel_env``                     |
+|--------------------|--------------------------------------------------------------|
+| Actions            | MultiDiscrete                                                |
+| Parallel API       | Yes                                                          |
+| Manual control     | No                                                           |
+| Agents             | ``agents = ["arm_0", ..., "arm_{robots-1}"]``                |
+| Agents count       | 1-4                                                          |
+| Action shape       | ``(1 + max_utterance,)``                                     |
+| Action values      | ``[0, n_motor_fields] x [0, len(VOCABULARY) - 1]^max_utterance`` |
+| Observation space  | Dict (see below)                                             |
+
+Agents
+------
+One agent per robot arm, ``arm_0 ... arm_{n-1}``. Humans stay inside the
+environment (they are part of the world, not agents); their behaviour is set by
+``human=HumanConfig(...)``.
+
+Action space
+------------
+``MultiDiscrete([n_motor_fields + 1] + [len(VOCABULARY)] * max_utterance)``:
+
+* ``action[0]`` — the motor field to move to, ``0 ... n_motor_fields - 1``
+  (the planar grid first, then the lifted poses; see
+  :func:`socialpoint.world.arm.motor_fields`), or ``n_motor_fields``
+  (:attr:`SocialPointEnv.stay`) to stay;
+* ``action[1:]`` — the utterance, token ids of
+  :data:`socialpoint.world.words.VOCABULARY`, 0 = pad (silence).
+
+A ``dict(motor=int, say=[ids])`` or a plain ``int`` (motor only) is accepted
+too. Anything else, or any value out of range, raises ``ValueError`` /
+``TypeError`` naming it; nothing is clipped. A live agent missing from the
+action dict stays and says nothing.
+
+Observation space
+-----------------
+A ``Dict`` with, for ``D`` detection slots and ``K`` heard-token slots:
+
+* ``touch`` — ``MultiBinary(4)``: the finger's touch sensors, front/back/left/right;
+* ``joints`` — ``Box(-pi, pi, (3,), float32)``: measured joint1 (shoulder yaw),
+  joint2 (elbow), joint3 (lift), rad;
+* ``det_mask`` — ``MultiBinary(D)``: which detection slots are filled;
+* ``det_kind`` — ``MultiDiscrete([5] * D)``: 0 = empty, else 1 + index in
+  :data:`socialpoint.world.vision.KINDS` (effector, hand, block, ball);
+* ``det_owner`` — ``MultiDiscrete([5] * D)``: 0 = empty, else 1 + index in
+  :data:`socialpoint.world.vision.OWNERS` (self, robot, human, object);
+* ``det_uv`` — ``Box((D, 2), float32)``: pixel centroid (u right, v down) in
+  this robot's own camera image; 0 in empty slots;
+* ``heard`` — ``MultiDiscrete([len(VOCABULARY)] * K)``: tokens said by others
+  during the step, 0 = pad;
+* ``heard_from`` — ``MultiDiscrete([seats + 1] * K)``: the speaker's seat + 1
+  for each heard token, 0 = none;
+* ``image`` — ``Box(0, 255, (H, W, 3), uint8)``: the camera image, only when
+  ``vision="render"``.
+
+Rewards
+-------
+1.0 for a robot whose finger touches an object at the end of the step, else 0.
+
+Infos
+-----
+Ground truth for evaluation only (policies must not read it), per agent:
+``object_positions`` (world, m), ``object_kinds``, ``fingertip`` (world, m),
+``in_reach`` (object name -> bool), ``pointing_at`` (what a human observer
+judges the robot to be pointing at, or None), ``touching_objects``, ``events``
+(present / judged_pointing / fetch / request / took / said, shared by all
+agents), ``sim_steps``, ``detections_dropped``.
+
+Arguments
+---------
+``parallel_env(robots=1, humans=1, vision="project", render_mode=None,
+max_cycles=200, camera_width=780, camera_height=580, seats=4, seating=None,
+blocks=2, balls=2, p_in_reach=0.5, max_utterance=2, human=HumanConfig(),
+arm=ArmConfig(), physics=PhysicsConfig())``
+
+* ``robots`` — 1-4 arms; ``humans`` — 0-3 scripted humans; together they must
+  fit ``seats`` (1-8); ``seating`` lists seat indices, robots then humans;
+* ``vision`` — ``"project"`` (analytic, fast, default) or ``"render"``
+  (TinyRenderer image + OpenCV);
+* ``render_mode`` — None or ``"rgb_array"`` (an overhead view, uint8 HxWx3);
+* ``max_cycles`` — steps per episode before truncation.
+
+Version history
+---------------
+* v0 (socialpoint 0.1.0): first release.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from socialpoint.world.config import (
+    ArmConfig,
+    CameraConfig,
+    HumanConfig,
+    ObjectsConfig,
+    PhysicsConfig,
+    TableConfig,
+    WorldConfig,
+)
+from socialpoint.world.vision import KINDS, OWNERS, Detection
+from socialpoint.world.words import PAD, VOCABULARY, words_of
+from socialpoint.world.world import World
+
+RENDER_MODES = ("rgb_array",)
+
+
+def parallel_env(*, robots: int = 1, humans: int = 1, vision: str = "project",
+                 render_mode: str | None = None, **options: Any) -> SocialPointEnv:
+    """Make the table environment (PettingZoo ``ParallelEnv``).
+
+    Args:
+        robots: Number of robot arms (1-4).
+        humans: Number of scripted humans (0-3).
+        vision: ``"project"`` or ``"render"``.
+        render_mode: None or ``"rgb_array"``.
+        **options: Further keyword arguments of :class:`SocialPointEnv`.
+    """
+    return SocialPointEnv(robots=robots, humans=humans, vision=vision, render_mode=render_mode,
+                          **options)
+
+
+class SocialPointEnv(ParallelEnv):
+    """Robot arms and scripted humans around a shared table (see the module docstring)."""
+
+    metadata = {"render_modes": list(RENDER_MODES), "name": "socialpoint_table_v0",
+                "is_parallelizable": True, "render_fps": 4}
+
+    def __init__(self, *, robots: int = 1, humans: int = 1, vision: str = "project",
+                 render_mode: str | None = None, max_cycles: int = 200,
+                 camera_width: int = 780, camera_height: int = 580, seats: int = 4,
+                 seating: tuple[int, ...] | None = None, blocks: int = 2, balls: int = 2,
+                 p_in_reach: float = 0.5, max_utterance: int = 2,
+                 human: HumanConfig | None = None, arm: ArmConfig | None = None,
+                 physics: PhysicsConfig | None = None, camera: CameraConfig | None = None
+                 ) -> None:
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(f"unknown render_mode {render_mode!r}; choose None or one of "
+                             f"{RENDER_MODES}")
+        if not isinstance(max_cycles, int) or isinstance(max_cycles, bool) or max_cycles < 1:
+            raise ValueError(f"max_cycles must be a positive integer, got {max_cycles!r}")
+        if camera is None:
+            camera = CameraConfig(width=camera_width, height=camera_height)
+        self.cfg = WorldConfig(
+            robots=robots, humans=humans, vision=vision,
+            seating=None if seating is None else tuple(seating),
+            max_utterance=max_utterance, arm=arm or ArmConfig(), camera=camera,
+            table=TableConfig(seats=seats),
+            objects=ObjectsConfig(blocks=blocks, balls=balls, p_in_reach=p_in_reach),
+            human=human or HumanConfig(), physics=physics or PhysicsConfig())
+        self.render_mode = render_mode
+        self.max_cycles = max_cycles
+        self.world = World(cfg=self.cfg)
+        self.possible_agents = [f"arm_{i}" for i in range(robots)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self.n_motor_fields = len(self.world.arms[0].fields)
+        #: Motor action value meaning "stay where you are".
+        self.stay = self.n_motor_fields
+        n_participants = robots + humans
+        self.detection_slots = 2 * (self.cfg.objects.count + n_participants)
+        # A human says at most two words a step ("give block"); a robot max_utterance.
+        self.heard_slots = max(max_utterance, 2) * n_participants
+        self._seat_of_robot = self.world.robot_seats
+        self._seat_of_human = self.world.human_seats
+        self._root: np.random.SeedSequence | None = None
+        self._cycle = 0
+
+    # -- spaces -------------------------------------------------------------------
+
+    @functools.cache  # noqa: B019 - one cached space per (env, agent), as PettingZoo asks
+    def observation_space(self, agent: str) -> spaces.Dict:
+        self._check_agent_id(agent, self.possible_agents)
+        d, k = self.detection_slots, self.heard_slots
+        cam = self.cfg.camera
+        uv_high = np.tile(np.array([cam.width, cam.height], dtype=np.float32), (d, 1))
+        parts: dict[str, spaces.Space] = {
+            "touch": spaces.MultiBinary(4),
+            "joints": spaces.Box(-math.pi, math.pi, (3,), np.float32),
+            "det_mask": spaces.MultiBinary(d),
+            "det_kind": spaces.MultiDiscrete([len(KINDS) + 1] * d),
+            "det_owner": spaces.MultiDiscrete([len(OWNERS) + 1] * d),
+            "det_uv": spaces.Box(np.zeros((d, 2), np.float32), uv_high, dtype=np.float32),
+            "heard": spaces.MultiDiscrete([len(VOCABULARY)] * k),
+            "heard_from": spaces.MultiDiscrete([self.cfg.table.seats + 1] * k),
+        }
+        if self.cfg.vision == "render":
+            parts["image"] = spaces.Box(0, 255, (cam.height, cam.width, 3), np.uint8)
+        return spaces.Dict(parts)
+
+    @functools.cache  # noqa: B019
+    def action_space(self, agent: str) -> spaces.MultiDiscrete:
+        self._check_agent_id(agent, self.possible_agents)
+        return spaces.MultiDiscrete([self.n_motor_fields + 1]
+                                    + [len(VOCABULARY)] * self.cfg.max_utterance)
+
+    # -- episode --------------------------------------------------------------------
+
+    def reset(self, seed: int | None = None, options: dict | None = None
+              ) -> tuple[dict[str, dict], dict[str, dict]]:
+        """Start an episode: rebuild the scene, place the objects.
+
+        Args:
+            seed: Reseed the environment's generator tree (only when given).
+            options: Unused; accepted for API compatibility.
+        """
+        if seed is not None:
+            if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
+                raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+            self._root = np.random.SeedSequence(int(seed))
+        elif self._root is None:
+            self._root = np.random.SeedSequence()
+        (episode,) = self._root.spawn(1)
+        self.world.reset(episode)
+        self.agents = list(self.possible_agents)
+        self._cycle = 0
+        self._said: list[list[int]] = [[] for _ in self.possible_agents]
+        from socialpoint.world.world import StepReport
+        return self._observe_all(StepReport())
+
+    def step(self, actions: Mapping[str, Any]
+             ) -> tuple[dict[str, dict], dict[str, float], dict[str, bool], dict[str, bool],
+                        dict[str, dict]]:
+        """Advance one step: every arm moves to its motor field, humans watch and act."""
+        if not self.agents:
+            raise RuntimeError("step() called with no live agents; call reset() first")
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"actions must be a dict of agent id -> action, got "
+                            f"{type(actions).__name__}")
+        commands: list[int | None] = [None] * len(self.possible_agents)
+        said: list[list[int]] = [[] for _ in self.possible_agents]
+        for agent, action in actions.items():
+            self._check_agent_id(agent, self.agents)
+            motor, tokens = self._parse_action(agent, action)
+            i = self._index[agent]
+            commands[i] = None if motor == self.stay else motor
+            said[i] = tokens
+        self._said = said
+        heard = [(i, words_of(t)) for i, t in enumerate(said) if t]
+        report = self.world.step(commands, heard, self._cycle)
+        self._cycle += 1
+        obs, infos = self._observe_all(report)
+        rewards = {a: (1.0 if infos[a]["touching_objects"] else 0.0) for a in self.agents}
+        terminations = {a: False for a in self.agents}
+        truncated = self._cycle >= self.max_cycles
+        truncations = {a: truncated for a in self.agents}
+        if truncated:
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    def _check_agent_id(self, agent: Any, allowed: list[str]) -> None:
+        if agent not in allowed:
+            raise ValueError(f"unknown agent id {agent!r}; agents are {allowed}")
+
+    def _parse_action(self, agent: str, action: Any) -> tuple[int, list[int]]:
+        n_say = self.cfg.max_utterance
+        if isinstance(action, Mapping):
+            extra = set(action) - {"motor", "say"}
+            if extra or "motor" not in action:
+                raise ValueError(f"action for {agent} must have keys 'motor' and optionally "
+                                 f"'say', got {sorted(action)!r}")
+            say = list(action.get("say", []))
+            if len(say) > n_say:
+                raise ValueError(f"utterance for {agent} has {len(say)} tokens, at most "
+                                 f"{n_say} allowed: {say!r}")
+            values = [action["motor"], *say, *([PAD] * (n_say - len(say)))]
+        elif isinstance(action, int | np.integer) and not isinstance(action, bool):
+            values = [action, *([PAD] * n_say)]
+        else:
+            arr = np.asarray(action)
+            if arr.dtype.kind not in "iu":
+                raise TypeError(f"action for {agent} must hold integers, got {action!r} "
+                                f"(dtype {arr.dtype})")
+            if arr.shape != (1 + n_say,):
+                raise ValueError(f"action for {agent} must have shape ({1 + n_say},), got "
+                                 f"shape {arr.shape}: {action!r}")
+            values = arr.tolist()
+        for v in values:
+            if not isinstance(v, int | np.integer) or isinstance(v, bool):
+                raise TypeError(f"action for {agent} must hold integers, got {v!r} in {action!r}")
+        motor = int(values[0])
+        if not 0 <= motor <= self.stay:
+            raise ValueError(f"motor field {motor} for {agent} is out of range "
+                             f"[0, {self.stay}] ({self.stay} = stay)")
+        tokens = [int(t) for t in values[1:]]
+        for t in tokens:
+            if not 0 <= t < len(VOCABULARY):
+                raise ValueError(f"token id {t} for {agent} is out of range "
+                                 f"[0, {len(VOCABULARY) - 1}]")
+        return motor, [t for t in tokens if t != PAD]
+
+    # -- observations -----------------------------------------------------------------
+
+    def _heard_by(self, robot: int) -> list[tuple[int, int]]:
+        """(token, speaker seat + 1) pairs heard by a robot this step."""
+        out: list[tuple[int, int]] = []
+        for h, human in enumerate(self.world.humans):
+            seat = self._seat_of_human[h]
+            out += [(VOCABULARY.index(w), seat + 1) for w in human.said]
+        for r, tokens in enumerate(self._said):
+            if r != robot:
+                out += [(t, self._seat_of_robot[r] + 1) for t in tokens]
+        return out
+
+    def _observe_all(self, report: Any) -> tuple[dict[str, dict], dict[str, dict]]:
+        world = self.world
+        entities = world.entities() if self.cfg.vision == "project" else None
+        positions = world.object_positions()
+        kinds = {o.name: o.kind for o in world.scene.objects}
+        obs, infos = {}, {}
+        for agent in self.agents:
+            i = self._index[agent]
+            image = world.camera_image(i) if self.cfg.vision == "render" else None
+            dets = world.detect(i, entities=entities, image=image)
+            touch, touched = world.touching(i)
+            o, dropped = self._encode(world.arms[i].joint_angles(), touch, dets,
+                                      self._heard_by(i), image)
+            obs[agent] = o
+            arm = world.arms[i]
+            infos[agent] = {
+                "object_positions": {k: list(v) for k, v in positions.items()},
+                "object_kinds": dict(kinds),
+                "fingertip": [float(x) for x in arm.fingertip_world()],
+                "in_reach": {k: bool(v[2] > 0 and arm.in_reach(np.asarray(v[:2]),
+                                                                margin=world.reach_margin))
+                             for k, v in positions.items()},
+                "pointing_at": world.pointing_at(i),
+                "touching_objects": touched,
+                "events": [dict(e) for e in report.events],
+                "sim_steps": int(report.sim_steps),
+                "detections_dropped": dropped,
+            }
+        return obs, infos
+
+    def _encode(self, joints: np.ndarray, touch: np.ndarray, dets: list[Detection],
+                heard: list[tuple[int, int]], image: np.ndarray | None
+                ) -> tuple[dict[str, np.ndarray], int]:
+        d, k = self.detection_slots, self.heard_slots
+        dropped = 0
+        if len(dets) > d:
+            dropped = len(dets) - d
+            keep = sorted(dets, key=lambda x: -x.area)[:d]
+            dets = [x for x in dets if x in keep]
+        mask = np.zeros(d, np.int8)
+        kind = np.zeros(d, np.int64)
+        owner = np.zeros(d, np.int64)
+        uv = np.zeros((d, 2), np.float32)
+        for j, det in enumerate(dets):
+            mask[j] = 1
+            kind[j] = KINDS.index(det.kind) + 1
+            owner[j] = OWNERS.index(det.owner) + 1
+            uv[j] = (det.u, det.v)
+        tokens = np.zeros(k, np.int64)
+        speakers = np.zeros(k, np.int64)
+        for j, (t, s) in enumerate(heard[:k]):
+            tokens[j], speakers[j] = t, s
+        o = {
+            "touch": touch.astype(np.int8),
+            "joints": joints.astype(np.float32),
+            "det_mask": mask, "det_kind": kind, "det_owner": owner, "det_uv": uv,
+            "heard": tokens, "heard_from": speakers,
+        }
+        if image is not None:
+            o["image"] = image
+        return o, dropped
+
+    # -- rendering ------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        """An overhead view of the table (uint8 HxWx3) in ``"rgb_array"`` mode."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; "
+                                  "pass render_mode='rgb_array' to parallel_env()")
+            return None
+        if not self.world.built:
+            raise RuntimeError("render() before reset()")
+        return self.world.top_view()
+
+    def close(self) -> None:
+        """Release the physics client; safe to call twice."""
+        self.world.close()

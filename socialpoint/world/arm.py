@@ -1,0 +1,249 @@
+"""The robot arm: motor fields, manifold-respecting position control, touch sensors.
+
+Joint naming follows the paper's tables (§V): ``joint1`` is the shoulder yaw,
+``joint2`` the elbow yaw, ``joint3`` the lift. In pybullet the joint indices are
+0 = shoulder yaw, 1 = lift, 2 = elbow (see :meth:`Sim.add_arm`).
+
+Arm-local frame: origin on the table top below the shoulder axis, x towards the
+table centre, y to the arm's left, z up; metres.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from socialpoint.world.config import ArmConfig
+from socialpoint.world.sim import Sim
+
+TOUCH_SENSORS = ("front", "back", "left", "right")
+
+
+@dataclass(frozen=True)
+class MotorField:
+    """One joint configuration the arm can be commanded to.
+
+    Attributes:
+        index: Position in the arm's motor-field table.
+        joint1: Shoulder yaw (rad).
+        joint2: Elbow yaw (rad).
+        joint3: Lift (rad); non-zero only with a straight arm (joint2 = 0).
+    """
+
+    index: int
+    joint1: float
+    joint2: float
+    joint3: float
+
+    @property
+    def lifted(self) -> bool:
+        """True for the pointing-plane poses (lift joint used)."""
+        return self.joint3 > 0.0
+
+    def pybullet_targets(self) -> tuple[float, float, float]:
+        """Targets in pybullet joint order (yaw, lift, elbow)."""
+        return (self.joint1, self.joint3, self.joint2)
+
+
+def motor_fields(cfg: ArmConfig) -> tuple[MotorField, ...]:
+    """All motor fields of an arm: the planar grid, then the lifted (pointing) poses.
+
+    Planar poses: joint1 over ``yaw_range_deg`` and joint2 over ``elbow_range_deg``
+    in ``step_deg`` increments, lift 0. Lifted poses: straight arm (joint2 = 0),
+    joint1 over the same yaw grid, joint3 over ``lift_deg``.
+    """
+
+    def grid(lo: float, hi: float) -> list[float]:
+        n = int(math.floor((hi - lo) / cfg.step_deg + 1e-9))
+        return [lo + i * cfg.step_deg for i in range(n + 1)]
+
+    yaws = grid(*cfg.yaw_range_deg)
+    elbows = grid(*cfg.elbow_range_deg)
+    fields: list[MotorField] = []
+    for y in yaws:
+        for e in elbows:
+            fields.append(MotorField(len(fields), math.radians(y), math.radians(e), 0.0))
+    for lift in cfg.lift_deg:
+        for y in yaws:
+            fields.append(MotorField(len(fields), math.radians(y), 0.0, math.radians(lift)))
+    return tuple(fields)
+
+
+def fingertip_local(cfg: ArmConfig, joint1: float, joint2: float, joint3: float) -> np.ndarray:
+    """Forward kinematics: fingertip centre in the arm-local frame (m).
+
+    Args:
+        cfg: The arm.
+        joint1: Shoulder yaw (rad).
+        joint2: Elbow yaw (rad).
+        joint3: Lift (rad).
+    """
+    # In the lifted shoulder frame: upper arm along x, forearm rotated by the elbow, finger down.
+    x = cfg.upper_length + cfg.fore_length * math.cos(joint2)
+    y = cfg.fore_length * math.sin(joint2)
+    z = -cfg.finger_length
+    # Lift: rotation about -y by joint3 raises +x.
+    cl, sl = math.cos(joint3), math.sin(joint3)
+    x, z = x * cl - z * sl, x * sl + z * cl
+    ca, sa = math.cos(joint1), math.sin(joint1)
+    return np.array([x * ca - y * sa, x * sa + y * ca, cfg.shoulder_height + z])
+
+
+class Arm:
+    """One arm in the simulation, driven by motor-field commands.
+
+    Args:
+        sim: The pybullet facade.
+        cfg: Arm geometry and control limits.
+        base_xy: World position of the arm base on the table plane (m).
+        base_yaw: Heading of the arm-local x axis in the world (rad).
+        tip_rgba: Colour of the fingertip (the end effector cameras see).
+        settle_tolerance: Joint error (rad) under which a waypoint counts as reached.
+    """
+
+    def __init__(self, *, sim: Sim, cfg: ArmConfig, base_xy: tuple[float, float],
+                 base_yaw: float, tip_rgba: tuple[float, float, float, float],
+                 settle_tolerance: float) -> None:
+        self.sim = sim
+        self.cfg = cfg
+        self.fields = motor_fields(cfg)
+        self.base_xy = (float(base_xy[0]), float(base_xy[1]))
+        self.base_yaw = float(base_yaw)
+        self.tip_rgba = tip_rgba
+        self.settle_tolerance = settle_tolerance
+        c, s = math.cos(base_yaw), math.sin(base_yaw)
+        self._rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        self._origin = np.array([self.base_xy[0], self.base_xy[1], 0.0])
+        self.body = -1
+        self.current_field: int = 0
+        self._waypoints: list[tuple[float, float, float]] = []
+
+    # -- frames -------------------------------------------------------------------
+
+    def to_world(self, local: np.ndarray) -> np.ndarray:
+        """Arm-local point(s) (m), shape (..., 3), to the world frame."""
+        return local @ self._rot.T + self._origin
+
+    def to_local(self, world: np.ndarray) -> np.ndarray:
+        """World point(s) (m), shape (..., 3), to the arm-local frame."""
+        return (world - self._origin) @ self._rot
+
+    def fingertip_world_fk(self, field: int) -> np.ndarray:
+        """Where forward kinematics puts the fingertip centre for a motor field (world, m)."""
+        f = self.fields[field]
+        return self.to_world(fingertip_local(self.cfg, f.joint1, f.joint2, f.joint3))
+
+    def in_reach(self, world_xy: np.ndarray, margin: float = 0.0) -> bool:
+        """Whether a table point lies in the planar work envelope (up to ``margin`` m)."""
+        p = self.to_local(np.array([world_xy[0], world_xy[1], 0.0]))
+        r = math.hypot(p[0], p[1])
+        return r <= self.cfg.reach + margin and p[0] > -margin
+
+    # -- building and control ------------------------------------------------------
+
+    def build(self, *, home_field: int = 0) -> None:
+        """Create the multibody in the current simulation, resting at ``home_field``."""
+        self.body = self.sim.add_arm(
+            base_position=(self.base_xy[0], self.base_xy[1], 0.0), base_yaw=self.base_yaw,
+            shoulder_height=self.cfg.shoulder_height, upper_length=self.cfg.upper_length,
+            fore_length=self.cfg.fore_length, finger_length=self.cfg.finger_length,
+            tip_radius=self.cfg.tip_radius, tip_rgba=self.tip_rgba,
+            link_rgba=(0.35, 0.35, 0.38, 1.0))
+        targets = self.fields[home_field].pybullet_targets()
+        self.sim.reset_joints(self.body, targets)
+        self.current_field = home_field
+        self._waypoints = []
+        self._drive(targets)
+
+    def _drive(self, targets: tuple[float, float, float]) -> None:
+        self.sim.set_joint_targets(self.body, targets, force=self.cfg.motor_force,
+                                   max_velocity=self.cfg.max_joint_speed)
+
+    def command(self, field: int | None) -> None:
+        """Start moving to a motor field (None: stay where commanded last).
+
+        Motion stays on the paper's manifold: the arm lowers before it leaves the
+        pointing plane, and reaches the straight pose before it lifts.
+        """
+        if field is None:
+            return
+        target = self.fields[field]
+        current = self.fields[self.current_field]
+        q = self.joint_angles()
+        lifted_now = q[2] > 0.02 or current.lifted
+        waypoints: list[tuple[float, float, float]] = []
+        if lifted_now and not target.lifted:
+            waypoints.append((current.joint1, 0.0, 0.0))          # lower first
+        elif target.lifted and not lifted_now:
+            waypoints.append((target.joint1, 0.0, 0.0))          # straighten, then lift
+        waypoints.append(target.pybullet_targets())
+        self._waypoints = waypoints
+        self.current_field = field
+        self._drive(self._waypoints[0])
+
+    def joint_angles(self) -> np.ndarray:
+        """Measured (joint1, joint2, joint3) in radians (the paper's order)."""
+        q = self.sim.joint_angles(self.body, 3)[0]
+        return np.array([q[0], q[2], q[1]])
+
+    def update(self) -> bool:
+        """Advance the waypoint sequence; True once the final target is reached and still."""
+        if not self._waypoints:
+            return True
+        qv = self.sim.joint_angles(self.body, 3)
+        err = np.max(np.abs(qv[0] - np.asarray(self._waypoints[0])))
+        if err < self.settle_tolerance and np.max(np.abs(qv[1])) < 0.2:
+            self._waypoints.pop(0)
+            if not self._waypoints:
+                return True
+            self._drive(self._waypoints[0])
+        return False
+
+    @property
+    def settled(self) -> bool:
+        """True when no waypoint is pending."""
+        return not self._waypoints
+
+    # -- sensing ------------------------------------------------------------------
+
+    def fingertip_world(self) -> np.ndarray:
+        """Measured fingertip centre in the world (m)."""
+        return self.sim.link_pose(self.body, 3)[0]
+
+    def touch(self, *, max_distance: float = 0.003) -> tuple[np.ndarray, set[int]]:
+        """The four directional touch sensors of the finger.
+
+        A sensor fires when the fingertip is in contact (within
+        ``max_distance`` m) with a body on that side of the finger, in the tip frame:
+        front = along the forearm, left = the forearm's left. Contacts from above or
+        below (the contact direction mostly vertical) fire no side sensor.
+
+        Returns:
+            (uint8 array of 4 bits in :data:`TOUCH_SENSORS` order, ids of touched bodies).
+        """
+        bits = np.zeros(4, dtype=np.int8)
+        touched: set[int] = set()
+        _, orn = self.sim.link_pose(self.body, 3)
+        rot = None
+        for link in (3,):
+            for other, normal, _dist in self.sim.contacts(self.body, link,
+                                                          max_distance=max_distance):
+                if rot is None:
+                    rot = self.sim.matrix_from_quaternion(orn)
+                d = rot.T @ (-normal)            # from the finger towards the contact, tip frame
+                horizontal = math.hypot(d[0], d[1])
+                if horizontal < 0.5:
+                    continue
+                ang = math.degrees(math.atan2(d[1], d[0]))
+                if -45.0 <= ang <= 45.0:
+                    bits[0] = 1
+                elif ang >= 135.0 or ang <= -135.0:
+                    bits[1] = 1
+                elif ang > 0:
+                    bits[2] = 1
+                else:
+                    bits[3] = 1
+                touched.add(other)
+        return bits, touched

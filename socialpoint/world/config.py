@@ -1,0 +1,338 @@
+"""Frozen configuration of the shared table: arms, cameras, objects, humans.
+
+All lengths are in metres, angles in degrees unless a name ends in ``_rad``,
+durations in seconds of simulated time. Every config validates itself in
+``__post_init__`` and raises ``ValueError`` naming the offending value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+VISION_BACKENDS = ("project", "render")
+
+
+def _positive(name: str, value: float) -> None:
+    if not isinstance(value, int | float) or isinstance(value, bool) or not value > 0:
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+
+
+def _non_negative_int(name: str, value: int) -> None:
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+
+
+def _probability(name: str, value: float) -> None:
+    if not isinstance(value, int | float) or isinstance(value, bool) or not 0.0 <= value <= 1.0:
+        raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArmConfig:
+    """The paper's arm (§III, §IV.F, Fig. 5) on a 2-D manifold over the table.
+
+    Joint 1 (yaw, vertical axis at the shoulder) and joint 2 (elbow yaw) move
+    the finger over the table plane in ``step_deg`` increments; joint 3 (lift,
+    horizontal axis at the shoulder) raises the straight arm along a vertical
+    arc and is usable only at the outer limit of the two-joint envelope
+    (elbow straight).
+
+    Attributes:
+        upper_length: Shoulder-to-elbow link length (m).
+        fore_length: Elbow-to-finger link length (m).
+        shoulder_height: Height of the shoulder axis above the table top (m).
+        finger_length: Vertical drop from the forearm end to the fingertip centre (m).
+        tip_radius: Radius of the fingertip sphere (the end effector) (m).
+        step_deg: Joint increment of the motor fields (degrees).
+        yaw_range_deg: Inclusive range of joint 1 (degrees, 0 = towards the table centre).
+        elbow_range_deg: Inclusive range of joint 2 (degrees, 0 = straight arm).
+        lift_deg: Lift angles of joint 3 available with a straight arm (degrees, > 0).
+        max_joint_speed: Joint speed limit of the position controller (rad/s).
+        motor_force: Maximum motor torque (N m).
+    """
+
+    upper_length: float = 0.25
+    fore_length: float = 0.20
+    shoulder_height: float = 0.10
+    finger_length: float = 0.085
+    tip_radius: float = 0.014
+    step_deg: float = 10.0
+    yaw_range_deg: tuple[float, float] = (-90.0, 90.0)
+    elbow_range_deg: tuple[float, float] = (0.0, 130.0)
+    lift_deg: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
+    max_joint_speed: float = 3.0
+    motor_force: float = 40.0
+
+    def __post_init__(self) -> None:
+        for name in ("upper_length", "fore_length", "shoulder_height", "finger_length",
+                     "tip_radius", "step_deg", "max_joint_speed", "motor_force"):
+            _positive(name, getattr(self, name))
+        for name in ("yaw_range_deg", "elbow_range_deg"):
+            lo, hi = getattr(self, name)
+            if not lo <= hi:
+                raise ValueError(f"{name} must be (low, high) with low <= high, got {(lo, hi)!r}")
+        if any(not 0.0 < a < 90.0 for a in self.lift_deg):
+            raise ValueError(f"lift_deg must hold angles in (0, 90), got {self.lift_deg!r}")
+
+    @property
+    def reach(self) -> float:
+        """Planar reach of the fingertip from the shoulder axis with a straight arm (m)."""
+        return self.upper_length + self.fore_length
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraConfig:
+    """A robot's camera, above and behind its arm base, looking out over the table.
+
+    Attributes:
+        width: Image width (px). The paper's camera gives 780.
+        height: Image height (px). The paper's camera gives 580.
+        height_above_table: Camera height above the table top (m).
+        behind_base: Horizontal distance of the camera behind the arm base (m).
+        pitch_deg: Downward tilt of the optical axis below the horizontal (degrees).
+        vertical_fov_deg: Vertical field of view (degrees).
+        near: Near clipping plane (m).
+        far: Far clipping plane (m).
+    """
+
+    width: int = 780
+    height: int = 580
+    height_above_table: float = 0.5
+    behind_base: float = 0.12
+    pitch_deg: float = 40.0
+    vertical_fov_deg: float = 66.0
+    near: float = 0.02
+    far: float = 5.0
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or not 8 <= v <= 4096:
+                raise ValueError(f"camera {name} must be an integer in [8, 4096] px, got {v!r}")
+        for name in ("height_above_table", "vertical_fov_deg", "near", "far"):
+            _positive(f"camera {name}", getattr(self, name))
+        if self.behind_base < 0:
+            raise ValueError(f"camera behind_base must be >= 0, got {self.behind_base!r}")
+        if not 0 < self.pitch_deg < 90:
+            raise ValueError(f"camera pitch_deg must be in (0, 90), got {self.pitch_deg!r}")
+        if not self.near < self.far:
+            raise ValueError(f"camera near ({self.near}) must be below far ({self.far})")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TableConfig:
+    """A round table with evenly spaced seats.
+
+    Attributes:
+        radius: Table top radius (m). The top is the plane z = 0.
+        seats: Number of seats around the table (robots plus humans must fit).
+        base_offset: Distance of an arm base outside the table edge (m).
+    """
+
+    radius: float = 0.6
+    seats: int = 4
+    base_offset: float = 0.02
+
+    def __post_init__(self) -> None:
+        _positive("table radius", self.radius)
+        if not isinstance(self.seats, int) or isinstance(self.seats, bool) or not 1 <= self.seats <= 8:
+            raise ValueError(f"table seats must be an integer in [1, 8], got {self.seats!r}")
+        if self.base_offset < 0:
+            raise ValueError(f"table base_offset must be >= 0, got {self.base_offset!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObjectsConfig:
+    """Objects on the table and how the seeded scenario places them.
+
+    Attributes:
+        blocks: Number of cubes.
+        balls: Number of spheres.
+        size: Cube edge / ball diameter (m).
+        mass: Mass of each object (kg).
+        p_in_reach: Probability that the scenario places an object in the reach of
+            a robot (otherwise beyond its reach, in its pointing band).
+    """
+
+    blocks: int = 2
+    balls: int = 2
+    size: float = 0.05
+    mass: float = 0.1
+    p_in_reach: float = 0.5
+
+    def __post_init__(self) -> None:
+        _non_negative_int("blocks", self.blocks)
+        _non_negative_int("balls", self.balls)
+        if self.blocks + self.balls > 12:
+            raise ValueError(f"at most 12 objects fit the table, got {self.blocks + self.balls}")
+        _positive("object size", self.size)
+        _positive("object mass", self.mass)
+        _probability("p_in_reach", self.p_in_reach)
+
+    @property
+    def count(self) -> int:
+        """Total number of objects."""
+        return self.blocks + self.balls
+
+
+@dataclass(frozen=True, kw_only=True)
+class HumanConfig:
+    """Behaviour of the scripted humans (caregivers). Every behaviour is switchable.
+
+    The judgement "this robot is pointing at that object" is made here, by the
+    human, from what a human observer sees (finger lifted at the reach limit,
+    the eye-fingertip ray passing near an out-of-reach object).
+
+    Attributes:
+        present: Put objects in or out of a robot's reach every ``present_every`` steps.
+        present_every: Env steps between two presentations (>= 1).
+        p_present_in_reach: Probability that a presentation lands in reach.
+        fetch: Fetch an object that a robot points at into that robot's reach.
+        p_help: Probability that a judged pointing gesture is answered by a fetch.
+        help_delay: Seconds of sustained pointing before the human reacts.
+        pointing_tolerance_deg: Largest angle between the robot's eye-fingertip ray
+            and the ray to the object for the human to judge it as pointed at.
+        request: Point at an object near a robot to request it, and take it when
+            it is pushed towards them.
+        p_request: Probability per env step of starting a request when idle.
+        request_timeout: Env steps a request waits for the object before giving up.
+        speak: Say word tokens: the object's name while fetching or requesting,
+            "give" with a request, and fetch X when a robot says "give X".
+        hand_speed: Speed of the kinematic hand (m/s).
+        placement_noise: Standard deviation of the noise on where objects are put (m).
+    """
+
+    present: bool = True
+    present_every: int = 8
+    p_present_in_reach: float = 0.5
+    fetch: bool = True
+    p_help: float = 1.0
+    help_delay: float = 0.2
+    pointing_tolerance_deg: float = 8.0
+    request: bool = False
+    p_request: float = 0.1
+    request_timeout: int = 4
+    speak: bool = False
+    hand_speed: float = 2.0
+    placement_noise: float = 0.01
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.present_every, int) or self.present_every < 1:
+            raise ValueError(f"present_every must be an integer >= 1, got {self.present_every!r}")
+        _probability("p_present_in_reach", self.p_present_in_reach)
+        _probability("p_help", self.p_help)
+        _probability("p_request", self.p_request)
+        if not isinstance(self.help_delay, int | float) or self.help_delay < 0:
+            raise ValueError(f"help_delay must be >= 0 seconds, got {self.help_delay!r}")
+        if not 0 < self.pointing_tolerance_deg < 45:
+            raise ValueError(
+                f"pointing_tolerance_deg must be in (0, 45), got {self.pointing_tolerance_deg!r}")
+        if not isinstance(self.request_timeout, int) or self.request_timeout < 1:
+            raise ValueError(f"request_timeout must be an integer >= 1, got {self.request_timeout!r}")
+        _positive("hand_speed", self.hand_speed)
+        if self.placement_noise < 0:
+            raise ValueError(f"placement_noise must be >= 0, got {self.placement_noise!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PhysicsConfig:
+    """Physics integration and the duration of one env step.
+
+    Attributes:
+        timestep: Physics timestep (s).
+        min_step_time: Shortest simulated duration of one env step (s).
+        max_step_time: Longest simulated duration of one env step (s).
+        settle_tolerance: Joint error below which an arm has reached its target (rad).
+        check_every: Physics steps between two controller/observer checks.
+    """
+
+    timestep: float = 1.0 / 240.0
+    min_step_time: float = 0.1
+    max_step_time: float = 4.0
+    settle_tolerance: float = 0.02
+    check_every: int = 6
+
+    def __post_init__(self) -> None:
+        for name in ("timestep", "min_step_time", "max_step_time", "settle_tolerance"):
+            _positive(name, getattr(self, name))
+        if self.min_step_time > self.max_step_time:
+            raise ValueError(
+                f"min_step_time ({self.min_step_time}) exceeds max_step_time ({self.max_step_time})")
+        if not isinstance(self.check_every, int) or self.check_every < 1:
+            raise ValueError(f"check_every must be an integer >= 1, got {self.check_every!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldConfig:
+    """Everything that defines a table scene.
+
+    Attributes:
+        robots: Number of robot arms (1-4).
+        humans: Number of scripted humans (0-3).
+        seating: Seat index of every participant, robots first then humans; None
+            seats robots and humans alternately around the table.
+        vision: Vision backend, ``"project"`` (analytic) or ``"render"`` (OpenCV on images).
+        max_utterance: Token slots in a robot's utterance and in what a robot hears.
+    """
+
+    robots: int = 1
+    humans: int = 1
+    seating: tuple[int, ...] | None = None
+    vision: str = "project"
+    max_utterance: int = 2
+    arm: ArmConfig = field(default_factory=ArmConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    table: TableConfig = field(default_factory=TableConfig)
+    objects: ObjectsConfig = field(default_factory=ObjectsConfig)
+    human: HumanConfig = field(default_factory=HumanConfig)
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.robots, int) or isinstance(self.robots, bool) or not 1 <= self.robots <= 4:
+            raise ValueError(f"robots must be an integer in [1, 4], got {self.robots!r}")
+        if not isinstance(self.humans, int) or isinstance(self.humans, bool) or not 0 <= self.humans <= 3:
+            raise ValueError(f"humans must be an integer in [0, 3], got {self.humans!r}")
+        if self.vision not in VISION_BACKENDS:
+            raise ValueError(f"unknown vision backend {self.vision!r}; choose one of {VISION_BACKENDS}")
+        n = self.robots + self.humans
+        if n > self.table.seats:
+            raise ValueError(
+                f"{self.robots} robots + {self.humans} humans = {n} participants do not fit "
+                f"{self.table.seats} seats; pass table=TableConfig(seats={n}) or fewer agents")
+        if self.seating is not None:
+            seats = tuple(self.seating)
+            if len(seats) != n:
+                raise ValueError(f"seating must list {n} seats (robots then humans), got {seats!r}")
+            for s in seats:
+                if not isinstance(s, int) or not 0 <= s < self.table.seats:
+                    raise ValueError(f"seat {s!r} is not a seat of a {self.table.seats}-seat table")
+            if len(set(seats)) != len(seats):
+                raise ValueError(f"seating puts two participants on one seat: {seats!r}")
+        if not isinstance(self.max_utterance, int) or not 1 <= self.max_utterance <= 8:
+            raise ValueError(f"max_utterance must be an integer in [1, 8], got {self.max_utterance!r}")
+
+    def seat_assignment(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """Seats of the robots and of the humans.
+
+        Returns:
+            (robot_seats, human_seats), seat indices around the table.
+        """
+        if self.seating is not None:
+            seats = tuple(self.seating)
+            return seats[: self.robots], seats[self.robots :]
+        # Alternate robots and humans so each robot has a caregiver beside or opposite it.
+        order: list[str] = []
+        r, h = self.robots, self.humans
+        while r or h:
+            if r:
+                order.append("r")
+                r -= 1
+            if h:
+                order.append("h")
+                h -= 1
+        # Spread the participants over the seats as evenly as possible.
+        n_seats = self.table.seats
+        positions = [round(i * n_seats / len(order)) % n_seats for i in range(len(order))]
+        robot_seats = tuple(p for p, kind in zip(positions, order, strict=True) if kind == "r")
+        human_seats = tuple(p for p, kind in zip(positions, order, strict=True) if kind == "h")
+        return robot_seats, human_seats

@@ -1,0 +1,321 @@
+"""Scripted humans: a visible kinematic hand and seeded, composable behaviours.
+
+Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
+
+* **present** — put an object in or out of a robot's reach;
+* **fetch** — watch the robots the way a human observer would; when a robot's
+  finger is lifted at the reach limit and its eye-fingertip ray passes near an
+  out-of-reach object, then (with probability ``p_help``, after ``help_delay``)
+  carry that object into the robot's reach;
+* **request** — point at an object near a robot (and say "give <kind>" when
+  speaking) and take it when it is pushed towards the human;
+* **speak** — say the object's name while fetching it; fetch X when a robot
+  says "give X".
+
+The judgement "this robot is pointing at that object" (:func:`judge_pointing`)
+lives here, in the human, and never in anything a robot runs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from socialpoint.world.config import HumanConfig
+from socialpoint.world.scene import BODY_RGBA, HAND_RGBA, TableObject, seat_pose
+from socialpoint.world.sim import GROUP_GHOST
+
+if TYPE_CHECKING:
+    from socialpoint.world.world import World
+
+HAND_RADIUS = 0.03
+
+
+def judge_pointing(world: World, robot: int, *, tolerance_deg: float) -> TableObject | None:
+    """What a human observer would say robot ``robot`` is pointing at, if anything.
+
+    A robot points when its finger is lifted at the outer limit of its reach
+    (lift joint raised, elbow straight) and the ray from its eye (camera) through
+    its fingertip passes within ``tolerance_deg`` of an object beyond its reach.
+    The object nearest the ray wins.
+    """
+    arm = world.arms[robot]
+    q = arm.joint_angles()
+    if q[2] < math.radians(3.0) or abs(q[1]) > math.radians(3.0):
+        return None
+    cam = world.cameras[robot]
+    tip = arm.fingertip_world()
+    best, best_angle = None, tolerance_deg
+    for obj in world.scene.objects:
+        pos = world.scene.position(obj)
+        if pos[2] < 0.0 or arm.in_reach(pos[:2], margin=world.reach_margin):
+            continue
+        angle = cam.ray_angle_deg(tip, pos)
+        if angle <= best_angle:
+            best, best_angle = obj, angle
+    return best
+
+
+@dataclass
+class _Motion:
+    """A straight hand movement, optionally carrying an object."""
+
+    target: np.ndarray
+    carry: TableObject | None = None
+    release: bool = False
+    blocking: bool = True
+
+
+@dataclass
+class _Request:
+    obj: TableObject
+    robot: int
+    start_distance: float
+    steps_left: int
+
+
+@dataclass
+class HumanState:
+    """What a human is doing (kept across env steps)."""
+
+    motions: list[_Motion] = field(default_factory=list)
+    request: _Request | None = None
+    decided: set[int] = field(default_factory=set)        # robots whose gesture this step is judged
+    pointing_time: dict[int, float] = field(default_factory=dict)
+    pointing_object: dict[int, str] = field(default_factory=dict)
+
+
+class ScriptedHuman:
+    """A caregiver at a seat with one visible hand.
+
+    Args:
+        index: Human index (0-based).
+        seat: Seat index at the table.
+        cfg: Behaviour configuration.
+        rng: This human's own random generator (a child of the env's seed tree).
+    """
+
+    def __init__(self, *, index: int, seat: int, cfg: HumanConfig,
+                 rng: np.random.Generator) -> None:
+        self.index = index
+        self.seat = seat
+        self.cfg = cfg
+        self.rng = rng
+        self.hand = -1
+        self.state = HumanState()
+        self.rest = np.zeros(3)
+        self.hand_pos = np.zeros(3)
+        self.said: list[str] = []
+
+    # -- building -----------------------------------------------------------------
+
+    def build(self, world: World) -> None:
+        """Create the body (torso, head: visual only) and the kinematic hand."""
+        sim = world.sim
+        xy, heading = seat_pose(world.cfg.table, self.seat, 0.25)
+        sim.add_body("box", (0.18, 0.36, 0.5), position=(xy[0], xy[1], 0.05), rgba=BODY_RGBA,
+                     collide=False, orientation=tuple(sim.quaternion_from_euler((0, 0, heading))))
+        sim.add_body("sphere", (0.09,), position=(xy[0], xy[1], 0.42), rgba=BODY_RGBA,
+                     collide=False)
+        edge, _ = seat_pose(world.cfg.table, self.seat, -0.05)
+        self.rest = np.array([edge[0], edge[1], 0.14])
+        self.hand_pos = self.rest.copy()
+        self.hand = sim.add_body("sphere", (HAND_RADIUS,), position=tuple(self.rest),
+                                 rgba=HAND_RGBA, collide=False, group=GROUP_GHOST, mask=GROUP_GHOST)
+        self.state = HumanState()
+
+    @property
+    def busy(self) -> bool:
+        """True while a blocking movement (a fetch, a presentation, a take) is under way."""
+        return any(m.blocking for m in self.state.motions)
+
+    # -- per env step ---------------------------------------------------------------
+
+    def begin_step(self, world: World, step: int, heard: list[tuple[int, list[str]]]) -> None:
+        """Decide at the start of an env step: answer words, present objects, requests.
+
+        Args:
+            world: The world.
+            step: Env step index within the episode.
+            heard: (robot index, words) said by each robot in the previous step.
+        """
+        st = self.state
+        st.decided.clear()
+        st.pointing_time.clear()
+        st.pointing_object.clear()
+        self.said = []
+        cfg = self.cfg
+        if self.busy:
+            return
+        if st.request is not None:
+            self._continue_request(world)
+            if self.busy or st.request is not None:
+                return
+        if cfg.speak and cfg.fetch:
+            for robot, words in heard:
+                if "give" in words:
+                    kinds = [w for w in words if w in ("block", "ball")]
+                    if kinds and self.rng.random() < cfg.p_help:
+                        obj = self._far_object_of_kind(world, robot, kinds[0])
+                        if obj is not None:
+                            self._fetch(world, robot, obj)
+                            return
+        if cfg.present and step % cfg.present_every == 0:
+            self._present(world)
+            if self.busy:
+                return
+        if cfg.request and self.rng.random() < cfg.p_request:
+            self._start_request(world)
+
+    def tick(self, world: World, dt: float) -> None:
+        """Advance by ``dt`` seconds of simulated time: watch robots, move the hand."""
+        st = self.state
+        cfg = self.cfg
+        if cfg.fetch and not self.busy and st.request is None:
+            for robot in range(len(world.arms)):
+                if robot in st.decided or not world.arms[robot].settled:
+                    continue
+                obj = judge_pointing(world, robot, tolerance_deg=cfg.pointing_tolerance_deg)
+                if obj is None:
+                    st.pointing_time.pop(robot, None)
+                    continue
+                if st.pointing_object.get(robot) != obj.name:
+                    st.pointing_object[robot] = obj.name
+                    st.pointing_time[robot] = 0.0
+                st.pointing_time[robot] += dt
+                if st.pointing_time[robot] >= cfg.help_delay:
+                    st.decided.add(robot)
+                    helps = bool(self.rng.random() < cfg.p_help)
+                    world.log_event("judged_pointing", human=self.index, robot=robot,
+                                    object=obj.name, helps=helps)
+                    if helps:
+                        self._fetch(world, robot, obj)
+                        break
+        self._move(world, dt)
+
+    # -- behaviours -------------------------------------------------------------------
+
+    def _say(self, world: World, *words: str) -> None:
+        if self.cfg.speak:
+            self.said.extend(words)
+            world.log_event("said", human=self.index, words=list(words))
+
+    def _drop_point(self, world: World, robot: int, towards: np.ndarray) -> np.ndarray:
+        """A free spot inside robot ``robot``'s reach, on the way to ``towards``."""
+        arm = world.arms[robot]
+        local = arm.to_local(np.array([towards[0], towards[1], 0.0]))
+        az = math.atan2(local[1], local[0])
+        for _ in range(30):
+            r = self.rng.uniform(0.45, 0.8) * arm.cfg.reach
+            a = az + self.rng.normal(0.0, 0.15)
+            p = arm.to_world(np.array([r * math.cos(a), r * math.sin(a), 0.0]))[:2]
+            if world.free_spot(p):
+                return p
+        return p
+
+    def _pick_and_place(self, world: World, obj: TableObject, xy: np.ndarray) -> None:
+        noise = self.rng.normal(0.0, self.cfg.placement_noise, size=2)
+        xy = np.asarray(xy, dtype=np.float64) + noise
+        pos = world.scene.position(obj)
+        above = np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])
+        z = world.scene.rest_height(obj)
+        st = self.state
+        st.motions.append(_Motion(above))
+        st.motions.append(_Motion(np.array([xy[0], xy[1], z + 0.06]), carry=obj))
+        st.motions.append(_Motion(np.array([xy[0], xy[1], z + 0.03]), carry=obj, release=True))
+        st.motions.append(_Motion(self.rest.copy(), blocking=False))
+
+    def _fetch(self, world: World, robot: int, obj: TableObject) -> None:
+        drop = self._drop_point(world, robot, world.scene.position(obj))
+        self._say(world, obj.kind)
+        world.log_event("fetch", human=self.index, robot=robot, object=obj.name)
+        self._pick_and_place(world, obj, drop)
+
+    def _far_object_of_kind(self, world: World, robot: int, kind: str) -> TableObject | None:
+        arm = world.arms[robot]
+        for obj in world.scene.objects:
+            pos = world.scene.position(obj)
+            if obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2]):
+                return obj
+        return None
+
+    def _present(self, world: World) -> None:
+        objs = world.scene.objects
+        if not objs:
+            return
+        obj = objs[int(self.rng.integers(len(objs)))]
+        robot = int(self.rng.integers(len(world.arms)))
+        in_reach = bool(self.rng.random() < self.cfg.p_present_in_reach)
+        xy = world.random_spot(self.rng, robot, in_reach=in_reach)
+        if xy is None:
+            return
+        world.log_event("present", human=self.index, robot=robot, object=obj.name,
+                        in_reach=in_reach)
+        self._pick_and_place(world, obj, xy)
+
+    def _start_request(self, world: World) -> None:
+        candidates = []
+        for robot, arm in enumerate(world.arms):
+            for obj in world.scene.objects:
+                pos = world.scene.position(obj)
+                if pos[2] > 0 and arm.in_reach(pos[:2]):
+                    candidates.append((robot, obj))
+        if not candidates:
+            return
+        robot, obj = candidates[int(self.rng.integers(len(candidates)))]
+        pos = world.scene.position(obj)
+        d = pos[:2] - self.rest[:2]
+        dist = float(np.linalg.norm(d))
+        stop = self.rest[:2] + d * max(0.0, (dist - 0.12) / dist)
+        self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
+        self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout)
+        self._say(world, "give", obj.kind)
+        world.log_event("request", human=self.index, robot=robot, object=obj.name)
+
+    def _continue_request(self, world: World) -> None:
+        req = self.state.request
+        assert req is not None
+        pos = world.scene.position(req.obj)
+        dist = float(np.linalg.norm(pos[:2] - self.rest[:2]))
+        if dist <= req.start_distance - 0.04:
+            world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
+            edge, _ = seat_pose(world.cfg.table, self.seat, -0.10)
+            self.state.request = None
+            self._pick_and_place(world, req.obj, edge)
+            return
+        req.steps_left -= 1
+        if req.steps_left <= 0:
+            world.log_event("request_ended", human=self.index, robot=req.robot,
+                            object=req.obj.name)
+            self.state.request = None
+            self.state.motions.append(_Motion(self.rest.copy(), blocking=False))
+
+    def _move(self, world: World, dt: float) -> None:
+        budget = self.cfg.hand_speed * dt
+        sim = world.sim
+        motions = self.state.motions
+        while motions and budget > 0:
+            m = motions[0]
+            delta = m.target - self.hand_pos
+            dist = float(np.linalg.norm(delta))
+            if dist <= budget:
+                self.hand_pos = m.target.copy()
+                budget -= dist
+                arrived = True
+            else:
+                self.hand_pos = self.hand_pos + delta * (budget / dist)
+                budget = 0.0
+                arrived = False
+            if m.carry is not None:
+                if not world.is_carried(m.carry):
+                    world.set_carried(m.carry, True)
+                sim.move_body(m.carry.body, self.hand_pos - np.array([0.0, 0.0, 0.03]))
+            if arrived:
+                motions.pop(0)
+                if m.carry is not None and m.release:
+                    world.scene.place(m.carry, self.hand_pos[:2])
+                    world.set_carried(m.carry, False)
+        sim.move_body(self.hand, self.hand_pos)

@@ -1,0 +1,114 @@
+"""The table, the seats and the objects, and the seeded scenario that places them.
+
+World frame: metres, z up, table top at z = 0, table centred on the origin.
+Seat k sits at angle 2πk / seats; a participant at a seat faces the centre.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from socialpoint.world.config import ObjectsConfig, TableConfig
+from socialpoint.world.sim import GROUP_FINGER, GROUP_OBJECT, GROUP_STATIC, Sim
+
+#: Colours (RGBA). Cameras tell kinds and owners apart by hue (see vision.py).
+TABLE_RGBA = (0.62, 0.62, 0.60, 1.0)
+FLOOR_RGBA = (0.22, 0.22, 0.25, 1.0)
+BODY_RGBA = (0.40, 0.38, 0.42, 1.0)
+KIND_RGBA = {"block": (0.85, 0.12, 0.10, 1.0), "ball": (0.12, 0.25, 0.85, 1.0)}
+HAND_RGBA = (0.15, 0.70, 0.20, 1.0)
+FINGER_RGBA = ((0.95, 0.85, 0.10, 1.0), (0.85, 0.15, 0.80, 1.0),
+               (0.10, 0.80, 0.85, 1.0), (1.00, 0.55, 0.05, 1.0))
+OBJECT_KINDS = ("block", "ball")
+
+
+def seat_pose(table: TableConfig, seat: int, outset: float) -> tuple[np.ndarray, float]:
+    """Position on the table plane and heading (towards the centre) of a seat.
+
+    Args:
+        table: The table.
+        seat: Seat index.
+        outset: Distance outside the table edge (m).
+
+    Returns:
+        (xy of shape (2,) in m, heading in rad).
+    """
+    ang = 2.0 * math.pi * seat / table.seats
+    r = table.radius + outset
+    return np.array([r * math.cos(ang), r * math.sin(ang)]), ang + math.pi
+
+
+@dataclass
+class TableObject:
+    """An object on the table.
+
+    Attributes:
+        name: Stable name, e.g. ``"block_0"``.
+        kind: ``"block"`` or ``"ball"``.
+        body: pybullet body id.
+    """
+
+    name: str
+    kind: str
+    body: int
+
+
+class Scene:
+    """Builds the table and the objects in a simulation.
+
+    Args:
+        sim: The pybullet facade.
+        table: Table geometry.
+        objects: Which objects to create.
+    """
+
+    def __init__(self, *, sim: Sim, table: TableConfig, objects: ObjectsConfig) -> None:
+        self.sim = sim
+        self.table = table
+        self.objects_cfg = objects
+        self.objects: list[TableObject] = []
+        self.table_body = -1
+
+    def build(self) -> None:
+        """Create floor, table and objects (objects parked under the table until placed)."""
+        sim = self.sim
+        sim.add_body("box", (4.0, 4.0, 0.02), position=(0.0, 0.0, -0.76), rgba=FLOOR_RGBA,
+                     group=GROUP_STATIC, mask=GROUP_OBJECT)
+        self.table_body = sim.add_body(
+            "cylinder", (self.table.radius, 0.04), position=(0.0, 0.0, -0.02), rgba=TABLE_RGBA,
+            group=GROUP_STATIC, mask=GROUP_OBJECT | GROUP_FINGER, friction=0.5)
+        self.objects = []
+        size = self.objects_cfg.size
+        for kind, count in (("block", self.objects_cfg.blocks), ("ball", self.objects_cfg.balls)):
+            for i in range(count):
+                shape = ("box", (size, size, size)) if kind == "block" else ("sphere", (size / 2,))
+                body = sim.add_body(shape[0], shape[1],
+                                    position=(0.0, 0.0, -0.5 - 0.1 * len(self.objects)),
+                                    rgba=KIND_RGBA[kind], mass=self.objects_cfg.mass,
+                                    group=GROUP_OBJECT,
+                                    mask=GROUP_STATIC | GROUP_OBJECT | GROUP_FINGER,
+                                    friction=0.6)
+                # Rolling/spinning friction and damping so pushed objects stop, not roll away.
+                sim.set_dynamics(body, rollingFriction=0.002, spinningFriction=0.002,
+                                 linearDamping=0.4, angularDamping=0.4)
+                self.objects.append(TableObject(f"{kind}_{i}", kind, body))
+
+    def rest_height(self, obj: TableObject) -> float:
+        """Height of an object's centre when it rests on the table (m)."""
+        return self.objects_cfg.size / 2.0
+
+    def place(self, obj: TableObject, xy: np.ndarray, yaw: float = 0.0) -> None:
+        """Put an object at rest on the table at ``xy`` (m) with heading ``yaw`` (rad)."""
+        orn = self.sim.quaternion_from_euler((0.0, 0.0, yaw))
+        self.sim.move_body(obj.body, (float(xy[0]), float(xy[1]), self.rest_height(obj)), orn)
+
+    def position(self, obj: TableObject) -> np.ndarray:
+        """World position of an object's centre (m)."""
+        return self.sim.base_pose(obj.body)[0]
+
+    def on_table(self, xy: np.ndarray, margin: float) -> bool:
+        """Whether a point lies on the table top at least ``margin`` m from its edge."""
+        return float(np.hypot(xy[0], xy[1])) <= self.table.radius - margin

@@ -1,0 +1,334 @@
+"""The single pybullet facade: the only module of socialpoint that imports pybullet.
+
+A :class:`Sim` owns one pybullet client in DIRECT mode. The client is connected
+lazily, on first use, so an object holding a ``Sim`` can be pickled to a worker
+process before anything is built; pickling drops the connection and the
+receiving side reconnects (and rebuilds its scene on ``reset``).
+
+World frame: metres, z up, the table top is the plane z = 0.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+IDENTITY: Quat = (0.0, 0.0, 0.0, 1.0)
+
+#: Collision groups (bit masks). Arms' fingers and objects collide with each other
+#: and with the table; the rest of an arm and the humans' hands collide with nothing.
+GROUP_STATIC = 1
+GROUP_OBJECT = 2
+GROUP_FINGER = 4
+GROUP_GHOST = 0
+
+
+class Sim:
+    """A lazily connected pybullet DIRECT client with a small body-building API.
+
+    Args:
+        timestep: Physics timestep (s).
+    """
+
+    def __init__(self, *, timestep: float) -> None:
+        self._timestep = float(timestep)
+        self._client: BulletClient | None = None
+        self.steps_taken = 0
+
+    # -- connection ---------------------------------------------------------------
+
+    @property
+    def client(self) -> BulletClient:
+        """The pybullet client, connected on first access."""
+        if self._client is None:
+            self._client = BulletClient(connection_mode=pybullet.DIRECT)
+        return self._client
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_client"] = None
+        return state
+
+    def close(self) -> None:
+        """Disconnect; safe to call any number of times."""
+        if self._client is not None:
+            try:
+                self._client.disconnect()
+            except pybullet.error:
+                pass
+            self._client = None
+
+    def reset(self) -> None:
+        """Remove every body and restore gravity and the timestep."""
+        c = self.client
+        c.resetSimulation()
+        c.setGravity(0.0, 0.0, -9.81)
+        c.setTimeStep(self._timestep)
+        c.setPhysicsEngineParameter(numSolverIterations=30, deterministicOverlappingPairs=1)
+        self.steps_taken = 0
+
+    # -- building -----------------------------------------------------------------
+
+    def _shapes(self, kind: str, size: Sequence[float], rgba: Sequence[float],
+                collide: bool, offset: Vec3 = (0.0, 0.0, 0.0),
+                orientation: Quat = IDENTITY) -> tuple[int, int]:
+        c = self.client
+        if kind == "box":
+            half = [s / 2.0 for s in size]
+            vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba),
+                                      visualFramePosition=offset,
+                                      visualFrameOrientation=orientation)
+            col = (c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half,
+                                          collisionFramePosition=offset,
+                                          collisionFrameOrientation=orientation)
+                   if collide else -1)
+        elif kind == "sphere":
+            vis = c.createVisualShape(pybullet.GEOM_SPHERE, radius=size[0], rgbaColor=list(rgba),
+                                      visualFramePosition=offset)
+            col = (c.createCollisionShape(pybullet.GEOM_SPHERE, radius=size[0],
+                                          collisionFramePosition=offset) if collide else -1)
+        elif kind == "capsule":
+            radius, length = size
+            vis = c.createVisualShape(pybullet.GEOM_CAPSULE, radius=radius, length=length,
+                                      rgbaColor=list(rgba), visualFramePosition=offset,
+                                      visualFrameOrientation=orientation)
+            col = (c.createCollisionShape(pybullet.GEOM_CAPSULE, radius=radius, height=length,
+                                          collisionFramePosition=offset,
+                                          collisionFrameOrientation=orientation)
+                   if collide else -1)
+        elif kind == "cylinder":
+            radius, length = size
+            vis = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=radius, length=length,
+                                      rgbaColor=list(rgba), visualFramePosition=offset,
+                                      visualFrameOrientation=orientation)
+            col = (c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=radius, height=length,
+                                          collisionFramePosition=offset,
+                                          collisionFrameOrientation=orientation)
+                   if collide else -1)
+        else:  # pragma: no cover - internal misuse
+            raise ValueError(f"unknown primitive {kind!r}")
+        return col, vis
+
+    def add_body(self, kind: str, size: Sequence[float], *, position: Vec3,
+                 rgba: Sequence[float], mass: float = 0.0, collide: bool = True,
+                 orientation: Quat = IDENTITY, group: int = GROUP_STATIC,
+                 mask: int = GROUP_OBJECT | GROUP_FINGER, friction: float = 0.6) -> int:
+        """Add a single-link primitive body.
+
+        Args:
+            kind: "box" (size = full extents x, y, z), "sphere" (size = (radius,)),
+                "capsule" or "cylinder" (size = (radius, length), along z).
+            position: World position of the body centre (m).
+            rgba: Colour, components in [0, 1].
+            mass: Mass (kg); 0 makes the body static (or kinematic when moved by hand).
+            collide: Give the body a collision shape.
+            group: Collision group bit mask of the body.
+            mask: Collision mask (groups it collides with).
+            friction: Lateral friction coefficient.
+
+        Returns:
+            The pybullet body id.
+        """
+        c = self.client
+        col, vis = self._shapes(kind, size, rgba, collide)
+        body = c.createMultiBody(baseMass=mass, baseCollisionShapeIndex=col,
+                                 baseVisualShapeIndex=vis, basePosition=position,
+                                 baseOrientation=orientation)
+        if collide:
+            c.setCollisionFilterGroupMask(body, -1, group, mask)
+            c.changeDynamics(body, -1, lateralFriction=friction)
+        return body
+
+    def add_arm(self, *, base_position: Vec3, base_yaw: float, shoulder_height: float,
+                upper_length: float, fore_length: float, finger_length: float,
+                tip_radius: float, tip_rgba: Sequence[float], link_rgba: Sequence[float],
+                link_mass: float = 0.3) -> int:
+        """Add the three-joint arm of paper Fig. 5 as one multibody.
+
+        Links (joint index = link index): 0 shoulder yaw (revolute about z), 1 lift
+        (revolute about the shoulder's -y axis, positive lifts the arm), 2 elbow yaw and
+        forearm (revolute about the upper arm's z; the forearm slopes down from the elbow
+        to the fingertip, so the camera behind and above sees the tip in front of it),
+        3 fingertip (fixed, the end effector). Link frames: x along the upper arm, z up.
+        The forearm and the tip collide with objects; nothing else does.
+
+        Returns:
+            The pybullet body id.
+        """
+        c = self.client
+        half_pi_y = c.getQuaternionFromEuler((0.0, np.pi / 2.0, 0.0))
+        fore_len = float(np.hypot(fore_length, finger_length))
+        slope = float(np.arctan2(finger_length, fore_length))
+        fore_orn = c.getQuaternionFromEuler((0.0, np.pi / 2.0 + slope, 0.0))
+        base_col, base_vis = self._shapes("cylinder", (0.04, shoulder_height + 0.05), link_rgba,
+                                          False, offset=(0.0, 0.0, -(shoulder_height + 0.05) / 2))
+        yaw_col, yaw_vis = self._shapes("sphere", (0.03,), link_rgba, False)
+        up_col, up_vis = self._shapes("capsule", (0.018, upper_length), link_rgba, False,
+                                      offset=(upper_length / 2, 0, 0), orientation=half_pi_y)
+        fore_radius = 0.6 * tip_radius
+        stop = fore_len - tip_radius  # the forearm ends inside the tip sphere
+        fore_col, fore_vis = self._shapes(
+            "capsule", (fore_radius, stop), link_rgba, True,
+            offset=(np.cos(slope) * stop / 2, 0, -np.sin(slope) * stop / 2),
+            orientation=fore_orn)
+        tip_col, tip_vis = self._shapes("sphere", (tip_radius,), tip_rgba, True)
+        base_orn = c.getQuaternionFromEuler((0.0, 0.0, base_yaw))
+        body = c.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=base_col,
+            baseVisualShapeIndex=base_vis,
+            basePosition=(base_position[0], base_position[1], shoulder_height),
+            baseOrientation=base_orn,
+            linkMasses=[link_mass, link_mass, link_mass, 0.05],
+            linkCollisionShapeIndices=[yaw_col, up_col, fore_col, tip_col],
+            linkVisualShapeIndices=[yaw_vis, up_vis, fore_vis, tip_vis],
+            linkPositions=[(0, 0, 0), (0, 0, 0), (upper_length, 0, 0),
+                           (fore_length, 0, -finger_length)],
+            linkOrientations=[IDENTITY] * 4,
+            linkInertialFramePositions=[(0, 0, 0)] * 4,
+            linkInertialFrameOrientations=[IDENTITY] * 4,
+            linkParentIndices=[0, 1, 2, 3],
+            linkJointTypes=[pybullet.JOINT_REVOLUTE, pybullet.JOINT_REVOLUTE,
+                            pybullet.JOINT_REVOLUTE, pybullet.JOINT_FIXED],
+            linkJointAxis=[(0, 0, 1), (0, -1, 0), (0, 0, 1), (0, 0, 1)],
+            useMaximalCoordinates=False,
+        )
+        for link in range(4):
+            solid = link >= 2
+            c.setCollisionFilterGroupMask(body, link, GROUP_FINGER if solid else GROUP_GHOST,
+                                          GROUP_OBJECT if solid else GROUP_GHOST)
+            c.changeDynamics(body, link, lateralFriction=0.5, linearDamping=0.0,
+                             angularDamping=0.0, jointDamping=0.0)
+        c.setCollisionFilterGroupMask(body, -1, GROUP_GHOST, GROUP_GHOST)
+        for joint in range(3):
+            c.setJointMotorControl2(body, joint, pybullet.VELOCITY_CONTROL, force=0.0)
+        return body
+
+    def set_dynamics(self, body: int, **kwargs: float) -> None:
+        """Change dynamics of a body's base (pybullet ``changeDynamics`` keywords)."""
+        self.client.changeDynamics(body, -1, **kwargs)
+
+    # -- stepping and state -------------------------------------------------------
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` timesteps."""
+        step = self.client.stepSimulation
+        for _ in range(n):
+            step()
+        self.steps_taken += n
+
+    def set_joint_targets(self, body: int, targets: Sequence[float], *, force: float,
+                          max_velocity: float) -> None:
+        """Position-control joints 0..len(targets)-1 towards ``targets`` (rad)."""
+        c = self.client
+        for j, q in enumerate(targets):
+            c.setJointMotorControl2(body, j, pybullet.POSITION_CONTROL, targetPosition=float(q),
+                                    force=force, maxVelocity=max_velocity, positionGain=0.3,
+                                    velocityGain=1.0)
+
+    def reset_joints(self, body: int, angles: Sequence[float]) -> None:
+        """Teleport joints to ``angles`` (rad) with zero velocity (used when building)."""
+        for j, q in enumerate(angles):
+            self.client.resetJointState(body, j, float(q), 0.0)
+
+    def joint_angles(self, body: int, n: int) -> np.ndarray:
+        """Angles (rad) and velocities (rad/s) of joints 0..n-1, shape (2, n)."""
+        states = self.client.getJointStates(body, list(range(n)))
+        return np.array([[s[0] for s in states], [s[1] for s in states]], dtype=np.float64)
+
+    def link_pose(self, body: int, link: int) -> tuple[np.ndarray, np.ndarray]:
+        """World position (m) and orientation quaternion (x, y, z, w) of a link frame."""
+        state = self.client.getLinkState(body, link, computeForwardKinematics=True)
+        return np.asarray(state[4], dtype=np.float64), np.asarray(state[5], dtype=np.float64)
+
+    def base_pose(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+        """World position (m) and orientation quaternion of a body's base."""
+        pos, orn = self.client.getBasePositionAndOrientation(body)
+        return np.asarray(pos, dtype=np.float64), np.asarray(orn, dtype=np.float64)
+
+    def move_body(self, body: int, position: Sequence[float],
+                  orientation: Sequence[float] = IDENTITY) -> None:
+        """Teleport a body (kinematic motion) and zero its velocity."""
+        c = self.client
+        c.resetBasePositionAndOrientation(body, list(position), list(orientation))
+        c.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+
+    def base_velocity(self, body: int) -> np.ndarray:
+        """Linear velocity of a body's base (m/s)."""
+        return np.asarray(self.client.getBaseVelocity(body)[0], dtype=np.float64)
+
+    def contacts(self, body: int, link: int, *, max_distance: float
+                 ) -> list[tuple[int, np.ndarray, float]]:
+        """Contacts of one link with anything, within ``max_distance`` (m).
+
+        Returns:
+            A list of (other body id, contact normal pointing from the other body
+            towards this link (world frame), contact distance (m)).
+        """
+        out = []
+        for cp in self.client.getContactPoints(bodyA=body, linkIndexA=link):
+            if cp[8] <= max_distance:
+                out.append((cp[2], np.asarray(cp[7], dtype=np.float64), cp[8]))
+        return out
+
+    def matrix_from_quaternion(self, orn: Sequence[float]) -> np.ndarray:
+        """3x3 rotation matrix of a quaternion (x, y, z, w)."""
+        return np.asarray(self.client.getMatrixFromQuaternion(list(orn)),
+                          dtype=np.float64).reshape(3, 3)
+
+    def quaternion_from_euler(self, rpy: Sequence[float]) -> np.ndarray:
+        """Quaternion (x, y, z, w) from roll, pitch, yaw (rad)."""
+        return np.asarray(self.client.getQuaternionFromEuler(list(rpy)), dtype=np.float64)
+
+    # -- cameras ------------------------------------------------------------------
+
+    def camera_image(self, *, width: int, height: int, view: np.ndarray,
+                     projection: np.ndarray, shadows: bool = False) -> np.ndarray:
+        """Render an RGB image with TinyRenderer.
+
+        Args:
+            view: 4x4 view matrix (pybullet's column-major convention, as a numpy array
+                of shape (4, 4) whose ``ravel(order="F")`` is what pybullet takes).
+            projection: 4x4 projection matrix, same convention.
+
+        Returns:
+            uint8 array of shape (height, width, 3).
+        """
+        _, _, rgba, _, _ = self.client.getCameraImage(
+            width, height,
+            viewMatrix=view.ravel(order="F").tolist(),
+            projectionMatrix=projection.ravel(order="F").tolist(),
+            renderer=pybullet.ER_TINY_RENDERER,
+            shadow=1 if shadows else 0,
+            lightDirection=[0.4, -0.3, 1.0],
+            lightAmbientCoeff=0.75, lightDiffuseCoeff=0.35, lightSpecularCoeff=0.0,
+            flags=pybullet.ER_NO_SEGMENTATION_MASK,
+        )
+        rgba = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
+        return np.ascontiguousarray(rgba[:, :, :3])
+
+    def view_matrix(self, eye: Sequence[float], target: Sequence[float],
+                    up: Sequence[float]) -> np.ndarray:
+        """pybullet's view matrix as a 4x4 numpy array (see :meth:`camera_image`)."""
+        m = self.client.computeViewMatrix(list(eye), list(target), list(up))
+        return np.asarray(m, dtype=np.float64).reshape(4, 4, order="F")
+
+    def projection_matrix(self, *, fov_deg: float, aspect: float, near: float,
+                          far: float) -> np.ndarray:
+        """pybullet's perspective projection matrix as a 4x4 numpy array."""
+        m = self.client.computeProjectionMatrixFOV(fov_deg, aspect, near, far)
+        return np.asarray(m, dtype=np.float64).reshape(4, 4, order="F")
+
+    def ray_hits(self, starts: np.ndarray, ends: np.ndarray) -> list[int]:
+        """Body id first hit by each ray from ``starts[i]`` to ``ends[i]`` (-1: nothing)."""
+        if len(starts) == 0:
+            return []
+        res = self.client.rayTestBatch(starts.tolist(), ends.tolist())
+        return [r[0] for r in res]

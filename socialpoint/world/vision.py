@@ -1,0 +1,168 @@
+"""Perception: what a robot's camera detects, by two backends with one output.
+
+A :class:`Detection` is (kind, owner, pixel centroid) in the robot's own image:
+
+* kind  — ``effector`` (a robot fingertip), ``hand`` (a human hand), or an
+  object kind (``block``, ``ball``);
+* owner — ``self`` (this robot's own effector), ``robot`` (another robot's
+  effector), ``human`` (a human hand) or ``object``.
+
+Backends:
+
+* ``render`` — pybullet renders the camera image (TinyRenderer); OpenCV converts
+  it to HSV, thresholds each known colour, and takes the centroids of the
+  connected components. This is the faithful path.
+* ``project`` — the centres of the known bodies are projected analytically
+  through the same view and projection matrices. This is the fast path; a test
+  holds it within 3 px of ``render`` where nothing occludes.
+"""
+
+from __future__ import annotations
+
+import colorsys
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from socialpoint.world.camera import Camera
+from socialpoint.world.scene import FINGER_RGBA, HAND_RGBA, KIND_RGBA
+
+KINDS = ("effector", "hand", "block", "ball")
+OWNERS = ("self", "robot", "human", "object")
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One thing seen in a robot's image.
+
+    Attributes:
+        kind: One of :data:`KINDS`.
+        owner: One of :data:`OWNERS`.
+        u: Pixel column of the centroid (px, right).
+        v: Pixel row of the centroid (px, down).
+        area: Silhouette area in pixels (0 for the ``project`` backend).
+    """
+
+    kind: str
+    owner: str
+    u: float
+    v: float
+    area: int = 0
+
+
+@dataclass(frozen=True)
+class Entity:
+    """Something a camera can see, as the world knows it (ground truth, never given to agents).
+
+    Attributes:
+        kind: One of :data:`KINDS`.
+        position: World position of its centre (m).
+        robot: Index of the robot owning it (effectors only), else None.
+    """
+
+    kind: str
+    position: np.ndarray
+    robot: int | None = None
+
+
+def _owner(entity_kind: str, entity_robot: int | None, viewer: int) -> str:
+    if entity_kind == "effector":
+        return "self" if entity_robot == viewer else "robot"
+    if entity_kind == "hand":
+        return "human"
+    return "object"
+
+
+def sort_detections(dets: list[Detection]) -> list[Detection]:
+    """Deterministic order: by kind, owner, then row and column."""
+    return sorted(dets, key=lambda d: (KINDS.index(d.kind), OWNERS.index(d.owner), d.v, d.u))
+
+
+class ProjectVision:
+    """Analytic backend: project entity centres through the camera matrices."""
+
+    name = "project"
+
+    def detect(self, camera: Camera, entities: list[Entity], viewer: int,
+               image: np.ndarray | None = None) -> list[Detection]:
+        """Detections of ``entities`` in ``camera`` for robot ``viewer``."""
+        if not entities:
+            return []
+        uv, visible = camera.project(np.array([e.position for e in entities]))
+        dets = [Detection(e.kind, _owner(e.kind, e.robot, viewer), float(uv[i, 0]),
+                          float(uv[i, 1]))
+                for i, e in enumerate(entities) if visible[i]]
+        return sort_detections(dets)
+
+
+def _hue(rgba: tuple[float, float, float, float]) -> float:
+    """OpenCV hue (0-180) of a colour."""
+    h, _, _ = colorsys.rgb_to_hsv(*rgba[:3])
+    return h * 180.0
+
+
+class RenderVision:
+    """Rendered backend: colour segmentation and connected-component centroids (OpenCV).
+
+    Args:
+        robots: Number of robots (each fingertip has its own colour).
+        hue_tolerance: Half-width of each hue band (OpenCV hue units, 0-180).
+        min_saturation: Pixels less saturated than this (0-255) are background.
+        min_value: Pixels darker than this (0-255) are background.
+        min_area: Components smaller than this (px) are ignored as noise.
+    """
+
+    name = "render"
+
+    def __init__(self, *, robots: int, hue_tolerance: float = 7.0, min_saturation: int = 110,
+                 min_value: int = 60, min_area: int = 3) -> None:
+        self.min_area = min_area
+        self.min_saturation = min_saturation
+        self.min_value = min_value
+        bands: list[tuple[str, int | None, float]] = [
+            ("block", None, _hue(KIND_RGBA["block"])),
+            ("ball", None, _hue(KIND_RGBA["ball"])),
+            ("hand", None, _hue(HAND_RGBA)),
+        ]
+        bands += [("effector", r, _hue(FINGER_RGBA[r])) for r in range(robots)]
+        self._bands = bands
+        # A lookup table from hue to band index (255 = none), hue wraps at 180.
+        lut = np.full(256, 255, dtype=np.uint8)
+        for i, (_, _, hue) in enumerate(bands):
+            for h in range(180):
+                d = min(abs(h - hue), 180 - abs(h - hue))
+                if d <= hue_tolerance:
+                    lut[h] = i
+        self._lut = lut
+
+    def labels(self, image: np.ndarray) -> np.ndarray:
+        """Per-pixel band index (255 = background) of an RGB uint8 image."""
+        hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
+        labels = cv2.LUT(hsv[:, :, 0], self._lut)
+        background = (hsv[:, :, 1] < self.min_saturation) | (hsv[:, :, 2] < self.min_value)
+        labels[background] = 255
+        return labels
+
+    def detect(self, camera: Camera, entities: list[Entity], viewer: int,
+               image: np.ndarray | None = None) -> list[Detection]:
+        """Detections in a rendered ``image`` (uint8 HxWx3) of robot ``viewer``'s camera."""
+        if image is None:
+            raise ValueError("the render backend needs the camera image")
+        labels = self.labels(image)
+        dets: list[Detection] = []
+        present = np.unique(labels)
+        for band in present:
+            if band == 255:
+                continue
+            kind, robot, _ = self._bands[int(band)]
+            mask = (labels == band).astype(np.uint8)
+            n, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+            for k in range(1, n):
+                area = int(stats[k, cv2.CC_STAT_AREA])
+                if area < self.min_area:
+                    continue
+                # OpenCV centroids index pixels from 0; pixel centres are at +0.5.
+                u, v = float(centroids[k, 0]) + 0.5, float(centroids[k, 1]) + 0.5
+                dets.append(Detection(kind, _owner(kind, robot, viewer), u, v, area))
+        return sort_detections(dets)

@@ -1,0 +1,276 @@
+"""The shared table world: one scene of arms, cameras, objects and scripted humans.
+
+:class:`World` joins the parts of ``socialpoint.world`` and runs one env step:
+every arm moves to its commanded motor field through the physics while the
+humans watch and act; the step lasts until the arms have settled and no human
+is in the middle of a movement (between ``min_step_time`` and
+``max_step_time`` of simulated time).
+
+Randomness: one ``numpy.random.SeedSequence`` per episode, spawned into the
+scenario's generator and one generator per human.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from socialpoint.world.arm import Arm
+from socialpoint.world.camera import Camera
+from socialpoint.world.config import WorldConfig
+from socialpoint.world.humans import HAND_RADIUS, ScriptedHuman, judge_pointing
+from socialpoint.world.scene import FINGER_RGBA, Scene, TableObject, seat_pose
+from socialpoint.world.sim import Sim
+from socialpoint.world.vision import Detection, Entity, ProjectVision, RenderVision
+
+
+@dataclass
+class StepReport:
+    """What happened in one world step (ground truth for infos and evaluation)."""
+
+    sim_steps: int = 0
+    sim_time: float = 0.0
+    events: list[dict[str, Any]] = field(default_factory=list)
+
+
+class World:
+    """The pybullet table scene.
+
+    Args:
+        cfg: The scene configuration.
+    """
+
+    def __init__(self, *, cfg: WorldConfig) -> None:
+        self.cfg = cfg
+        self.sim = Sim(timestep=cfg.physics.timestep)
+        self.scene = Scene(sim=self.sim, table=cfg.table, objects=cfg.objects)
+        robot_seats, human_seats = cfg.seat_assignment()
+        self.robot_seats = robot_seats
+        self.human_seats = human_seats
+        self.arms: list[Arm] = []
+        self.cameras: list[Camera] = []
+        for i, seat in enumerate(robot_seats):
+            xy, heading = seat_pose(cfg.table, seat, cfg.table.base_offset)
+            self.arms.append(Arm(sim=self.sim, cfg=cfg.arm, base_xy=(xy[0], xy[1]),
+                                 base_yaw=heading, tip_rgba=FINGER_RGBA[i],
+                                 settle_tolerance=cfg.physics.settle_tolerance))
+            self.cameras.append(Camera(cfg=cfg.camera, base_xy=(xy[0], xy[1]), base_yaw=heading))
+        self.humans: list[ScriptedHuman] = []
+        self.vision = (ProjectVision() if cfg.vision == "project"
+                       else RenderVision(robots=cfg.robots))
+        #: Margin (m) beyond the planar reach within which an object still counts as in reach.
+        self.reach_margin = cfg.arm.tip_radius + cfg.objects.size / 2
+        self._carried: set[int] = set()
+        self._report = StepReport()
+        self.built = False
+
+    # -- episode ------------------------------------------------------------------
+
+    def reset(self, seed_sequence: np.random.SeedSequence) -> None:
+        """Rebuild the scene from scratch and place the objects for a new episode."""
+        scenario_seq, *human_seqs = seed_sequence.spawn(1 + self.cfg.humans)
+        self.rng = np.random.Generator(np.random.PCG64(scenario_seq))
+        self.sim.reset()
+        self.scene.build()
+        for arm in self.arms:
+            arm.build(home_field=self._home_field(arm))
+        self.humans = [ScriptedHuman(index=i, seat=seat, cfg=self.cfg.human,
+                                     rng=np.random.Generator(np.random.PCG64(human_seqs[i])))
+                       for i, seat in enumerate(self.human_seats)]
+        for h in self.humans:
+            h.build(self)
+        self._carried = set()
+        self._place_objects()
+        self.sim.step(10)
+        self.built = True
+
+    @staticmethod
+    def _home_field(arm: Arm) -> int:
+        """A tucked pose: shoulder straight ahead, elbow folded most."""
+        best = 0
+        for f in arm.fields:
+            if f.lifted:
+                continue
+            score = abs(f.joint1) - f.joint2
+            if score < abs(arm.fields[best].joint1) - arm.fields[best].joint2:
+                best = f.index
+        return best
+
+    def _place_objects(self) -> None:
+        p_in = self.cfg.objects.p_in_reach
+        for obj in self.scene.objects:
+            robot = int(self.rng.integers(len(self.arms)))
+            in_reach = bool(self.rng.random() < p_in)
+            xy = self.random_spot(self.rng, robot, in_reach=in_reach)
+            if xy is None:
+                xy = self.random_spot(self.rng, robot, in_reach=not in_reach)
+            if xy is None:
+                raise RuntimeError(f"no free spot on the table for {obj.name}")
+            self.scene.place(obj, xy, yaw=float(self.rng.uniform(-math.pi, math.pi)))
+
+    def random_spot(self, rng: np.random.Generator, robot: int, *, in_reach: bool
+                    ) -> np.ndarray | None:
+        """A free table spot in robot ``robot``'s reach, or beyond it in its pointing band.
+
+        In reach: 0.35-0.9 of the reach, azimuth within ±60°. Beyond: from just past
+        the reach to 0.95 m from the base, azimuth within ±40°, and on the table.
+        """
+        arm = self.arms[robot]
+        reach = arm.cfg.reach
+        margin = self.reach_margin
+        for _ in range(60):
+            if in_reach:
+                r = rng.uniform(0.35, 0.9) * reach
+                a = math.radians(rng.uniform(-60.0, 60.0))
+            else:
+                r = rng.uniform(reach + margin + 0.02, 0.95)
+                a = math.radians(rng.uniform(-40.0, 40.0))
+            p = arm.to_world(np.array([r * math.cos(a), r * math.sin(a), 0.0]))[:2]
+            if not self.scene.on_table(p, margin=0.05):
+                continue
+            if in_reach != arm.in_reach(p, margin=margin):
+                continue
+            if not in_reach and any(other.in_reach(p, margin=margin) for other in self.arms):
+                continue
+            if self.free_spot(p):
+                return p
+        return None
+
+    def free_spot(self, xy: np.ndarray, clearance: float | None = None) -> bool:
+        """Whether no object or fingertip is within ``clearance`` m of a table point."""
+        clearance = 1.6 * self.cfg.objects.size if clearance is None else clearance
+        for obj in self.scene.objects:
+            pos = self.scene.position(obj)
+            if pos[2] > -0.1 and np.hypot(*(pos[:2] - xy)) < clearance:
+                return False
+        for arm in self.arms:
+            if arm.body >= 0 and np.hypot(*(arm.fingertip_world()[:2] - xy)) < clearance:
+                return False
+        return True
+
+    # -- carrying -------------------------------------------------------------------
+
+    def is_carried(self, obj: TableObject) -> bool:
+        """Whether a human hand is carrying ``obj``."""
+        return obj.body in self._carried
+
+    def set_carried(self, obj: TableObject, carried: bool) -> None:
+        """Make an object kinematic while carried (mass 0) and dynamic again on release."""
+        if carried:
+            self._carried.add(obj.body)
+            self.sim.set_dynamics(obj.body, mass=0.0)
+        else:
+            self._carried.discard(obj.body)
+            self.sim.set_dynamics(obj.body, mass=self.cfg.objects.mass)
+
+    def log_event(self, kind: str, **data: Any) -> None:
+        """Record an event of the current step (goes to ``infos``)."""
+        self._report.events.append({"event": kind, **data})
+
+    # -- stepping -----------------------------------------------------------------
+
+    def step(self, commands: list[int | None], heard: list[tuple[int, list[str]]],
+             step_index: int) -> StepReport:
+        """Run one env step.
+
+        Args:
+            commands: Motor field per arm (None: stay).
+            heard: (robot index, words) the robots said, for the humans to hear.
+            step_index: Index of this step in the episode.
+
+        Returns:
+            The step's report (physics steps, simulated time, events).
+        """
+        self._report = StepReport()
+        phys = self.cfg.physics
+        for arm, cmd in zip(self.arms, commands, strict=True):
+            arm.command(cmd)
+        for h in self.humans:
+            h.begin_step(self, step_index, heard)
+        dt = phys.timestep * phys.check_every
+        t = 0.0
+        n = 0
+        while True:
+            self.sim.step(phys.check_every)
+            n += phys.check_every
+            t += dt
+            arms_done = True
+            for arm in self.arms:
+                arms_done &= arm.update()
+            for h in self.humans:
+                h.tick(self, dt)
+            if t >= phys.min_step_time and arms_done and not any(h.busy for h in self.humans):
+                break
+            if t >= phys.max_step_time:
+                self.log_event("step_timeout", sim_time=t)
+                break
+        self._report.sim_steps = n
+        self._report.sim_time = t
+        return self._report
+
+    # -- perception and ground truth ------------------------------------------------
+
+    def entities(self) -> list[Entity]:
+        """Everything cameras can see: objects on the table, fingertips, hands."""
+        ents = []
+        for obj in self.scene.objects:
+            pos = self.scene.position(obj)
+            if pos[2] > -0.2:
+                ents.append(Entity(obj.kind, pos))
+        for i, arm in enumerate(self.arms):
+            ents.append(Entity("effector", arm.fingertip_world(), robot=i))
+        for h in self.humans:
+            ents.append(Entity("hand", h.hand_pos.copy()))
+        return ents
+
+    def camera_image(self, robot: int) -> np.ndarray:
+        """Render robot ``robot``'s camera (uint8 HxWx3)."""
+        cam = self.cameras[robot]
+        return self.sim.camera_image(width=cam.cfg.width, height=cam.cfg.height,
+                                     view=cam.view, projection=cam.projection)
+
+    def detect(self, robot: int, entities: list[Entity] | None = None,
+               image: np.ndarray | None = None) -> list[Detection]:
+        """Detections of robot ``robot``'s camera with the configured backend."""
+        if isinstance(self.vision, RenderVision):
+            if image is None:
+                image = self.camera_image(robot)
+            return self.vision.detect(self.cameras[robot], [], robot, image)
+        return self.vision.detect(self.cameras[robot],
+                                  self.entities() if entities is None else entities, robot)
+
+    def touching(self, robot: int) -> tuple[np.ndarray, list[str]]:
+        """Touch bits of robot ``robot`` and the names of the objects it touches."""
+        bits, bodies = self.arms[robot].touch()
+        names = [o.name for o in self.scene.objects if o.body in bodies]
+        return bits, names
+
+    def pointing_at(self, robot: int) -> str | None:
+        """Ground truth for evaluation: what a human observer judges robot ``robot`` points at."""
+        obj = judge_pointing(self, robot, tolerance_deg=self.cfg.human.pointing_tolerance_deg)
+        return None if obj is None else obj.name
+
+    def object_positions(self) -> dict[str, list[float]]:
+        """World positions of all objects (m)."""
+        return {o.name: [float(x) for x in self.scene.position(o)] for o in self.scene.objects}
+
+    def top_view(self, size: int = 320) -> np.ndarray:
+        """An overhead picture of the whole table (uint8 size x size x 3)."""
+        r = self.cfg.table.radius + 0.45
+        eye = np.array([0.0, 0.0, 2.2])
+        from socialpoint.world.camera import look_at, perspective
+        view = look_at(eye, np.zeros(3), np.array([0.0, 1.0, 0.0]))
+        fov = math.degrees(2 * math.atan(r / 2.2))
+        proj = perspective(fov, 1.0, 0.1, 5.0)
+        return self.sim.camera_image(width=size, height=size, view=view, projection=proj)
+
+    def close(self) -> None:
+        """Release the physics client."""
+        self.sim.close()
+        self.built = False
+
+
+__all__ = ["World", "StepReport", "HAND_RADIUS"]
