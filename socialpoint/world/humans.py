@@ -129,8 +129,11 @@ class ScriptedHuman:
 
     @property
     def busy(self) -> bool:
-        """True while a blocking movement (a fetch, a presentation, a take) is under way."""
-        return any(m.blocking for m in self.state.motions)
+        """True while a blocking movement (a fetch, a presentation, a take) is under way,
+        or while the human is watching a gesture it has not yet answered."""
+        st = self.state
+        return (any(m.blocking for m in st.motions)
+                or any(r not in st.decided for r in st.pointing_time))
 
     # -- per env step ---------------------------------------------------------------
 
@@ -148,11 +151,11 @@ class ScriptedHuman:
         st.pointing_object.clear()
         self.said = []
         cfg = self.cfg
-        if self.busy:
+        if any(m.blocking for m in st.motions):
             return
         if st.request is not None:
             self._continue_request(world)
-            if self.busy or st.request is not None:
+            if any(m.blocking for m in st.motions) or st.request is not None:
                 return
         if cfg.speak and cfg.fetch:
             for robot, words in heard:
@@ -165,7 +168,7 @@ class ScriptedHuman:
                             return
         if cfg.present and step % cfg.present_every == 0:
             self._present(world)
-            if self.busy:
+            if any(m.blocking for m in st.motions):
                 return
         if cfg.request and self.rng.random() < cfg.p_request:
             self._start_request(world)
@@ -174,7 +177,8 @@ class ScriptedHuman:
         """Advance by ``dt`` seconds of simulated time: watch robots, move the hand."""
         st = self.state
         cfg = self.cfg
-        if cfg.fetch and not self.busy and st.request is None:
+        moving = any(m.blocking for m in st.motions)
+        if cfg.fetch and not moving and st.request is None:
             for robot in range(len(world.arms)):
                 if robot in st.decided or not world.arms[robot].settled:
                     continue

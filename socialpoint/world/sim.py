@@ -314,6 +314,21 @@ class Sim:
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
         return np.ascontiguousarray(rgba[:, :, :3])
 
+    def segmentation(self, *, width: int, height: int, view: np.ndarray,
+                     projection: np.ndarray) -> np.ndarray:
+        """Render pybullet's segmentation mask (body id + ((link + 1) << 24); -1 = nothing).
+
+        For tests and evaluation only: a robot's perception never sees it.
+        """
+        _, _, _, _, seg = self.client.getCameraImage(
+            width, height,
+            viewMatrix=view.ravel(order="F").tolist(),
+            projectionMatrix=projection.ravel(order="F").tolist(),
+            renderer=pybullet.ER_TINY_RENDERER,
+            flags=pybullet.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+        )
+        return np.asarray(seg, dtype=np.int64).reshape(height, width)
+
     def view_matrix(self, eye: Sequence[float], target: Sequence[float],
                     up: Sequence[float]) -> np.ndarray:
         """pybullet's view matrix as a 4x4 numpy array (see :meth:`camera_image`)."""

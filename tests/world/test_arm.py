@@ -1,0 +1,98 @@
+"""Motor fields, forward kinematics, touch sensors and pushing, through the physics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from socialpoint.world.arm import TOUCH_SENSORS, fingertip_local, motor_fields
+from socialpoint.world.config import ArmConfig, ObjectsConfig, WorldConfig
+from socialpoint.world.world import World
+
+
+def _empty_world(objects: ObjectsConfig | None = None) -> World:
+    w = World(cfg=WorldConfig(robots=1, humans=0,
+                              objects=objects or ObjectsConfig(blocks=0, balls=0)))
+    w.reset(np.random.SeedSequence(0))
+    return w
+
+
+def test_motor_field_table_matches_the_paper():
+    fields = motor_fields(ArmConfig())
+    planar = [f for f in fields if not f.lifted]
+    lifted = [f for f in fields if f.lifted]
+    assert 200 <= len(fields) <= 350
+    assert len(planar) == 19 * 14 and len(lifted) == 19 * 4
+    steps = {round(math.degrees(f.joint1)) % 10 for f in fields}
+    assert steps == {0}                                  # 10-degree increments
+    assert all(f.joint2 == 0.0 for f in lifted)         # lift only with a straight arm
+    assert [f.index for f in fields] == list(range(len(fields)))
+
+
+def test_every_motor_field_puts_the_finger_where_kinematics_says():
+    w = _empty_world()
+    arm = w.arms[0]
+    errors = []
+    for f in arm.fields:
+        w.step([f.index], [], 0)
+        errors.append(float(np.linalg.norm(arm.fingertip_world() - arm.fingertip_world_fk(f.index))))
+    assert max(errors) < 0.003, f"worst fingertip error {max(errors):.4f} m"
+    w.close()
+
+
+def test_lifted_pose_raises_finger_on_a_vertical_arc():
+    cfg = ArmConfig()
+    tips = [fingertip_local(cfg, 0.0, 0.0, math.radians(a)) for a in (0, 10, 20, 30, 40)]
+    heights = [t[2] for t in tips]
+    assert heights == sorted(heights) and heights[-1] - heights[0] > 0.25
+    radii = [math.hypot(cfg.reach, cfg.finger_length)] * len(tips)
+    for t, r in zip(tips, radii, strict=True):
+        assert math.isclose(math.hypot(t[0], t[2] - cfg.shoulder_height), r, rel_tol=1e-9)
+
+
+@pytest.mark.parametrize("side", TOUCH_SENSORS)
+def test_touch_sensor_fires_on_contact_from_its_side(side):
+    w = _empty_world(ObjectsConfig(blocks=0, balls=1))
+    arm = w.arms[0]
+    field = next(f.index for f in arm.fields if f.joint1 == 0 and math.isclose(f.joint2, math.radians(60)))
+    w.step([field], [], 0)
+    tip = arm.fingertip_world()
+    heading = arm.base_yaw + arm.fields[field].joint1 + arm.fields[field].joint2
+    angle = {"front": 0.0, "left": math.pi / 2, "back": math.pi, "right": -math.pi / 2}[side]
+    direction = np.array([math.cos(heading + angle), math.sin(heading + angle)])
+    ball = w.scene.objects[0]
+    gap = arm.cfg.tip_radius + w.cfg.objects.size / 2 - 0.002
+    w.scene.place(ball, tip[:2] + gap * direction)
+    w.sim.step(2)
+    bits, touched = arm.touch()
+    assert touched == {ball.body}
+    assert [TOUCH_SENSORS[i] for i in np.flatnonzero(bits)] == [side]
+    w.close()
+
+
+def test_no_touch_without_contact():
+    w = _empty_world(ObjectsConfig(blocks=0, balls=1))
+    w.scene.place(w.scene.objects[0], np.array([0.0, 0.3]))
+    w.step([w.arms[0].fields[5].index], [], 0)
+    bits, touched = w.arms[0].touch()
+    assert not bits.any() and not touched
+    w.close()
+
+
+def test_a_moving_finger_pushes_an_object():
+    w = _empty_world(ObjectsConfig(blocks=1, balls=0))
+    arm = w.arms[0]
+    by_pose = {(round(math.degrees(f.joint1)), round(math.degrees(f.joint2))): f.index
+               for f in arm.fields if not f.lifted}
+    start, end = by_pose[(-30, 60)], by_pose[(30, 60)]
+    w.step([start], [], 0)
+    block = w.scene.objects[0]
+    middle = arm.fingertip_world_fk(by_pose[(0, 60)])
+    w.scene.place(block, middle[:2])
+    before = w.scene.position(block).copy()
+    w.step([end], [], 1)
+    moved = float(np.linalg.norm(w.scene.position(block)[:2] - before[:2]))
+    assert moved > 0.02, f"the block moved only {moved:.4f} m"
+    w.close()

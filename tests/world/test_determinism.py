@@ -1,0 +1,60 @@
+"""Same seed, same bytes: a multi-step determinism test of our own.
+
+PettingZoo's ``parallel_seed_test`` before 1.27 compares one step only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _rollout(make_env, seed: int, steps: int):
+    env = make_env(robots=2, humans=1, max_cycles=steps + 5)
+    obs, infos = env.reset(seed=seed)
+    rng = np.random.default_rng(1234)          # the same actions in every rollout
+    trace = [(obs, infos)]
+    for _ in range(steps):
+        actions = {}
+        for a in env.agents:
+            motor = int(rng.integers(env.stay + 1))
+            actions[a] = np.array([motor, 0, 0])
+        trace.append(env.step(actions))
+    return trace
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, list | tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray):
+        return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    return type(a) is type(b) and a == b
+
+
+def test_same_seed_identical_over_200_steps(make_env):
+    first = _rollout(make_env, seed=7, steps=210)
+    second = _rollout(make_env, seed=7, steps=210)
+    assert len(first) == len(second) == 211
+    for t, (x, y) in enumerate(zip(first, second, strict=True)):
+        assert _same(x, y), f"rollouts diverge at step {t}"
+    # The rollout did things worth comparing: objects moved, humans acted.
+    events = [e["event"] for step in first[1:] for e in step[4]["arm_0"]["events"]]
+    assert "present" in events
+
+
+def test_different_seeds_differ(make_env):
+    a = _rollout(make_env, seed=1, steps=3)
+    b = _rollout(make_env, seed=2, steps=3)
+    assert not _same(a[0][1], b[0][1])     # the scenario placed objects elsewhere
+
+
+def test_reset_without_seed_continues_the_seed_tree(make_env):
+    env1, env2 = make_env(), make_env()
+    env1.reset(seed=5)
+    env2.reset(seed=5)
+    _, i1 = env1.reset()
+    _, i2 = env2.reset()
+    assert _same(i1, i2)
+    _, i0 = env1.reset(seed=5)
+    assert not _same(i0, i1)              # a second episode is a new placement

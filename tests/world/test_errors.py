@@ -1,0 +1,129 @@
+"""Bad input gets a clear error naming the offending value; nothing is clipped."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import socialpoint
+from socialpoint.world.config import CameraConfig, HumanConfig
+
+
+@pytest.fixture
+def env(make_env):
+    e = make_env(robots=2, humans=1)
+    e.reset(seed=0)
+    return e
+
+
+@pytest.mark.parametrize(("action", "error", "needle"), [
+    (np.array([10_000, 0, 0]), ValueError, "10000"),
+    (np.array([-1, 0, 0]), ValueError, "-1"),
+    (np.array([3, 99, 0]), ValueError, "99"),
+    (np.array([3, 0]), ValueError, "shape"),
+    (np.array([[3, 0, 0]]), ValueError, "shape"),
+    (np.array([3.0, 0.0, 0.0]), TypeError, "float"),
+    ("left", TypeError, "left"),
+    ({"motor": 3, "say": [1, 2, 3]}, ValueError, "[1, 2, 3]"),
+    ({"motor": 3, "shout": [1]}, ValueError, "shout"),
+    ({"motor": 400}, ValueError, "400"),
+    (True, TypeError, "True"),
+])
+def test_malformed_or_out_of_range_actions_raise(env, action, error, needle):
+    with pytest.raises(error) as info:
+        env.step({"arm_0": action})
+    assert needle in str(info.value)
+
+
+def test_valid_action_forms_are_accepted(env):
+    stay = env.stay
+    env.step({"arm_0": np.array([stay, 0, 0]), "arm_1": {"motor": 5, "say": [1]}})
+    env.step({"arm_0": 7})
+
+
+def test_unknown_agent_id_raises(env):
+    with pytest.raises(ValueError, match="arm_9"):
+        env.step({"arm_9": np.array([0, 0, 0])})
+    with pytest.raises(ValueError, match="human_0"):
+        env.observation_space("human_0")
+
+
+def test_actions_must_be_a_dict(env):
+    with pytest.raises(TypeError, match="list"):
+        env.step([np.array([0, 0, 0])])
+
+
+def test_more_agents_than_seats_raises():
+    with pytest.raises(ValueError, match="5 participants") as info:
+        socialpoint.parallel_env(robots=3, humans=2, seats=4)
+    assert "4 seats" in str(info.value)
+
+
+@pytest.mark.parametrize(("kwargs", "needle"), [
+    ({"vision": "lidar"}, "lidar"),
+    ({"robots": 0}, "robots"),
+    ({"robots": 5}, "5"),
+    ({"humans": -1}, "-1"),
+    ({"render_mode": "human"}, "human"),
+    ({"max_cycles": 0}, "max_cycles"),
+    ({"seating": (0, 0)}, "(0, 0)"),
+    ({"seating": (0, 9), "seats": 4}, "9"),
+    ({"blocks": -2}, "-2"),
+    ({"camera_width": 3}, "3"),
+])
+def test_bad_construction_raises(kwargs, needle):
+    with pytest.raises(ValueError) as info:
+        socialpoint.parallel_env(**kwargs)
+    assert needle in str(info.value)
+
+
+def test_bad_component_configs_raise():
+    with pytest.raises(ValueError, match="1.5"):
+        HumanConfig(p_help=1.5)
+    with pytest.raises(ValueError, match="95"):
+        CameraConfig(pitch_deg=95)
+
+
+def test_unknown_option_is_a_type_error():
+    with pytest.raises(TypeError, match="colour"):
+        socialpoint.parallel_env(colour="red")
+
+
+def test_bad_seed_raises(make_env):
+    with pytest.raises(ValueError, match="-3"):
+        make_env().reset(seed=-3)
+
+
+def test_step_after_episode_end_raises(make_env):
+    env = make_env(max_cycles=1)
+    env.reset(seed=0)
+    env.step({})
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({})
+
+
+def test_close_twice_is_safe(make_env):
+    env = make_env()
+    env.reset(seed=0)
+    env.close()
+    env.close()
+
+
+def test_rgb_array_render(make_env):
+    env = make_env(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 5          # a picture of something, not a blank
+
+
+def test_env_pickles_and_the_copy_runs_identically(make_env):
+    env = make_env(robots=2, humans=1)
+    clone = pickle.loads(pickle.dumps(env))     # before the first reset: nothing connected yet
+    a, _ = env.reset(seed=4)
+    b, _ = clone.reset(seed=4)
+    for agent in a:
+        assert all(np.array_equal(a[agent][k], b[agent][k]) for k in a[agent])
+    clone.close()

@@ -1,0 +1,152 @@
+"""Scripted humans: they fetch what is pointed at, and nothing else."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from socialpoint.world.config import HumanConfig, ObjectsConfig, WorldConfig
+from socialpoint.world.humans import judge_pointing
+from socialpoint.world.world import World
+
+
+def _world(human: HumanConfig, blocks: int = 1, balls: int = 0) -> World:
+    w = World(cfg=WorldConfig(robots=1, humans=1, human=human,
+                              objects=ObjectsConfig(blocks=blocks, balls=balls)))
+    w.reset(np.random.SeedSequence(11))
+    return w
+
+
+def _pointing_field(w: World, yaw_deg: float, lift_deg: float) -> int:
+    arm = w.arms[0]
+    return next(f.index for f in arm.fields if f.lifted
+                and math.isclose(math.degrees(f.joint1), yaw_deg)
+                and math.isclose(math.degrees(f.joint3), lift_deg))
+
+
+def _where_the_ray_lands(w: World, field: int) -> np.ndarray:
+    """Table point (object centre height) on the eye-fingertip ray of a pose."""
+    cam = w.cameras[0]
+    tip = w.arms[0].fingertip_world_fk(field)
+    z = w.cfg.objects.size / 2
+    t = (cam.eye[2] - z) / (cam.eye[2] - tip[2])
+    return (cam.eye + t * (tip - cam.eye))[:2]
+
+
+HELPFUL = HumanConfig(present=False, fetch=True, p_help=1.0, help_delay=0.1)
+
+
+def test_human_fetches_the_object_pointed_at():
+    w = _world(HELPFUL)
+    field = _pointing_field(w, 10.0, 20.0)
+    block = w.scene.objects[0]
+    w.scene.place(block, _where_the_ray_lands(w, field))
+    assert not w.arms[0].in_reach(w.scene.position(block)[:2], margin=w.reach_margin)
+    report = w.step([field], [], 0)
+    kinds = [e["event"] for e in report.events]
+    assert "judged_pointing" in kinds and "fetch" in kinds
+    assert w.arms[0].in_reach(w.scene.position(block)[:2])
+    w.close()
+
+
+def test_every_lifted_pose_points_somewhere_a_human_recognises():
+    """Each lifted pose's ray lands on a table spot that the human judge accepts."""
+    w = _world(HumanConfig(present=False, fetch=False))
+    block = w.scene.objects[0]
+    judged = 0
+    for f in (f for f in w.arms[0].fields if f.lifted):
+        spot = _where_the_ray_lands(w, f.index)
+        if not w.scene.on_table(spot, margin=0.05):
+            continue
+        w.scene.place(block, spot)
+        w.step([f.index], [], 0)
+        assert judge_pointing(w, 0, tolerance_deg=w.cfg.human.pointing_tolerance_deg) is block
+        judged += 1
+    assert judged >= 20
+    w.close()
+
+
+def test_human_does_not_fetch_an_object_that_is_touched_or_ignored():
+    w = _world(HELPFUL, blocks=1, balls=1)
+    arm = w.arms[0]
+    block, ball = w.scene.objects
+    # The block lies in reach and the robot touches it; the ball lies far away, ignored.
+    planar = next(f for f in arm.fields if not f.lifted and f.joint1 == 0.0
+                  and math.isclose(math.degrees(f.joint2), 60.0))
+    w.scene.place(block, arm.fingertip_world_fk(planar.index)[:2]
+                  + 0.02 * np.array([math.cos(arm.base_yaw), math.sin(arm.base_yaw)]))
+    far = _where_the_ray_lands(w, _pointing_field(w, -30.0, 30.0))
+    w.scene.place(ball, far)
+    before = w.scene.position(ball).copy()
+    report = w.step([planar.index], [], 0)
+    assert not any(e["event"] == "fetch" for e in report.events)
+    assert np.linalg.norm(w.scene.position(ball) - before) < 1e-3
+    # Pointing into empty space (a lifted pose far from the ball) fetches nothing either.
+    report = w.step([_pointing_field(w, 40.0, 10.0)], [], 1)
+    assert not any(e["event"] in ("fetch", "judged_pointing") for e in report.events)
+    assert np.linalg.norm(w.scene.position(ball) - before) < 1e-3
+    w.close()
+
+
+def test_an_unhelpful_human_judges_pointing_but_never_fetches():
+    w = _world(HumanConfig(present=False, fetch=True, p_help=0.0, help_delay=0.1))
+    field = _pointing_field(w, 0.0, 20.0)
+    block = w.scene.objects[0]
+    w.scene.place(block, _where_the_ray_lands(w, field))
+    before = w.scene.position(block).copy()
+    report = w.step([field], [], 0)
+    judged = [e for e in report.events if e["event"] == "judged_pointing"]
+    assert judged and judged[0]["helps"] is False
+    assert np.linalg.norm(w.scene.position(block) - before) < 1e-3
+    w.close()
+
+
+def test_human_presents_objects_in_and_out_of_reach():
+    w = _world(HumanConfig(present=True, present_every=1, p_present_in_reach=0.5, fetch=False),
+               blocks=2, balls=2)
+    outcomes = []
+    for step in range(16):
+        report = w.step([None], [], step)
+        for e in report.events:
+            if e["event"] == "present":
+                obj = next(o for o in w.scene.objects if o.name == e["object"])
+                reach = w.arms[0].in_reach(w.scene.position(obj)[:2], margin=w.reach_margin)
+                assert reach == e["in_reach"]
+                outcomes.append(reach)
+    assert True in outcomes and False in outcomes
+    w.close()
+
+
+def test_request_then_take_when_pushed_towards_the_human():
+    w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0, speak=True,
+                           request_timeout=3))
+    arm = w.arms[0]
+    w.scene.place(w.scene.objects[0], arm.to_world(np.array([0.3, 0.1, 0.0]))[:2])
+    report = w.step([None], [], 0)
+    req = [e for e in report.events if e["event"] == "request"]
+    assert req, report.events
+    said = [e for e in report.events if e["event"] == "said"]
+    assert said and said[0]["words"][0] == "give"
+    obj = next(o for o in w.scene.objects if o.name == req[0]["object"])
+    # Push the object towards the human by hand (what a giving robot would do).
+    human = w.humans[0]
+    pos = w.scene.position(obj)
+    towards = (human.rest[:2] - pos[:2]) / np.linalg.norm(human.rest[:2] - pos[:2])
+    w.scene.place(obj, pos[:2] + 0.08 * towards)
+    report = w.step([None], [], 1)
+    assert any(e["event"] == "took" for e in report.events)
+    w.close()
+
+
+def test_human_answers_give_x_by_fetching_x():
+    w = _world(HumanConfig(present=False, fetch=True, speak=True, p_help=1.0), blocks=1, balls=1)
+    block, ball = w.scene.objects
+    w.scene.place(ball, _where_the_ray_lands(w, _pointing_field(w, 20.0, 20.0)))
+    w.scene.place(block, _where_the_ray_lands(w, _pointing_field(w, -20.0, 20.0)))
+    report = w.step([None], [(0, ["give", "ball"])], 0)
+    fetched = [e["object"] for e in report.events if e["event"] == "fetch"]
+    assert fetched == [ball.name]
+    assert w.arms[0].in_reach(w.scene.position(ball)[:2])
+    assert not w.arms[0].in_reach(w.scene.position(block)[:2], margin=w.reach_margin)
+    w.close()

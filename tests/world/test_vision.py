@@ -1,0 +1,105 @@
+"""The two vision backends agree, and the camera matrices are pybullet's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from socialpoint.world.config import CameraConfig, WorldConfig
+from socialpoint.world.vision import ProjectVision, RenderVision
+from socialpoint.world.world import World
+
+
+def _world(seed: int, width: int, height: int, robots: int = 2, humans: int = 1) -> World:
+    w = World(cfg=WorldConfig(robots=robots, humans=humans,
+                              camera=CameraConfig(width=width, height=height)))
+    w.reset(np.random.SeedSequence(seed))
+    return w
+
+
+def test_camera_matrices_match_pybullet():
+    w = _world(0, 156, 116)
+    for cam in w.cameras:
+        view = w.sim.view_matrix(cam.eye, cam.target, cam.up)
+        proj = w.sim.projection_matrix(fov_deg=cam.cfg.vertical_fov_deg,
+                                       aspect=cam.cfg.width / cam.cfg.height,
+                                       near=cam.cfg.near, far=cam.cfg.far)
+        np.testing.assert_allclose(cam.view, view, atol=1e-6)
+        np.testing.assert_allclose(cam.projection, proj, atol=1e-6)
+    w.close()
+
+
+def _unoccluded(w: World, robot: int, entities) -> list[bool]:
+    """True for entities that nothing covers in the camera image (checked on pybullet's
+    segmentation mask, an oracle no robot sees): inside a disc 1.4x the entity's projected
+    radius, every pixel is the entity itself, the table, the floor or background."""
+    cam = w.cameras[robot]
+    seg = w.sim.segmentation(width=cam.cfg.width, height=cam.cfg.height, view=cam.view,
+                             projection=cam.projection)
+    body_id = seg & ((1 << 24) - 1)
+    link_id = (seg >> 24) - 1
+    background = (seg < 0) | (body_id == w.scene.table_body) | (body_id < w.scene.table_body)
+    focal = (cam.cfg.height / 2) / np.tan(np.radians(cam.cfg.vertical_fov_deg) / 2)
+    uv, _ = cam.project(np.array([e.position for e in entities]))
+    vv, uu = np.mgrid[0:cam.cfg.height, 0:cam.cfg.width]
+    ok = []
+    for i, e in enumerate(entities):
+        if e.kind == "effector":
+            own = (body_id == w.arms[e.robot].body) & (link_id == 3)
+            radius = w.cfg.arm.tip_radius
+        elif e.kind == "hand":
+            own = body_id == w.humans[0].hand
+            radius = 0.03
+        else:
+            obj = next(o for o in w.scene.objects if np.allclose(w.scene.position(o), e.position))
+            own = body_id == obj.body
+            radius = w.cfg.objects.size * 0.75
+        depth = float((e.position - cam.eye) @ cam.forward)
+        r_px = 1.4 * radius * focal / depth + 1.5
+        disc = (uu + 0.5 - uv[i, 0]) ** 2 + (vv + 0.5 - uv[i, 1]) ** 2 <= r_px ** 2
+        ok.append(bool(np.all((own | background)[disc]) and own[disc].any()))
+    return ok
+
+
+@pytest.mark.parametrize(("width", "height"), [(390, 290), (780, 580)])
+def test_render_and_project_agree_within_3px(width, height):
+    matched = 0
+    for seed in range(3):
+        w = _world(seed, width, height)
+        for robot in range(len(w.arms)):
+            ents = w.entities()
+            proj = ProjectVision().detect(w.cameras[robot], ents, robot)
+            _, visible = w.cameras[robot].project(np.array([e.position for e in ents]))
+            clear = _unoccluded(w, robot, ents)
+            rend = RenderVision(robots=len(w.arms)).detect(w.cameras[robot], [], robot,
+                                                            w.camera_image(robot))
+            for i, e in enumerate(ents):
+                if not (visible[i] and clear[i]):
+                    continue
+                uv = w.cameras[robot].project(e.position[None])[0][0]
+                # Far from the image border, so that the blob is whole.
+                if not (10 < uv[0] < width - 10 and 10 < uv[1] < height - 10):
+                    continue
+                same = [d for d in rend if d.kind == e.kind]
+                assert same, f"render found no {e.kind} (seed {seed}, robot {robot})"
+                best = min(same, key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
+                err = float(np.hypot(best.u - uv[0], best.v - uv[1]))
+                assert err <= 3.0, f"{e.kind} off by {err:.2f} px (seed {seed}, robot {robot})"
+                pd = min((d for d in proj if d.kind == e.kind),
+                         key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
+                assert pd.owner == best.owner
+                matched += 1
+        w.close()
+    assert matched >= 12   # the comparison covered objects, effectors and hands
+
+
+def test_own_effector_and_other_effector_are_told_apart():
+    w = _world(4, 390, 290)
+    img = w.camera_image(0)
+    owners = {(d.kind, d.owner) for d in RenderVision(robots=2).detect(w.cameras[0], [], 0, img)}
+    proj = {(d.kind, d.owner) for d in ProjectVision().detect(w.cameras[0], w.entities(), 0)}
+    assert ("effector", "self") in proj
+    assert owners <= {("effector", "self"), ("effector", "robot"), ("hand", "human"),
+                      ("block", "object"), ("ball", "object")}
+    assert ("effector", "self") in owners
+    w.close()
