@@ -250,7 +250,9 @@ class ScriptedHuman:
         objs = world.scene.objects
         if not objs:
             return
-        obj = objs[int(self.rng.integers(len(objs)))]
+        fallen = [o for o in objs if world.scene.position(o)[2] < -0.1]
+        pool = fallen or objs                      # put fallen objects back first
+        obj = pool[int(self.rng.integers(len(pool)))]
         robot = int(self.rng.integers(len(world.arms)))
         in_reach = bool(self.rng.random() < self.cfg.p_present_in_reach)
         xy = world.random_spot(self.rng, robot, in_reach=in_reach)

@@ -10,12 +10,41 @@ World frame: metres, z up, the table top is the plane z = 0.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+import os
+import sys
+import time
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
+
+
+@contextlib.contextmanager
+def _quiet_native_output() -> Iterator[None]:
+    """Silence what pybullet's C code prints (build time, ``argv[0]=``) on fds 1 and 2."""
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        saved = [os.dup(1), os.dup(2)]
+    except (OSError, ValueError):  # no real file descriptors (e.g. captured streams)
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, devnull):
+            os.close(fd)
+
+
+with _quiet_native_output():
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -41,6 +70,8 @@ class Sim:
         self._timestep = float(timestep)
         self._client: BulletClient | None = None
         self.steps_taken = 0
+        #: Wall-clock seconds spent inside ``stepSimulation`` (for benchmarks).
+        self.physics_seconds = 0.0
 
     # -- connection ---------------------------------------------------------------
 
@@ -48,7 +79,8 @@ class Sim:
     def client(self) -> BulletClient:
         """The pybullet client, connected on first access."""
         if self._client is None:
-            self._client = BulletClient(connection_mode=pybullet.DIRECT)
+            with _quiet_native_output():
+                self._client = BulletClient(connection_mode=pybullet.DIRECT)
         return self._client
 
     def __getstate__(self) -> dict[str, Any]:
@@ -220,8 +252,10 @@ class Sim:
     def step(self, n: int = 1) -> None:
         """Advance the physics by ``n`` timesteps."""
         step = self.client.stepSimulation
+        t0 = time.perf_counter()
         for _ in range(n):
             step()
+        self.physics_seconds += time.perf_counter() - t0
         self.steps_taken += n
 
     def set_joint_targets(self, body: int, targets: Sequence[float], *, force: float,

@@ -115,7 +115,7 @@ class World:
                     ) -> np.ndarray | None:
         """A free table spot in robot ``robot``'s reach, or beyond it in its pointing band.
 
-        In reach: 0.35-0.9 of the reach, azimuth within ±60°. Beyond: from just past
+        In reach: 0.35-0.9 of the reach, azimuth within ±50°. Beyond: from just past
         the reach to 0.95 m from the base, azimuth within ±40°, and on the table.
         """
         arm = self.arms[robot]
@@ -124,7 +124,7 @@ class World:
         for _ in range(60):
             if in_reach:
                 r = rng.uniform(0.35, 0.9) * reach
-                a = math.radians(rng.uniform(-60.0, 60.0))
+                a = math.radians(rng.uniform(-50.0, 50.0))
             else:
                 r = rng.uniform(reach + margin + 0.02, 0.95)
                 a = math.radians(rng.uniform(-40.0, 40.0))

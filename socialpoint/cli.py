@@ -1,0 +1,171 @@
+"""The ``socialpoint`` command line: thin wrappers over the library.
+
+Bad input exits with code 2 and one line on stderr, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from socialpoint.io import write_json_atomic, write_png_atomic
+from socialpoint.progress import Progress
+
+
+class UsageError(Exception):
+    """A bad command-line value: reported on one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, no usage dump
+        raise UsageError(message)
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    value = _non_negative_int(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("expected a positive integer, got 0")
+    return value
+
+
+def _out_dir(path: str) -> Path:
+    """Create (if needed) and check a writable output directory."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot create output directory {path!r}: {exc.strerror}") from None
+    if not out.is_dir() or not os.access(out, os.W_OK | os.X_OK):
+        raise UsageError(f"output directory {path!r} is not writable")
+    return out
+
+
+# -- episode --------------------------------------------------------------------------
+
+
+def cmd_episode(args: argparse.Namespace) -> int:
+    """Run a short seeded episode of random babbling; write the table picture and a summary."""
+    import socialpoint
+    from socialpoint.viz import caption, draw_detections, mosaic
+
+    try:
+        env = socialpoint.parallel_env(robots=args.robots, humans=args.humans, vision=args.vision,
+                                       render_mode="rgb_array", max_cycles=args.steps,
+                                       camera_width=args.width, camera_height=args.height,
+                                       seats=max(4, args.robots + args.humans))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    out = _out_dir(args.out)
+    t0 = time.perf_counter()
+    obs, infos = env.reset(seed=args.seed)
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(args.seed).spawn(2)[1]))
+    totals = dict.fromkeys(env.possible_agents, 0.0)
+    events: dict[str, int] = {}
+    pointing = dict.fromkeys(env.possible_agents, 0)
+    with Progress(total=args.steps, label="episode") as bar:
+        while env.agents:
+            actions = {a: np.array([rng.integers(env.stay + 1)] + [0] * env.cfg.max_utterance)
+                       for a in env.agents}
+            obs, rewards, _, _, infos = env.step(actions)
+            for a, r in rewards.items():
+                totals[a] += r
+                pointing[a] += infos[a]["pointing_at"] is not None
+            for e in next(iter(infos.values()))["events"]:
+                events[e["event"]] = events.get(e["event"], 0) + 1
+            bar.update(1)
+    world = env.world
+    views = []
+    for i, agent in enumerate(env.possible_agents):
+        img = world.camera_image(i)
+        views.append(caption(draw_detections(img, world.detect(i, image=img)),
+                             f"{agent} camera ({args.vision} detections)"))
+    top = caption(env.render(), "table from above")
+    picture = mosaic([*views, top], height=max(290, args.height))
+    write_png_atomic(out / "table.png", picture)
+    summary = {
+        "seed": args.seed, "steps": args.steps, "robots": args.robots, "humans": args.humans,
+        "vision": args.vision, "camera": [args.width, args.height],
+        "motor_fields": env.n_motor_fields,
+        "reward_per_robot": totals, "steps_judged_pointing": pointing, "events": events,
+        "object_positions": world.object_positions(),
+        "physics_steps": world.sim.steps_taken,
+        "wall_seconds": round(time.perf_counter() - t0, 3),
+    }
+    write_json_atomic(out / "summary.json", summary)
+    env.close()
+    print(f"wrote {out / 'table.png'} and {out / 'summary.json'}")
+    return 0
+
+
+# -- bench ----------------------------------------------------------------------------
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Run the environment benchmark and optionally save its figures."""
+    from socialpoint.bench import run
+
+    figures = run(quick=args.quick)
+    if args.json:
+        write_json_atomic(args.json, figures)
+    return 0
+
+
+# -- entry point ---------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``socialpoint`` command."""
+    parser = _Parser(prog="socialpoint", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    ep = sub.add_parser("episode", help="a short seeded episode: camera pictures + JSON summary")
+    ep.add_argument("--seed", type=_non_negative_int, default=0)
+    ep.add_argument("--out", default="runs/episode", help="output directory")
+    ep.add_argument("--robots", type=_positive_int, default=2)
+    ep.add_argument("--humans", type=_non_negative_int, default=1)
+    ep.add_argument("--vision", choices=("project", "render"), default="project")
+    ep.add_argument("--steps", type=_positive_int, default=40)
+    ep.add_argument("--width", type=_positive_int, default=390, help="camera width (px)")
+    ep.add_argument("--height", type=_positive_int, default=290, help="camera height (px)")
+    ep.set_defaults(func=cmd_episode)
+
+    be = sub.add_parser("bench", help="physics, env and perception throughput")
+    be.add_argument("--quick", action="store_true", help="fewer repetitions")
+    be.add_argument("--json", help="also write the figures to this JSON file")
+    be.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return int(args.func(args))
+    except UsageError as exc:
+        print(f"socialpoint: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("socialpoint: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
