@@ -1,0 +1,514 @@
+"""Schema chaining (paper §IV.B, Fig. 2): the chaining graph and the planner.
+
+Forward model of one step
+-------------------------
+Executing a schema in a predicted state gives a new predicted state: its
+(grounded) post-conditions, each with its probability, plus the conditions of
+the previous state that the step says nothing about. "Says nothing about" is
+decided per *slot* (:attr:`Condition.slot`: the effector, objects of one kind,
+...): a step whose post-conditions mention a slot replaces every prior
+condition of that slot. ``touching`` and ``heard`` are transient and never
+carried over.
+
+Reliability of a plan
+---------------------
+The product, over every condition that a later step (its pre-conditions) or
+the goal relies on, of the probability of that condition as a post-condition
+of the step that produced it; conditions already true at the start count 1.
+Side effects nobody relies on do not lower the reliability (paper §IV.C). In
+``to_reward`` mode the last step's probability of being rewarded
+(:attr:`Schema.reward_probability`) is a factor too. Among equally reliable
+plans the shorter wins.
+
+Search
+------
+Backward (regression) from the goal or from the rewarding schemas, choosing
+only schemas that *produce* a missing condition (producer index), pruned by
+relaxed forward reachability (the conditions reachable from the state in
+``k`` steps ignoring deletions) and by branch-and-bound on reliability; each
+candidate chain is then checked with the forward model above. The networkx
+graph is not used for planning; it is built on demand for inspection and
+export.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import networkx as nx
+
+from socialpoint.agents.actions import Action
+from socialpoint.agents.conditions import (
+    Condition,
+    Value,
+    condition_sort_key,
+    match,
+    normalise_state,
+    shapes_of,
+)
+from socialpoint.agents.schema import Schema
+
+if TYPE_CHECKING:
+    from socialpoint.agents.memory import Match, SchemaMemory
+
+__all__ = ["Plan", "PlanStep", "TRANSIENT_KINDS", "chaining_graph", "plan"]
+
+#: Condition kinds that do not persist from one step to the next.
+TRANSIENT_KINDS: frozenset[str] = frozenset({"touching", "heard"})
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlanStep:
+    """One step of a plan.
+
+    Attributes:
+        schema: The schema to execute.
+        binding: Its variable binding.
+        pre: Grounded pre-conditions.
+        action: Grounded action (execute this).
+        predicted: The predicted state after the step.
+        relied_on: Post-conditions of this step that later steps or the goal
+            rely on.
+        probability: This step's factor of the plan reliability.
+    """
+
+    schema: Schema
+    binding: Mapping[str, Value] = field(hash=False)
+    pre: frozenset[Condition]
+    action: Action
+    predicted: frozenset[Condition]
+    relied_on: frozenset[Condition]
+    probability: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Plan:
+    """A chain of schemas from a state to a goal or a reward.
+
+    Attributes:
+        steps: The steps, first to execute first.
+        reliability: Product of the step factors (see module docstring).
+        goal: The goal conditions (``None`` in ``to_reward`` mode).
+        to_reward: Planned to a rewarding schema.
+        expected_reward: For ``to_reward``: probability of reaching the last
+            step's pre-conditions times its mean reward; else 0.
+    """
+
+    steps: tuple[PlanStep, ...]
+    reliability: float
+    goal: frozenset[Condition] | None = None
+    to_reward: bool = False
+    expected_reward: float = 0.0
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    @property
+    def actions(self) -> list[Action]:
+        """The grounded actions, in order."""
+        return [s.action for s in self.steps]
+
+    @property
+    def schema_ids(self) -> list[int]:
+        """Ids of the schemas, in order."""
+        return [s.schema.id for s in self.steps]
+
+    def __str__(self) -> str:
+        head = f"Plan of {len(self.steps)} step(s), reliability {self.reliability:.3f}"
+        lines = [head]
+        for i, s in enumerate(self.steps, start=1):
+            b = (
+                " with " + ", ".join(f"${k}={v}" for k, v in sorted(s.binding.items()))
+                if s.binding
+                else ""
+            )
+            lines.append(f"  {i}. schema {s.schema.id}{b}: {s.action}  (p={s.probability:.3f})")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------
+
+
+def _simulate(
+    state: frozenset[Condition],
+    chain: list[Match],
+    goal: frozenset[Condition] | None,
+    to_reward: bool,
+) -> Plan | None:
+    """Forward-check ``chain`` from ``state``; the plan or None if invalid."""
+    cur: dict[Condition, tuple[float, int | None]] = {c: (1.0, None) for c in state}
+    relied: list[set[Condition]] = [set() for _ in chain]
+    predicted: list[frozenset[Condition]] = []
+    for i, m in enumerate(chain):
+        for c in m.pre:
+            got = cur.get(c)
+            if got is None:
+                return None
+            if got[1] is not None:
+                relied[got[1]].add(c)
+        post = {c: p for c, p in m.post.items() if p > 0}
+        slots = {c.slot for c in post}
+        nxt = {
+            c: v
+            for c, v in cur.items()
+            if c.slot not in slots and c.kind not in TRANSIENT_KINDS
+        }
+        for c, p in post.items():
+            nxt[c] = (p, i)
+        cur = nxt
+        predicted.append(frozenset(cur))
+    if goal is not None:
+        for c in goal:
+            got = cur.get(c)
+            if got is None:
+                return None
+            if got[1] is not None:
+                relied[got[1]].add(c)
+    steps = []
+    chain_rel = 1.0
+    for i, m in enumerate(chain):
+        f = 1.0
+        for c in relied[i]:
+            f *= m.post[c]
+        chain_rel *= f
+        steps.append(
+            PlanStep(
+                schema=m.schema,
+                binding=m.binding,
+                pre=m.pre,
+                action=m.action,
+                predicted=predicted[i],
+                relied_on=frozenset(relied[i]),
+                probability=f,
+            )
+        )
+    reliability = chain_rel
+    expected = 0.0
+    if to_reward:
+        last = chain[-1].schema
+        rp = last.reward_probability
+        reliability *= rp
+        steps[-1] = PlanStep(
+            schema=steps[-1].schema,
+            binding=steps[-1].binding,
+            pre=steps[-1].pre,
+            action=steps[-1].action,
+            predicted=steps[-1].predicted,
+            relied_on=steps[-1].relied_on,
+            probability=steps[-1].probability * rp,
+        )
+        expected = chain_rel * last.mean_reward
+    return Plan(
+        steps=tuple(steps),
+        reliability=reliability,
+        goal=goal,
+        to_reward=to_reward,
+        expected_reward=expected,
+    )
+
+
+class _Planner:
+    def __init__(
+        self,
+        memory: SchemaMemory,
+        state: frozenset[Condition],
+        goal: frozenset[Condition] | None,
+        to_reward: bool,
+        max_depth: int,
+    ) -> None:
+        self.m = memory
+        self.state = state
+        self.goal = goal
+        self.to_reward = to_reward
+        self.max_depth = max_depth
+        self.reach: list[frozenset[Condition]] = [state]
+        self.best: Plan | None = None
+        self._gen_cache: dict[tuple[int, tuple[tuple[str, Value], ...], int], list[Match]] = {}
+
+    # relaxed reachability ---------------------------------------------------
+
+    def reach_at(self, k: int) -> frozenset[Condition]:
+        """Conditions reachable in <= k steps, ignoring deletions."""
+        while len(self.reach) <= k:
+            prev = self.reach[-1]
+            if len(self.reach) >= 2 and self.reach[-2] == prev:
+                self.reach.append(prev)  # fixpoint
+                continue
+            new = set(prev)
+            buckets = self.m._buckets
+            for ps in self.m._satisfied_pre_sets(prev):
+                new.update(buckets[ps].by_post.keys())
+            for gm in self.m._general_matches(prev):
+                new.update(c for c, p in gm.post.items() if p > 0)
+            self.reach.append(frozenset(new))
+        return self.reach[k]
+
+    # candidates -------------------------------------------------------------
+
+    def _general_for(self, gid: int, binding: Mapping[str, Value], k: int) -> list[Match]:
+        key = (gid, tuple(sorted(binding.items())), k)
+        got = self._gen_cache.get(key)
+        if got is None:
+            got = self.m._general_matches(self.reach_at(k), [gid], binding)
+            self._gen_cache[key] = got
+        return got
+
+    def producers(self, conds: Iterable[Condition], k: int) -> list[Match]:
+        """Steps whose pre may hold after k steps and that produce one of ``conds``."""
+        m = self.m
+        rk = self.reach_at(k)
+        seen: set[tuple[int, tuple[tuple[str, Value], ...]]] = set()
+        out: list[Match] = []
+        for c in conds:
+            for sid in m._producers.get(c, ()):
+                mt = m._matches[sid]
+                if (sid, ()) not in seen and mt.pre <= rk:
+                    seen.add((sid, ()))
+                    out.append(mt)
+            if m._general:
+                gids: set[int] = set()
+                for sh in shapes_of(c):
+                    hit = m._general_by_post_shape.get(sh)
+                    if hit:
+                        gids |= hit
+                for gid in sorted(gids):
+                    g = m._schemas[gid]
+                    for p in g.post:
+                        if p.condition in g.pre or p.probability <= 0:
+                            continue
+                        for b in match([p.condition], [c]):
+                            for gm in self._general_for(gid, b, k):
+                                key = (gid, tuple(sorted(gm.binding.items())))
+                                if key not in seen and c not in gm.pre:
+                                    seen.add(key)
+                                    out.append(gm)
+        return out
+
+    def rewarding(self, k: int) -> list[Match]:
+        m = self.m
+        rk = self.reach_at(k)
+        out = [m._matches[i] for i in m._rewarding if m._matches[i].pre <= rk]
+        if m._general_rewarding:
+            out.extend(m._general_matches(rk, sorted(m._general_rewarding)))
+        return out
+
+    # search -----------------------------------------------------------------
+
+    def _better(self, p: Plan) -> bool:
+        b = self.best
+        if b is None:
+            return True
+        if p.reliability != b.reliability:
+            return p.reliability > b.reliability
+        if len(p.steps) != len(b.steps):
+            return len(p.steps) < len(b.steps)
+        return p.expected_reward > b.expected_reward
+
+    def _offer(self, chain: list[Match]) -> None:
+        p = _simulate(self.state, chain, self.goal, self.to_reward)
+        if p is not None and p.reliability > 0 and self._better(p):
+            self.best = p
+
+    def _pruned(self, ub: float, length: int) -> bool:
+        b = self.best
+        if b is None:
+            return False
+        return ub < b.reliability or (ub == b.reliability and length >= len(b.steps))
+
+    def regress(
+        self,
+        subgoal: frozenset[Condition],
+        k: int,
+        suffix: list[Match],
+        ub: float,
+        path: list[frozenset[Condition]],
+    ) -> None:
+        """Find prefixes of <= k steps making ``subgoal`` hold, then ``suffix``."""
+        if subgoal <= self.state:
+            self._offer(suffix)
+            return
+        if k == 0 or not subgoal <= self.reach_at(k):
+            return
+        if self._pruned(ub, len(suffix) + 1):
+            return
+        missing = subgoal - self.state
+        cands = []
+        for mt in self.producers(missing, k - 1):
+            produced = [c for c in subgoal if mt.post.get(c, 0.0) > 0]
+            if not produced:
+                continue
+            post_slots = {c.slot for c, p in mt.post.items() if p > 0}
+            rest = []
+            ok = True
+            for c in subgoal:
+                if mt.post.get(c, 0.0) > 0:
+                    continue
+                if c.slot in post_slots or c.kind in TRANSIENT_KINDS:
+                    ok = False  # this step would clobber c
+                    break
+                rest.append(c)
+            if not ok:
+                continue
+            f = 1.0
+            for c in produced:
+                f *= mt.post[c]
+            cands.append((f, mt, frozenset(rest) | mt.pre))
+        cands.sort(key=lambda t: (-t[0], t[1].schema.id))
+        for f, mt, new_goal in cands:
+            if new_goal in path:
+                continue
+            nub = ub * f
+            if self._pruned(nub, len(suffix) + 1):
+                continue
+            path.append(new_goal)
+            self.regress(new_goal, k - 1, [mt, *suffix], nub, path)
+            path.pop()
+
+    def run(self) -> Plan | None:
+        D = self.max_depth
+        if self.to_reward:
+            finals = [(mt.schema.reward_probability, mt) for mt in self.rewarding(D - 1)]
+            finals.sort(key=lambda t: (-t[0], t[1].schema.id))
+            for f, mt in finals:
+                if self._pruned(f, 1):
+                    continue
+                self.regress(mt.pre, D - 1, [mt], f, [mt.pre])
+        else:
+            assert self.goal is not None
+            self.regress(self.goal, D, [], 1.0, [self.goal])
+        return self.best
+
+
+def plan(
+    memory: SchemaMemory,
+    state: Iterable[Condition],
+    goal: Iterable[Condition] | None = None,
+    *,
+    to_reward: bool = False,
+    max_depth: int = 4,
+) -> Plan | None:
+    """The most reliable chain of schemas from ``state`` (see module docstring).
+
+    Args:
+        memory: The schema memory.
+        state: The current ground state.
+        goal: Ground conditions to reach; or pass ``to_reward=True``.
+        to_reward: Plan to any rewarding schema instead of a goal.
+        max_depth: Maximum number of steps (>= 1).
+
+    Returns:
+        The plan, or None if none is found within ``max_depth``. A goal that
+        already holds gives an empty plan of reliability 1.
+
+    Raises:
+        ValueError: Neither or both of ``goal`` and ``to_reward``; empty or
+            non-ground goal; bad ``max_depth``.
+    """
+    if (goal is None) == (not to_reward):
+        raise ValueError("give exactly one of goal=... or to_reward=True")
+    if isinstance(max_depth, bool) or not isinstance(max_depth, int) or max_depth < 1:
+        raise ValueError(f"max_depth must be an int >= 1, got {max_depth!r}")
+    st = normalise_state(state)
+    goal_s: frozenset[Condition] | None = None
+    if goal is not None:
+        if isinstance(goal, Condition):
+            raise TypeError(f"goal must be a set of Condition, got a single {goal!r}")
+        goal_s = frozenset(goal)
+        if not goal_s:
+            raise ValueError("goal must not be empty")
+        for c in goal_s:
+            if not isinstance(c, Condition):
+                raise TypeError(f"goal: expected Condition, got {c!r}")
+            if not c.is_ground:
+                raise ValueError(f"goal must be ground, got {c!r}")
+        if goal_s <= st:
+            return Plan(steps=(), reliability=1.0, goal=goal_s)
+    return _Planner(memory, st, goal_s, to_reward, max_depth).run()
+
+
+# ---------------------------------------------------------------------------
+
+
+def _label(s: Schema) -> str:
+    pre = ", ".join(str(c) for c in sorted(s.pre, key=condition_sort_key)) or "-"
+    post = ", ".join(str(p.condition) for p in s.post) or "-"
+    act = "(observed)" if s.action is None else str(s.action)
+    return f"[{pre}] / {act} / [{post}]"
+
+
+def chaining_graph(memory: SchemaMemory) -> nx.DiGraph:
+    """Build the chaining graph of ``memory``.
+
+    Nodes are schema ids with attributes ``label``, ``origin``, ``general``
+    (bool), ``activations``, ``mean_reward``, ``reward_probability``.
+    An edge A -> B (``kind="chain"``) means a post-condition that A produces
+    (not among A's pre-conditions) satisfies a pre-condition of B; ``weight``
+    is the highest probability among those linking conditions and
+    ``conditions`` lists them. Mirror links are edges perceptual -> own with
+    ``kind="mirror"``. All attributes are strings, numbers or bools, so the
+    graph can be written as GraphML.
+
+    Prefer :meth:`SchemaMemory.chaining_graph`, which caches the result.
+    """
+    g = nx.DiGraph()
+    for s in memory.schemas():
+        g.add_node(
+            s.id,
+            label=_label(s),
+            origin=s.origin.value,
+            general=s.is_general,
+            activations=s.activations,
+            mean_reward=s.mean_reward,
+            reward_probability=s.reward_probability,
+        )
+    links: dict[tuple[int, int], dict[Condition, float]] = {}
+    # consumers by pre-condition shape, for matching general producers
+    pre_by_shape: dict[tuple, list[Condition]] = {}
+    if memory._general:
+        for c in memory._pre_sets_by_cond:
+            for sh in shapes_of(c):
+                pre_by_shape.setdefault(sh, []).append(c)
+    for c, prods in memory._producers.items():
+        consumers: set[int] = set()
+        for ps in memory._pre_sets_by_cond.get(c, ()):
+            consumers.update(memory._buckets[ps].matches)
+        for sh in shapes_of(c):
+            consumers.update(memory._general_by_pre_shape.get(sh, ()))
+        for a in prods:
+            p = memory._schemas[a].probability(c)
+            for b in consumers:
+                if b != a:
+                    d = links.setdefault((a, b), {})
+                    d[c] = max(d.get(c, 0.0), p)
+    for gid in memory._general:
+        s = memory._schemas[gid]
+        for st in s.post:
+            pat = st.condition
+            if pat in s.pre:
+                continue
+            cons: set[int] = set()
+            for c in pre_by_shape.get(pat.shape, ()):
+                if match([pat], [c]):
+                    for ps in memory._pre_sets_by_cond[c]:
+                        cons.update(memory._buckets[ps].matches)
+            for gid2 in memory._general_by_pre_shape.get(pat.shape, ()):
+                cons.add(gid2)
+            for b in cons:
+                if b != gid:
+                    d = links.setdefault((gid, b), {})
+                    d[pat] = max(d.get(pat, 0.0), st.probability)
+    for (a, b), conds in links.items():
+        g.add_edge(
+            a,
+            b,
+            kind="chain",
+            weight=max(conds.values()),
+            conditions="; ".join(str(c) for c in sorted(conds, key=condition_sort_key)),
+        )
+    for pid, oid in sorted(memory.mirror_links()):
+        g.add_edge(pid, oid, kind="mirror", weight=1.0, conditions="; ".join(
+            str(c) for c in sorted(memory.goal_of(pid), key=condition_sort_key)
+        ))
+    return g

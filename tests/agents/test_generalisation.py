@@ -1,0 +1,167 @@
+"""Generalisation and counter-examples (paper §IV.D, §V.C-D)."""
+
+from __future__ import annotations
+
+import pytest
+
+from socialpoint.agents import (
+    MotorAction,
+    Origin,
+    SchemaMemory,
+    TargetAction,
+    Var,
+    effector,
+    obj,
+    touching,
+)
+
+X = Var("x")
+GENERAL_TOUCH_PRE = frozenset({obj("block", X)})
+GENERAL_TOUCH_ACTION = TargetAction({effector(X)})
+GENERAL_TOUCH_POST = frozenset({obj("block", X), effector(X), touching()})
+
+
+def touch_examples(m: SchemaMemory, fields=(3, 5, 9), *, target=True):
+    for f in fields:
+        action = TargetAction({effector(f)}) if target else MotorAction(100 + f)
+        m.record([obj("block", f)], action, [obj("block", f), effector(f), touching()], reward=1.0)
+
+
+def test_paper_example_target_actions_generalise_to_x():
+    m = SchemaMemory()
+    touch_examples(m, (3, 5))
+    assert m.generalise() == []  # two examples are not enough (min_examples=3)
+    touch_examples(m, (9,))
+    made = m.generalise()
+    assert len(made) == 1
+    g = made[0]
+    assert g.is_general and g.origin is Origin.GENERALISED
+    assert g.pre == GENERAL_TOUCH_PRE
+    assert g.action == GENERAL_TOUCH_ACTION
+    assert g.post_conditions == GENERAL_TOUCH_POST
+    assert g.activations == 3 and g.reward_probability == 1.0
+    assert len(g.examples) == 3 and all(not m[e].is_general for e in g.examples)
+    assert len(m.specific_schemas()) == 3  # specific schemas are kept
+    assert m.generalise() == []  # idempotent
+
+
+def test_min_examples_is_configurable():
+    m = SchemaMemory(min_examples=2)
+    touch_examples(m, (3, 5))
+    assert len(m.generalise()) == 1
+
+
+def test_schemas_differing_in_more_than_the_value_do_not_generalise():
+    m = SchemaMemory()
+    m.record([obj("block", 3)], TargetAction({effector(3)}), [obj("block", 3), effector(3), touching()])
+    m.record([obj("block", 5)], TargetAction({effector(5)}), [obj("block", 5), effector(5)])  # no touch
+    m.record([obj("ball", 9)], TargetAction({effector(9)}), [obj("ball", 9), effector(9), touching()])
+    assert m.generalise() == []
+
+
+def test_motor_schemas_are_lifted_to_target_actions():
+    """"Motor action joint1=..." touching examples become "Target action $x"."""
+    m = SchemaMemory()
+    # motor-vision mapping: motor field 100+f lands the effector in field f
+    for f in (3, 5, 9):
+        for _ in range(4):
+            m.record([], MotorAction(100 + f), [effector(f)])
+    touch_examples(m, (3, 5, 9), target=False)
+    made = m.generalise()
+    assert [(g.pre, g.action, g.post_conditions) for g in made] == [
+        (GENERAL_TOUCH_PRE, GENERAL_TOUCH_ACTION, GENERAL_TOUCH_POST)
+    ]
+
+
+def test_unreliable_motor_effect_is_not_lifted():
+    m = SchemaMemory()
+    for f in (3, 5, 9):
+        m.record([], MotorAction(100 + f), [effector(f)])
+        m.record([], MotorAction(100 + f), [effector(f + 1)])  # p(effector f) = 0.5 < 0.8
+    touch_examples(m, (3, 5, 9), target=False)
+    assert m.generalise() == []
+
+
+def test_lifting_catches_up_when_the_motor_effect_becomes_reliable():
+    m = SchemaMemory()
+    touch_examples(m, (3, 5, 9), target=False)
+    assert m.generalise() == []  # no motor-vision mapping known yet
+    for f in (3, 5, 9):
+        m.record([], MotorAction(100 + f), [effector(f)])
+    assert len(m.generalise()) == 1
+
+
+def test_general_schema_predicts_new_fields_without_new_schemas():
+    m = SchemaMemory()
+    touch_examples(m)
+    g = m.generalise()[0]
+    assert not m.would_be_new([obj("block", 42)], TargetAction({effector(42)}))
+    assert m.would_be_new([obj("block", 42)], MotorAction(7))
+    r = m.record([obj("block", 42)], TargetAction({effector(42)}), [obj("block", 42), effector(42), touching()], 1.0)
+    assert not r.created and not r.counter_example
+    assert r.general.id == g.id and dict(r.binding) == {"x": 42}
+    assert m[g.id].activations == 4 and m[g.id].failures == 0
+    # applicable and goal lookups use the binding
+    matches = [x for x in m.applicable([obj("block", 42)]) if x.schema.id == g.id]
+    assert len(matches) == 1 and matches[0].action == TargetAction({effector(42)})
+    best = m.best_for_goal([obj("block", 42)], [touching()])
+    assert best.schema.id == g.id and best.pre == {obj("block", 42)}
+
+
+def test_pointing_counter_example_is_created_and_preferred():
+    """§V.D: target 'end effector in field 203' leaves the object in 56, no touch."""
+    m = SchemaMemory()
+    touch_examples(m)
+    g = m.generalise()[0]
+    far = [obj("block", 203)]
+    act = TargetAction({effector(203)})
+    r = m.record(far, act, [obj("block", 56), effector(203)])
+    assert r.created and r.counter_example
+    ce = r.schema
+    assert ce.origin is Origin.COUNTER_EXAMPLE and ce.counter_example_of == g.id
+    assert not ce.is_general and ce.pre == frozenset(far) and ce.action == act
+    assert ce.post_conditions == {obj("block", 56), effector(203)}
+    assert r.missing == {obj("block", 203), touching()}
+    assert m[g.id].failures == 1
+    assert m[g.id].probability(touching()) == pytest.approx(3 / 4)
+    assert m.counter_examples(g.id) == [ce]
+    # the counter-example is now preferred for field 203 ...
+    got = m.applicable(far)
+    assert [x.schema.id for x in got] == [ce.id]  # the general one is shadowed here
+    assert m.best_for_goal(far, [effector(203)]).schema.id == ce.id
+    assert m.best_for_goal(far, [touching()]) is None
+    # ... and is what the next record in that context updates
+    r2 = m.record(far, act, [obj("block", 56), effector(203)])
+    assert r2.schema.id == ce.id and not r2.created and m[ce.id].activations == 2
+    assert m[g.id].failures == 1
+    # other fields still use the general schema
+    assert m.best_for_goal([obj("block", 77)], [touching()]).schema.id == g.id
+
+
+def test_specific_schema_preferred_over_general_for_goal():
+    m = SchemaMemory()
+    touch_examples(m)
+    g = m.generalise()[0]
+    # an extra specific schema for field 11 that touches less reliably
+    act = MotorAction(50)
+    m.record([obj("block", 11)], act, [obj("block", 11), effector(11), touching()])
+    m.record([obj("block", 11)], act, [obj("block", 11), effector(11)])
+    best = m.best_for_goal([obj("block", 11)], [touching()])
+    assert best.schema.action == act and not best.is_general
+    assert best.reliability([touching()]) == 0.5 < m[g.id].probability(touching())
+
+
+def test_counter_examples_generalise_into_a_pointing_schema():
+    m = SchemaMemory()
+    touch_examples(m)
+    m.generalise()
+    for f in (201, 202, 203):
+        m.record([obj("block", f)], TargetAction({effector(f)}), [obj("block", 56), effector(f)])
+    made = m.generalise()
+    assert len(made) == 1
+    p = made[0]
+    assert p.pre == {obj("block", X)} and p.action == TargetAction({effector(X)})
+    assert p.post_conditions == {obj("block", 56), effector(X)}
+    # with two generals covering a new far field, the outcome decides which one
+    r = m.record([obj("block", 204)], TargetAction({effector(204)}), [obj("block", 56), effector(204)])
+    assert not r.created and r.general.id == p.id

@@ -1,0 +1,170 @@
+"""Recording experience, per-post-condition statistics and lookups."""
+
+from __future__ import annotations
+
+import pytest
+
+from socialpoint.agents import (
+    MotorAction,
+    Origin,
+    SchemaMemory,
+    TargetAction,
+    Var,
+    effector,
+    heard,
+    obj,
+    touching,
+)
+
+M1, M2, M3 = MotorAction(1), MotorAction(2), MotorAction(3)
+
+
+def test_record_creates_then_updates_and_reports_novelty():
+    m = SchemaMemory()
+    assert m.would_be_new([], M1)
+    r = m.record([], M1, [])
+    assert r.created and r.novel and r.schema.id == 0 and r.new_post == frozenset()
+    assert not m.would_be_new([], M1) and m.would_be_new([], M2)
+    r = m.record([], M1, [effector(7)])
+    assert not r.created and r.new_post == {effector(7)} and r.novel
+    r = m.record([], M1, [effector(7)])
+    assert not r.novel and r.schema.activations == 3
+    assert len(m) == 1
+    # a different pre-condition set is a different context
+    r = m.record([obj("block", 7)], M1, [obj("block", 7), effector(7)])
+    assert r.created and r.schema.id == 1 and len(m) == 2
+
+
+def test_late_condition_is_not_penalised_for_activations_before_it():
+    """Motor babbling with vision off, then vision on (paper §V.A-B)."""
+    m = SchemaMemory()
+    for _ in range(10):
+        m.record([], M1, [])  # vision off: nothing to see
+    for _ in range(3):
+        r = m.record([], M1, [effector(7)])
+    s = r.schema
+    assert s.activations == 13
+    st = s.stats(effector(7))
+    assert (st.successes, st.trials) == (3, 3) and s.probability(effector(7)) == 1.0
+    r = m.record([], M1, [effector(8)])  # noise: landed elsewhere once
+    s = r.schema
+    assert s.probability(effector(7)) == pytest.approx(3 / 4)
+    assert s.probability(effector(8)) == 1.0  # first seen now: 1/1
+    assert s.stats(effector(8)).trials == 1
+
+
+def test_each_post_condition_tracked_separately():
+    m = SchemaMemory()
+    pre = [obj("block", 3)]
+    outcomes = [
+        [obj("block", 3), effector(3), touching("front")],
+        [obj("block", 4), effector(3)],
+        [obj("block", 3), effector(3), touching("left")],
+        [obj("block", 3), effector(3)],
+    ]
+    for o in outcomes:
+        r = m.record(pre, M1, o)
+    s = r.schema
+    assert s.probability(effector(3)) == 1.0
+    assert s.probability(obj("block", 3)) == 0.75
+    assert s.probability(touching()) == 0.5  # any sensor, implied by front/left
+    assert s.probability(touching("front")) == 0.25  # seen on the 1st of 4 activations
+    assert s.probability(touching("left")) == 0.5  # first seen on the 3rd: 1 of 2
+    assert s.probability(obj("block", 4)) == pytest.approx(1 / 3)
+    assert s.reliability([effector(3), obj("block", 3)]) == 0.75
+
+
+def test_reward_total_mean_and_probability():
+    m = SchemaMemory()
+    for rew in (1.0, 0.0, 2.0, 0.0):
+        r = m.record([obj("ball", 2)], M2, [touching()], reward=rew)
+    s = r.schema
+    assert s.total_reward == 3.0 and s.mean_reward == 0.75
+    assert s.rewarded == 2 and s.reward_probability == 0.5
+
+
+def test_applicable_uses_subset_of_state():
+    m = SchemaMemory()
+    a = m.record([], M1, [effector(1)]).schema
+    b = m.record([obj("block", 3)], M2, [effector(3)]).schema
+    c = m.record([obj("block", 3), heard("ball")], M3, [effector(3)]).schema
+    d = m.record([obj("ball", 3)], M3, [effector(3)]).schema
+    ids = lambda state: sorted(x.schema.id for x in m.applicable(state))  # noqa: E731
+    assert ids([]) == [a.id]
+    assert ids([obj("block", 3)]) == [a.id, b.id]
+    assert ids([obj("block", 3), heard("ball"), effector(9)]) == [a.id, b.id, c.id]
+    assert ids([obj("ball", 3)]) == [a.id, d.id]
+    assert all(not x.binding for x in m.applicable([obj("block", 3)]))
+
+
+def test_best_for_goal_picks_most_reliable_applicable():
+    m = SchemaMemory()
+    for _ in range(4):
+        m.record([], M1, [effector(5)])
+    for o in ([effector(5)], [effector(6)]):
+        m.record([], M2, o)
+    best = m.best_for_goal([], [effector(5)])
+    assert best is not None and best.action == M1 and best.reliability([effector(5)]) == 1.0
+    assert m.best_for_goal([], [effector(6)]).action == M2
+    assert m.best_for_goal([], [effector(99)]) is None
+    # a schema needing an object is not applicable without it
+    for _ in range(3):
+        m.record([obj("block", 5)], M3, [obj("block", 5), effector(5), touching()])
+    assert m.best_for_goal([], [touching()]) is None
+    assert m.best_for_goal([obj("block", 5)], [touching()]).action == M3
+    # motor_only refuses target-action schemas
+    m.record([obj("cup", 1)], TargetAction({effector(1)}), [effector(1), touching()])
+    assert m.best_for_goal([obj("cup", 1)], [touching()]).action == TargetAction({effector(1)})
+    assert m.best_for_goal([obj("cup", 1)], [touching()], motor_only=True) is None
+
+
+def test_find_and_lookup_errors():
+    m = SchemaMemory()
+    s = m.record([obj("block", 1)], M1, [effector(1)]).schema
+    assert m.find([obj("block", 1)], M1) == s
+    assert m.find([obj("block", 2)], M1) is None
+    assert m[s.id] is s and s.id in m
+    with pytest.raises(KeyError, match="99"):
+        m[99]
+    assert s.origin is Origin.EXPERIENCE
+
+
+@pytest.mark.parametrize(
+    "args, exc, needle",
+    [
+        (([], None, []), TypeError, "record_observation"),
+        (([], "move", []), TypeError, "'move'"),
+        (([obj("block", Var("x"))], MotorAction(1), []), ValueError, "ground"),
+        (([], TargetAction({effector(Var("x"))}), []), ValueError, "ground"),
+        (([], MotorAction(1), ["effector 3"]), TypeError, "'effector 3'"),
+        ((effector(3), MotorAction(1), []), TypeError, "single"),
+    ],
+)
+def test_record_rejects_bad_input(args, exc, needle):
+    m = SchemaMemory()
+    with pytest.raises(exc) as info:
+        m.record(*args)
+    assert needle in str(info.value)
+
+
+def test_record_rejects_bad_reward_and_goal():
+    m = SchemaMemory()
+    with pytest.raises(ValueError, match="nan"):
+        m.record([], M1, [], reward=float("nan"))
+    with pytest.raises(ValueError, match="empty"):
+        m.best_for_goal([], [])
+    with pytest.raises(ValueError, match=r"\$x"):
+        m.best_for_goal([], [effector(Var("x"))])
+    with pytest.raises(ValueError, match="min_examples"):
+        SchemaMemory(min_examples=1)
+    with pytest.raises(ValueError, match="predict_threshold"):
+        SchemaMemory(predict_threshold=1.5)
+
+
+def test_snapshots_are_immutable_and_not_changed_by_learning():
+    m = SchemaMemory()
+    s1 = m.record([], M1, [effector(1)]).schema
+    s2 = m.record([], M1, [effector(1)]).schema
+    assert s1.activations == 1 and s2.activations == 2 and s1.id == s2.id
+    with pytest.raises(AttributeError):
+        s2.activations = 5  # type: ignore[misc]
