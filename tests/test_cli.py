@@ -1,0 +1,63 @@
+"""The command line: the main job writes its outputs; bad input exits 2 with one line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import cv2
+import pytest
+
+from socialpoint.cli import main
+
+
+def test_episode_writes_picture_and_summary(tmp_path):
+    out = tmp_path / "ep"
+    rc = main(["episode", "--seed", "3", "--out", str(out), "--steps", "6", "--width", "156",
+               "--height", "116"])
+    assert rc == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["seed"] == 3 and summary["steps"] == 6
+    assert set(summary["reward_per_robot"]) == {"arm_0", "arm_1"}
+    picture = cv2.imread(str(out / "table.png"))
+    assert picture is not None and picture.shape[1] > picture.shape[0]   # views side by side
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_episode_is_deterministic(tmp_path):
+    for name in ("a", "b"):
+        assert main(["episode", "--seed", "5", "--out", str(tmp_path / name), "--steps", "5",
+                     "--width", "96", "--height", "72"]) == 0
+    a = json.loads((tmp_path / "a" / "summary.json").read_text())
+    b = json.loads((tmp_path / "b" / "summary.json").read_text())
+    a.pop("wall_seconds"), b.pop("wall_seconds")
+    assert a == b
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["episode", "--vision", "lidar"], "lidar"),
+    (["episode", "--steps", "-4"], "-4"),
+    (["episode", "--robots", "7"], "7"),
+    (["episode", "--robots", "4", "--humans", "3", "--width", "64", "--height", "48",
+      "--out", "/proc/forbidden"], "/proc/forbidden"),
+    (["episode", "--seed", "x"], "'x'"),
+    (["frobnicate"], "frobnicate"),
+])
+def test_bad_options_exit_2_with_one_line(args, needle, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", *args], capture_output=True,
+                          text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert needle in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_out_path_that_is_a_file_exits_2(tmp_path):
+    blocker = tmp_path / "taken"
+    blocker.write_text("not a directory")
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", "episode", "--out", str(blocker)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(blocker) in lines[0]
