@@ -486,7 +486,7 @@ class SchemaMemory:
                     self._links.add((pid, s.id))
 
     def _own_for_goal(self, goal: frozenset[Condition]) -> list[int]:
-        out = sorted(self._own_by_goal.get(goal, ()))
+        out = sorted(i for i in self._own_by_goal.get(goal, ()) if i not in self._general)
         for gid in sorted(self._general):
             g = self._goal_of.get(gid, _EMPTY)
             if g and len(g) == len(goal) and match(g, goal):
@@ -542,8 +542,9 @@ class SchemaMemory:
         ``[]``.
 
         Returns:
-            Matches (general ones bound to the observed values), most reliable
-            for the goal first; specific before general.
+            Matches, specific before general, then most reliable for the goal
+            first. A general schema's variables are bound by the goal and then
+            by matching its pre-conditions against ``observed_pre``.
         """
         pre_s = normalise_state(_check_ground_set("observed_pre", observed_pre))
         post_s = normalise_state(_check_ground_set("observed_post", observed_post))
@@ -554,12 +555,16 @@ class SchemaMemory:
         for oid in self._own_for_goal(goal):
             s = self._schemas[oid]
             if oid in self._general:
+                # the goal binds what it can; the rest is bound from the
+                # observed pre-state (e.g. where the object was)
                 for b in match(self._goal_of[oid], goal):
-                    free = s.variables - set(b)
-                    if free:
-                        continue
-                    m = Match.of(s, b)
-                    out.append(((True, -m.reliability(goal), oid), m))
+                    for b2 in match(s.pre, pre_s, b) if s.variables - set(b) else [b]:
+                        if s.variables - set(b2):
+                            continue
+                        m = Match.of(s, b2)
+                        if (m.pre, m.action) in self._by_key:
+                            continue  # shadowed by a specific schema
+                        out.append(((True, -m.reliability(goal), oid), m))
             else:
                 m = self._matches[oid]
                 out.append(((False, -m.reliability(goal), oid), m))

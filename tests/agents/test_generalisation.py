@@ -97,7 +97,9 @@ def test_general_schema_predicts_new_fields_without_new_schemas():
     g = m.generalise()[0]
     assert not m.would_be_new([obj("block", 42)], TargetAction({effector(42)}))
     assert m.would_be_new([obj("block", 42)], MotorAction(7))
-    r = m.record([obj("block", 42)], TargetAction({effector(42)}), [obj("block", 42), effector(42), touching()], 1.0)
+    r = m.record(
+        [obj("block", 42)], TargetAction({effector(42)}), [obj("block", 42), effector(42), touching()], 1.0
+    )
     assert not r.created and not r.counter_example
     assert r.general.id == g.id and dict(r.binding) == {"x": 42}
     assert m[g.id].activations == 4 and m[g.id].failures == 0

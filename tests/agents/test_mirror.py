@@ -1,0 +1,105 @@
+"""Perceptual schemas and mirror links (paper §IV.E)."""
+
+from __future__ import annotations
+
+from socialpoint.agents import (
+    MotorAction,
+    SchemaMemory,
+    TargetAction,
+    effector,
+    hand,
+    obj,
+    other_effector,
+    touching,
+    world_change,
+)
+
+
+def own_push(m: SchemaMemory):
+    """My schema: pushing the block from field 12 to field 40."""
+    return m.record(
+        [obj("block", 12), effector(3)], MotorAction(5), [obj("block", 40), effector(40), touching()]
+    ).schema
+
+
+def own_wave(m: SchemaMemory):
+    """My schema: moving the arm from 3 to 40 with the block staying put."""
+    return m.record([obj("block", 12), effector(3)], MotorAction(6), [obj("block", 12), effector(40)]).schema
+
+
+def test_world_change_ignores_bodies():
+    assert world_change([hand(3)], [hand(40)]) == frozenset()
+    assert world_change([obj("block", 1), hand(3)], [obj("block", 2), hand(2)]) == {obj("block", 2)}
+    assert world_change([obj("block", 1)], [obj("block", 1), effector(1), touching()]) == frozenset()
+
+
+def test_watching_a_goal_links_to_my_schema_with_that_goal():
+    m = SchemaMemory()
+    push, wave = own_push(m), own_wave(m)
+    pre, post = [obj("block", 12), hand(3)], [obj("block", 40), hand(40)]
+    r = m.record_observation(pre, post)
+    assert r.created and r.schema.is_perceptual and r.schema.action is None
+    assert m.mirror_links() == {(r.schema.id, push.id)}
+    got = m.achieving_schemas(pre, post)
+    assert [x.schema.id for x in got] == [push.id]
+    assert wave.id not in {b for _, b in m.mirror_links()}
+    # a robot seen doing it links the same way: the goal decides, not the body
+    r2 = m.record_observation([obj("block", 12), other_effector(30)], [obj("block", 40), other_effector(41)])
+    assert (r2.schema.id, push.id) in m.mirror_links()
+
+
+def test_pantomime_creates_no_link():
+    m = SchemaMemory()
+    own_push(m)
+    own_wave(m)
+    # the hand makes the same movement as my arm, but no object changes
+    pre, post = [obj("block", 12), hand(3)], [obj("block", 12), hand(40)]
+    r = m.record_observation(pre, post)
+    assert r.created  # the observation itself is remembered ...
+    assert m.mirror_links() == frozenset()  # ... but not linked
+    assert m.achieving_schemas(pre, post) == []
+    # no object at all
+    assert m.achieving_schemas([hand(3)], [hand(40)]) == []
+
+
+def test_link_made_whichever_comes_first_and_dropped_when_unreliable():
+    m = SchemaMemory()
+    r = m.record_observation([obj("ball", 200), hand(150)], [obj("ball", 10), hand(10)])
+    assert m.mirror_links() == frozenset()
+    # later I learn that pointing at the far ball gets it brought to field 10
+    point = m.record(
+        [obj("ball", 200)], TargetAction({effector(200)}), [effector(200), obj("ball", 10)]
+    ).schema
+    assert m.mirror_links() == {(r.schema.id, point.id)}
+    # the helper stops bringing it: p(ball in 10) falls below link_threshold
+    for _ in range(2):
+        m.record([obj("ball", 200)], TargetAction({effector(200)}), [effector(200), obj("ball", 200)])
+    assert m.goal_of(point.id) == frozenset()
+    assert m.mirror_links() == frozenset()
+
+
+def test_general_own_schema_links_with_binding():
+    m = SchemaMemory()
+    for f in (201, 202, 203):
+        m.record([obj("block", f)], TargetAction({effector(f)}), [obj("block", 56), effector(f)])
+    g = m.generalise()[0]
+    pre, post = [obj("block", 205), hand(100)], [obj("block", 56), hand(56)]
+    r = m.record_observation(pre, post)
+    assert (r.schema.id, g.id) in m.mirror_links()
+    got = m.achieving_schemas(pre, post)
+    ids = [x.schema.id for x in got]
+    assert g.id in ids and ids.index(g.id) == len(ids) - 1  # specific ones first
+    gm = got[-1]
+    assert dict(gm.binding) == {"x": 205} and gm.action == TargetAction({effector(205)})
+
+
+def test_repeated_observation_updates_one_perceptual_schema():
+    m = SchemaMemory()
+    pre = [obj("block", 12), hand(3)]
+    a = m.record_observation(pre, [obj("block", 40), hand(40)])
+    b = m.record_observation(pre, [obj("block", 41), hand(41)])
+    assert a.schema.id == b.schema.id and not b.created
+    assert b.schema.probability(obj("block", 40)) == 0.5
+    assert len(m.perceptual_schemas()) == 1
+    assert m.applicable(pre) == []  # perceptual schemas are not executable
+    assert not m.would_be_new(pre, None) and m.would_be_new([hand(1)], None)
