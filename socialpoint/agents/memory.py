@@ -200,7 +200,8 @@ class SchemaMemory:
             this probability take part in generalisation.
         lift_threshold: A motor action is treated as the target action
             "End effector in field f" when its context-free schema gives that
-            effector post-condition with at least this probability.
+            effector post-condition with at least this probability (and more
+            successes than any other effector field).
         link_threshold: Post-conditions with at least this probability make up
             a schema's goal for mirror links.
 
@@ -427,11 +428,15 @@ class SchemaMemory:
     def _refresh_lift(self, s: Schema) -> None:
         """Update what motor action ``s.action`` reliably does (context-free)."""
         k = s.action.field  # type: ignore[union-attr]
-        lift = frozenset(
-            p.condition
-            for p in s.post
-            if p.condition.kind == "effector" and p.probability >= self.lift_threshold
+        # the effector can be in one field only: lift to the reliable effector
+        # condition with the most successes (none if that is ambiguous)
+        cands = sorted(
+            (p for p in s.post if p.condition.kind == "effector" and p.probability >= self.lift_threshold),
+            key=lambda p: -p.successes,
         )
+        lift: frozenset[Condition] = _EMPTY
+        if cands and (len(cands) == 1 or cands[0].successes > cands[1].successes):
+            lift = frozenset({cands[0].condition})
         if self._lift.get(k, _EMPTY) != lift:
             if lift:
                 self._lift[k] = lift
