@@ -48,7 +48,8 @@ Observation space
 -----------------
 A ``Dict`` with, for ``D`` detection slots and ``K`` heard-token slots:
 
-* ``touch`` — ``MultiBinary(4)``: the finger's touch sensors, front/back/left/right;
+* ``touch`` — ``MultiBinary(4)``: the finger's touch sensors, front/back/left/right,
+  that fired during the step (touch is latched over the step);
 * ``joints`` — ``Box(-pi, pi, (3,), float32)``: measured joint1 (shoulder yaw),
   joint2 (elbow), joint3 (lift), rad;
 * ``det_mask`` — ``MultiBinary(D)``: which detection slots are filled;
@@ -67,7 +68,7 @@ A ``Dict`` with, for ``D`` detection slots and ``K`` heard-token slots:
 
 Rewards
 -------
-1.0 for a robot whose finger touches an object at the end of the step, else 0.
+1.0 for a robot whose finger touched an object during the step, else 0.
 
 Infos
 -----

@@ -189,7 +189,8 @@ class Sim:
         forearm (revolute about the upper arm's z; the forearm slopes down from the elbow
         to the fingertip, so the camera behind and above sees the tip in front of it),
         3 fingertip (fixed, the end effector). Link frames: x along the upper arm, z up.
-        The forearm and the tip collide with objects; nothing else does.
+        Only the fingertip collides (with objects and the table): the rest of the arm
+        passes over objects, so every push is made, and felt, by the finger.
 
         Returns:
             The pybullet body id.
@@ -207,7 +208,7 @@ class Sim:
         fore_radius = 0.6 * tip_radius
         stop = fore_len - tip_radius  # the forearm ends inside the tip sphere
         fore_col, fore_vis = self._shapes(
-            "capsule", (fore_radius, stop), link_rgba, True,
+            "capsule", (fore_radius, stop), link_rgba, False,
             offset=(np.cos(slope) * stop / 2, 0, -np.sin(slope) * stop / 2),
             orientation=fore_orn)
         tip_col, tip_vis = self._shapes("sphere", (tip_radius,), tip_rgba, True)
@@ -233,7 +234,7 @@ class Sim:
             useMaximalCoordinates=False,
         )
         for link in range(4):
-            solid = link >= 2
+            solid = link == 3
             c.setCollisionFilterGroupMask(body, link, GROUP_FINGER if solid else GROUP_GHOST,
                                           GROUP_OBJECT if solid else GROUP_GHOST)
             c.changeDynamics(body, link, lateralFriction=0.5, linearDamping=0.0,

@@ -65,6 +65,8 @@ class World:
         self.reach_margin = cfg.arm.tip_radius + cfg.objects.size / 2
         self._carried: set[int] = set()
         self._report = StepReport()
+        self._touch_bits = [np.zeros(4, np.int8) for _ in self.arms]
+        self._touched: list[set[int]] = [set() for _ in self.arms]
         self.built = False
 
     # -- episode ------------------------------------------------------------------
@@ -193,13 +195,19 @@ class World:
         dt = phys.timestep * phys.check_every
         t = 0.0
         n = 0
+        for bits, bodies in zip(self._touch_bits, self._touched, strict=True):
+            bits[:] = 0
+            bodies.clear()
         while True:
             self.sim.step(phys.check_every)
             n += phys.check_every
             t += dt
             arms_done = True
-            for arm in self.arms:
+            for i, arm in enumerate(self.arms):
                 arms_done &= arm.update()
+                bits, bodies = arm.touch()
+                self._touch_bits[i] |= bits
+                self._touched[i] |= bodies
             for h in self.humans:
                 h.tick(self, dt)
             if t >= phys.min_step_time and arms_done and not any(h.busy for h in self.humans):
@@ -243,10 +251,16 @@ class World:
                                   self.entities() if entities is None else entities, robot)
 
     def touching(self, robot: int) -> tuple[np.ndarray, list[str]]:
-        """Touch bits of robot ``robot`` and the names of the objects it touches."""
-        bits, bodies = self.arms[robot].touch()
+        """Touch sensors of robot ``robot`` that fired during the last step, and the names
+        of the objects it touched.
+
+        Touch is an event: a finger that pushes an object ahead of it feels it even if
+        the object slides free before the arm comes to rest, so the sensors are latched
+        over the step (sampled every ``check_every`` physics steps).
+        """
+        bits, bodies = self._touch_bits[robot], self._touched[robot]
         names = [o.name for o in self.scene.objects if o.body in bodies]
-        return bits, names
+        return bits.copy(), names
 
     def pointing_at(self, robot: int) -> str | None:
         """Ground truth for evaluation: what a human observer judges robot ``robot`` points at."""
