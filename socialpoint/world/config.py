@@ -192,6 +192,9 @@ class HumanConfig:
         help_delay: Seconds of sustained pointing before the human reacts.
         pointing_tolerance_deg: Largest angle between the robot's eye-fingertip ray
             and the ray to the object for the human to judge it as pointed at.
+        drop_at: Where a fetched object is put down, in the robot's frame: (fraction
+            of the robot's reach, azimuth in degrees). Caregivers put the toy in front
+            of the child; ``placement_noise`` scatters it.
         request: Point at an object near a robot to request it, and take it when
             it is pushed towards them.
         p_request: Probability per env step of starting a request when idle.
@@ -209,6 +212,7 @@ class HumanConfig:
     p_help: float = 1.0
     help_delay: float = 0.2
     pointing_tolerance_deg: float = 8.0
+    drop_at: tuple[float, float] = (0.6, 0.0)
     request: bool = False
     p_request: float = 0.1
     request_timeout: int = 4
@@ -227,6 +231,10 @@ class HumanConfig:
         if not 0 < self.pointing_tolerance_deg < 45:
             raise ValueError(
                 f"pointing_tolerance_deg must be in (0, 45), got {self.pointing_tolerance_deg!r}")
+        frac, az = self.drop_at
+        if not 0.1 <= frac <= 0.95 or not -60 <= az <= 60:
+            raise ValueError(f"drop_at must be (fraction of reach in [0.1, 0.95], azimuth in "
+                             f"[-60, 60] deg), got {self.drop_at!r}")
         if not isinstance(self.request_timeout, int) or self.request_timeout < 1:
             raise ValueError(f"request_timeout must be an integer >= 1, got {self.request_timeout!r}")
         _positive("hand_speed", self.hand_speed)

@@ -207,17 +207,18 @@ class ScriptedHuman:
             self.said.extend(words)
             world.log_event("said", human=self.index, words=list(words))
 
-    def _drop_point(self, world: World, robot: int, towards: np.ndarray) -> np.ndarray:
-        """A free spot inside robot ``robot``'s reach, on the way to ``towards``."""
+    def _drop_point(self, world: World, robot: int) -> np.ndarray:
+        """Where to put a fetched object: ``drop_at`` in front of robot ``robot``, or the
+        nearest free spot around it."""
         arm = world.arms[robot]
-        local = arm.to_local(np.array([towards[0], towards[1], 0.0]))
-        az = math.atan2(local[1], local[0])
-        for _ in range(30):
-            r = self.rng.uniform(0.45, 0.8) * arm.cfg.reach
-            a = az + self.rng.normal(0.0, 0.15)
-            p = arm.to_world(np.array([r * math.cos(a), r * math.sin(a), 0.0]))[:2]
-            if world.free_spot(p):
-                return p
+        frac, az_deg = self.cfg.drop_at
+        r, az = frac * arm.cfg.reach, math.radians(az_deg)
+        for ring in range(6):
+            offsets = [0.0] if ring == 0 else [ring * 0.2, -ring * 0.2]
+            for da in offsets:
+                p = arm.to_world(np.array([r * math.cos(az + da), r * math.sin(az + da), 0.0]))[:2]
+                if world.free_spot(p):
+                    return p
         return p
 
     def _pick_and_place(self, world: World, obj: TableObject, xy: np.ndarray) -> None:
@@ -233,7 +234,7 @@ class ScriptedHuman:
         st.motions.append(_Motion(self.rest.copy(), blocking=False))
 
     def _fetch(self, world: World, robot: int, obj: TableObject) -> None:
-        drop = self._drop_point(world, robot, world.scene.position(obj))
+        drop = self._drop_point(world, robot)
         self._say(world, obj.kind)
         world.log_event("fetch", human=self.index, robot=robot, object=obj.name)
         self._pick_and_place(world, obj, drop)
