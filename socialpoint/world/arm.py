@@ -18,8 +18,6 @@ import numpy as np
 from socialpoint.world.config import ArmConfig
 from socialpoint.world.sim import Sim
 
-TOUCH_SENSORS = ("front", "back", "left", "right")
-
 
 @dataclass(frozen=True)
 class MotorField:

@@ -25,11 +25,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from socialpoint.contract import KINDS, OWNERS  # noqa: E402  (re-exported)
 from socialpoint.world.camera import Camera
 from socialpoint.world.scene import FINGER_RGBA, HAND_RGBA, KIND_RGBA
-
-KINDS = ("effector", "hand", "block", "ball")
-OWNERS = ("self", "robot", "human", "object")
 
 
 @dataclass(frozen=True)

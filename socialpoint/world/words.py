@@ -5,8 +5,7 @@ Token id 0 is the pad ("nothing said in this slot").
 
 from __future__ import annotations
 
-PAD = 0
-VOCABULARY: tuple[str, ...] = ("<pad>", "ball", "block", "give")
+from socialpoint.contract import PAD, VOCABULARY
 
 
 def token_id(word: str) -> int:

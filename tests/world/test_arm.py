@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from socialpoint.world.arm import TOUCH_SENSORS, fingertip_local, motor_fields
+from socialpoint.contract import TOUCH_SENSORS
+from socialpoint.world.arm import fingertip_local, motor_fields
 from socialpoint.world.config import ArmConfig, ObjectsConfig, WorldConfig
 from socialpoint.world.world import World
 
