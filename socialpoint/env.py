@@ -223,7 +223,10 @@ class SocialPointEnv(ParallelEnv):
 
         Args:
             seed: Reseed the environment's generator tree (only when given).
-            options: Unused; accepted for API compatibility.
+            options: Optional episode settings: ``"human"`` — a ``HumanConfig`` for
+                this episode (e.g. idle caregivers while the objects constraint holds);
+                ``"layout"`` — object name -> ``"in_reach"`` / ``"far"`` (of arm_0) /
+                ``"off"`` (absent this episode). Other keys are ignored with a warning.
         """
         if seed is not None:
             if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
@@ -232,7 +235,16 @@ class SocialPointEnv(ParallelEnv):
         elif self._root is None:
             self._root = np.random.SeedSequence()
         (episode,) = self._root.spawn(1)
-        self.world.reset(episode)
+        options = dict(options or {})
+        human = options.pop("human", None)
+        if human is not None and not isinstance(human, HumanConfig):
+            raise TypeError(f"options['human'] must be a HumanConfig, got {human!r}")
+        layout = options.pop("layout", None)
+        if layout is not None and not isinstance(layout, Mapping):
+            raise TypeError(f"options['layout'] must be a dict of object name -> place, got {layout!r}")
+        if options:
+            gymnasium.logger.warn(f"reset() ignores unknown options {sorted(options)}")
+        self.world.reset(episode, human=human, layout=layout)
         self.agents = list(self.possible_agents)
         self._cycle = 0
         self._said: list[list[int]] = [[] for _ in self.possible_agents]

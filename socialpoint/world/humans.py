@@ -241,14 +241,14 @@ class ScriptedHuman:
 
     def _far_object_of_kind(self, world: World, robot: int, kind: str) -> TableObject | None:
         arm = world.arms[robot]
-        for obj in world.scene.objects:
+        for obj in world.available_objects():
             pos = world.scene.position(obj)
             if obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2]):
                 return obj
         return None
 
     def _present(self, world: World) -> None:
-        objs = world.scene.objects
+        objs = world.available_objects()
         if not objs:
             return
         fallen = [o for o in objs if world.scene.position(o)[2] < -0.1]
@@ -266,7 +266,7 @@ class ScriptedHuman:
     def _start_request(self, world: World) -> None:
         candidates = []
         for robot, arm in enumerate(world.arms):
-            for obj in world.scene.objects:
+            for obj in world.available_objects():
                 pos = world.scene.position(obj)
                 if pos[2] > 0 and arm.in_reach(pos[:2]):
                     candidates.append((robot, obj))

@@ -13,6 +13,7 @@ scenario's generator and one generator per human.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,7 +21,7 @@ import numpy as np
 
 from socialpoint.world.arm import Arm
 from socialpoint.world.camera import Camera
-from socialpoint.world.config import WorldConfig
+from socialpoint.world.config import HumanConfig, WorldConfig
 from socialpoint.world.humans import HAND_RADIUS, ScriptedHuman, judge_pointing
 from socialpoint.world.scene import FINGER_RGBA, Scene, TableObject, seat_pose
 from socialpoint.world.sim import Sim
@@ -71,23 +72,43 @@ class World:
 
     # -- episode ------------------------------------------------------------------
 
-    def reset(self, seed_sequence: np.random.SeedSequence) -> None:
-        """Rebuild the scene from scratch and place the objects for a new episode."""
+    def reset(self, seed_sequence: np.random.SeedSequence, *, human: HumanConfig | None = None,
+              layout: Mapping[str, str] | None = None) -> None:
+        """Rebuild the scene from scratch and place the objects for a new episode.
+
+        Args:
+            seed_sequence: The episode's seed.
+            human: Behaviour of the humans for this episode (default: the config's).
+            layout: Where to put named objects: ``"in_reach"`` (of robot 0),
+                ``"far"`` (beyond robot 0's reach, in its pointing band) or ``"off"``
+                (not on the table this episode); unnamed objects are placed at random.
+        """
+        layout = dict(layout or {})
+        names = {o for o in self._object_names()}
+        for name, where in layout.items():
+            if name not in names:
+                raise ValueError(f"layout names unknown object {name!r}; objects are {sorted(names)}")
+            if where not in ("in_reach", "far", "off"):
+                raise ValueError(f"layout for {name!r} must be 'in_reach', 'far' or 'off', got {where!r}")
         scenario_seq, *human_seqs = seed_sequence.spawn(1 + self.cfg.humans)
         self.rng = np.random.Generator(np.random.PCG64(scenario_seq))
         self.sim.reset()
         self.scene.build()
         for arm in self.arms:
             arm.build(home_field=self._home_field(arm))
-        self.humans = [ScriptedHuman(index=i, seat=seat, cfg=self.cfg.human,
+        self.humans = [ScriptedHuman(index=i, seat=seat, cfg=human or self.cfg.human,
                                      rng=np.random.Generator(np.random.PCG64(human_seqs[i])))
                        for i, seat in enumerate(self.human_seats)]
         for h in self.humans:
             h.build(self)
         self._carried = set()
-        self._place_objects()
+        self._place_objects(layout)
         self.sim.step(10)
         self.built = True
+
+    def _object_names(self) -> list[str]:
+        cfg = self.cfg.objects
+        return [f"block_{i}" for i in range(cfg.blocks)] + [f"ball_{i}" for i in range(cfg.balls)]
 
     @staticmethod
     def _home_field(arm: Arm) -> int:
@@ -101,11 +122,21 @@ class World:
                 best = f.index
         return best
 
-    def _place_objects(self) -> None:
+    def _place_objects(self, layout: Mapping[str, str]) -> None:
         p_in = self.cfg.objects.p_in_reach
-        for obj in self.scene.objects:
+        #: Names of objects kept off the table this episode (humans leave them alone).
+        self.absent: set[str] = set()
+        for k, obj in enumerate(self.scene.objects):
             robot = int(self.rng.integers(len(self.arms)))
             in_reach = bool(self.rng.random() < p_in)
+            where = layout.get(obj.name)
+            if where == "off":
+                self.absent.add(obj.name)
+                self.sim.move_body(obj.body, (0.0, 0.0, -3.0 - 0.1 * k))
+                self.sim.set_dynamics(obj.body, mass=0.0)   # parked below the floor, static
+                continue
+            if where is not None:
+                robot, in_reach = 0, where == "in_reach"
             xy = self.random_spot(self.rng, robot, in_reach=in_reach)
             if xy is None:
                 xy = self.random_spot(self.rng, robot, in_reach=not in_reach)
@@ -152,6 +183,10 @@ class World:
             if arm.body >= 0 and np.hypot(*(arm.fingertip_world()[:2] - xy)) < clearance:
                 return False
         return True
+
+    def available_objects(self) -> list[TableObject]:
+        """Objects taking part in this episode (not kept off the table)."""
+        return [o for o in self.scene.objects if o.name not in self.absent]
 
     # -- carrying -------------------------------------------------------------------
 

@@ -127,3 +127,20 @@ def test_env_pickles_and_the_copy_runs_identically(make_env):
     for agent in a:
         assert all(np.array_equal(a[agent][k], b[agent][k]) for k in a[agent])
     clone.close()
+
+
+def test_reset_options_layout_and_human(make_env):
+    env = make_env(blocks=1, balls=1)
+    _, infos = env.reset(seed=2, options={"layout": {"block_0": "far", "ball_0": "off"},
+                                          "human": HumanConfig(present=False, fetch=False)})
+    info = infos["arm_0"]
+    assert info["in_reach"]["block_0"] is False and info["object_positions"]["block_0"][2] > 0
+    assert info["object_positions"]["ball_0"][2] < -1
+    _, infos = env.reset(seed=2, options={"layout": {"block_0": "in_reach"}})
+    assert infos["arm_0"]["in_reach"]["block_0"] is True
+    with pytest.raises(ValueError, match="cube_9"):
+        env.reset(options={"layout": {"cube_9": "far"}})
+    with pytest.raises(ValueError, match="moon"):
+        env.reset(options={"layout": {"block_0": "moon"}})
+    with pytest.raises(TypeError, match="human"):
+        env.reset(options={"human": "kind"})
