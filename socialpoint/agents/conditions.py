@@ -182,6 +182,7 @@ class Condition:
     kind: str
     args: tuple[Arg, ...] = ()
     _hash: int = field(init=False, repr=False, compare=False)
+    _ground: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         spec = _SPECS.get(self.kind) if isinstance(self.kind, str) else None
@@ -200,12 +201,25 @@ class Condition:
                 f"{self.kind} takes {' or '.join(map(str, allowed))} argument(s), "
                 f"got {len(args)}: {args!r}"
             )
-        checked = tuple(
-            _check_arg(self.kind, slot, slot_type, value)
-            for (slot, slot_type), value in zip(spec, args, strict=False)
-        )
-        object.__setattr__(self, "args", checked)
-        object.__setattr__(self, "_hash", hash((self.kind, checked)))
+        ground = True
+        fast = True
+        for (_, slot_type), value in zip(spec, args, strict=False):
+            t = type(value)
+            if t is Var:
+                ground = False
+            elif not (
+                (t is int and slot_type == "field" and value >= 0)
+                or (t is str and slot_type == "label" and value)
+            ):
+                fast = False
+        if not fast:
+            args = tuple(
+                _check_arg(self.kind, slot, slot_type, value)
+                for (slot, slot_type), value in zip(spec, args, strict=False)
+            )
+        object.__setattr__(self, "args", args)
+        object.__setattr__(self, "_hash", hash((self.kind, args)))
+        object.__setattr__(self, "_ground", ground)
 
     def __hash__(self) -> int:
         return self._hash
@@ -237,10 +251,12 @@ class Condition:
     @property
     def is_ground(self) -> bool:
         """True if no argument is a variable."""
-        return not any(isinstance(a, Var) for a in self.args)
+        return self._ground
 
     def variables(self) -> frozenset[str]:
         """Names of the variables in this condition."""
+        if self._ground:
+            return _NO_VARS
         return frozenset(a.name for a in self.args if isinstance(a, Var))
 
     def substitute(self, binding: Mapping[str, Value]) -> Condition:
@@ -249,12 +265,22 @@ class Condition:
         Raises:
             TypeError / ValueError: If a bound value does not fit its slot.
         """
-        if self.is_ground:
+        if self._ground:
             return self
-        new = tuple(
-            binding.get(a.name, a) if isinstance(a, Var) else a for a in self.args
-        )
-        return Condition(self.kind, new)
+        spec = _SPECS[self.kind]
+        new = []
+        ground = True
+        for (slot, slot_type), a in zip(spec, self.args, strict=False):
+            if type(a) is Var:
+                v = binding.get(a.name, a)
+                if type(v) is Var:
+                    ground = False
+                elif not (type(v) is int and slot_type == "field" and v >= 0):
+                    v = _check_arg(self.kind, slot, slot_type, v)
+                new.append(v)
+            else:
+                new.append(a)
+        return _make(self.kind, tuple(new), ground)
 
     def ground(self, binding: Mapping[str, Value]) -> Condition:
         """Like :meth:`substitute` but every variable must be bound.
@@ -288,6 +314,16 @@ class Condition:
         if self.kind == "object":
             return ("object", str(self.args[0]))
         return (self.kind,)
+
+
+def _make(kind: str, args: tuple[Arg, ...], ground: bool) -> Condition:
+    """Build a Condition whose arguments are already validated."""
+    c = object.__new__(Condition)
+    object.__setattr__(c, "kind", kind)
+    object.__setattr__(c, "args", args)
+    object.__setattr__(c, "_hash", hash((kind, args)))
+    object.__setattr__(c, "_ground", ground)
+    return c
 
 
 def shapes_of(cond: Condition) -> list[tuple[str, tuple[Value | None, ...]]]:
@@ -351,6 +387,7 @@ def hand(field: Arg) -> Condition:
 
 
 _ANY_TOUCH = Condition("touching", ())
+_NO_VARS: frozenset[str] = frozenset()
 
 
 # --- sets of conditions ----------------------------------------------------
@@ -386,8 +423,9 @@ def variables_of(conditions: Iterable[Condition]) -> frozenset[str]:
     """Names of all variables in ``conditions``."""
     out: set[str] = set()
     for c in conditions:
-        out |= c.variables()
-    return frozenset(out)
+        if not c._ground:
+            out |= c.variables()
+    return frozenset(out) if out else _NO_VARS
 
 
 def is_ground(conditions: Iterable[Condition]) -> bool:
@@ -413,7 +451,12 @@ def ground_all(
     return frozenset(c.ground(binding) for c in conditions)
 
 
-def _unify(pattern: Condition, cond: Condition, binding: dict[str, Value]) -> dict[str, Value] | None:
+_MISSING = object()
+
+
+def _unify(
+    pattern: Condition, cond: Condition, binding: dict[str, Value]
+) -> dict[str, Value] | None:
     """Extend ``binding`` so that ``pattern`` equals ground ``cond``, or None."""
     if pattern.kind != cond.kind or len(pattern.args) != len(cond.args):
         return None
@@ -434,7 +477,79 @@ def _unify(pattern: Condition, cond: Condition, binding: dict[str, Value]) -> di
     return out
 
 
-_MISSING = object()
+def _binding_key(b: Mapping[str, Value]) -> tuple[tuple[str, int, str], ...]:
+    return tuple(
+        (k, 0, f"{v:012d}") if isinstance(v, int) else (k, 1, str(v)) for k, v in sorted(b.items())
+    )
+
+
+class StateIndex:
+    """A ground state indexed by condition shape, for repeated matching.
+
+    Args:
+        state: Ground conditions.
+    """
+
+    __slots__ = ("state", "by_shape")
+
+    def __init__(self, state: Iterable[Condition]) -> None:
+        self.state = state if isinstance(state, frozenset) else frozenset(state)
+        by_shape: dict[tuple[str, tuple[Value | None, ...]], list[Condition]] = {}
+        for c in self.state:
+            for sh in shapes_of(c):
+                lst = by_shape.get(sh)
+                if lst is None:
+                    by_shape[sh] = [c]
+                else:
+                    lst.append(c)
+        self.by_shape = by_shape
+
+    def match(
+        self, patterns: Iterable[Condition], binding: Mapping[str, Value] | None = None
+    ) -> list[dict[str, Value]]:
+        """All bindings under which every pattern is in the state (see :func:`match`)."""
+        start = dict(binding) if binding else {}
+        pats = [p.substitute(start) for p in patterns] if start else list(patterns)
+        state = self.state
+        open_pats = []
+        for p in pats:
+            if p._ground:
+                if p not in state:
+                    return []
+            else:
+                open_pats.append(p)
+        if not open_pats:
+            return [start]
+        by_shape = self.by_shape
+        cands = []
+        for p in open_pats:
+            lst = by_shape.get(p.shape)
+            if not lst:
+                return []
+            cands.append(lst)
+        if len(open_pats) == 1:
+            p = open_pats[0]
+            results = [b for c in cands[0] if (b := _unify(p, c, start)) is not None]
+        else:
+            order = sorted(range(len(open_pats)), key=lambda i: len(cands[i]))
+            results = []
+
+            def rec(j: int, b: dict[str, Value]) -> None:
+                if j == len(order):
+                    results.append(b)
+                    return
+                i = order[j]
+                pat = open_pats[i]
+                for c in cands[i]:
+                    nb = _unify(pat, c, b)
+                    if nb is not None:
+                        rec(j + 1, nb)
+
+            rec(0, start)
+        if len(results) > 1:
+            uniq = {_binding_key(b): b for b in results}
+            results = [uniq[k] for k in sorted(uniq)]
+        return results
 
 
 def match(
@@ -450,49 +565,11 @@ def match(
         binding: Variables already bound (kept in every result).
 
     Returns:
-        Every consistent binding (extending ``binding``), in a deterministic
-        order; ``[binding]`` if all patterns are ground and present; ``[]`` if
-        none.
+        Every consistent binding (extending ``binding``), sorted by variable
+        values (deterministic); ``[binding]`` if all patterns are ground and
+        present; ``[]`` if none.
     """
-    state_set = state if isinstance(state, (set, frozenset)) else frozenset(state)
-    start = dict(binding) if binding else {}
-    pats = [p.substitute(start) for p in patterns] if start else list(patterns)
-    ground = [p for p in pats if p.is_ground]
-    for p in ground:
-        if p not in state_set:
-            return []
-    open_pats = [p for p in pats if not p.is_ground]
-    if not open_pats:
-        return [start]
-    by_kind: dict[str, list[Condition]] = {}
-    for c in state_set:
-        by_kind.setdefault(c.kind, []).append(c)
-    for lst in by_kind.values():
-        lst.sort(key=condition_sort_key)
-    # most constrained first
-    open_pats.sort(key=lambda p: len(by_kind.get(p.kind, ())))
-    results: list[dict[str, Value]] = []
-
-    def rec(i: int, b: dict[str, Value]) -> None:
-        if i == len(open_pats):
-            results.append(b)
-            return
-        pat = open_pats[i]
-        for cand in by_kind.get(pat.kind, ()):
-            nb = _unify(pat, cand, b)
-            if nb is not None:
-                rec(i + 1, nb)
-
-    rec(0, start)
-    # de-duplicate (several state items may give the same binding)
-    seen: set[tuple[tuple[str, Value], ...]] = set()
-    unique = []
-    for r in results:
-        key = tuple(sorted(r.items()))
-        if key not in seen:
-            seen.add(key)
-            unique.append(r)
-    return unique
+    return StateIndex(state).match(patterns, binding)
 
 
 def iter_values(conditions: Iterable[Condition], slot_type: str = "field") -> Iterator[Value]:

@@ -31,6 +31,7 @@ from typing import Any
 from socialpoint.agents.actions import Action, MotorAction, TargetAction, substitute_action
 from socialpoint.agents.conditions import (
     Condition,
+    StateIndex,
     Value,
     Var,
     abstract,
@@ -154,11 +155,23 @@ def world_change(
 class _Bucket:
     """Specific schemas sharing one pre-condition set."""
 
-    __slots__ = ("matches", "by_post")
+    __slots__ = ("matches", "by_post", "rewarding")
 
     def __init__(self) -> None:
         self.matches: dict[int, Match] = {}
         self.by_post: dict[Condition, set[int]] = {}
+        self.rewarding: set[int] = set()
+
+
+class _GeneralGroup:
+    """General schemas sharing one set of pre-condition patterns."""
+
+    __slots__ = ("pre", "shapes", "members")
+
+    def __init__(self, pre: frozenset[Condition]) -> None:
+        self.pre = sorted(pre, key=repr)
+        self.shapes = frozenset(c.shape for c in pre)
+        self.members: list[int] = []
 
 
 class _GeneralInfo:
@@ -246,6 +259,13 @@ class SchemaMemory:
         # general schemas
         self._general: dict[int, _GeneralInfo] = {}
         self._general_by_pre_shape: dict[Any, set[int]] = {}
+        self._groups: dict[frozenset[Condition], _GeneralGroup] = {}
+        self._groups_by_shape: dict[Any, set[frozenset[Condition]]] = {}
+        # general schema instances: (gid, values of its sorted variables) ->
+        # [snapshot, match or None, shadowed]; and the shadowed instance keys
+        self._instances: dict[tuple[int, tuple[Value, ...]], list[Any]] = {}
+        self._shadowed: set[tuple[int, tuple[Value, ...]]] = set()
+        self._ground_cache: dict[Any, Condition] = {}
         self._general_by_post_shape: dict[Any, set[int]] = {}
         self._general_rewarding: set[int] = set()
         self._templates: dict[Any, int] = {}
@@ -357,6 +377,13 @@ class SchemaMemory:
             for sh in info.post_shapes:
                 self._general_by_post_shape.setdefault(sh, set()).add(s.id)
             self._templates[info.template] = s.id
+            grp = self._groups.get(s.pre)
+            if grp is None:
+                grp = self._groups[s.pre] = _GeneralGroup(s.pre)
+                for sh in grp.shapes or (_NO_SHAPE,):
+                    self._groups_by_shape.setdefault(sh, set()).add(s.pre)
+            grp.members.append(s.id)
+            grp.members.sort()
             if s.rewarded:
                 self._general_rewarding.add(s.id)
             self._update_goal(s)
@@ -365,6 +392,8 @@ class SchemaMemory:
         if key in self._by_key:
             raise ValueError(f"schema {s.id}: context already held by schema {self._by_key[key]}")
         self._by_key[key] = s.id
+        if self._general:
+            self._shadow(s.pre, s.action)
         m = Match(s, EMPTY_BINDING, s.pre, s.action, {p.condition: p.probability for p in s.post})
         self._matches[s.id] = m
         bucket = self._buckets.get(s.pre)
@@ -376,6 +405,7 @@ class SchemaMemory:
         self._index_post(s, bucket, s.post_conditions)
         if s.rewarded:
             self._rewarding.add(s.id)
+            bucket.rewarding.add(s.id)
         if isinstance(s.action, MotorAction):
             self._by_motor.setdefault(s.action.field, set()).add(s.id)
             if not s.pre:
@@ -420,6 +450,7 @@ class SchemaMemory:
             self._index_post(new, bucket, new_post)
         if new.rewarded:
             self._rewarding.add(sid)
+            bucket.rewarding.add(sid)
         self._gen_dirty.add(sid)
         if not new.pre and isinstance(new.action, MotorAction):
             self._refresh_lift(new)
@@ -746,36 +777,115 @@ class SchemaMemory:
             out.append(_EMPTY)
         return out
 
+    def _instance(self, gid: int, binding: Mapping[str, Value]) -> Match | None:
+        """General schema ``gid`` grounded under ``binding``; None if a variable
+        is unbound or a specific schema shadows the instance (cached)."""
+        s = self._schemas[gid]
+        try:
+            key = (gid, tuple([binding[v] for v in s._var_order]))
+        except KeyError:
+            return None
+        hit = self._instances.get(key)
+        if hit is None or hit[0] is not s:
+            order, vals = s._var_order, key[1]
+            shadowed = key in self._shadowed
+            m = None
+            if not shadowed:
+                # grounded parts are shared by general schemas with the same
+                # patterns (e.g. all "Object block in field $x" schemas)
+                cache = self._ground_cache
+                gk = ("pre", s.pre, order, vals)
+                pre = cache.get(gk)
+                if pre is None:
+                    pre = cache[gk] = frozenset(self._ground(c, order, vals, cache) for c in s.pre)
+                act = s.action
+                if isinstance(act, TargetAction):
+                    ak = ("action", act, order, vals)
+                    got = cache.get(ak)
+                    if got is None:
+                        got = cache[ak] = TargetAction(
+                            frozenset(self._ground(c, order, vals, cache) for c in act.conditions)
+                        )
+                    act = got
+                shadowed = (pre, act) in self._by_key
+                if shadowed:
+                    self._shadowed.add(key)
+                else:
+                    post = {
+                        self._ground(p.condition, order, vals, cache): p.successes / p.trials
+                        for p in s.post
+                    }
+                    bk = ("binding", order, vals)
+                    fb = cache.get(bk)
+                    if fb is None:
+                        fb = cache[bk] = freeze_binding(dict(zip(order, vals, strict=True)))
+                    m = Match(s, fb, pre, act, post)
+            hit = self._instances[key] = [s, m, shadowed]
+        return None if hit[2] else hit[1]
+
+    @staticmethod
+    def _ground(
+        c: Condition,
+        order: tuple[str, ...],
+        vals: tuple[Value, ...],
+        cache: dict[tuple[Condition, tuple[str, ...], tuple[Value, ...]], Condition],
+    ) -> Condition:
+        if c._ground:
+            return c
+        k = (c, order, vals)
+        g = cache.get(k)
+        if g is None:
+            g = cache[k] = c.ground(dict(zip(order, vals, strict=True)))
+        return g
+
+    def _shadow(self, pre: frozenset[Condition], action: Action) -> None:
+        """A specific schema now holds context (pre, action): shadow general instances."""
+        for g, b in self._generals_for_context(pre, action):
+            key = (g.id, tuple([b[v] for v in g._var_order]))
+            self._shadowed.add(key)
+            hit = self._instances.get(key)
+            if hit is not None:
+                hit[2] = True
+
     def _general_matches(
         self,
-        state: frozenset[Condition],
+        state: Iterable[Condition] | None,
         candidates: Iterable[int] | None = None,
         binding: Mapping[str, Value] | None = None,
+        *,
+        index: StateIndex | None = None,
     ) -> list[Match]:
-        """Ground general schemas applicable in ``state`` (unshadowed)."""
+        """Ground general schemas applicable in ``state`` (unshadowed).
+
+        General schemas sharing a pre-condition pattern set are matched once.
+        """
         if not self._general:
             return []
-        shapes = {sh for c in state for sh in shapes_of(c)}
+        idx = index if index is not None else StateIndex(state or ())
+        shapes = idx.by_shape.keys()
+        sel: set[int] | None = None
         if candidates is None:
-            cset: set[int] = set(self._general_by_pre_shape.get(_NO_SHAPE, ()))
+            keys: set[frozenset[Condition]] = set(self._groups_by_shape.get(_NO_SHAPE, ()))
+            gbs = self._groups_by_shape
             for sh in shapes:
-                ids = self._general_by_pre_shape.get(sh)
-                if ids:
-                    cset |= ids
-            candidates = sorted(cset)
+                g = gbs.get(sh)
+                if g:
+                    keys |= g
+        else:
+            sel = set(candidates)
+            keys = {self._schemas[gid].pre for gid in sel}
+        groups = sorted((self._groups[k] for k in keys), key=lambda g: g.members[0])
         out = []
-        for gid in candidates:
-            info = self._general[gid]
-            if not info.pre_shapes <= shapes:
+        for grp in groups:
+            if not grp.shapes <= shapes:
                 continue
-            g = self._schemas[gid]
-            for b in match(g.pre, state, binding):
-                if g.variables - set(b):
-                    continue
-                m = Match.of(g, b)
-                if (m.pre, m.action) in self._by_key:
-                    continue  # shadowed by a specific schema
-                out.append(m)
+            for b in idx.match(grp.pre, binding):
+                for gid in grp.members:
+                    if sel is not None and gid not in sel:
+                        continue
+                    m = self._instance(gid, b)
+                    if m is not None:  # fully bound and not shadowed
+                        out.append(m)
         return out
 
     def applicable(self, state: Iterable[Condition]) -> list[Match]:
@@ -850,7 +960,7 @@ class SchemaMemory:
                     best, best_key = m, key
         if best is not None:
             return best
-        for m in self._general_goal_matches(st, goal_s):
+        for m in self._general_goal_matches(StateIndex(st), goal_s):
             if motor_only and not isinstance(m.action, MotorAction):
                 continue
             r = m.reliability(goal_l)
@@ -859,9 +969,7 @@ class SchemaMemory:
                 best, best_key = m, key
         return best
 
-    def _general_goal_matches(
-        self, state: frozenset[Condition], goal: frozenset[Condition]
-    ) -> list[Match]:
+    def _general_goal_matches(self, index: StateIndex, goal: frozenset[Condition]) -> list[Match]:
         """Unshadowed general matches applicable in ``state`` achieving ``goal``."""
         if not self._general:
             return []
@@ -879,7 +987,7 @@ class SchemaMemory:
         for gid in sorted(cands or ()):
             g = self._schemas[gid]
             for b in _match_into(g, goal):
-                out.extend(self._general_matches(state, [gid], b))
+                out.extend(self._general_matches(None, [gid], b, index=index))
         return out
 
     def producers(self, condition: Condition) -> list[Match]:

@@ -42,6 +42,7 @@ import networkx as nx
 from socialpoint.agents.actions import Action
 from socialpoint.agents.conditions import (
     Condition,
+    StateIndex,
     Value,
     condition_sort_key,
     match,
@@ -224,6 +225,7 @@ class _Planner:
         self.to_reward = to_reward
         self.max_depth = max_depth
         self.reach: list[frozenset[Condition]] = [state]
+        self._index: dict[int, StateIndex] = {}
         self.best: Plan | None = None
         self._gen_cache: dict[tuple[int, tuple[tuple[str, Value], ...], int], list[Match]] = {}
 
@@ -240,10 +242,17 @@ class _Planner:
             buckets = self.m._buckets
             for ps in self.m._satisfied_pre_sets(prev):
                 new.update(buckets[ps].by_post.keys())
-            for gm in self.m._general_matches(prev):
+            for gm in self.m._general_matches(None, index=self.index_at(len(self.reach) - 1)):
                 new.update(c for c, p in gm.post.items() if p > 0)
             self.reach.append(frozenset(new))
         return self.reach[k]
+
+    def index_at(self, k: int) -> StateIndex:
+        """The reach set of level ``k`` indexed by shape (cached)."""
+        idx = self._index.get(k)
+        if idx is None:
+            idx = self._index[k] = StateIndex(self.reach_at(k))
+        return idx
 
     # candidates -------------------------------------------------------------
 
@@ -251,7 +260,7 @@ class _Planner:
         key = (gid, tuple(sorted(binding.items())), k)
         got = self._gen_cache.get(key)
         if got is None:
-            got = self.m._general_matches(self.reach_at(k), [gid], binding)
+            got = self.m._general_matches(None, [gid], binding, index=self.index_at(k))
             self._gen_cache[key] = got
         return got
 
@@ -289,9 +298,13 @@ class _Planner:
     def rewarding(self, k: int) -> list[Match]:
         m = self.m
         rk = self.reach_at(k)
-        out = [m._matches[i] for i in m._rewarding if m._matches[i].pre <= rk]
+        out = []
+        for ps in m._satisfied_pre_sets(rk):
+            b = m._buckets[ps]
+            if b.rewarding:
+                out.extend(b.matches[i] for i in b.rewarding)
         if m._general_rewarding:
-            out.extend(m._general_matches(rk, sorted(m._general_rewarding)))
+            out.extend(m._general_matches(None, m._general_rewarding, index=self.index_at(k)))
         return out
 
     # search -----------------------------------------------------------------

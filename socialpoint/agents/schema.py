@@ -140,6 +140,8 @@ class Schema:
     _p: dict[Condition, PostConditionStats] = field(
         init=False, repr=False, compare=False, hash=False
     )
+    _vars: frozenset[str] = field(init=False, repr=False, compare=False, hash=False)
+    _var_order: tuple[str, ...] = field(init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.pre, frozenset):
@@ -165,6 +167,12 @@ class Schema:
         if len(p) != len(post):
             raise ValueError(f"schema {self.id}: duplicate post-condition")
         object.__setattr__(self, "_p", p)
+        object.__setattr__(
+            self,
+            "_vars",
+            variables_of(self.pre) | action_variables(self.action) | variables_of(p),
+        )
+        object.__setattr__(self, "_var_order", tuple(sorted(self._vars)))
         if self.activations < 0 or self.rewarded < 0 or self.rewarded > self.activations:
             raise ValueError(
                 f"schema {self.id}: bad counts activations={self.activations} "
@@ -188,11 +196,7 @@ class Schema:
     @property
     def variables(self) -> frozenset[str]:
         """Names of all variables in pre, action and post."""
-        return (
-            variables_of(self.pre)
-            | action_variables(self.action)
-            | variables_of(s.condition for s in self.post)
-        )
+        return self._vars
 
     @property
     def post_conditions(self) -> frozenset[Condition]:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import ast
 import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -129,9 +131,23 @@ def test_motor_actions_equal_by_field_only():
     assert TargetAction([effector(3)]) == TargetAction(frozenset({effector(3)}))
 
 
-def test_agents_package_never_imports_pybullet():
+SCHEMA_MODULES = (
+    "__init__",
+    "actions",
+    "conditions",
+    "memory",
+    "persistence",
+    "planning",
+    "schema",
+    "tables",
+    "visual_fields",
+)
+
+
+def test_schema_memory_modules_import_no_pybullet_and_no_global_random():
     root = pathlib.Path(__file__).resolve().parents[2] / "socialpoint" / "agents"
-    for path in root.glob("*.py"):
+    for name in SCHEMA_MODULES:
+        path = root / f"{name}.py"
         tree = ast.parse(path.read_text())
         for node in ast.walk(tree):
             names = []
@@ -146,3 +162,12 @@ def test_agents_package_never_imports_pybullet():
                 assert n != "random", f"{path.name} imports random"
         src = path.read_text()
         assert "np.random." not in src.replace("np.random.Generator", ""), path.name
+
+
+def test_importing_the_schema_memory_loads_no_simulator():
+    code = (
+        "import sys, socialpoint.agents, socialpoint.agents.memory, socialpoint.agents.planning, "
+        "socialpoint.agents.persistence; print('pybullet' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
