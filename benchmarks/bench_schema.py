@@ -114,7 +114,13 @@ def build(n_schemas: int, seed: int) -> tuple[SchemaMemory, dict[str, object]]:
         else:
             pre = [obj(kind, f), heard(WORDS[int(rng.integers(4))])]
         m.record(pre, motors[k], post)
-    info = {"three_step": three_step, "contexts": contexts}
+    t0 = time.perf_counter()
+    m.generalise()
+    info = {
+        "three_step": three_step,
+        "contexts": contexts,
+        "generalise_full_s": time.perf_counter() - t0,
+    }
     return m, info
 
 
@@ -215,7 +221,10 @@ def main(argv: list[str] | None = None) -> int:
         ok_all &= ok
         print(f"{name:<{w}} | {us:>7.1f} us | {target:>7.0f} us | {'yes' if ok else 'NO'}")
     print()
-    print(f"generalise() after {n} more records: {gen_s * 1000:.0f} ms (incremental)")
+    print(
+        f"generalise(): {info['generalise_full_s'] * 1000:.0f} ms after the bulk build, "
+        f"{gen_s * 1000:.0f} ms after {n} more records (incremental)"
+    )
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}")
     return 0 if ok_all else 1
 

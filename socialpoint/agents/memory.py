@@ -60,12 +60,15 @@ _EMPTY: frozenset[Condition] = frozenset()
 _NO_SHAPE = ("", ())  # index key for general schemas with no pre-conditions
 
 
-@dataclass(frozen=True, slots=True)
+_UNSET: Any = object()
+
+
 class Match:
-    """A schema together with the binding under which it applies.
+    """A schema together with the binding under which it applies (immutable).
 
     For specific schemas the binding is empty and the grounded parts are the
-    schema's own.
+    schema's own. Grounded parts of general schemas are computed on first
+    access.
 
     Attributes:
         schema: The schema snapshot.
@@ -75,23 +78,86 @@ class Match:
         post: Grounded post-condition -> probability.
     """
 
+    __slots__ = ("schema", "binding", "_pre", "_action", "_post")
+
     schema: Schema
-    binding: Mapping[str, Value] = field(hash=False)
-    pre: frozenset[Condition] = field(hash=False)
-    action: Action = field(hash=False)
-    post: Mapping[Condition, float] = field(hash=False, compare=False)
+    binding: Mapping[str, Value]
+
+    def __init__(
+        self,
+        schema: Schema,
+        binding: Mapping[str, Value] = EMPTY_BINDING,
+        pre: frozenset[Condition] | None = None,
+        action: Action = _UNSET,
+    ) -> None:
+        set_ = object.__setattr__
+        set_(self, "schema", schema)
+        set_(self, "binding", binding)
+        set_(self, "_pre", pre)
+        set_(self, "_action", action)
+        set_(self, "_post", None)
 
     @classmethod
     def of(cls, schema: Schema, binding: Mapping[str, Value] | None = None) -> Match:
-        """Ground ``schema`` under ``binding`` (all its variables must be bound)."""
+        """Ground ``schema`` under ``binding``.
+
+        Raises:
+            UnboundVariableError: A variable of the schema is not bound.
+            UnknownVariableError: ``binding`` names a variable the schema lacks.
+        """
         b = freeze_binding(binding)
         pre, action, post = schema.instantiate(b)
-        return cls(schema, b, pre, action, post)
+        m = cls(schema, b, pre, action)
+        object.__setattr__(m, "_post", post)
+        return m
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"Match is immutable (cannot set {name!r})")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Match):
+            return NotImplemented
+        return self.schema == other.schema and dict(self.binding) == dict(other.binding)
+
+    def __hash__(self) -> int:
+        return hash((self.schema.id, tuple(sorted(self.binding.items()))))
+
+    def __repr__(self) -> str:
+        b = ", ".join(f"${k}={v!r}" for k, v in sorted(self.binding.items()))
+        return f"Match(schema={self.schema.id}{', ' + b if b else ''}: {self.action})"
+
+    @property
+    def pre(self) -> frozenset[Condition]:
+        """Grounded pre-conditions."""
+        if self._pre is None:
+            object.__setattr__(self, "_pre", ground_all(self.schema.pre, self.binding))
+        return self._pre  # type: ignore[return-value]
+
+    @property
+    def action(self) -> Action:
+        """Grounded action."""
+        if self._action is _UNSET:
+            object.__setattr__(
+                self, "_action", substitute_action(self.schema.action, self.binding, ground=True)
+            )
+        return self._action
+
+    @property
+    def post(self) -> Mapping[Condition, float]:
+        """Grounded post-condition -> probability."""
+        if self._post is None:
+            b = self.binding
+            if b:
+                post = {p.condition.ground(b): p.successes / p.trials for p in self.schema.post}
+            else:
+                post = {p.condition: p.successes / p.trials for p in self.schema.post}
+            object.__setattr__(self, "_post", post)
+        return self._post  # type: ignore[return-value]
 
     @property
     def is_general(self) -> bool:
         """True if the underlying schema is general."""
-        return bool(self.binding) or self.schema.is_general
+        return self.schema.is_general
 
     def probability(self, condition: Condition) -> float:
         """Probability of the grounded post-condition ``condition``."""
@@ -100,8 +166,9 @@ class Match:
     def reliability(self, conditions: Iterable[Condition]) -> float:
         """Product of the probabilities of grounded ``conditions``."""
         r = 1.0
+        post = self.post
         for c in conditions:
-            r *= self.post.get(c, 0.0)
+            r *= post.get(c, 0.0)
         return r
 
 
@@ -251,6 +318,7 @@ class SchemaMemory:
         self._matches: dict[int, Match] = {}
         self._buckets: dict[frozenset[Condition], _Bucket] = {}
         self._pre_sets_by_cond: dict[Condition, set[frozenset[Condition]]] = {}
+        self._pre_conds_by_shape: dict[Any, set[Condition]] = {}
         self._producers: dict[Condition, set[int]] = {}
         self._rewarding: set[int] = set()
         self._by_motor: dict[int, set[int]] = {}
@@ -262,8 +330,9 @@ class SchemaMemory:
         self._groups: dict[frozenset[Condition], _GeneralGroup] = {}
         self._groups_by_shape: dict[Any, set[frozenset[Condition]]] = {}
         # general schema instances: (gid, values of its sorted variables) ->
-        # [snapshot, match or None, shadowed]; and the shadowed instance keys
-        self._instances: dict[tuple[int, tuple[Value, ...]], list[Any]] = {}
+        # Match (stale when the schema snapshot changed); and the instance keys
+        # shadowed by a specific schema with the same grounded context
+        self._instances: dict[tuple[int, tuple[Value, ...]], Match] = {}
         self._shadowed: set[tuple[int, tuple[Value, ...]]] = set()
         self._ground_cache: dict[Any, Condition] = {}
         self._general_by_post_shape: dict[Any, set[int]] = {}
@@ -353,8 +422,14 @@ class SchemaMemory:
         self._next_id += 1
         return i
 
-    def _install(self, s: Schema) -> None:
-        """Add a new schema to every index."""
+    def _install(
+        self, s: Schema, covering: list[tuple[Schema, dict[str, Value]]] | None = None
+    ) -> None:
+        """Add a new schema to every index.
+
+        ``covering``: the general schemas (with bindings) whose context a new
+        specific schema takes over, if already known.
+        """
         if s.id in self._schemas:
             raise ValueError(f"duplicate schema id {s.id}")
         self._schemas[s.id] = s
@@ -384,6 +459,7 @@ class SchemaMemory:
                     self._groups_by_shape.setdefault(sh, set()).add(s.pre)
             grp.members.append(s.id)
             grp.members.sort()
+            self._shadow_existing(s)
             if s.rewarded:
                 self._general_rewarding.add(s.id)
             self._update_goal(s)
@@ -393,14 +469,20 @@ class SchemaMemory:
             raise ValueError(f"schema {s.id}: context already held by schema {self._by_key[key]}")
         self._by_key[key] = s.id
         if self._general:
-            self._shadow(s.pre, s.action)
-        m = Match(s, EMPTY_BINDING, s.pre, s.action, {p.condition: p.probability for p in s.post})
+            self._shadow(self._generals_for_context(s.pre, s.action) if covering is None else covering)
+        m = Match(s, EMPTY_BINDING, s.pre, s.action)
         self._matches[s.id] = m
         bucket = self._buckets.get(s.pre)
         if bucket is None:
             bucket = self._buckets[s.pre] = _Bucket()
             for c in s.pre:
-                self._pre_sets_by_cond.setdefault(c, set()).add(s.pre)
+                sets = self._pre_sets_by_cond.get(c)
+                if sets is None:
+                    self._pre_sets_by_cond[c] = {s.pre}
+                    for sh in shapes_of(c):
+                        self._pre_conds_by_shape.setdefault(sh, set()).add(c)
+                else:
+                    sets.add(s.pre)
         bucket.matches[s.id] = m
         self._index_post(s, bucket, s.post_conditions)
         if s.rewarded:
@@ -442,7 +524,7 @@ class SchemaMemory:
         if new.action is None:
             self._update_goal(new)
             return
-        m = Match(new, EMPTY_BINDING, new.pre, new.action, {p.condition: p.probability for p in new.post})
+        m = Match(new, EMPTY_BINDING, new.pre, new.action)
         self._matches[sid] = m
         bucket = self._buckets[new.pre]
         bucket.matches[sid] = m
@@ -681,7 +763,9 @@ class SchemaMemory:
                 return RecordResult(schema=g, created=False, general=g, binding=freeze_binding(b))
             failed.sort(key=lambda t: (-t[0], t[1]))
             _, gid, g, b, missing = failed[0]
-            s = self._new_specific(pre_s, action, post_s, reward, Origin.COUNTER_EXAMPLE, gid)
+            s = self._new_specific(
+                pre_s, action, post_s, reward, Origin.COUNTER_EXAMPLE, gid, covering=generals
+            )
             return RecordResult(
                 schema=s,
                 created=True,
@@ -691,7 +775,7 @@ class SchemaMemory:
                 counter_example=True,
                 missing=missing,
             )
-        s = self._new_specific(pre_s, action, post_s, reward, Origin.EXPERIENCE, None)
+        s = self._new_specific(pre_s, action, post_s, reward, Origin.EXPERIENCE, None, covering=[])
         return RecordResult(schema=s, created=True, new_post=post_s)
 
     def _new_specific(
@@ -702,6 +786,7 @@ class SchemaMemory:
         reward: float,
         origin: Origin,
         counter_of: int | None,
+        covering: list[tuple[Schema, dict[str, Value]]] | None = None,
     ) -> Schema:
         s = Schema(
             id=self._new_id(),
@@ -714,7 +799,7 @@ class SchemaMemory:
             origin=origin,
             counter_example_of=counter_of,
         )
-        self._install(s)
+        self._install(s, covering)
         return s
 
     def would_be_new(self, pre: Iterable[Condition], action: Action) -> bool:
@@ -738,28 +823,40 @@ class SchemaMemory:
         self, pre: frozenset[Condition], action: Action
     ) -> list[tuple[Schema, dict[str, Value]]]:
         """General schemas whose grounded context equals ``(pre, action)``."""
-        shapes = {sh for c in pre for sh in shapes_of(c)}
-        cands: set[int] = set()
+        if not self._general:
+            return []
+        keys: set[frozenset[Condition]] = set()
         if not pre:
-            cands |= self._general_by_pre_shape.get(_NO_SHAPE, set())
-        for sh in shapes:
-            ids = self._general_by_pre_shape.get(sh)
-            if ids:
-                cands |= ids
+            keys |= self._groups_by_shape.get(_NO_SHAPE, set())
+        gbs = self._groups_by_shape
+        shapes: set[Any] = set()
+        for c in pre:
+            for sh in shapes_of(c):
+                shapes.add(sh)
+                g = gbs.get(sh)
+                if g:
+                    keys |= g
+        if not keys:
+            return []
+        idx: StateIndex | None = None
         out = []
-        for gid in sorted(cands):
-            info = self._general[gid]
-            g = self._schemas[gid]
-            if len(g.pre) != len(pre) or not info.pre_shapes <= shapes:
+        atype = type(action)
+        for grp in sorted((self._groups[k] for k in keys), key=lambda g: g.members[0]):
+            if len(grp.pre) != len(pre) or not grp.shapes <= shapes:
                 continue
-            if type(g.action) is not type(action):
+            members = [self._schemas[i] for i in grp.members]
+            members = [g for g in members if type(g.action) is atype]
+            if not members:
                 continue
-            for b in match(g.pre, pre):
-                for b2 in _bind_action(g.action, action, b):
-                    if g.variables - set(b2):
-                        continue
-                    if frozenset(c.substitute(b2) for c in g.pre) == pre:
-                        out.append((g, b2))
+            if idx is None:
+                idx = StateIndex(pre)
+            for b in idx.match(grp.pre):
+                if frozenset(c.substitute(b) for c in grp.pre) != pre:
+                    continue
+                for g in members:
+                    for b2 in _bind_action(g.action, action, b):
+                        if not g.variables - b2.keys():
+                            out.append((g, b2))
         return out
 
     # ------------------------------------------------------------------ lookups
@@ -786,66 +883,77 @@ class SchemaMemory:
         except KeyError:
             return None
         hit = self._instances.get(key)
-        if hit is None or hit[0] is not s:
-            order, vals = s._var_order, key[1]
-            shadowed = key in self._shadowed
-            m = None
-            if not shadowed:
-                # grounded parts are shared by general schemas with the same
-                # patterns (e.g. all "Object block in field $x" schemas)
-                cache = self._ground_cache
-                gk = ("pre", s.pre, order, vals)
-                pre = cache.get(gk)
-                if pre is None:
-                    pre = cache[gk] = frozenset(self._ground(c, order, vals, cache) for c in s.pre)
-                act = s.action
-                if isinstance(act, TargetAction):
-                    ak = ("action", act, order, vals)
-                    got = cache.get(ak)
-                    if got is None:
-                        got = cache[ak] = TargetAction(
-                            frozenset(self._ground(c, order, vals, cache) for c in act.conditions)
-                        )
-                    act = got
-                shadowed = (pre, act) in self._by_key
-                if shadowed:
-                    self._shadowed.add(key)
-                else:
-                    post = {
-                        self._ground(p.condition, order, vals, cache): p.successes / p.trials
-                        for p in s.post
-                    }
-                    bk = ("binding", order, vals)
-                    fb = cache.get(bk)
-                    if fb is None:
-                        fb = cache[bk] = freeze_binding(dict(zip(order, vals, strict=True)))
-                    m = Match(s, fb, pre, act, post)
-            hit = self._instances[key] = [s, m, shadowed]
-        return None if hit[2] else hit[1]
+        if hit is not None and hit.schema is s:
+            return hit
+        if key in self._shadowed:
+            return None
+        order, vals = s._var_order, key[1]
+        cache = self._ground_cache
+        # grounded parts are shared by general schemas with the same patterns
+        gk = ("pre", s.pre, vals)
+        pre = cache.get(gk)
+        if pre is None:
+            pre = cache[gk] = frozenset(c.ground(dict(zip(order, vals, strict=True))) for c in s.pre)
+        act = s.action
+        if isinstance(act, TargetAction):
+            ak = ("action", act, vals)
+            got = cache.get(ak)
+            if got is None:
+                got = cache[ak] = substitute_action(act, dict(zip(order, vals, strict=True)), ground=True)
+            act = got
+        bk = ("binding", order, vals)
+        fb = cache.get(bk)
+        if fb is None:
+            fb = cache[bk] = freeze_binding(dict(zip(order, vals, strict=True)))
+        m = self._instances[key] = Match(s, fb, pre, act)
+        return m
 
-    @staticmethod
-    def _ground(
-        c: Condition,
-        order: tuple[str, ...],
-        vals: tuple[Value, ...],
-        cache: dict[tuple[Condition, tuple[str, ...], tuple[Value, ...]], Condition],
-    ) -> Condition:
-        if c._ground:
-            return c
-        k = (c, order, vals)
-        g = cache.get(k)
-        if g is None:
-            g = cache[k] = c.ground(dict(zip(order, vals, strict=True)))
-        return g
-
-    def _shadow(self, pre: frozenset[Condition], action: Action) -> None:
-        """A specific schema now holds context (pre, action): shadow general instances."""
-        for g, b in self._generals_for_context(pre, action):
+    def _shadow(self, covering: Iterable[tuple[Schema, Mapping[str, Value]]]) -> None:
+        """Mark general instances whose context a specific schema now holds."""
+        for g, b in covering:
             key = (g.id, tuple([b[v] for v in g._var_order]))
             self._shadowed.add(key)
-            hit = self._instances.get(key)
-            if hit is not None:
-                hit[2] = True
+            self._instances.pop(key, None)
+
+    def _shadow_existing(self, g: Schema) -> None:
+        """Mark instances of new general ``g`` shadowed by existing specific schemas."""
+        pats = list(g.pre)
+        if not pats:
+            return
+        # candidate pre-condition sets: those holding a condition of the
+        # first pattern's shape, of the right size
+        seen: set[frozenset[Condition]] = set()
+        for c in self._pre_conds_by_shape.get(pats[0].shape, ()):
+            for ps in self._pre_sets_by_cond.get(c, ()):
+                if len(ps) != len(pats) or ps in seen:
+                    continue
+                seen.add(ps)
+                for b in match(pats, ps):
+                    if frozenset(p.substitute(b) for p in pats) != ps:
+                        continue
+                    for b2 in self._bind_pattern_action(g, b, ps):
+                        self._shadow([(g, b2)])
+
+    def _bind_pattern_action(
+        self, g: Schema, b: dict[str, Value], pre: frozenset[Condition]
+    ) -> list[dict[str, Value]]:
+        """Bindings b' ⊇ b for which a specific schema holds (pre, g.action[b'])."""
+        out = []
+        bucket = self._buckets.get(pre)
+        if bucket is None:
+            return out
+        if g.variables - b.keys():
+            # variables only in the action: try the actions of that bucket
+            for m in bucket.matches.values():
+                out.extend(_bind_action(g.action, m.action, b))
+            return out
+        try:
+            act = substitute_action(g.action, b, ground=True)
+        except ValueError:
+            return out
+        if (pre, act) in self._by_key:
+            out.append(b)
+        return out
 
     def _general_matches(
         self,
@@ -1000,6 +1108,23 @@ class SchemaMemory:
         """Candidate general templates of specific schema ``s``, with the value."""
         if not s.pre:
             return []
+        actions: list[TargetAction] = []
+        if isinstance(s.action, TargetAction):
+            actions.append(s.action)
+        elif isinstance(s.action, MotorAction):
+            lift = self._lift.get(s.action.field)
+            if lift:
+                actions.append(TargetAction(lift))
+        if not actions:
+            return []  # the variable must occur in the action too
+        # the value to abstract must occur in pre-conditions and action
+        values = set(iter_values(s.pre, "field"))
+        in_action = set()
+        for a in actions:
+            in_action.update(iter_values(a.conditions, "field"))
+        values &= in_action
+        if not values:
+            return []
         # touch is generalised over sensors: only touching() ("any sensor") is
         # kept, so examples touching with different sensors still group.
         reliable = frozenset(
@@ -1008,24 +1133,15 @@ class SchemaMemory:
             if p.probability >= self.general_threshold
             and not (p.condition.kind == "touching" and p.condition.args)
         )
-        actions: list[Action] = [s.action]
-        if isinstance(s.action, MotorAction):
-            lift = self._lift.get(s.action.field)
-            if lift:
-                actions.append(TargetAction(lift))
+        post_values = set(iter_values(reliable, "field"))
         out = []
-        for v in sorted(set(iter_values(s.pre, "field"))):
+        for v in sorted(values & post_values):
             pre_p = frozenset(abstract(c, v, _X) for c in s.pre)
             post_p = frozenset(abstract(c, v, _X) for c in reliable)
-            if not any(_X in c.args for c in post_p):
-                continue
             for a in actions:
-                if isinstance(a, TargetAction):
-                    a_p: Action = TargetAction(frozenset(abstract(c, v, _X) for c in a.conditions))
-                    if not any(_X in c.args for c in a_p.conditions):  # type: ignore[union-attr]
-                        continue
-                else:
-                    continue  # the variable must occur in the action too
+                if v not in set(iter_values(a.conditions, "field")):
+                    continue
+                a_p = TargetAction(frozenset(abstract(c, v, _X) for c in a.conditions))
                 out.append(((pre_p, a_p, post_p), v))
         return out
 

@@ -167,3 +167,28 @@ def test_counter_examples_generalise_into_a_pointing_schema():
     # with two generals covering a new far field, the outcome decides which one
     r = m.record([obj("block", 204)], TargetAction({effector(204)}), [obj("block", 56), effector(204)])
     assert not r.created and r.general.id == p.id
+
+
+def test_specific_schema_recorded_before_generalising_shadows_the_general():
+    m = SchemaMemory()
+    # a specific target-action schema for field 7 exists before the generalisation
+    m.record([obj("block", 7)], TargetAction({effector(7)}), [obj("block", 8), effector(7)])
+    touch_examples(m)
+    g = m.generalise()[0]
+    at7 = m.applicable([obj("block", 7)])
+    assert [x.schema.id for x in at7] == [0]  # the general instance for $x=7 is shadowed
+    assert m.best_for_goal([obj("block", 7)], [touching()]) is None
+    at8 = m.applicable([obj("block", 8)])
+    assert [(x.schema.id, dict(x.binding)) for x in at8] == [(g.id, {"x": 8})]
+
+
+def test_general_instance_probabilities_follow_the_general_schema():
+    m = SchemaMemory()
+    touch_examples(m)
+    g = m.generalise()[0]
+    before = m.best_for_goal([obj("block", 30)], [touching()])
+    assert before.probability(touching()) == 1.0
+    m.record([obj("block", 31)], TargetAction({effector(31)}), [obj("block", 31), effector(31)])
+    after = m.best_for_goal([obj("block", 30)], [touching()])
+    assert after.schema.id == g.id and after.probability(touching()) == 0.75
+    assert before.probability(touching()) == 1.0  # old matches are snapshots
