@@ -35,6 +35,7 @@ from socialpoint.agents.conditions import (
     Value,
     Var,
     abstract,
+    ground_all,
     iter_values,
     match,
     normalise_state,
