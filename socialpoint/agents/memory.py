@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from socialpoint.agents.actions import Action, MotorAction, TargetAction, substitute_action
 from socialpoint.agents.conditions import (
@@ -49,6 +49,11 @@ from socialpoint.agents.schema import (
     freeze_binding,
 )
 from socialpoint.agents.visual_fields import VisualFields
+
+if TYPE_CHECKING:
+    import networkx as nx
+
+    from socialpoint.agents.planning import Plan
 
 __all__ = ["Match", "RecordResult", "SchemaMemory", "WORLD_KINDS", "world_change"]
 
@@ -1237,13 +1242,13 @@ class SchemaMemory:
         *,
         to_reward: bool = False,
         max_depth: int = 4,
-    ) -> Any:
+    ) -> Plan | None:
         """Most reliable chain of schemas; see :func:`socialpoint.agents.planning.plan`."""
         from socialpoint.agents.planning import plan
 
         return plan(self, state, goal, to_reward=to_reward, max_depth=max_depth)
 
-    def chaining_graph(self) -> Any:
+    def chaining_graph(self) -> nx.DiGraph:
         """The chaining graph (cached until the memory changes).
 
         See :func:`socialpoint.agents.planning.chaining_graph`.

@@ -192,3 +192,14 @@ def test_general_instance_probabilities_follow_the_general_schema():
     after = m.best_for_goal([obj("block", 30)], [touching()])
     assert after.schema.id == g.id and after.probability(touching()) == 0.75
     assert before.probability(touching()) == 1.0  # old matches are snapshots
+
+
+def test_ambiguous_motor_effect_is_not_lifted():
+    m = SchemaMemory(lift_threshold=0.5)
+    for f in (3, 5, 9):
+        m.record([], MotorAction(100 + f), [effector(f), effector(f + 50)])  # two fields, 1/1 each
+    touch_examples(m, (3, 5, 9), target=False)
+    assert m.generalise() == []
+    for f in (3, 5, 9):
+        m.record([], MotorAction(100 + f), [effector(f)])  # now field f has more successes
+    assert len(m.generalise()) == 1
