@@ -77,3 +77,11 @@ def test_paper_tables_example_prints_all_tables(capsys):
     section = out.split("D. Pointing counter-examples", 1)[1]
     table = section.split("\n\n", 1)[0]
     assert "Touching" not in table and "Object block in field 203" in table
+
+
+def test_docs_example_runs():
+    doc = EXAMPLE.parents[1] / "docs" / "schema_memory.md"
+    code = doc.read_text().split("```python\n", 1)[1].split("```", 1)[0]
+    ns: dict[str, object] = {}
+    exec(compile(code, str(doc), "exec"), ns)  # the example asserts its own results
+    assert ns["plan"].reliability == 0.75
