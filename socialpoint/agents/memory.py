@@ -290,6 +290,11 @@ class SchemaMemory:
             successes than any other effector field).
         link_threshold: Post-conditions with at least this probability make up
             a schema's goal for mirror links.
+        retain_experience: When a general schema predicts an experience correctly,
+            also keep (create or update) the specific schema of that context, so
+            that the memory knows every place it has acted in, not only the
+            places where its generalisation failed. Off by default (the paper
+            creates specific schemas only for counter-examples).
 
     Raises:
         ValueError: A parameter out of range.
@@ -304,6 +309,7 @@ class SchemaMemory:
         general_threshold: float = 0.5,
         lift_threshold: float = 0.8,
         link_threshold: float = 0.5,
+        retain_experience: bool = False,
     ) -> None:
         if isinstance(min_examples, bool) or not isinstance(min_examples, int) or min_examples < 2:
             raise ValueError(f"min_examples must be an int >= 2, got {min_examples!r}")
@@ -315,6 +321,9 @@ class SchemaMemory:
         self.general_threshold = _check_prob("general_threshold", general_threshold)
         self.lift_threshold = _check_prob("lift_threshold", lift_threshold)
         self.link_threshold = _check_prob("link_threshold", link_threshold)
+        if not isinstance(retain_experience, bool):
+            raise TypeError(f"retain_experience must be a bool, got {retain_experience!r}")
+        self.retain_experience = retain_experience
 
         self._next_id = 0
         self._version = 0
@@ -419,6 +428,7 @@ class SchemaMemory:
             "general_threshold": self.general_threshold,
             "lift_threshold": self.lift_threshold,
             "link_threshold": self.link_threshold,
+            "retain_experience": self.retain_experience,
         }
 
     # ------------------------------------------------------------------ indexing
@@ -766,6 +776,10 @@ class SchemaMemory:
             if consistent:
                 consistent.sort(key=lambda t: (-t[0], t[1]))
                 _, _, g, b = consistent[0]
+                if self.retain_experience:
+                    s = self._new_specific(pre_s, action, post_s, reward, Origin.EXPERIENCE, None)
+                    return RecordResult(schema=s, created=True, new_post=post_s, general=g,
+                                        binding=freeze_binding(b))
                 return RecordResult(schema=g, created=False, general=g, binding=freeze_binding(b))
             failed.sort(key=lambda t: (-t[0], t[1]))
             _, gid, g, b, missing = failed[0]
@@ -1140,15 +1154,25 @@ class SchemaMemory:
             and not (p.condition.kind == "touching" and p.condition.args)
         )
         post_values = set(iter_values(reliable, "field"))
+        # The reduced pattern leaves out reliable post-conditions that name another field
+        # (an object pushed elsewhere, the finger beside the object): side effects that
+        # say nothing general about $x. It keeps what covaries with $x and what names no
+        # field (touching, heard words), so examples with noisy side effects still group.
+        field_free = frozenset(c for c in reliable if next(iter_values([c], "field"), None) is None)
         out = []
-        for v in sorted(values & post_values):
+        for v in sorted(values):
             pre_p = frozenset(abstract(c, v, _X) for c in s.pre)
             post_p = frozenset(abstract(c, v, _X) for c in reliable)
+            reduced = frozenset(abstract(c, v, _X) for c in reliable
+                                if c in field_free or v in set(iter_values([c], "field")))
             for a in actions:
                 if v not in set(iter_values(a.conditions, "field")):
                     continue
                 a_p = TargetAction(frozenset(abstract(c, v, _X) for c in a.conditions))
-                out.append(((pre_p, a_p, post_p), v))
+                if v in post_values:
+                    out.append(((pre_p, a_p, post_p), v))
+                if reduced != post_p and field_free:
+                    out.append(((pre_p, a_p, reduced, _REDUCED), v))
         return out
 
     def _refresh_generalisation(self) -> None:
@@ -1191,11 +1215,18 @@ class SchemaMemory:
         """
         self._refresh_generalisation()
         created = []
-        for t in sorted(self._gen_touched, key=_template_sort_key):
+        # Full patterns first; a reduced pattern only gathers specific schemas that no
+        # full-pattern general schema was made from.
+        order = sorted(self._gen_touched, key=lambda t: (len(t) > 3, _template_sort_key(t)))
+        for t in order:
             members = self._gen_buckets.get(t)
             if not members:
                 continue
-            existing = self._templates.get(t)
+            if len(t) > 3:
+                covered = {e for gid in self._general for e in self._schemas[gid].examples}
+                members = {v: sid for v, sid in members.items() if sid not in covered
+                           or self._templates.get(t[:3]) in self._general}
+            existing = self._templates.get(t[:3])   # a reduced pattern is a plain one by then
             if existing is not None:
                 ex = tuple(sorted(set(self._schemas[existing].examples) | set(members.values())))
                 if ex != self._schemas[existing].examples:
@@ -1208,7 +1239,7 @@ class SchemaMemory:
         return created
 
     def _make_general(self, template: Any, members: Mapping[Value, int]) -> Schema:
-        pre_p, a_p, post_p = template
+        pre_p, a_p, post_p = template[:3]
         stats = []
         for c in post_p:
             succ = trials = 0
@@ -1260,8 +1291,12 @@ class SchemaMemory:
         return self._graph_cache[1]
 
 
+#: Tag of a reduced generalisation pattern (see ``_templates_for``).
+_REDUCED = "reduced"
+
+
 def _template_sort_key(t: Any) -> str:
-    pre, a, post = t
+    pre, a, post = t[:3]
     return repr((sorted(map(repr, pre)), str(a), sorted(map(repr, post))))
 
 

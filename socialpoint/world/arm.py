@@ -134,10 +134,11 @@ class Arm:
         return self.to_world(fingertip_local(self.cfg, f.joint1, f.joint2, f.joint3))
 
     def in_reach(self, world_xy: np.ndarray, margin: float = 0.0) -> bool:
-        """Whether a table point lies in the planar work envelope (up to ``margin`` m)."""
+        """Whether a table point lies in the planar work envelope, an annulus between the
+        folded and the straight arm (widened by ``margin`` m), in front of the base."""
         p = self.to_local(np.array([world_xy[0], world_xy[1], 0.0]))
         r = math.hypot(p[0], p[1])
-        return r <= self.cfg.reach + margin and p[0] > -margin
+        return self.cfg.min_reach - margin <= r <= self.cfg.reach + margin and p[0] > -margin
 
     # -- building and control ------------------------------------------------------
 
@@ -223,25 +224,22 @@ class Arm:
         """
         bits = np.zeros(4, dtype=np.int8)
         touched: set[int] = set()
-        _, orn = self.sim.link_pose(self.body, 3)
-        rot = None
-        for link in (3,):
-            for other, normal, _dist in self.sim.contacts(self.body, link,
-                                                          max_distance=max_distance):
-                if rot is None:
-                    rot = self.sim.matrix_from_quaternion(orn)
-                d = rot.T @ (-normal)            # from the finger towards the contact, tip frame
-                horizontal = math.hypot(d[0], d[1])
-                if horizontal < 0.5:
-                    continue
-                ang = math.degrees(math.atan2(d[1], d[0]))
-                if -45.0 <= ang <= 45.0:
-                    bits[0] = 1
-                elif ang >= 135.0 or ang <= -135.0:
-                    bits[1] = 1
-                elif ang > 0:
-                    bits[2] = 1
-                else:
-                    bits[3] = 1
-                touched.add(other)
+        contacts = self.sim.contacts(self.body, 3, max_distance=max_distance)
+        if not contacts:
+            return bits, touched
+        rot = self.sim.matrix_from_quaternion(self.sim.link_pose(self.body, 3)[1])
+        for other, normal, _dist in contacts:
+            d = rot.T @ (-normal)            # from the finger towards the contact, tip frame
+            if math.hypot(d[0], d[1]) < 0.5:
+                continue                     # from above or below: the table, a lid
+            ang = math.degrees(math.atan2(d[1], d[0]))
+            if -45.0 <= ang <= 45.0:
+                bits[0] = 1
+            elif ang >= 135.0 or ang <= -135.0:
+                bits[1] = 1
+            elif ang > 0:
+                bits[2] = 1
+            else:
+                bits[3] = 1
+            touched.add(other)
         return bits, touched

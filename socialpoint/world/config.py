@@ -7,6 +7,7 @@ durations in seconds of simulated time. Every config validates itself in
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 VISION_BACKENDS = ("project", "render")
@@ -78,6 +79,13 @@ class ArmConfig:
     def reach(self) -> float:
         """Planar reach of the fingertip from the shoulder axis with a straight arm (m)."""
         return self.upper_length + self.fore_length
+
+    @property
+    def min_reach(self) -> float:
+        """Planar distance of the fingertip from the shoulder with the elbow folded most (m)."""
+        e = math.radians(self.elbow_range_deg[1])
+        a, b = self.upper_length, self.fore_length
+        return math.sqrt(a * a + b * b + 2 * a * b * math.cos(e))
 
 
 @dataclass(frozen=True, kw_only=True)

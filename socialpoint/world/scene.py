@@ -92,7 +92,7 @@ class Scene:
                                     mask=GROUP_STATIC | GROUP_OBJECT | GROUP_FINGER,
                                     friction=0.6)
                 # Rolling/spinning friction and damping so pushed objects stop, not roll away.
-                sim.set_dynamics(body, rollingFriction=0.002, spinningFriction=0.002,
+                sim.set_dynamics(body, rollingFriction=0.01, spinningFriction=0.002,
                                  linearDamping=0.4, angularDamping=0.4)
                 self.objects.append(TableObject(f"{kind}_{i}", kind, body))
 

@@ -13,7 +13,7 @@ scenario's generator and one generator per human.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,6 +66,10 @@ class World:
         self.reach_margin = cfg.arm.tip_radius + cfg.objects.size / 2
         self._carried: set[int] = set()
         self._report = StepReport()
+        #: Called as ``hook(world)`` after every ``hook_every``-th physics chunk (videos).
+        self.frame_hook: Callable[[World], None] | None = None
+        self.hook_every = 4
+        self.absent: set[str] = set()
         self._touch_bits = [np.zeros(4, np.int8) for _ in self.arms]
         self._touched: list[set[int]] = [set() for _ in self.arms]
         self.built = False
@@ -148,7 +152,8 @@ class World:
                     ) -> np.ndarray | None:
         """A free table spot in robot ``robot``'s reach, or beyond it in its pointing band.
 
-        In reach: 0.35-0.9 of the reach, azimuth within ±50°. Beyond: from just past
+        In reach: from 2 cm beyond the folded arm to 0.9 of the reach, azimuth within ±50°.
+        Beyond: from just past
         the reach to 0.95 m from the base, azimuth within ±40°, and on the table.
         """
         arm = self.arms[robot]
@@ -156,7 +161,7 @@ class World:
         margin = self.reach_margin
         for _ in range(60):
             if in_reach:
-                r = rng.uniform(0.35, 0.9) * reach
+                r = rng.uniform(arm.cfg.min_reach + 0.02, 0.9 * reach)
                 a = math.radians(rng.uniform(-50.0, 50.0))
             else:
                 r = rng.uniform(reach + margin + 0.02, 0.95)
@@ -211,7 +216,8 @@ class World:
 
     def step(self, commands: list[int | None], heard: list[tuple[int, list[str]]],
              step_index: int) -> StepReport:
-        """Run one env step.
+        """Run one env step: until the arms have settled, no human is mid-movement and the
+        objects have come to rest (or ``max_step_time``).
 
         Args:
             commands: Motor field per arm (None: stay).
@@ -234,18 +240,24 @@ class World:
             bits[:] = 0
             bodies.clear()
         while True:
-            self.sim.step(phys.check_every)
+            for _ in range(phys.check_every):
+                self.sim.step(1)
+                for i, arm in enumerate(self.arms):   # touch is felt at every physics step
+                    bits, bodies = arm.touch()
+                    if bodies:
+                        self._touch_bits[i] |= bits
+                        self._touched[i] |= bodies
             n += phys.check_every
             t += dt
             arms_done = True
-            for i, arm in enumerate(self.arms):
+            for arm in self.arms:
                 arms_done &= arm.update()
-                bits, bodies = arm.touch()
-                self._touch_bits[i] |= bits
-                self._touched[i] |= bodies
             for h in self.humans:
                 h.tick(self, dt)
-            if t >= phys.min_step_time and arms_done and not any(h.busy for h in self.humans):
+            if self.frame_hook is not None and (n // phys.check_every) % self.hook_every == 0:
+                self.frame_hook(self)
+            if (t >= phys.min_step_time and arms_done and not any(h.busy for h in self.humans)
+                    and self._objects_at_rest()):
                 break
             if t >= phys.max_step_time:
                 self.log_event("step_timeout", sim_time=t)
@@ -253,6 +265,17 @@ class World:
         self._report.sim_steps = n
         self._report.sim_time = t
         return self._report
+
+    def _objects_at_rest(self, speed: float = 0.03) -> bool:
+        """Whether every object on the table moves slower than ``speed`` (m/s)."""
+        for obj in self.scene.objects:
+            if obj.body in self._carried or obj.name in self.absent:
+                continue
+            v = self.sim.base_velocity(obj.body)
+            if v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > speed * speed:
+                if self.scene.position(obj)[2] > -0.2:   # fallen objects do not hold the step
+                    return False
+        return True
 
     # -- perception and ground truth ------------------------------------------------
 

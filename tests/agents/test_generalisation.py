@@ -203,3 +203,58 @@ def test_ambiguous_motor_effect_is_not_lifted():
     for f in (3, 5, 9):
         m.record([], MotorAction(100 + f), [effector(f)])  # now field f has more successes
     assert len(m.generalise()) == 1
+
+
+def test_noisy_side_effects_generalise_into_a_reduced_touch_schema():
+    """A touching finger ends beside the object and pushes it to another field: those
+    post-conditions name other fields, differ every time, and are left out of the
+    general pattern; touching, which holds every time, is kept."""
+    m = SchemaMemory()
+    for f, (eff_at, pushed_to) in {3: (40, 41), 5: (50, 52), 9: (60, 61)}.items():
+        for _ in range(2):
+            m.record([obj("block", f)], TargetAction({effector(f)}),
+                     [effector(eff_at), obj("block", pushed_to), touching()], reward=1.0)
+    made = m.generalise()
+    assert len(made) == 1
+    g = made[0]
+    assert g.pre == {obj("block", X)} and g.action == TargetAction({effector(X)})
+    assert g.post_conditions == {touching()}
+    # It predicts touching for a new field; where it fails, a counter-example is kept.
+    assert m.best_for_goal([obj("block", 12)], [touching()]).schema.id == g.id
+    r = m.record([obj("block", 203)], TargetAction({effector(203)}),
+                 [effector(90), obj("block", 56)])
+    assert r.counter_example and r.missing == {touching()}
+    assert m.best_for_goal([obj("block", 203)], [touching()]) is None
+
+
+def test_reduced_pattern_does_not_duplicate_a_full_general():
+    m = SchemaMemory()
+    touch_examples(m)        # clean examples: post holds only $x conditions and touching
+    assert len(m.generalise()) == 1
+
+
+def test_retain_experience_keeps_specific_schemas_of_correct_predictions():
+    plain, keeping = SchemaMemory(), SchemaMemory(retain_experience=True)
+    for m in (plain, keeping):
+        touch_examples(m)
+        m.generalise()
+        r = m.record([obj("block", 40)], TargetAction({effector(40)}),
+                     [obj("block", 40), effector(40), touching()], reward=1.0)
+        assert r.general is not None and not r.counter_example
+    assert plain.find([obj("block", 40)], TargetAction({effector(40)})) is None
+    kept = keeping.find([obj("block", 40)], TargetAction({effector(40)}))
+    assert kept is not None and kept.counter_example_of is None and kept.rewarded == 1
+    # the specific schema now answers for field 40; a later failure there updates it
+    keeping.record([obj("block", 40)], TargetAction({effector(40)}), [effector(40)])
+    assert keeping.find([obj("block", 40)], TargetAction({effector(40)})).activations == 2
+
+
+def test_repeated_generalisation_of_a_reduced_pattern_makes_one_general():
+    m = SchemaMemory(retain_experience=True)
+    made = []
+    for f in range(3, 30):
+        m.record([obj("block", f)], TargetAction({effector(f)}),
+                 [effector(f + 100), obj("block", f + 200), touching()], reward=1.0)
+        made += m.generalise()
+    assert len(made) == 1 and len(m.general_schemas()) == 1
+    assert len(m.general_schemas()[0].examples) >= 3

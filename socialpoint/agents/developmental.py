@@ -1,0 +1,467 @@
+"""The developmental agent: observation -> conditions -> schema memory -> controller -> action.
+
+It sees only its observation (never ``infos`` or simulator state) and knows
+nothing of pointing or giving. Its repertoire is the env's: motor fields (the
+context-free motor actions of stage 1) and, once it sees things, target actions
+"End effector in field F" resolved through its own motor-vision map (stage 2).
+Whatever it ends up doing with a far object is what its schemas valued.
+
+Controller (paper §IV.F):
+
+* **play** mode picks among candidate actions by predicted excitement:
+  novelty (an action in a context that would create a schema, or a motor schema
+  not run since the last constraint was lifted) plus predicted reward, where
+  reward is valued through chains of schemas (an action whose outcome puts an
+  object where a touch is rewarded is worth the discounted touch). An action is
+  eligible only if its excitement is above a threshold below the global
+  excitation level (a running mean of the excitement of what was executed);
+  among eligible known schemas the fewest activations are preferred.
+* **task** mode plans to reward: the most valuable target action, or nothing
+  (stay) when no chain leads to reward.
+
+Values of target actions use the robot's contiguous visual space: a field with
+no specific schema of its own takes the value of the nearest fields that have
+one (within ``neighbour_radius``), falling back to the general ``$x`` schema.
+This is the paper's suggested next step (§V.D, "a second generalised schema
+representing the pointing space"), done by locality in the image.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from socialpoint.agents.actions import Action, MotorAction, TargetAction
+from socialpoint.agents.conditions import Condition, effector, obj, touching
+from socialpoint.agents.memory import SchemaMemory
+from socialpoint.agents.perception import Percept, Perception, field_radius_for
+from socialpoint.agents.schema import Schema
+from socialpoint.agents.staging import Staging, StagingConfig
+from socialpoint.agents.visual_fields import VisualFields
+
+_NO_PRE: frozenset[Condition] = frozenset()
+
+
+@dataclass(frozen=True, kw_only=True)
+class DevelopmentalConfig:
+    """Parameters of the developmental controller.
+
+    Attributes:
+        staging: When LCAS lifts constraints.
+        field_radius: Visual-field radius at the paper's 780 px image width (px);
+            scaled to the actual width.
+        novelty_weight: Excitement of an action that would create a new schema.
+        reward_weight: Excitement per unit of predicted (chained) reward.
+        activation_bonus: Excitement bonus ``b / (1 + activations)`` of known schemas.
+        excitation_threshold: An action runs only if its excitement is at least the
+            global excitation level minus this.
+        excitation_rate: Update rate of the global excitation level (running mean).
+        temperature: Softmax temperature of the random choice among eligible actions.
+        discount: Value of reward one schema later (chaining).
+        neighbour_radius: Pixel radius (at 780 px width) within which a field takes
+            the value of nearby fields' specific schemas.
+        neighbours: How many nearest fields to average.
+        generalise_every: Steps between two generalisation passes.
+        min_task_value: Task mode acts only on a chain worth at least this.
+        reliable: Probability above which a motor schema's effector field counts as
+            its effect (the motor-vision map).
+        prior_weight: Pseudo-activations of the prior (nearby places) in a field's value.
+    """
+
+    staging: StagingConfig = field(default_factory=StagingConfig)
+    field_radius: float = 10.0
+    novelty_weight: float = 1.0
+    reward_weight: float = 1.0
+    activation_bonus: float = 0.15
+    excitation_threshold: float = 0.35
+    excitation_rate: float = 0.05
+    temperature: float = 0.05
+    discount: float = 0.9
+    neighbour_radius: float = 60.0
+    neighbours: int = 3
+    generalise_every: int = 20
+    min_task_value: float = 0.25
+    reliable: float = 0.8
+    prior_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("field_radius", "temperature", "neighbour_radius", "excitation_rate"):
+            v = getattr(self, name)
+            if not isinstance(v, int | float) or not v > 0:
+                raise ValueError(f"{name} must be positive, got {v!r}")
+        for name in ("discount", "reliable", "excitation_rate"):
+            v = getattr(self, name)
+            if not 0 < v <= 1:
+                raise ValueError(f"{name} must be in (0, 1], got {v!r}")
+        for name in ("neighbours", "generalise_every"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+
+
+@dataclass(frozen=True)
+class Choice:
+    """An action the controller considered.
+
+    Attributes:
+        kind: ``"motor"``, ``"target"`` or ``"stay"``.
+        motor: The motor field sent to the arm (None to stay).
+        pre: Pre-conditions of the schema context.
+        action: The schema action (MotorAction or TargetAction), None to stay.
+        novel: Would recording it create a schema?
+        value: Predicted (chained) reward.
+        activations: Activations of the schema (0 if novel).
+        excitement: novelty and reward, weighted.
+    """
+
+    kind: str
+    motor: int | None
+    pre: frozenset[Condition] = _NO_PRE
+    action: Action = None
+    novel: bool = False
+    value: float = 0.0
+    activations: int = 0
+    excitement: float = 0.0
+
+
+@dataclass
+class EpisodeState:
+    """What the agent carries from one step of an episode to the next."""
+
+    percept: Percept | None = None
+    choice: Choice | None = None
+
+
+@dataclass
+class StepLog:
+    """What one agent step did (for reports and plots)."""
+
+    step: int
+    stage: int
+    schemas: int
+    novel: bool
+    lifted: str | None
+    choice: Choice
+
+
+class DevelopmentalAgent:
+    """A robot that develops through LCAS stages with its own schema memory.
+
+    Args:
+        n_motor_fields: Number of motor fields of the arm (the action space's first
+            dimension minus the "stay" value).
+        image_width: Width of the robot's camera image (px).
+        utterance_slots: Token slots of the action after the motor field.
+        rng: The agent's own random generator.
+        config: Controller parameters.
+    """
+
+    def __init__(self, *, n_motor_fields: int, image_width: int, utterance_slots: int,
+                 rng: np.random.Generator, config: DevelopmentalConfig | None = None) -> None:
+        if not isinstance(n_motor_fields, int) or n_motor_fields < 1:
+            raise ValueError(f"n_motor_fields must be a positive integer, got {n_motor_fields!r}")
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy Generator, got {rng!r}")
+        self.cfg = config or DevelopmentalConfig()
+        self.n_motor_fields = n_motor_fields
+        self.stay = n_motor_fields
+        self.utterance_slots = utterance_slots
+        self.rng = rng
+        self.scale = image_width / 780.0
+        self.memory = SchemaMemory(
+            visual_fields=VisualFields(field_radius_for(image_width, self.cfg.field_radius)),
+            retain_experience=True)
+        self.perception = Perception(fields=self.memory.visual_fields)
+        self.staging = Staging(cfg=self.cfg.staging)
+        self.steps = 0
+        self.excitation = self.cfg.novelty_weight          # starts eager
+        self.tested_since_lift: set[int] = set()
+        self.joints: dict[int, tuple[float, float, float]] = {}
+        self._eff_map: dict[int, tuple[int, float]] = {}    # effector field -> (motor, p)
+        self._eff_fields = np.zeros(0, dtype=np.int64)
+        self._eff_centres = np.zeros((0, 2))
+        self._target_fields: dict[str, set[int]] = {}
+        self.log: list[StepLog] = []
+
+    # -- the policy protocol ------------------------------------------------------
+
+    @classmethod
+    def for_env(cls, env: Any, agent: str, *, rng: np.random.Generator,
+                config: DevelopmentalConfig | None = None) -> DevelopmentalAgent:
+        """An agent sized from an env's spaces (reads the spaces only)."""
+        nvec = env.action_space(agent).nvec
+        width = int(env.observation_space(agent)["det_uv"].high[0, 0])
+        return cls(n_motor_fields=int(nvec[0]) - 1, image_width=width,
+                   utterance_slots=len(nvec) - 1, rng=rng, config=config)
+
+    def initial_state(self) -> EpisodeState:
+        """State at the start of an episode."""
+        return EpisodeState()
+
+    def step(self, observation: Mapping[str, np.ndarray], reward: float, state: EpisodeState, *,
+             learn: bool = True, mode: str = "play") -> tuple[np.ndarray, EpisodeState]:
+        """Learn from the outcome of the previous action, then choose the next one.
+
+        Args:
+            observation: This agent's observation (nothing else is read).
+            reward: Reward for the previous action.
+            state: The episode state returned by the previous call.
+            learn: Record experience and grow visual fields (False: frozen memory).
+            mode: ``"play"`` or ``"task"``.
+
+        Returns:
+            (env action, new episode state).
+        """
+        if mode not in ("play", "task"):
+            raise ValueError(f"mode must be 'play' or 'task', got {mode!r}")
+        percept = self.perception.perceive(observation, constrained=self.staging.constrained,
+                                           learn=learn)
+        novel, lifted = False, None
+        if learn and state.percept is not None and state.choice is not None:
+            novel = self._learn(state.percept, state.choice, percept, observation, reward)
+            lifted = self.staging.observe(self.steps, novel)
+            if lifted is not None:
+                self.tested_since_lift = set()
+            if self.steps % self.cfg.generalise_every == 0:
+                self.memory.generalise()
+        current = state.choice.motor if state.choice is not None else None
+        choice = self._choose(percept, mode=mode, learn=learn, current=current)
+        if learn:
+            self.log.append(StepLog(self.steps, self.staging.stage, len(self.memory), novel, lifted,
+                                    choice))
+            self.steps += 1
+        action = np.zeros(1 + self.utterance_slots, dtype=np.int64)
+        action[0] = self.stay if choice.motor is None else choice.motor
+        return action, EpisodeState(percept, choice)
+
+    def observe_outcome(self, observation: Mapping[str, np.ndarray], reward: float,
+                        state: EpisodeState) -> None:
+        """Learn from the last action of an episode (no new action is chosen)."""
+        if state.percept is None or state.choice is None:
+            return
+        percept = self.perception.perceive(observation, constrained=self.staging.constrained)
+        self._learn(state.percept, state.choice, percept, observation, reward)
+
+    # -- learning -------------------------------------------------------------------
+
+    def _learn(self, before: Percept, choice: Choice, after: Percept,
+               observation: Mapping[str, np.ndarray], reward: float) -> bool:
+        if choice.kind == "stay":
+            return False
+        body = set()
+        if after.effector_field is not None:
+            body.add(effector(after.effector_field))
+        if after.touching:
+            body.add(touching())
+        changed = after.object_conditions() - before.object_conditions()
+        post = frozenset(body | changed)
+        k = choice.motor
+        assert k is not None
+        joints = tuple(float(x) for x in observation["joints"])
+        self.joints.setdefault(k, joints)
+        motor = MotorAction(k, joints=self.joints[k])
+        novel = False
+        result = self.memory.record(_NO_PRE, motor, post, reward=reward)
+        novel |= result.novel
+        self.tested_since_lift.add(k)
+        self._update_motor_map(k)
+        if choice.kind == "target":
+            assert isinstance(choice.action, TargetAction)
+            result = self.memory.record(choice.pre, choice.action, post, reward=reward)
+            novel |= result.novel
+            for c in choice.pre:
+                if c.kind == "object":
+                    self._target_fields.setdefault(str(c.args[0]), set()).add(int(c.args[1]))
+        return novel
+
+    def _update_motor_map(self, k: int) -> None:
+        s = self.memory.find(_NO_PRE, MotorAction(k))
+        if s is None:
+            return
+        best = None
+        for st in s.post:
+            c = st.condition
+            if c.kind == "effector" and st.probability >= self.cfg.reliable:
+                if best is None or st.probability > best[1]:
+                    best = (int(c.args[0]), st.probability)
+        if best is None:
+            return
+        f, p = best
+        old = self._eff_map.get(f)
+        if old is None or p > old[1]:
+            new_field = old is None
+            self._eff_map[f] = (k, p)
+            if new_field:
+                self._eff_fields = np.append(self._eff_fields, f)
+                self._eff_centres = np.vstack([self._eff_centres,
+                                               self.memory.visual_fields.centre(f)])
+
+    # -- the motor-vision map --------------------------------------------------------
+
+    def resolve(self, target_field: int) -> int | None:
+        """Motor field that puts the effector in (or nearest to) a visual field."""
+        hit = self._eff_map.get(target_field)
+        if hit is not None:
+            return hit[0]
+        if len(self._eff_fields) == 0:
+            return None
+        c = np.asarray(self.memory.visual_fields.centre(target_field))
+        i = int(np.argmin(np.sum((self._eff_centres - c) ** 2, axis=1)))
+        return self._eff_map[int(self._eff_fields[i])][0]
+
+    @property
+    def motor_vision_map(self) -> dict[int, int]:
+        """Effector field -> the motor field that reliably puts the effector there."""
+        return {f: k for f, (k, _) in self._eff_map.items()}
+
+    # -- valuing -------------------------------------------------------------------------
+
+    @staticmethod
+    def _target(kind: str, f: int) -> tuple[frozenset[Condition], TargetAction]:
+        return frozenset({obj(kind, f)}), TargetAction(frozenset({effector(f)}))
+
+    def _specific_value(self, s: Schema, depth: int) -> float:
+        r = s.reward_probability
+        if depth <= 0:
+            return r
+        chain = 0.0
+        pre = s.pre
+        for st in s.post:
+            c = st.condition
+            if c.kind == "object" and c not in pre:
+                chain += st.probability * self.target_value(str(c.args[0]), int(c.args[1]),
+                                                            depth - 1)
+        return max(r, self.cfg.discount * min(1.0, chain))
+
+    def _neighbour_value(self, kind: str, f: int, depth: int) -> float | None:
+        """Mean value of the nearest other fields (within ``neighbour_radius``) that hold a
+        specific schema for reaching an object of ``kind``; None if there are none."""
+        known = self._target_fields.get(kind)
+        if not known:
+            return None
+        fields = np.fromiter((g for g in known if g != f), dtype=np.int64)
+        if len(fields) == 0:
+            return None
+        vf = self.memory.visual_fields
+        centres = np.array([vf.centre(int(x)) for x in fields])
+        d = np.sqrt(np.sum((centres - np.asarray(vf.centre(f))) ** 2, axis=1))
+        order = np.argsort(d, kind="stable")[: self.cfg.neighbours]
+        vals = []
+        for i in order:
+            if d[i] > self.cfg.neighbour_radius * self.scale:
+                break
+            gp, ga = self._target(kind, int(fields[i]))
+            gs = self.memory.find(gp, ga)
+            if gs is not None:
+                vals.append(self._specific_value(gs, depth))
+        return float(np.mean(vals)) if vals else None
+
+    def _general_value(self, kind: str, f: int) -> float:
+        pre, act = self._target(kind, f)
+        best = 0.0
+        for m in self.memory.applicable(pre):
+            if m.is_general and m.action == act:
+                best = max(best, m.schema.reward_probability)
+        return best
+
+    def target_value(self, kind: str, f: int, depth: int = 1) -> float:
+        """Predicted (chained) reward of reaching for an object of ``kind`` in field ``f``.
+
+        The prior is what the robot knows of nearby places: the mean value of the nearest
+        fields with a specific schema (within ``neighbour_radius``), or else the general
+        ``$x`` schema. A specific schema for ``f`` itself moves the estimate away from the
+        prior as its activations accumulate: ``(n v + n0 prior) / (n + n0)`` with
+        ``n0 = prior_weight``, so one unlucky failure (the caregiver took the object away
+        mid-reach) does not condemn a place for ever, while repeated ones do.
+        """
+        near = self._neighbour_value(kind, f, depth)
+        prior = near if near is not None else self._general_value(kind, f)
+        pre, act = self._target(kind, f)
+        s = self.memory.find(pre, act)
+        if s is None:
+            return prior
+        n, n0 = s.activations, self.cfg.prior_weight
+        return (n * self._specific_value(s, depth) + n0 * prior) / (n + n0)
+
+    # -- choosing -----------------------------------------------------------------------
+
+    def _candidates(self, percept: Percept, *, learn: bool, current: int | None = None
+                    ) -> list[Choice]:
+        cands: list[Choice] = []
+        vision_on = "vision" not in self.staging.constrained
+        for k in range(self.n_motor_fields):
+            s = self.memory.find(_NO_PRE, MotorAction(k))
+            if s is None:
+                novel, value, acts = True, 0.0, 0
+            else:
+                novel = vision_on and k not in self.tested_since_lift
+                value, acts = s.reward_probability, s.activations
+            cands.append(Choice("motor", k, _NO_PRE, MotorAction(k), novel and learn, value, acts))
+        if vision_on and self._eff_map:
+            for kind, f in percept.objects:
+                pre, act = self._target(kind, f)
+                k = self.resolve(f)
+                if k is None or k == current:
+                    continue          # nothing to reach: the effector is already there
+                s = self.memory.find(pre, act)
+                novel = learn and self.memory.would_be_new(pre, act)
+                value = self.target_value(kind, f)
+                cands.append(Choice("target", k, pre, act, novel, value,
+                                    0 if s is None else s.activations))
+        cfg = self.cfg
+        return [Choice(c.kind, c.motor, c.pre, c.action, c.novel, c.value, c.activations,
+                       cfg.novelty_weight * c.novel + cfg.reward_weight * c.value)
+                for c in cands]
+
+    def _choose(self, percept: Percept, *, mode: str, learn: bool, current: int | None) -> Choice:
+        cands = self._candidates(percept, learn=learn, current=current)
+        if mode == "task":
+            targets = [c for c in cands if c.kind == "target"]
+            best = max(targets, key=lambda c: c.value, default=None)
+            if best is None or best.value < self.cfg.min_task_value:
+                return Choice("stay", None)
+            ties = [c for c in targets if c.value >= best.value - 1e-9]
+            return ties[int(self.rng.integers(len(ties)))]
+        cfg = self.cfg
+        top = max(c.excitement for c in cands)
+        floor = min(self.excitation, top) - cfg.excitation_threshold
+        eligible = [c for c in cands if c.excitement >= floor]
+        scores = np.array([c.excitement + (0.0 if c.novel else
+                                           cfg.activation_bonus / (1.0 + c.activations))
+                           for c in eligible])
+        z = (scores - scores.max()) / cfg.temperature
+        p = np.exp(z)
+        p /= p.sum()
+        choice = eligible[int(self.rng.choice(len(eligible), p=p))]
+        if learn:
+            self.excitation += cfg.excitation_rate * (choice.excitement - self.excitation)
+        return choice
+
+    # -- reporting -------------------------------------------------------------------------
+
+    @property
+    def lifts(self) -> list[tuple[str, int]]:
+        """(constraint, step) of every lift so far."""
+        return list(self.staging.lifted)
+
+    def summary(self) -> dict[str, Any]:
+        """Counts for reports."""
+        mem = self.memory
+        motor = [s for s in mem.specific_schemas() if isinstance(s.action, MotorAction)
+                 and not s.pre]
+        return {
+            "stage": self.staging.stage,
+            "steps": self.steps,
+            "schemas": len(mem),
+            "motor_schemas": len(motor),
+            "motor_fields_mapped": len(self._eff_map),
+            "visual_fields": len(mem.visual_fields),
+            "general_schemas": len(mem.general_schemas()),
+            "counter_examples": sum(1 for s in mem.specific_schemas()
+                                    if s.counter_example_of is not None),
+            "lifts": {name: step for name, step in self.staging.lifted},
+            "excitation": self.excitation,
+        }

@@ -1,0 +1,121 @@
+"""From an observation to discrete conditions, in the robot's own camera frame.
+
+The robot sees only its observation: touch bits, joint angles, its camera's
+detections (kind, owner, pixel), heard tokens. Detections become visual fields
+(:class:`~socialpoint.agents.visual_fields.VisualFields`, created on the fly when
+something is seen outside every existing field) and then conditions. Input
+constraints (the LCAS scaffolding) hide whole channels: vision, objects, other
+agents, words.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from socialpoint.agents.conditions import (
+    Condition,
+    effector,
+    hand,
+    heard,
+    obj,
+    other_effector,
+    touching,
+)
+from socialpoint.agents.visual_fields import VisualFields
+from socialpoint.contract import KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS, VOCABULARY
+
+#: The input constraints, in the order LCAS lifts them.
+CONSTRAINTS: tuple[str, ...] = ("vision", "objects", "others", "words")
+
+
+@dataclass(frozen=True)
+class Percept:
+    """What the robot perceives at one moment.
+
+    Attributes:
+        conditions: Every condition that holds (the state).
+        effector_field: The visual field of its own effector, if seen.
+        objects: (kind, field) of every object seen.
+        touching: Whether any touch sensor fired.
+    """
+
+    conditions: frozenset[Condition]
+    effector_field: int | None
+    objects: tuple[tuple[str, int], ...]
+    touching: bool
+
+    def object_conditions(self) -> frozenset[Condition]:
+        """The object conditions of the state."""
+        return frozenset(c for c in self.conditions if c.kind == "object")
+
+
+def field_radius_for(width: int, nominal_radius: float = 10.0) -> float:
+    """Visual-field radius (px) for an image ``width`` px wide: the paper's 10 px at 780 px."""
+    return nominal_radius * width / NOMINAL_WIDTH
+
+
+class Perception:
+    """Turns observations into conditions, growing the robot's visual fields.
+
+    Args:
+        fields: The robot's visual fields (shared with its schema memory).
+    """
+
+    def __init__(self, *, fields: VisualFields) -> None:
+        self.fields = fields
+
+    def _field(self, u: float, v: float, learn: bool) -> int | None:
+        if learn:
+            return self.fields.observe(u, v)
+        f = self.fields.field_of(u, v)
+        return f if f is not None else self.fields.nearest(u, v)
+
+    def perceive(self, observation: Mapping[str, np.ndarray], *, constrained: frozenset[str],
+                 learn: bool = True) -> Percept:
+        """The percept of one observation.
+
+        Args:
+            observation: One agent's observation from the env.
+            constrained: Names from :data:`CONSTRAINTS` still in force (their input is hidden).
+            learn: Create visual fields for things seen outside every field; when False
+                (a frozen memory) a detection maps to its containing or nearest field.
+        """
+        conds: set[Condition] = set()
+        touch = bool(np.any(observation["touch"]))
+        if touch:
+            conds.add(touching())
+        eff_field: int | None = None
+        objects: list[tuple[str, int]] = []
+        if "vision" not in constrained:
+            mask = observation["det_mask"]
+            kinds = observation["det_kind"]
+            owners = observation["det_owner"]
+            uv = observation["det_uv"]
+            for i in np.flatnonzero(mask):
+                kind = KINDS[int(kinds[i]) - 1]
+                owner = OWNERS[int(owners[i]) - 1]
+                if kind in OBJECT_KINDS and "objects" in constrained:
+                    continue
+                if owner in ("robot", "human") and "others" in constrained:
+                    continue
+                f = self._field(float(uv[i, 0]), float(uv[i, 1]), learn)
+                if f is None:
+                    continue
+                if owner == "self":
+                    eff_field = f
+                    conds.add(effector(f))
+                elif owner == "robot":
+                    conds.add(other_effector(f))
+                elif owner == "human":
+                    conds.add(hand(f))
+                else:
+                    objects.append((kind, f))
+                    conds.add(obj(kind, f))
+        if "words" not in constrained:
+            for t in observation["heard"]:
+                if t:
+                    conds.add(heard(VOCABULARY[int(t)]))
+        return Percept(frozenset(conds), eff_field, tuple(sorted(set(objects))), touch)

@@ -1,0 +1,99 @@
+"""Lift-Constraint, Act, Saturate (LCAS) staging (paper §II.C, §IV.F).
+
+Constraints on the robot's input are lifted one at a time, in order, when the
+current stage saturates: few new schemas (or new post-conditions) over a window
+of recent steps. Each lift is recorded with the step at which it happened.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+from socialpoint.agents.perception import CONSTRAINTS
+
+
+@dataclass(frozen=True, kw_only=True)
+class StagingConfig:
+    """When a stage counts as saturated.
+
+    Attributes:
+        window: Steps over which novelty is counted.
+        max_novel: The stage saturates when at most this many steps of the last
+            ``window`` learnt something new (a schema or a post-condition).
+        min_steps: Shortest stage, in steps.
+        last_stage: Highest stage to reach (1 + number of constraints lifted);
+            stage 3 is "objects present", stage 5 "words".
+    """
+
+    window: int = 40
+    max_novel: int = 1
+    min_steps: int = 60
+    last_stage: int = 3
+
+    def __post_init__(self) -> None:
+        for name in ("window", "min_steps"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if not isinstance(self.max_novel, int) or not 0 <= self.max_novel < self.window:
+            raise ValueError(f"max_novel must be an integer in [0, window), got {self.max_novel!r}")
+        if not isinstance(self.last_stage, int) or not 1 <= self.last_stage <= len(CONSTRAINTS) + 1:
+            raise ValueError(
+                f"last_stage must be in [1, {len(CONSTRAINTS) + 1}], got {self.last_stage!r}")
+
+
+@dataclass
+class Staging:
+    """The robot's developmental stage and the constraints still in force."""
+
+    cfg: StagingConfig = field(default_factory=StagingConfig)
+    lifted: list[tuple[str, int]] = field(default_factory=list)
+    _novel: deque = field(default_factory=deque)
+    _stage_start: int = 0
+
+    @property
+    def stage(self) -> int:
+        """Current stage: 1 + the number of constraints lifted."""
+        return 1 + len(self.lifted)
+
+    @property
+    def constrained(self) -> frozenset[str]:
+        """Constraints still in force."""
+        done = {name for name, _ in self.lifted}
+        return frozenset(c for c in CONSTRAINTS if c not in done)
+
+    def observe(self, step: int, novel: bool) -> str | None:
+        """Count one step's novelty; lift the next constraint if the stage saturated.
+
+        Returns:
+            The name of the constraint lifted at this step, or None.
+        """
+        self._novel.append(bool(novel))
+        if len(self._novel) > self.cfg.window:
+            self._novel.popleft()
+        if self.stage >= self.cfg.last_stage:
+            return None
+        if step - self._stage_start + 1 < self.cfg.min_steps or len(self._novel) < self.cfg.window:
+            return None
+        if sum(self._novel) > self.cfg.max_novel:
+            return None
+        name = CONSTRAINTS[len(self.lifted)]
+        self.lifted.append((name, step))
+        self._novel.clear()
+        self._stage_start = step + 1
+        return name
+
+    def to_dict(self) -> dict:
+        """JSON-ready state."""
+        return {"lifted": [[n, s] for n, s in self.lifted], "novel": [int(x) for x in self._novel],
+                "stage_start": self._stage_start}
+
+    @classmethod
+    def from_dict(cls, data: dict, cfg: StagingConfig) -> Staging:
+        """Inverse of :meth:`to_dict`."""
+        st = cls(cfg=cfg)
+        st.lifted = [(str(n), int(s)) for n, s in data["lifted"]]
+        st._novel = deque(bool(x) for x in data["novel"])
+        st._stage_start = int(data["stage_start"])
+        return st
