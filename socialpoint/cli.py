@@ -113,6 +113,23 @@ def cmd_episode(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- develop --------------------------------------------------------------------------
+
+
+def cmd_develop(args: argparse.Namespace) -> int:
+    """One robot through stages 1-3 with a helpful caregiver, and the never-fetching control."""
+    from socialpoint.develop import DevelopConfig, run_develop
+
+    try:
+        cfg = DevelopConfig(seed=args.seed, steps=args.steps, vision=args.vision,
+                            camera=(args.width, args.height), eval_trials=args.eval_trials)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    out = _out_dir(args.out)
+    run_develop(cfg, out, progress=not args.quiet, video=not args.no_video)
+    return 0
+
+
 # -- bench ----------------------------------------------------------------------------
 
 
@@ -144,6 +161,18 @@ def build_parser() -> argparse.ArgumentParser:
     ep.add_argument("--width", type=_positive_int, default=390, help="camera width (px)")
     ep.add_argument("--height", type=_positive_int, default=290, help="camera height (px)")
     ep.set_defaults(func=cmd_episode)
+
+    de = sub.add_parser("develop", help="one robot through stages 1-3, with the control")
+    de.add_argument("--seed", type=_non_negative_int, default=0)
+    de.add_argument("--out", default="runs/develop", help="output directory")
+    de.add_argument("--vision", choices=("project", "render"), default="project")
+    de.add_argument("--steps", type=_positive_int, default=2500, help="training steps per run")
+    de.add_argument("--width", type=_positive_int, default=780, help="camera width (px)")
+    de.add_argument("--height", type=_positive_int, default=580, help="camera height (px)")
+    de.add_argument("--eval-trials", type=_positive_int, default=40, dest="eval_trials")
+    de.add_argument("--no-video", action="store_true", help="skip episodes.gif")
+    de.add_argument("--quiet", action="store_true", help="no progress bars")
+    de.set_defaults(func=cmd_develop)
 
     be = sub.add_parser("bench", help="physics, env and perception throughput")
     be.add_argument("--quick", action="store_true", help="fewer repetitions")

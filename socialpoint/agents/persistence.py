@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
@@ -47,6 +46,7 @@ from socialpoint.agents.conditions import Condition, Var, condition_sort_key
 from socialpoint.agents.memory import SchemaMemory
 from socialpoint.agents.schema import Origin, PostConditionStats, Schema
 from socialpoint.agents.visual_fields import VisualFields
+from socialpoint.io import atomic_open
 
 __all__ = [
     "FORMAT_VERSION",
@@ -289,20 +289,8 @@ def memory_from_dict(data: Any) -> SchemaMemory:
 
 
 def _atomic_write(path: Path, write: Callable[[IO[str]], None]) -> None:
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_open(path, "w") as f:
+        write(f)
 
 
 def save_memory(memory: SchemaMemory, path: str | os.PathLike[str], *, indent: int | None = None) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +14,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from socialpoint.agents.actions import MotorAction, TargetAction  # noqa: E402
-from socialpoint.agents.conditions import obj  # noqa: E402
 from socialpoint.agents.developmental import DevelopmentalAgent  # noqa: E402
 from socialpoint.agents.persistence import memory_from_dict  # noqa: E402
 from socialpoint.agents.planning import plan  # noqa: E402
@@ -59,7 +59,7 @@ def schema_growth_png(runs: dict[str, TrainingResult]) -> bytes:
                 color=colours.get(label), lw=1.6)
         for name, step in res.lifts:
             ax.axvline(step, color=colours.get(label), ls=":", lw=1)
-            ax.text(step, ax.get_ylim()[1] * 0.02 if False else 5, " " + STAGE_NAMES[name],
+            ax.text(step, 5, " " + STAGE_NAMES[name],
                     rotation=90, va="bottom", fontsize=7, color=colours.get(label))
         x, y = windowed(res.timeline, "pointing_far", given="far_present", window=150)
         bx.plot(x, y, marker="o", ms=3, color=colours.get(label), label=label)
@@ -101,11 +101,35 @@ def _pick(schemas: list[Schema], key) -> Schema | None:
     return max(schemas, key=key, default=None)
 
 
-def schema_tables(result: TrainingResult) -> str:
-    """Representative schemas in the paper's table form (§V), with a chained plan."""
+def _trimmed(s: Schema, floor: float) -> tuple[Schema, int]:
+    """The schema with post-conditions below ``floor`` left out (for printing)."""
+    keep = tuple(p for p in s.post if p.probability >= floor)
+    return replace(s, post=keep), len(s.post) - len(keep)
+
+
+def _clean_general(s: Schema) -> bool:
+    """A general schema whose post-conditions all involve $x or no field at all."""
+    for p in s.post:
+        c = p.condition
+        fields = [a for a in c.args if isinstance(a, int)]
+        if fields:
+            return False
+    return True
+
+
+def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
+    """Representative schemas in the paper's table form (§V), with a chained plan.
+
+    Post-conditions with probability below ``floor`` (side effects such as where a
+    pushed object happened to roll) are left out and counted.
+    """
     agent = result.agent
     mem = agent.memory
-    parts: list[str] = []
+    parts: list[str] = [
+        "Representative schemas of one robot, in the paper's table form (Sheldon & Lee §V).",
+        f"Post-conditions with probability below {floor:g} are omitted (their number is given).",
+        "",
+    ]
 
     def section(title: str, s: Schema | None, note: str = "") -> None:
         parts.append(f"## {title}\n")
@@ -114,49 +138,68 @@ def schema_tables(result: TrainingResult) -> str:
             return
         if note:
             parts.append(note + "\n")
-        parts.append(format_schema(s, probabilities=True) + "\n")
+        t, hidden = _trimmed(s, floor)
+        parts.append(format_schema(t, probabilities=True))
+        parts.append(f"({hidden} rarer post-conditions omitted)\n" if hidden else "")
 
-    before_vision = result.snapshots.get("before_vision")
-    if before_vision is not None:
-        early = memory_from_dict(before_vision)
-        motor0 = [s for s in early.specific_schemas() if isinstance(s.action, MotorAction)]
-        section("A. Motor babbling (memory at the end of stage 1)",
-                _pick(motor0, lambda s: (-s.id,)))
+    def motor_schemas(memory: Any) -> list[Schema]:
+        return [s for s in memory.specific_schemas() if isinstance(s.action, MotorAction)
+                and not s.pre]
+
+    snap1 = result.snapshots.get("before_vision")
+    section("A. Motor babbling (memory at the end of stage 1)",
+            None if snap1 is None else _pick(motor_schemas(memory_from_dict(snap1)),
+                                              lambda s: (-s.id,)))
+    snap2 = result.snapshots.get("before_objects")
+    early = memory_from_dict(snap2) if snap2 is not None else mem
+    section("B. Motor vision mapping (memory at the end of stage 2)", _pick(
+        motor_schemas(early), lambda s: (max((p.probability for p in s.post
+                                              if p.condition.kind == "effector"), default=0),
+                                         -s.id)))
     specific = mem.specific_schemas()
-    motor = [s for s in specific if isinstance(s.action, MotorAction) and not s.pre]
-    section("B. Motor vision mapping", _pick(motor, lambda s: (
-        max((p.probability for p in s.post if p.condition.kind == "effector"), default=0),
-        -s.id)))
     targets = [s for s in specific if isinstance(s.action, TargetAction) and s.pre]
     touching = [s for s in targets if s.reward_probability > 0 and s.counter_example_of is None]
     section("C. Touching an object", _pick(touching, lambda s: (s.reward_probability,
                                                                  s.activations, -s.id)))
-    general = mem.general_schemas()
-    section("C'. Generalised touching ($x)", _pick(general, lambda s: (
-        s.reward_probability, s.activations, -s.id)))
+    general = [g for g in mem.general_schemas() if g.reward_probability > 0]
+    clean = [g for g in general if _clean_general(g)] or general
+    section("C'. Generalised touching ($x)", _pick(clean, lambda s: (
+        s.activations, s.reward_probability, -s.id)))
     counters = [s for s in targets if s.counter_example_of is not None]
-    section("D. Counter-example of the generalised schema (pointing plane)",
-            _pick(counters, lambda s: (s.activations, -s.id)),
-            "The general touch schema failed here: no touch, and the object was moved by the "
-            "caregiver (an object condition elsewhere) when they fetched it.")
-    # A chained plan from a far object.
-    best = None
-    for s in counters:
-        for c in s.pre:
-            if c.kind == "object":
-                p = plan(mem, {obj(str(c.args[0]), int(c.args[1]))}, to_reward=True, max_depth=3)
-                if p is not None and len(p.steps) >= 2 and (best is None or
-                                                            p.reliability > best[1].reliability):
-                    best = (c, p)
-    parts.append("## E. Chaining: a plan to reward from a far object (paper Fig. 2)\n")
+
+    def chain_value(s: Schema) -> float:
+        c = next(iter(s.pre))
+        return agent.target_value(str(c.args[0]), int(c.args[1]))
+
+    best = _pick(counters, lambda s: (round(chain_value(s), 3), s.activations, -s.id))
+    section("D. Counter-example of the generalised schema (pointing plane)", best,
+            "The general touch schema failed here: no touch. What follows instead is the "
+            "caregiver's doing: the object reappears near the robot (an object condition "
+            "elsewhere) when they fetch it.")
+    parts.append("## E. Chaining: point -> fetch -> touch (paper Fig. 2, §IV.B)\n")
     if best is None:
-        parts.append("(no multi-step plan to reward in this memory)\n")
+        parts.append("(no counter-example in this memory)\n")
     else:
-        c, p = best
-        parts.append(f"From state {{{c}}}: reliability {p.reliability:.2f}\n")
-        for i, st in enumerate(p.steps, 1):
-            parts.append(f"step {i}:\n{format_schema(mem[st.schema.id], probabilities=True)}\n")
-    return "\n".join(parts)
+        outcomes = sorted((p for p in best.post if p.condition.kind == "object"
+                           and p.condition not in best.pre), key=lambda p: -p.probability)
+        parts.append(f"Value of the counter-example's action (discounted, chained): "
+                     f"{chain_value(best):.2f}; its reward on the spot: "
+                     f"{best.reward_probability:.2f}.\n")
+        for p in outcomes[:2]:
+            kind, f = str(p.condition.args[0]), int(p.condition.args[1])
+            pre, act = agent._target(kind, f)
+            nxt = mem.find(pre, act)
+            parts.append(f"then, with p={p.probability:.2f}: {p.condition} -> reach it, "
+                         f"value {agent.target_value(kind, f, 0):.2f}")
+            if nxt is not None:
+                t, hidden = _trimmed(nxt, floor)
+                parts.append(format_schema(t, probabilities=True))
+        lib = plan(mem, set(best.pre), to_reward=True, max_depth=3)
+        if lib is not None:
+            parts.append(f"\nThe schema memory's planner (most reliable chain to reward from "
+                         f"{{{next(iter(best.pre))}}}): {len(lib.steps)} step(s), reliability "
+                         f"{lib.reliability:.2f}: " + " -> ".join(str(st.action) for st in lib.steps))
+    return "\n".join(parts) + "\n"
 
 
 def write_gif(path: Path, frames: list[np.ndarray], *, fps: float = 8.0) -> None:

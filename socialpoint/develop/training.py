@@ -47,7 +47,7 @@ class DevelopConfig:
     """
 
     seed: int = 0
-    steps: int = 3000
+    steps: int = 2500
     vision: str = "project"
     camera: tuple[int, int] = (780, 580)
     episode_length: int = 60
@@ -136,20 +136,23 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
         constrained = agent.staging.constrained
         while env.agents and step < cfg.steps:
             action, state = agent.step(obs[AGENT], reward, state)
+            before = infos[AGENT]
             obs, rewards, _, _, infos = env.step({AGENT: action})
             reward = rewards[AGENT]
             info = infos[AGENT]
-            far = [n for n, p in info["object_positions"].items()
-                   if p[2] > 0 and not info["in_reach"][n]]
+            events = [e["event"] for e in info["events"]]
             timeline.append({
                 "step": step,
                 "stage": agent.staging.stage,
                 "schemas": len(agent.memory),
                 "visual_fields": len(agent.memory.visual_fields),
-                "far_present": bool(far),
-                "pointing_far": info["pointing_at"] is not None,
+                # ground truth, for the record only: a far object was on the table when
+                # the robot chose, and a human observer judged the robot to point at one
+                "far_present": _far_present(before),
+                "only_far_present": _far_present(before) and not _near_present(before),
+                "pointing_far": "judged_pointing" in events or info["pointing_at"] is not None,
                 "touched": reward > 0,
-                "fetched": any(e["event"] == "fetch" for e in info["events"]),
+                "fetched": "fetch" in events,
                 "choice": state.choice.kind if state.choice else "stay",
             })
             step += 1
@@ -163,6 +166,14 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
             agent.observe_outcome(obs[AGENT], reward, state)
     env.close()
     return TrainingResult(agent, timeline, agent.lifts, time.perf_counter() - t0, snapshots)
+
+
+def _far_present(info: dict[str, Any]) -> bool:
+    return any(p[2] > 0 and not info["in_reach"][n] for n, p in info["object_positions"].items())
+
+
+def _near_present(info: dict[str, Any]) -> bool:
+    return any(p[2] > 0 and info["in_reach"][n] for n, p in info["object_positions"].items())
 
 
 def _object_names(cfg: DevelopConfig) -> list[str]:

@@ -66,7 +66,8 @@ class World:
         self.reach_margin = cfg.arm.tip_radius + cfg.objects.size / 2
         self._carried: set[int] = set()
         self._report = StepReport()
-        #: Called as ``hook(world)`` after every ``hook_every``-th physics chunk (videos).
+        #: Called as ``hook(world)`` after the first and then every ``hook_every``-th physics
+        #: chunk of a step (for videos).
         self.frame_hook: Callable[[World], None] | None = None
         self.hook_every = 4
         self.absent: set[str] = set()
@@ -254,7 +255,7 @@ class World:
                 arms_done &= arm.update()
             for h in self.humans:
                 h.tick(self, dt)
-            if self.frame_hook is not None and (n // phys.check_every) % self.hook_every == 0:
+            if self.frame_hook is not None and (n // phys.check_every - 1) % self.hook_every == 0:
                 self.frame_hook(self)
             if (t >= phys.min_step_time and arms_done and not any(h.busy for h in self.humans)
                     and self._objects_at_rest()):

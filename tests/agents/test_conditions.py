@@ -131,23 +131,9 @@ def test_motor_actions_equal_by_field_only():
     assert TargetAction([effector(3)]) == TargetAction(frozenset({effector(3)}))
 
 
-SCHEMA_MODULES = (
-    "__init__",
-    "actions",
-    "conditions",
-    "memory",
-    "persistence",
-    "planning",
-    "schema",
-    "tables",
-    "visual_fields",
-)
-
-
 def test_schema_memory_modules_import_no_pybullet_and_no_global_random():
     root = pathlib.Path(__file__).resolve().parents[2] / "socialpoint" / "agents"
-    for name in SCHEMA_MODULES:
-        path = root / f"{name}.py"
+    for path in sorted(root.glob("*.py")):     # every module of the agents package
         tree = ast.parse(path.read_text())
         for node in ast.walk(tree):
             names = []
@@ -158,7 +144,10 @@ def test_schema_memory_modules_import_no_pybullet_and_no_global_random():
             for n in names:
                 assert not n.startswith("pybullet"), f"{path.name} imports {n}"
                 if n.startswith("socialpoint"):
-                    assert n.startswith("socialpoint.agents"), f"{path.name} imports {n}"
+                    # only simulator-free modules: the agents package, atomic output, the
+                    # observation vocabulary
+                    assert n.startswith(("socialpoint.agents", "socialpoint.io",
+                                         "socialpoint.contract")), f"{path.name} imports {n}"
                 assert n != "random", f"{path.name} imports random"
         src = path.read_text()
         assert "np.random." not in src.replace("np.random.Generator", ""), path.name

@@ -1,0 +1,60 @@
+"""LCAS staging: constraints lift one at a time, in order, when a stage saturates."""
+
+from __future__ import annotations
+
+import pytest
+
+from socialpoint.agents.perception import CONSTRAINTS
+from socialpoint.agents.staging import Staging, StagingConfig
+
+
+def test_constraints_lift_in_order_when_novelty_stops():
+    st = Staging(cfg=StagingConfig(window=10, max_novel=1, min_steps=15, last_stage=5))
+    assert st.stage == 1 and st.constrained == frozenset(CONSTRAINTS)
+    lifted = []
+    step = 0
+    for phase_novel in (30, 25, 20, 12):
+        for _ in range(phase_novel):                 # a burst of learning: no lift
+            assert st.observe(step, True) is None
+            step += 1
+        while True:                                  # then saturation: a lift comes
+            name = st.observe(step, False)
+            step += 1
+            if name is not None:
+                lifted.append((name, step - 1))
+                break
+    assert [n for n, _ in lifted] == list(CONSTRAINTS)
+    assert [s for _, s in lifted] == sorted(s for _, s in lifted)
+    assert st.stage == 5 and not st.constrained
+    assert st.observe(step, False) is None           # nothing left to lift
+
+
+def test_no_lift_before_min_steps_or_with_steady_novelty():
+    st = Staging(cfg=StagingConfig(window=5, max_novel=0, min_steps=50))
+    for step in range(49):
+        assert st.observe(step, False) is None
+    assert st.observe(49, False) == "vision"
+    st2 = Staging(cfg=StagingConfig(window=5, max_novel=0, min_steps=5))
+    for step in range(200):
+        assert st2.observe(step, step % 3 == 0) is None   # still learning every third step
+
+
+def test_last_stage_caps_the_lifts():
+    st = Staging(cfg=StagingConfig(window=3, max_novel=0, min_steps=3, last_stage=3))
+    names = [st.observe(i, False) for i in range(100)]
+    assert [n for n in names if n] == ["vision", "objects"]
+
+
+def test_round_trip_and_bad_config():
+    cfg = StagingConfig(window=4, max_novel=1, min_steps=4)
+    st = Staging(cfg=cfg)
+    for i in range(9):
+        st.observe(i, i == 2)
+    back = Staging.from_dict(st.to_dict(), cfg)
+    assert back.to_dict() == st.to_dict() and back.stage == st.stage
+    with pytest.raises(ValueError, match="window"):
+        StagingConfig(window=0)
+    with pytest.raises(ValueError, match="max_novel"):
+        StagingConfig(window=4, max_novel=4)
+    with pytest.raises(ValueError, match="last_stage"):
+        StagingConfig(last_stage=9)

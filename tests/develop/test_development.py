@@ -1,0 +1,139 @@
+"""Stages 1-3 on a CI-sized run: constraints lift in order, pointing emerges with a helpful
+caregiver and not with one who never fetches, same seed gives the same memory."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from socialpoint.agents.persistence import memory_to_dict
+from socialpoint.develop import DevelopConfig, develop_one, train
+
+SEED = 11
+
+
+@pytest.fixture(scope="module")
+def helpful():
+    return develop_one(DevelopConfig(seed=SEED, steps=2000, eval_trials=12))
+
+
+@pytest.fixture(scope="module")
+def control():
+    return develop_one(DevelopConfig(seed=SEED, steps=2000, eval_trials=12).control())
+
+
+def test_constraints_lift_in_order_and_stage_3_is_reached(helpful):
+    lifts = helpful.training.lifts
+    assert [name for name, _ in lifts] == ["vision", "objects"]
+    assert 342 <= lifts[0][1] < lifts[1][1] < 2000       # every motor field babbled first
+    assert helpful.agent.staging.stage == 3
+
+
+def test_stage_1_and_2_build_the_motor_vision_map(helpful):
+    summary = helpful.agent.summary()
+    assert summary["motor_schemas"] == helpful.agent.n_motor_fields
+    assert summary["motor_fields_mapped"] >= 200            # the visible ones
+    assert helpful.metrics["reach_accuracy"] >= 0.95
+
+
+def test_stage_3_touches_generalises_and_points(helpful):
+    m = helpful.metrics
+    assert m["touch_success_in_reach"] >= 0.9
+    assert m["pointing_rate_far"] >= 0.8
+    general = helpful.agent.memory.general_schemas()
+    assert any(g.reward_probability > 0.5 for g in general)          # a $x touch schema
+    counters = [s for s in helpful.agent.memory.specific_schemas()
+                if s.counter_example_of is not None]
+    assert counters                                                    # where it failed
+
+
+def _pointing_rate(outcome, window):
+    """Fraction of training steps with only far objects on the table in which a human
+    observer judged the robot to point (ground truth from infos)."""
+    steps = [t for t in window if t["only_far_present"]]
+    assert len(steps) >= 20
+    return sum(t["pointing_far"] for t in steps) / len(steps)
+
+
+def test_without_a_helper_pointing_fades(helpful, control):
+    assert control.metrics["pointing_rate_far"] <= helpful.metrics["pointing_rate_far"] / 2
+    assert control.metrics["touch_success_in_reach"] >= 0.8     # it still learnt to touch
+    # In play, during training: pointing grows with a helper, stays rare without one.
+    stage3 = helpful.training.lifts[1][1]
+    early_h = _pointing_rate(helpful, helpful.training.timeline[stage3:stage3 + 400])
+    late_h = _pointing_rate(helpful, helpful.training.timeline[-700:])
+    late_c = _pointing_rate(control, control.training.timeline[-700:])
+    assert late_h > early_h
+    assert late_h > 2 * late_c + 0.1
+
+
+def test_same_seed_same_memory():
+    cfg = DevelopConfig(seed=3, steps=820, eval_trials=2)
+    a, b = train(cfg), train(cfg)
+    assert memory_to_dict(a.agent.memory) == memory_to_dict(b.agent.memory)
+    assert a.timeline == b.timeline and a.lifts == b.lifts
+    c = train(DevelopConfig(seed=4, steps=820, eval_trials=2))
+    assert c.timeline != a.timeline
+
+
+def test_the_agent_reads_only_its_observation(monkeypatch):
+    """Run a few steps with observations that record which keys are read."""
+    import numpy as np
+
+    from socialpoint.agents.developmental import DevelopmentalAgent
+    from socialpoint.develop.training import make_env
+
+    read: set[str] = set()
+
+    class Watched(dict):
+        def __getitem__(self, key):
+            read.add(key)
+            return super().__getitem__(key)
+
+    cfg = DevelopConfig(seed=0, steps=10)
+    env = make_env(cfg)
+    agent = DevelopmentalAgent.for_env(env, "arm_0", rng=np.random.default_rng(0))
+    obs, infos = env.reset(seed=0)
+    state, reward = agent.initial_state(), 0.0
+    for _ in range(5):
+        action, state = agent.step(Watched(obs["arm_0"]), reward, state)
+        obs, rewards, _, _, infos = env.step({"arm_0": action})
+        reward = rewards["arm_0"]
+    env.close()
+    assert read <= set(obs["arm_0"]) and {"touch", "joints"} <= read
+
+
+def test_develop_command_writes_its_outputs(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", "develop", "--seed", "2",
+                           "--steps", "800", "--eval-trials", "3", "--out", str(out), "--quiet"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((out / "report.json").read_text())
+    for key in ("stage_lifted_at_step", "motor_fields", "motor_schemas", "visual_fields",
+                "reach_accuracy", "touch_success_in_reach", "pointing_rate_far",
+                "pointing_rate_far_control", "general_schemas", "counter_examples", "seed",
+                "steps", "wall_seconds"):
+        assert key in report, key
+    assert report["stage_lifted_at_step"]["stage_3"] > report["stage_lifted_at_step"]["stage_2"]
+    for name in ("memory.json", "schema_growth.png", "visual_fields.png", "schemas.txt",
+                 "episodes.gif"):
+        assert (out / name).stat().st_size > 0, name
+    assert "Motor action" in (out / "schemas.txt").read_text()
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["--vision", "sonar"], "sonar"),
+    (["--steps", "-5"], "-5"),
+    (["--out", "/proc/nope/x"], "/proc/nope/x"),
+    (["--eval-trials", "0"], "0"),
+])
+def test_develop_bad_options_exit_2_with_one_line(args, needle, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", "develop", *args],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
