@@ -211,7 +211,8 @@ class Arm:
         """Measured fingertip centre in the world (m)."""
         return self.sim.link_pose(self.body, 3)[0]
 
-    def touch(self, *, max_distance: float = 0.003) -> tuple[np.ndarray, set[int]]:
+    def touch(self, *, max_distance: float = 0.003, ignore: frozenset[int] = frozenset()
+              ) -> tuple[np.ndarray, set[int]]:
         """The four directional touch sensors of the finger.
 
         A sensor fires when the fingertip is in contact (within
@@ -219,12 +220,18 @@ class Arm:
         front = along the forearm, left = the forearm's left. Contacts from above or
         below (the contact direction mostly vertical) fire no side sensor.
 
+        Args:
+            max_distance: Contact distance under which a sensor fires (m).
+            ignore: Bodies the side sensors cannot feel anyway (the table under the
+                finger), skipped early because this runs at every physics step.
+
         Returns:
             (uint8 array of 4 bits in :data:`TOUCH_SENSORS` order, ids of touched bodies).
         """
         bits = np.zeros(4, dtype=np.int8)
         touched: set[int] = set()
-        contacts = self.sim.contacts(self.body, 3, max_distance=max_distance)
+        contacts = [c for c in self.sim.contacts(self.body, 3, max_distance=max_distance)
+                    if c[0] not in ignore]
         if not contacts:
             return bits, touched
         rot = self.sim.matrix_from_quaternion(self.sim.link_pose(self.body, 3)[1])

@@ -69,6 +69,7 @@ class Sim:
     def __init__(self, *, timestep: float) -> None:
         self._timestep = float(timestep)
         self._client: BulletClient | None = None
+        self._cid = -1
         self.steps_taken = 0
         #: Wall-clock seconds spent inside ``stepSimulation`` (for benchmarks).
         self.physics_seconds = 0.0
@@ -81,11 +82,21 @@ class Sim:
         if self._client is None:
             with _quiet_native_output():
                 self._client = BulletClient(connection_mode=pybullet.DIRECT)
+            self._cid = self._client._client
         return self._client
+
+    @property
+    def cid(self) -> int:
+        """The physics client id, for hot paths that call pybullet directly (BulletClient's
+        per-call attribute wrapping costs more than the call itself)."""
+        if self._client is None:
+            _ = self.client
+        return self._cid
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_client"] = None
+        state["_cid"] = -1
         return state
 
     def close(self) -> None:
@@ -252,10 +263,11 @@ class Sim:
 
     def step(self, n: int = 1) -> None:
         """Advance the physics by ``n`` timesteps."""
-        step = self.client.stepSimulation
+        cid = self.cid
+        step = pybullet.stepSimulation
         t0 = time.perf_counter()
         for _ in range(n):
-            step()
+            step(physicsClientId=cid)
         self.physics_seconds += time.perf_counter() - t0
         self.steps_taken += n
 
@@ -275,29 +287,32 @@ class Sim:
 
     def joint_angles(self, body: int, n: int) -> np.ndarray:
         """Angles (rad) and velocities (rad/s) of joints 0..n-1, shape (2, n)."""
-        states = self.client.getJointStates(body, list(range(n)))
+        states = pybullet.getJointStates(body, list(range(n)), physicsClientId=self.cid)
         return np.array([[s[0] for s in states], [s[1] for s in states]], dtype=np.float64)
 
     def link_pose(self, body: int, link: int) -> tuple[np.ndarray, np.ndarray]:
         """World position (m) and orientation quaternion (x, y, z, w) of a link frame."""
-        state = self.client.getLinkState(body, link, computeForwardKinematics=True)
+        state = pybullet.getLinkState(body, link, computeForwardKinematics=True,
+                                      physicsClientId=self.cid)
         return np.asarray(state[4], dtype=np.float64), np.asarray(state[5], dtype=np.float64)
 
     def base_pose(self, body: int) -> tuple[np.ndarray, np.ndarray]:
         """World position (m) and orientation quaternion of a body's base."""
-        pos, orn = self.client.getBasePositionAndOrientation(body)
+        pos, orn = pybullet.getBasePositionAndOrientation(body, physicsClientId=self.cid)
         return np.asarray(pos, dtype=np.float64), np.asarray(orn, dtype=np.float64)
 
     def move_body(self, body: int, position: Sequence[float],
                   orientation: Sequence[float] = IDENTITY) -> None:
         """Teleport a body (kinematic motion) and zero its velocity."""
-        c = self.client
-        c.resetBasePositionAndOrientation(body, list(position), list(orientation))
-        c.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        cid = self.cid
+        pybullet.resetBasePositionAndOrientation(body, list(position), list(orientation),
+                                                 physicsClientId=cid)
+        pybullet.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
 
     def base_velocity(self, body: int) -> np.ndarray:
         """Linear velocity of a body's base (m/s)."""
-        return np.asarray(self.client.getBaseVelocity(body)[0], dtype=np.float64)
+        return np.asarray(pybullet.getBaseVelocity(body, physicsClientId=self.cid)[0],
+                          dtype=np.float64)
 
     def contacts(self, body: int, link: int, *, max_distance: float
                  ) -> list[tuple[int, np.ndarray, float]]:
@@ -308,14 +323,14 @@ class Sim:
             towards this link (world frame), contact distance (m)).
         """
         out = []
-        for cp in self.client.getContactPoints(bodyA=body, linkIndexA=link):
+        for cp in pybullet.getContactPoints(bodyA=body, linkIndexA=link, physicsClientId=self.cid):
             if cp[8] <= max_distance:
                 out.append((cp[2], np.asarray(cp[7], dtype=np.float64), cp[8]))
         return out
 
     def matrix_from_quaternion(self, orn: Sequence[float]) -> np.ndarray:
         """3x3 rotation matrix of a quaternion (x, y, z, w)."""
-        return np.asarray(self.client.getMatrixFromQuaternion(list(orn)),
+        return np.asarray(pybullet.getMatrixFromQuaternion(list(orn)),
                           dtype=np.float64).reshape(3, 3)
 
     def quaternion_from_euler(self, rpy: Sequence[float]) -> np.ndarray:

@@ -107,6 +107,7 @@ class World:
         for h in self.humans:
             h.build(self)
         self._carried = set()
+        self._untouchable = frozenset({self.scene.table_body})
         self._place_objects(layout)
         self.sim.step(10)
         self.built = True
@@ -244,7 +245,7 @@ class World:
             for _ in range(phys.check_every):
                 self.sim.step(1)
                 for i, arm in enumerate(self.arms):   # touch is felt at every physics step
-                    bits, bodies = arm.touch()
+                    bits, bodies = arm.touch(ignore=self._untouchable)
                     if bodies:
                         self._touch_bits[i] |= bits
                         self._touched[i] |= bodies
