@@ -25,29 +25,37 @@ def _layout(cfg: DevelopConfig, name: str, where: str) -> dict[str, str]:
     return {o: (where if o == name else "off") for o in _object_names(cfg)}
 
 
-def evaluate(agent: DevelopmentalAgent, cfg: DevelopConfig) -> dict[str, Any]:
-    """All frozen-memory measures of one trained agent."""
+def evaluate(agent: Any, cfg: DevelopConfig) -> dict[str, Any]:
+    """All frozen-memory measures of one trained agent, alone at the table with its caregiver.
+
+    ``agent`` is any :class:`~socialpoint.agents.policy.Policy`; ``reach_accuracy`` needs a
+    motor-vision map (``motor_vision_map``, ``resolve``, ``perception``, as the
+    developmental agent has) and is None for a policy without one.
+    """
     rng = np.random.Generator(np.random.PCG64(seeds(cfg)["eval"]))
-    env = make_env(cfg, max_cycles=3)
+    env = make_env(cfg, max_cycles=3, alone=True)
     eval_seed = int(rng.integers(2**31))
     names = _object_names(cfg)
     out: dict[str, Any] = {}
 
     # Reaching through target actions to mapped fields.
-    mapped = sorted(agent.motor_vision_map)
+    has_map = isinstance(agent, DevelopmentalAgent) or all(
+        hasattr(agent, a) for a in ("motor_vision_map", "resolve", "perception"))
+    mapped = sorted(agent.motor_vision_map) if has_map else []
+    slots = env.cfg.max_utterance
     hits = 0
     trials = min(cfg.eval_trials, len(mapped))
     env.reset(seed=eval_seed, options={"human": IDLE, "layout": dict.fromkeys(names, "off")})
     targets = rng.choice(mapped, size=trials, replace=False) if trials else []
     for f in targets:
         obs, _ = env.reset(options={"human": IDLE, "layout": dict.fromkeys(names, "off")})
-        start = int(rng.integers(agent.n_motor_fields))
-        obs, *_ = env.step({AGENT: np.array([start] + [0] * agent.utterance_slots)})
+        start = int(rng.integers(env.n_motor_fields))
+        obs, *_ = env.step({AGENT: np.array([start] + [0] * slots)})
         k = agent.resolve(int(f))
-        obs, *_ = env.step({AGENT: np.array([k] + [0] * agent.utterance_slots)})
+        obs, *_ = env.step({AGENT: np.array([k] + [0] * slots)})
         seen = agent.perception.perceive(obs[AGENT], constrained=frozenset(), learn=False)
         hits += seen.effector_field == int(f)
-    out["reach_accuracy"] = hits / trials if trials else 0.0
+    out["reach_accuracy"] = (hits / trials if trials else 0.0) if has_map else None
     out["reach_trials"] = trials
 
     # Touching an object in reach, and pointing at one beyond reach.

@@ -1,0 +1,222 @@
+"""The policy protocol and the registry of policies found by name.
+
+A *policy* is whatever sits in a robot's seat. It sees only its own observation
+and carries its per-episode state explicitly (Melting Pot style)::
+
+    state = policy.initial_state()                  # reset, at the start of every episode
+    action, state = policy.step(obs, reward, state, learn=True, mode="play")
+    ...
+    policy.observe_outcome(obs, reward, state)      # the episode's last outcome
+
+Required members (:class:`Policy`):
+
+* ``initial_state() -> state`` — the state at the start of an episode (the reset);
+* ``step(observation, reward, state, *, learn=True, mode="play") -> (action, state)`` —
+  ``reward`` is the reward of the previous action; ``learn=False`` means frozen (no
+  memory change); ``mode`` is ``"play"`` (training) or ``"task"`` (seek reward, used by
+  the evaluation); ``action`` is the env's ``int64`` array (motor field + tokens);
+* ``observe_outcome(observation, reward, state)`` — learn from an episode's last action.
+
+Optional members, read through the helpers below (a policy without them is a
+non-developmental learner: every sensory constraint is lifted from the start):
+
+* ``constrained: frozenset[str]`` — LCAS constraints still in force; while
+  ``"objects"`` is in the student's set the experimenter keeps the table empty;
+* ``lifts: list[tuple[str, int]]`` — (constraint, step) of every lift;
+* ``memory`` — a :class:`~socialpoint.agents.memory.SchemaMemory` (checkpointed per stage);
+* ``tally(state) -> dict`` — cheap per-step counts (``stage``, ``schemas``,
+  ``visual_fields``, ``choice``) for the timeline;
+* ``summary() -> dict`` — counts for the final report.
+
+Policies are made by *factories* registered under a name::
+
+    def make(*, context: PolicyContext, rng: numpy.random.Generator, params: dict) -> Policy
+
+Built-in names are registered here; plug-ins declare a factory in the
+``socialpoint.policies`` entry-point group of their package::
+
+    [project.entry-points."socialpoint.policies"]
+    my-policy = "my_package.module:make"
+
+Bad ``params`` raise ``ValueError`` naming the parameter.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
+from importlib.metadata import entry_points
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalConfig
+from socialpoint.agents.staging import StagingConfig
+
+ENTRY_POINT_GROUP = "socialpoint.policies"
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """What sits in a robot's seat (see the module docstring)."""
+
+    def initial_state(self) -> Any:
+        """State at the start of an episode."""
+
+    def step(self, observation: Mapping[str, np.ndarray], reward: float, state: Any, *,
+             learn: bool = True, mode: str = "play") -> tuple[np.ndarray, Any]:
+        """Learn from the previous outcome, choose the next action."""
+
+    def observe_outcome(self, observation: Mapping[str, np.ndarray], reward: float,
+                        state: Any) -> None:
+        """Learn from the last action of an episode."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class PolicyContext:
+    """What a factory may know of the seat: sizes read from the env's spaces.
+
+    Attributes:
+        n_motor_fields: Motor fields of the arm (the action value ``n_motor_fields`` stays).
+        image_width: Width of the robot's camera image (px).
+        image_height: Height of the robot's camera image (px).
+        utterance_slots: Token slots of the action after the motor field.
+        agent_id: The env's agent id (``"arm_0"`` ...).
+    """
+
+    n_motor_fields: int
+    image_width: int
+    image_height: int
+    utterance_slots: int
+    agent_id: str = "arm_0"
+
+    @classmethod
+    def from_env(cls, env: Any, agent: str) -> PolicyContext:
+        """Sizes of ``agent``'s seat, from the env's spaces only."""
+        nvec = env.action_space(agent).nvec
+        high = env.observation_space(agent)["det_uv"].high[0]
+        return cls(n_motor_fields=int(nvec[0]) - 1, image_width=int(high[0]),
+                   image_height=int(high[1]), utterance_slots=len(nvec) - 1, agent_id=agent)
+
+
+PolicyFactory = Callable[..., Any]
+
+_REGISTRY: dict[str, PolicyFactory] = {}
+
+
+def register_policy(name: str, factory: PolicyFactory, *, replace: bool = False) -> None:
+    """Register ``factory`` under ``name`` (``replace=False`` refuses a taken name)."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"a policy name must be a non-empty string, got {name!r}")
+    if name in _REGISTRY and not replace and _REGISTRY[name] is not factory:
+        raise ValueError(f"a policy named {name!r} is already registered")
+    _REGISTRY[name] = factory
+
+
+def _entry_points() -> dict[str, Any]:
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def available_policies() -> list[str]:
+    """Names of every registered or installed policy, sorted."""
+    return sorted(set(_REGISTRY) | set(_entry_points()))
+
+
+def get_policy(name: str) -> PolicyFactory:
+    """The factory registered (or installed as an entry point) under ``name``."""
+    if name in _REGISTRY:
+        return _REGISTRY[name]
+    eps = _entry_points()
+    if name not in eps:
+        raise KeyError(f"unknown policy {name!r}; available: {', '.join(available_policies())}")
+    factory = eps[name].load()
+    if not callable(factory):
+        raise TypeError(f"entry point {name!r} of {ENTRY_POINT_GROUP!r} is not callable")
+    _REGISTRY[name] = factory
+    return factory
+
+
+def make_policy(name: str, *, context: PolicyContext, rng: np.random.Generator,
+                params: Mapping[str, Any] | None = None) -> Any:
+    """Make the policy ``name`` for a seat; checks that it follows the protocol."""
+    policy = get_policy(name)(context=context, rng=rng, params=dict(params or {}))
+    if not isinstance(policy, Policy):
+        raise TypeError(f"policy {name!r} does not implement initial_state/step/observe_outcome")
+    return policy
+
+
+# -- reading the optional members ---------------------------------------------------------
+
+
+def constraints_of(policy: Any) -> frozenset[str]:
+    """LCAS constraints still in force (empty for a non-developmental policy)."""
+    if isinstance(policy, DevelopmentalAgent):
+        return policy.staging.constrained
+    return frozenset(getattr(policy, "constrained", frozenset()))
+
+
+def lifts_of(policy: Any) -> list[tuple[str, int]]:
+    """(constraint, step) of every lift so far."""
+    return list(getattr(policy, "lifts", []))
+
+
+def memory_of(policy: Any) -> Any | None:
+    """The policy's schema memory, if it has one."""
+    return getattr(policy, "memory", None)
+
+
+def tally_of(policy: Any, state: Any) -> dict[str, Any]:
+    """Per-step counts for the timeline: stage, schemas, visual_fields, choice."""
+    if isinstance(policy, DevelopmentalAgent):
+        return {"stage": policy.staging.stage, "schemas": len(policy.memory),
+                "visual_fields": len(policy.memory.visual_fields),
+                "choice": state.choice.kind if state.choice else "stay"}
+    if hasattr(policy, "tally"):
+        return dict(policy.tally(state))
+    return {"stage": 1 + len(lifts_of(policy)), "schemas": 0, "visual_fields": 0, "choice": "?"}
+
+
+def summary_of(policy: Any) -> dict[str, Any]:
+    """The policy's final counts (empty if it keeps none)."""
+    return dict(policy.summary()) if hasattr(policy, "summary") else {}
+
+
+# -- the developmental agent as a registered policy ----------------------------------------
+
+
+def _take_params(cls: type, params: Mapping[str, Any], what: str) -> dict[str, Any]:
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise ValueError(f"unknown {what} parameter {unknown[0]!r}; known: {', '.join(sorted(known))}")
+    return dict(params)
+
+
+def developmental_config(params: Mapping[str, Any]) -> DevelopmentalConfig:
+    """A :class:`DevelopmentalConfig` from flat params (``staging`` as a nested table)."""
+    p = _take_params(DevelopmentalConfig, params, "developmental")
+    if "staging" in p:
+        st = p["staging"]
+        if not isinstance(st, Mapping):
+            raise ValueError(f"developmental parameter 'staging' must be a table, got {st!r}")
+        p["staging"] = StagingConfig(**_take_params(StagingConfig, st, "staging"))
+    return DevelopmentalConfig(**p)
+
+
+def make_developmental(*, context: PolicyContext, rng: np.random.Generator,
+                       params: Mapping[str, Any]) -> DevelopmentalAgent:
+    """The developmental agent (paper §IV.F) with optional :class:`DevelopmentalConfig` params."""
+    return DevelopmentalAgent(n_motor_fields=context.n_motor_fields, image_width=context.image_width,
+                              utterance_slots=context.utterance_slots, rng=rng,
+                              config=developmental_config(params))
+
+
+def _builtins() -> None:
+    from socialpoint.agents.baselines import make_random_babbler, make_reaching_learner
+
+    register_policy("developmental", make_developmental)
+    register_policy("random-babbler", make_random_babbler)
+    register_policy("reaching-learner", make_reaching_learner)
+
+
+_builtins()
