@@ -130,6 +130,37 @@ def cmd_develop(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- run ------------------------------------------------------------------------------
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Every job of a population experiment into one run directory (resumable)."""
+    from socialpoint.population import (
+        BackendError,
+        ExperimentError,
+        StoreError,
+        load_experiment,
+        run_experiment,
+    )
+
+    try:
+        exp = load_experiment(args.experiment)
+    except ExperimentError as exc:
+        raise UsageError(str(exc)) from None
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("--address names a Ray cluster; it needs --backend ray")
+    out = _out_dir(args.out or f"runs/{exp.name}")
+    try:
+        summary = run_experiment(exp, out, backend=args.backend, workers=args.workers,
+                                 address=args.address, resume=args.resume, progress=not args.quiet,
+                                 echo=None if args.quiet else print)
+    except (StoreError, BackendError) as exc:
+        raise UsageError(str(exc)) from None
+    print(f"{summary.ran} job(s) run, {summary.skipped} already done, in "
+          f"{summary.wall_seconds:.1f} s; wrote {out}")
+    return 0
+
+
 # -- bench ----------------------------------------------------------------------------
 
 
@@ -173,6 +204,17 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--no-video", action="store_true", help="skip episodes.gif")
     de.add_argument("--quiet", action="store_true", help="no progress bars")
     de.set_defaults(func=cmd_develop)
+
+    ru = sub.add_parser("run", help="a population experiment (TOML) into a run directory")
+    ru.add_argument("experiment", help="experiment file, e.g. populations/default.toml")
+    ru.add_argument("--out", default=None, help="run directory (default: runs/NAME)")
+    ru.add_argument("--backend", choices=("serial", "process", "ray"), default="serial")
+    ru.add_argument("--workers", type=_positive_int, default=None,
+                    help="parallel workers (process, ray; default: usable CPUs)")
+    ru.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    ru.add_argument("--resume", action="store_true", help="finish an interrupted run, skipping done jobs")
+    ru.add_argument("--quiet", action="store_true", help="no progress bars")
+    ru.set_defaults(func=cmd_run)
 
     be = sub.add_parser("bench", help="physics, env and perception throughput")
     be.add_argument("--quick", action="store_true", help="fewer repetitions")

@@ -1,0 +1,229 @@
+"""Reading a run directory: tidy pandas DataFrames, memories, figures.
+
+::
+
+    from socialpoint.population import load_run
+
+    run = load_run("runs/default")
+    run.final()                         # one row per job and robot, a column per final metric
+    run.series("pointing_rate_far_play")  # condition, seed, step, value
+    run.plot_conditions()               # matplotlib Figure: Fig. 3 per condition + pointing
+    run.memory("helpful/seed-0")        # the student's SchemaMemory at the end of its last stage
+
+Everything here reads the store and the checkpoints; nothing runs the simulator.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sqlite3
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import pandas as pd
+
+from socialpoint.agents.persistence import memory_from_dict
+from socialpoint.population.experiment import Experiment, loads_experiment
+from socialpoint.population.store import FILENAME
+
+_ID_COLUMNS = ["run", "job", "condition", "teacher", "generation", "agent", "policy", "seed"]
+
+
+class RunError(Exception):
+    """Not a run directory, or no such job / agent / stage in it."""
+
+
+class Run:
+    """A run directory (see :mod:`socialpoint.population.runner` for its layout).
+
+    Args:
+        path: The run directory.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        db = self.path / FILENAME
+        if not db.is_file():
+            raise RunError(f"{self.path} is not a run directory (no {FILENAME})")
+        self._db = db
+        meta = dict(self._query("SELECT key, value FROM meta").itertuples(index=False))
+        self.experiment: Experiment = loads_experiment(meta["source"],
+                                                       where=str(self.path / "experiment.toml"))
+
+    def _query(self, sql: str, params: tuple[Any, ...] = ()) -> pd.DataFrame:
+        conn = sqlite3.connect(f"file:{self._db}?mode=ro", uri=True, timeout=60)
+        try:
+            return pd.read_sql_query(sql, conn, params=params)
+        finally:
+            conn.close()
+
+    # -- tables ---------------------------------------------------------------------------
+
+    @property
+    def conditions(self) -> list[str]:
+        """Condition names in the experiment's order."""
+        return [c.name for c in self.experiment.conditions]
+
+    def jobs(self) -> pd.DataFrame:
+        """Finished jobs: job, condition, seed, teacher, wall_seconds, backend."""
+        return self._query("SELECT * FROM jobs ORDER BY condition, seed")
+
+    def agents(self) -> pd.DataFrame:
+        """Every robot of every finished job, with its policy, teacher and generation."""
+        return self._query("SELECT * FROM agents ORDER BY job, agent")
+
+    def metrics(self, metric: str | None = None, *, agent: str | None = None) -> pd.DataFrame:
+        """The tidy metrics table (optionally one metric, one agent)."""
+        sql, params = "SELECT * FROM metrics WHERE 1=1", []
+        if metric is not None:
+            sql += " AND metric = ?"
+            params.append(metric)
+        if agent is not None:
+            sql += " AND agent = ?"
+            params.append(agent)
+        df = self._query(sql + " ORDER BY condition, seed, agent, metric, step", tuple(params))
+        return self._ordered(df)
+
+    def final(self, agent: str | None = "arm_0") -> pd.DataFrame:
+        """Final numbers (frozen evaluation, schema counts, stage reached, lift steps):
+        one row per job and robot, one column per metric."""
+        df = self.metrics(agent=agent)
+        df = df[df["step"] == self.experiment.steps]
+        wide = df.pivot_table(index=_ID_COLUMNS, columns="metric", values="value", aggfunc="first")
+        wide.columns.name = None
+        return self._ordered(wide.reset_index())
+
+    def series(self, metric: str, *, agent: str | None = "arm_0") -> pd.DataFrame:
+        """A training-time series (``schemas``, ``visual_fields``, ``pointing_rate_far_play``,
+        ``touch_rate_play``, ``help_rate_play``): condition, seed, agent, stage, step, value."""
+        df = self.metrics(metric, agent=agent)
+        df = df[df["step"] < self.experiment.steps]
+        return df[["condition", "teacher", "seed", "agent", "policy", "stage", "step", "value"]
+                  ].reset_index(drop=True)
+
+    def events(self, event: str | None = None, *, agent: str | None = None) -> pd.DataFrame:
+        """Stage lifts, pointing episodes and helps."""
+        sql, params = "SELECT * FROM events WHERE 1=1", []
+        if event is not None:
+            sql += " AND event = ?"
+            params.append(event)
+        if agent is not None:
+            sql += " AND agent = ?"
+            params.append(agent)
+        return self._ordered(self._query(sql + " ORDER BY condition, seed, agent, step", tuple(params)))
+
+    def timeline(self, job: str, agent: str = "arm_0") -> pd.DataFrame:
+        """One robot's per-step record."""
+        self._check_job(job)
+        return self._query("SELECT * FROM timeline WHERE job = ? AND agent = ? ORDER BY step", (job, agent))
+
+    def summary(self) -> dict[str, Any]:
+        """Per condition: jobs done and the mean of every final metric of the student."""
+        final = self.final()
+        out: dict[str, Any] = {"experiment": self.experiment.name, "conditions": {}}
+        for cond in self.conditions:
+            sub = final[final["condition"] == cond]
+            means = sub.drop(columns=_ID_COLUMNS).mean(numeric_only=True)
+            out["conditions"][cond] = {"jobs": int(len(sub)),
+                                       **{k: round(float(v), 4) for k, v in means.items() if v == v}}
+        return out
+
+    def _ordered(self, df: pd.DataFrame) -> pd.DataFrame:
+        if "condition" in df and len(df):
+            df = df.copy()
+            df["condition"] = pd.Categorical(df["condition"], categories=self.conditions, ordered=True)
+            df = df.sort_values([c for c in ("condition", "seed", "agent", "step") if c in df],
+                                kind="stable").reset_index(drop=True)
+        return df
+
+    def _check_job(self, job: str) -> None:
+        if job not in set(self.jobs()["job"]):
+            raise RunError(f"no finished job {job!r} in {self.path}")
+
+    # -- checkpoints ----------------------------------------------------------------------
+
+    def _agent_dir(self, job: str, agent: str) -> Path:
+        self._check_job(job)
+        d = self.path / "memories" / job / agent
+        if not d.is_dir():
+            raise RunError(f"no robot {agent!r} in job {job!r}")
+        return d
+
+    def stages_saved(self, job: str, agent: str = "arm_0") -> list[int]:
+        """Stages whose end-of-stage memory was saved."""
+        d = self._agent_dir(job, agent)
+        found = (re.fullmatch(r"stage-(\d+)\.json", p.name) for p in d.iterdir())
+        return sorted(int(m.group(1)) for m in found if m)
+
+    def memory(self, job: str, agent: str = "arm_0", stage: int | None = None) -> Any:
+        """A robot's :class:`~socialpoint.agents.memory.SchemaMemory` at the end of ``stage``
+        (default: its last stage)."""
+        stages = self.stages_saved(job, agent)
+        if not stages:
+            raise RunError(f"{agent!r} of {job!r} keeps no schema memory")
+        stage = stages[-1] if stage is None else stage
+        if stage not in stages:
+            raise RunError(f"no memory of stage {stage} for {agent!r} of {job!r} (saved: {stages})")
+        with open(self._agent_dir(job, agent) / f"stage-{stage}.json", encoding="utf-8") as fh:
+            return memory_from_dict(json.load(fh))
+
+    def policy_info(self, job: str, agent: str = "arm_0") -> dict[str, Any]:
+        """The robot's policy, teacher, generation, evaluation and summary."""
+        with open(self._agent_dir(job, agent) / "policy.json", encoding="utf-8") as fh:
+            return json.load(fh)
+
+    def schema_tables(self, job: str, agent: str = "arm_0") -> str:
+        """Representative schemas in the paper's table form (§V), as ``socialpoint develop``
+        writes them (developmental robots only)."""
+        path = self._agent_dir(job, agent) / "schemas.txt"
+        if not path.is_file():
+            raise RunError(f"{agent!r} of {job!r} has no schema tables (not a developmental robot)")
+        return path.read_text(encoding="utf-8")
+
+    # -- figures --------------------------------------------------------------------------
+
+    def plot_conditions(self, *, agent: str = "arm_0") -> Any:
+        """Fig. 3 per condition (schemas, mean and spread over seeds, stage lifts) and the
+        pointing rate at far objects over training."""
+        from socialpoint.population.plots import conditions_figure
+        return conditions_figure(self, agent=agent)
+
+    def plot_final(self, *, agent: str = "arm_0") -> Any:
+        """Frozen-evaluation metrics by condition, one dot per seed."""
+        from socialpoint.population.plots import final_metrics_figure
+        return final_metrics_figure(self, agent=agent)
+
+    def training_record(self, job: str, agent: str = "arm_0") -> Any:
+        """A robot's timeline and lifts in the shape ``socialpoint.develop.report`` plots."""
+        tl = self.timeline(job, agent)
+        lifts = self.events("stage_lift", agent=agent)
+        lifts = lifts[lifts["job"] == job]
+        rows = tl.drop(columns=["job", "agent"]).to_dict("records")
+        for r in rows:
+            for k in ("far_present", "only_far_present", "pointing_far", "touched", "fetched"):
+                r[k] = bool(r[k])
+        pairs = zip(lifts["detail"], lifts["step"], strict=True)
+        return SimpleNamespace(timeline=rows, lifts=[(d, int(s)) for d, s in pairs])
+
+    def development_png(self, jobs: dict[str, str], *, agent: str = "arm_0") -> bytes:
+        """One robot's Fig. 3 (schema growth with stage lifts, pointing over time) for each
+        ``label -> job``, drawn by ``socialpoint develop``'s own plotting."""
+        from socialpoint.develop.report import schema_growth_png
+        return schema_growth_png({label: self.training_record(job, agent) for label, job in jobs.items()})
+
+    def visual_fields_png(self, job: str, agent: str = "arm_0") -> bytes:
+        """One robot's Fig. 4: its visual fields (mapped to motor fields in yellow)."""
+        from socialpoint.develop.report import visual_fields_png
+        info = self.policy_info(job, agent)
+        if "motor_vision_map" not in info:
+            raise RunError(f"{agent!r} of {job!r} has no motor-vision map (not a developmental robot)")
+        shim = SimpleNamespace(memory=self.memory(job, agent),
+                               motor_vision_map={int(f): k for f, k in info["motor_vision_map"].items()})
+        return visual_fields_png(shim, None, self.experiment.camera)
+
+
+def load_run(path: str | Path) -> Run:
+    """Open a run directory written by ``socialpoint run``."""
+    return Run(path)

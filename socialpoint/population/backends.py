@@ -1,0 +1,111 @@
+"""Where jobs run: in this process (serial), a local process pool, or Ray.
+
+Every backend yields each :class:`~socialpoint.population.jobs.JobResult` as soon as
+its job finishes, for the runner to store; jobs are independent and each is
+deterministic in its spec, so the results do not depend on the backend.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from socialpoint.population.jobs import JobResult, JobSpec, run_job
+
+BACKENDS = ("serial", "process", "ray")
+
+
+class BackendError(Exception):
+    """A backend could not start (e.g. Ray missing or the cluster unreachable)."""
+
+
+def default_workers() -> int:
+    """Workers when none are asked for: the CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:                      # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _quiet_job(spec: JobSpec) -> JobResult:
+    return run_job(spec)
+
+
+def run_serial(specs: Sequence[JobSpec], *, on_step: Callable[[int], None] | None = None
+               ) -> Iterator[JobResult]:
+    """Run the jobs one after the other in this process."""
+    for spec in specs:
+        yield run_job(spec, on_step=on_step)
+
+
+def run_process(specs: Sequence[JobSpec], *, workers: int) -> Iterator[JobResult]:
+    """Run the jobs in a pool of ``workers`` fresh (spawned) processes."""
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pending = {pool.submit(_quiet_job, s) for s in specs}
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    yield fut.result()
+        finally:
+            for fut in pending:
+                fut.cancel()
+
+
+def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = None
+            ) -> Iterator[JobResult]:
+    """Run the jobs as Ray tasks: a local Ray with ``workers`` CPUs, or the cluster at ``address``."""
+    try:
+        import ray
+    except ImportError:
+        raise BackendError("the ray backend needs Ray: pip install 'socialpoint[ray]'") from None
+    started = False
+    if not ray.is_initialized():
+        kwargs = {"address": address} if address else {"num_cpus": workers}
+        try:
+            ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False,
+                     **kwargs)
+        except (ConnectionError, RuntimeError, ValueError) as exc:
+            raise BackendError(f"cannot start Ray{f' at {address!r}' if address else ''}: "
+                               f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                               ) from None
+        started = True
+    try:
+        task = ray.remote(num_cpus=1, max_retries=2)(_quiet_job)
+        pending = [task.remote(s) for s in specs]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                yield ray.get(ref)
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def execute(specs: Sequence[JobSpec], *, backend: str = "serial", workers: int | None = None,
+            address: str | None = None, on_step: Callable[[int], None] | None = None
+            ) -> Iterator[JobResult]:
+    """Run ``specs`` on ``backend``; yields results as they finish (in any order).
+
+    Args:
+        specs: The jobs.
+        backend: ``"serial"``, ``"process"`` or ``"ray"``.
+        workers: Parallel workers (process, local Ray); default: the usable CPUs.
+        address: A Ray cluster's address (``--address``); None starts a local Ray.
+        on_step: Per-step callback (serial backend only, for the progress bar).
+    """
+    if backend not in BACKENDS:
+        raise BackendError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    if address is not None and backend != "ray":
+        raise BackendError("--address names a Ray cluster; it needs --backend ray")
+    if not specs:
+        return iter(())
+    n = workers or default_workers()
+    if backend == "serial":
+        return run_serial(specs, on_step=on_step)
+    if backend == "process":
+        return run_process(specs, workers=min(n, len(specs)))
+    return run_ray(specs, workers=n, address=address)

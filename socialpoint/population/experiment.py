@@ -1,0 +1,403 @@
+"""Experiment files (TOML in ``populations/``): schema, validation and loading.
+
+An experiment describes the table (robots and the policy in each robot seat, humans,
+seats, objects), the teachers (who occupies the caregiver's seat, with a profile:
+help probability, delay, noise in where they put things), the conditions (a teacher,
+optionally another policy in the student's seat), the seeds and the stages. The full
+format is in ``docs/populations.md``; :func:`load_experiment` checks every field and
+raises :class:`ExperimentError` with one line naming the field and the problem.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from socialpoint.agents.policy import PolicyContext, available_policies, get_policy
+
+MAX_ROBOTS = 4
+MAX_HUMANS = 3
+MAX_SEATS = 8
+MAX_STAGE = 3        # stages 4-5 (other agents, words) are not simulated yet
+VISION = ("project", "render")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+class ExperimentError(ValueError):
+    """A bad experiment file: the message names the file, the field and the problem."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Teacher:
+    """Whoever occupies the caregiver's seat.
+
+    Today every teacher is a scripted human (``kind = "human"``) with a profile; a
+    trained robot (a later generation's teacher) will take the same seat.
+
+    Attributes:
+        name: The profile's name (the ``[teachers.NAME]`` table).
+        kind: ``"human"``.
+        p_help: Probability of fetching what the student points at.
+        help_delay: Seconds of pointing before the teacher reacts.
+        placement_noise: Standard deviation (m) of where the teacher puts objects.
+        present_every: Steps between two presentations of an object.
+        generation: The teacher's generation (-1: a scripted human; students are one more).
+    """
+
+    name: str
+    kind: str = "human"
+    p_help: float = 1.0
+    help_delay: float = 0.2
+    placement_noise: float = 0.01
+    present_every: int = 6
+    generation: int = -1
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotSeat:
+    """A robot seat and the policy in it.
+
+    Attributes:
+        policy: A registered policy name (``socialpoint.policies``).
+        params: The policy's parameters.
+        seat: Seat index, or None for the env's default seating.
+    """
+
+    policy: str = "developmental"
+    params: Mapping[str, Any] = field(default_factory=dict)
+    seat: int | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Table:
+    """The table: seats, robots (``arm_0`` first: the student), humans, objects."""
+
+    seats: int = 4
+    humans: int = 1
+    human_seats: tuple[int, ...] | None = None
+    robots: tuple[RobotSeat, ...] = (RobotSeat(),)
+    blocks: int = 1
+    balls: int = 1
+
+    @property
+    def seating(self) -> tuple[int, ...] | None:
+        """Seat indices, robots then humans, or None for the default."""
+        if self.human_seats is None:
+            return None
+        return tuple(r.seat for r in self.robots) + self.human_seats   # type: ignore[operator]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Condition:
+    """One experimental condition.
+
+    Attributes:
+        name: Its name (used in the results and in paths).
+        teacher: The teacher profile's name.
+        policy: Another policy for the student's seat (``arm_0``), or None.
+        params: That policy's parameters.
+    """
+
+    name: str
+    teacher: str
+    policy: str | None = None
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Experiment:
+    """A validated experiment file.
+
+    Attributes:
+        name: The experiment's name (the ``run`` column of the results).
+        description: Free text.
+        seeds: Root seeds; every condition runs every seed (paired).
+        steps: Training steps per run.
+        stages: Highest LCAS stage to develop (1-3).
+        eval_trials: Trials per frozen evaluation measure.
+        vision: ``"project"`` or ``"render"``.
+        camera: Camera (width, height) in px.
+        episode_length: Env steps per episode.
+        record_every: Steps between two samples of the schema counts.
+        window: Steps per window of the training-time rates (pointing, touching, helps).
+        table: The table.
+        teachers: Teacher profiles by name.
+        conditions: The conditions, in file order.
+        source: The file's text (kept in the run directory).
+    """
+
+    name: str
+    description: str = ""
+    seeds: tuple[int, ...] = (0,)
+    steps: int = 2000
+    stages: int = 3
+    eval_trials: int = 20
+    vision: str = "project"
+    camera: tuple[int, int] = (780, 580)
+    episode_length: int = 60
+    record_every: int = 10
+    window: int = 100
+    table: Table = field(default_factory=Table)
+    teachers: Mapping[str, Teacher] = field(default_factory=dict)
+    conditions: tuple[Condition, ...] = ()
+    source: str = ""
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of the file's text: a run directory belongs to one experiment."""
+        return hashlib.sha256(self.source.encode("utf-8")).hexdigest()
+
+    def condition(self, name: str) -> Condition:
+        """The condition called ``name``."""
+        for c in self.conditions:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+
+# -- checking values --------------------------------------------------------------------------
+
+
+class _Checker:
+    def __init__(self, where: str) -> None:
+        self.where = where
+
+    def fail(self, path: str, problem: str) -> ExperimentError:
+        return ExperimentError(f"{self.where}: {path}: {problem}")
+
+    def table(self, value: Any, path: str, *, known: set[str], required: set[str] = frozenset()
+              ) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(path, f"expected a table, got {_kind(value)} {value!r}")
+        unknown = sorted(set(value) - known)
+        if unknown:
+            raise self.fail(_join(path, unknown[0]),
+                            f"unknown key (allowed: {', '.join(sorted(known))})")
+        missing = sorted(required - set(value))
+        if missing:
+            raise self.fail(_join(path, missing[0]), "missing required field")
+        return value
+
+    def int_(self, value: Any, path: str, *, lo: int | None = None, hi: int | None = None) -> int:
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise self.fail(path, f"expected an integer, got {_kind(value)} {value!r}")
+        if lo is not None and value < lo:
+            what = "negative" if lo == 0 else f"below {lo}"
+            raise self.fail(path, f"must be >= {lo}, got {value} ({what})")
+        if hi is not None and value > hi:
+            raise self.fail(path, f"must be <= {hi}, got {value}")
+        return value
+
+    def num(self, value: Any, path: str, *, lo: float | None = None, hi: float | None = None) -> float:
+        if not isinstance(value, int | float) or isinstance(value, bool) or value != value:
+            raise self.fail(path, f"expected a number, got {_kind(value)} {value!r}")
+        if lo is not None and value < lo:
+            raise self.fail(path, f"must be >= {lo:g}, got {value!r}")
+        if hi is not None and value > hi:
+            raise self.fail(path, f"must be <= {hi:g}, got {value!r}")
+        return float(value)
+
+    def str_(self, value: Any, path: str, *, choices: tuple[str, ...] | None = None,
+             name: bool = False) -> str:
+        if not isinstance(value, str):
+            raise self.fail(path, f"expected a string, got {_kind(value)} {value!r}")
+        if choices is not None and value not in choices:
+            raise self.fail(path, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
+        if name and not _NAME.match(value):
+            raise self.fail(path, f"{value!r} is not a name (letters, digits, '_', '-', '.')")
+        return value
+
+    def list_(self, value: Any, path: str, *, min_len: int = 0) -> list[Any]:
+        if not isinstance(value, list):
+            raise self.fail(path, f"expected an array, got {_kind(value)} {value!r}")
+        if len(value) < min_len:
+            raise self.fail(path, f"needs at least {min_len} entr{'y' if min_len == 1 else 'ies'}")
+        return value
+
+
+def _kind(value: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+# -- the schema ---------------------------------------------------------------------------------
+
+_TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "vision", "camera",
+        "episode_length", "record_every", "window", "table", "teachers", "conditions"}
+_TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls"}
+_ROBOT = {"policy", "params", "seat"}
+_TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every"}
+_CONDITION = {"name", "teacher", "policy", "params"}
+
+
+def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int
+            ) -> tuple[str, dict[str, Any]]:
+    name = ck.str_(value, path)
+    try:
+        factory = get_policy(name)
+    except KeyError:
+        raise ck.fail(path, f"unknown policy {name!r} (available: "
+                            f"{', '.join(available_policies())})") from None
+    if not isinstance(params, dict):
+        raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
+    try:                      # the factory checks its own parameters
+        factory(context=PolicyContext(n_motor_fields=342, image_width=780, image_height=580,
+                                      utterance_slots=2),
+                rng=np.random.Generator(np.random.PCG64(0)),
+                params=policy_params(name, params, stages))
+    except (TypeError, ValueError) as exc:
+        raise ck.fail(params_path, str(exc)) from None
+    return name, dict(params)
+
+
+def policy_params(name: str, params: Mapping[str, Any], stages: int) -> dict[str, Any]:
+    """A policy's params with the experiment's ``stages`` as the developmental agent's last stage."""
+    p = dict(params)
+    if name == "developmental" and isinstance(p.get("staging", {}), Mapping):
+        p["staging"] = {"last_stage": stages, **p.get("staging", {})}
+    return p
+
+
+def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", source: str = ""
+                     ) -> Experiment:
+    """Validate parsed TOML and build the :class:`Experiment`."""
+    ck = _Checker(where)
+    top = ck.table(data, "", known=_TOP, required={"name", "seeds", "steps", "teachers", "conditions"})
+    name = ck.str_(top["name"], "name", name=True)
+    description = ck.str_(top.get("description", ""), "description")
+    raw_seeds = top["seeds"]
+    if isinstance(raw_seeds, int) and not isinstance(raw_seeds, bool):
+        seeds = tuple(range(ck.int_(raw_seeds, "seeds", lo=1)))
+    else:
+        items = ck.list_(raw_seeds, "seeds", min_len=1)
+        seeds = tuple(ck.int_(s, f"seeds[{i}]", lo=0) for i, s in enumerate(items))
+        if len(set(seeds)) != len(seeds):
+            dup = next(s for s in seeds if seeds.count(s) > 1)
+            raise ck.fail("seeds", f"seed {dup} is listed twice")
+    steps = ck.int_(top["steps"], "steps", lo=1)
+    stages = ck.int_(top.get("stages", 3), "stages", lo=1, hi=MAX_STAGE)
+    eval_trials = ck.int_(top.get("eval_trials", 20), "eval_trials", lo=1)
+    vision = ck.str_(top.get("vision", "project"), "vision", choices=VISION)
+    cam = ck.list_(top.get("camera", [780, 580]), "camera")
+    if len(cam) != 2:
+        raise ck.fail("camera", f"expected [width, height], got {cam!r}")
+    camera = (ck.int_(cam[0], "camera[0]", lo=16, hi=4096), ck.int_(cam[1], "camera[1]", lo=16, hi=4096))
+    episode_length = ck.int_(top.get("episode_length", 60), "episode_length", lo=1)
+    record_every = ck.int_(top.get("record_every", 10), "record_every", lo=1)
+    window = ck.int_(top.get("window", 100), "window", lo=1)
+
+    # the table
+    tb = ck.table(top.get("table", {}), "table", known=_TABLE)
+    seats = ck.int_(tb.get("seats", 4), "table.seats", lo=2, hi=MAX_SEATS)
+    humans = ck.int_(tb.get("humans", 1), "table.humans", lo=0, hi=MAX_HUMANS)
+    if humans < 1:
+        raise ck.fail("table.humans", "must be >= 1: the teacher occupies a caregiver's seat")
+    blocks = ck.int_(tb.get("blocks", 1), "table.blocks", lo=0)
+    balls = ck.int_(tb.get("balls", 1), "table.balls", lo=0)
+    if blocks + balls < 1:
+        raise ck.fail("table", "needs at least one object (blocks + balls >= 1)")
+    if blocks + balls > 6:
+        raise ck.fail("table", f"at most 6 objects fit the table, got {blocks + balls}")
+    raw_robots = ck.list_(tb.get("robots", [{}]), "table.robots", min_len=1)
+    if len(raw_robots) > MAX_ROBOTS:
+        raise ck.fail("table.robots", f"at most {MAX_ROBOTS} robots, got {len(raw_robots)}")
+    robots = []
+    for i, r in enumerate(raw_robots):
+        p = f"table.robots[{i}]"
+        r = ck.table(r, p, known=_ROBOT)
+        pol, params = _policy(ck, r.get("policy", "developmental"), f"{p}.policy",
+                              r.get("params", {}), f"{p}.params", stages)
+        seat = None if "seat" not in r else ck.int_(r["seat"], f"{p}.seat", lo=0, hi=seats - 1)
+        robots.append(RobotSeat(policy=pol, params=params, seat=seat))
+    if len(robots) + humans > seats:
+        raise ck.fail("table", f"{len(robots)} robots and {humans} humans do not fit {seats} seats")
+    human_seats = None
+    given = [r.seat is not None for r in robots]
+    if "human_seats" in tb or any(given):
+        if not all(given) or "human_seats" not in tb:
+            raise ck.fail("table", "impossible seating: give every robot a seat and table.human_seats, "
+                                   "or none of them")
+        hs = ck.list_(tb["human_seats"], "table.human_seats")
+        human_seats = tuple(ck.int_(s, f"table.human_seats[{i}]", lo=0, hi=seats - 1)
+                            for i, s in enumerate(hs))
+        if len(human_seats) != humans:
+            raise ck.fail("table.human_seats", f"lists {len(human_seats)} seats for {humans} humans")
+        taken = [r.seat for r in robots] + list(human_seats)
+        dup = next((s for s in taken if taken.count(s) > 1), None)
+        if dup is not None:
+            raise ck.fail("table", f"impossible seating: seat {dup} is taken twice")
+    table = Table(seats=seats, humans=humans, human_seats=human_seats, robots=tuple(robots),
+                  blocks=blocks, balls=balls)
+
+    # teachers
+    raw_teachers = ck.table(top["teachers"], "teachers", known=set(top["teachers"])
+                            if isinstance(top["teachers"], dict) else set())
+    if not raw_teachers:
+        raise ck.fail("teachers", "needs at least one teacher profile")
+    teachers = {}
+    for tname, t in raw_teachers.items():
+        p = f"teachers.{tname}"
+        ck.str_(tname, p, name=True)
+        t = ck.table(t, p, known=_TEACHER)
+        teachers[tname] = Teacher(
+            name=tname, kind=ck.str_(t.get("kind", "human"), f"{p}.kind", choices=("human",)),
+            p_help=ck.num(t.get("p_help", 1.0), f"{p}.p_help", lo=0, hi=1),
+            help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=10),
+            placement_noise=ck.num(t.get("placement_noise", 0.01), f"{p}.placement_noise", lo=0, hi=0.2),
+            present_every=ck.int_(t.get("present_every", 6), f"{p}.present_every", lo=1))
+
+    # conditions
+    raw_conds = ck.list_(top["conditions"], "conditions", min_len=1)
+    conditions = []
+    for i, c in enumerate(raw_conds):
+        p = f"conditions[{i}]"
+        c = ck.table(c, p, known=_CONDITION, required={"name", "teacher"})
+        cname = ck.str_(c["name"], f"{p}.name", name=True)
+        if any(x.name == cname for x in conditions):
+            raise ck.fail(f"{p}.name", f"condition {cname!r} is defined twice")
+        teacher = ck.str_(c["teacher"], f"{p}.teacher")
+        if teacher not in teachers:
+            raise ck.fail(f"{p}.teacher", f"unknown teacher {teacher!r} (teachers: "
+                                          f"{', '.join(sorted(teachers))})")
+        pol, params = None, {}
+        if "policy" in c or "params" in c:
+            pol, params = _policy(ck, c.get("policy", robots[0].policy), f"{p}.policy",
+                                  c.get("params", {}), f"{p}.params", stages)
+        conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params))
+
+    return Experiment(name=name, description=description, seeds=seeds, steps=steps, stages=stages,
+                      eval_trials=eval_trials, vision=vision, camera=camera,
+                      episode_length=episode_length, record_every=record_every, window=window,
+                      table=table, teachers=teachers, conditions=tuple(conditions), source=source)
+
+
+def loads_experiment(text: str, *, where: str = "<experiment>") -> Experiment:
+    """Parse and validate an experiment from TOML text."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ExperimentError(f"{where}: not valid TOML: {exc}") from None
+    return parse_experiment(data, where=where, source=text)
+
+
+def load_experiment(path: str | Path) -> Experiment:
+    """Read, parse and validate an experiment file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ExperimentError(f"{path}: no such experiment file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ExperimentError(f"{path}: cannot read it: {exc}") from None
+    return loads_experiment(text, where=str(path))

@@ -1,0 +1,251 @@
+"""Jobs: one (condition, seed) of an experiment, run from plain data to plain rows.
+
+A :class:`JobSpec` holds everything a worker needs (it pickles to a process or a Ray
+worker); :func:`run_job` trains the table, evaluates every robot with its memory
+frozen and returns a :class:`JobResult` of tidy rows and memory checkpoints. The same
+spec gives the same result, byte for byte, wherever it runs.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from socialpoint.agents.developmental import DevelopmentalAgent
+from socialpoint.agents.persistence import memory_to_dict
+from socialpoint.agents.policy import (
+    PolicyContext,
+    lifts_of,
+    make_policy,
+    memory_of,
+    summary_of,
+)
+from socialpoint.population.experiment import Experiment, policy_params
+
+if TYPE_CHECKING:                      # the simulator is imported only when a job runs
+    from socialpoint.develop import DevelopConfig
+
+STAGE_OF_CONSTRAINT = {"vision": 2, "objects": 3, "others": 4, "words": 5}
+#: Final per-agent numbers taken from a policy's ``summary()``.
+SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fields",
+                   "motor_fields_mapped", "motor_schemas")
+#: Frozen-evaluation metrics.
+EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far")
+
+
+@dataclass(frozen=True, kw_only=True)
+class JobSpec:
+    """One job: a condition of an experiment with one seed.
+
+    Attributes:
+        run: The experiment's name.
+        condition: The condition's name.
+        seed: The root seed.
+        teacher: The teacher profile's name.
+        teacher_kind: ``"human"`` today (a trained robot later).
+        generation: The students' generation (the teacher's + 1).
+        develop: The development run (table, caregiver, steps, evaluation).
+        policies: (policy name, params) per robot seat, ``arm_0`` first.
+        record_every: Steps between two samples of the schema counts.
+        window: Steps per window of the training-time rates.
+    """
+
+    run: str
+    condition: str
+    seed: int
+    teacher: str
+    teacher_kind: str
+    generation: int
+    develop: DevelopConfig
+    policies: tuple[tuple[str, Mapping[str, Any]], ...]
+    record_every: int = 10
+    window: int = 100
+
+    @property
+    def job_id(self) -> str:
+        """``condition/seed-N``: the job's key in the store and its checkpoint folder."""
+        return f"{self.condition}/seed-{self.seed}"
+
+
+@dataclass
+class JobResult:
+    """Everything a job produced, as plain data.
+
+    Attributes:
+        spec: The job.
+        agents: One row per robot (agent, policy, teacher, teacher_kind, generation).
+        metrics: Tidy rows (agent, stage, step, metric, value).
+        events: Rows (agent, step, stage, event, detail).
+        timeline: Rows (agent, step, stage, schemas, visual_fields, far_present,
+            only_far_present, pointing_far, touched, fetched, choice).
+        checkpoints: Relative path -> JSON-ready content (schema memories per stage,
+            ``policy.json``) or text (``schemas.txt``).
+        wall_seconds: Time the job took.
+    """
+
+    spec: JobSpec
+    agents: list[tuple] = field(default_factory=list)
+    metrics: list[tuple] = field(default_factory=list)
+    events: list[tuple] = field(default_factory=list)
+    timeline: list[tuple] = field(default_factory=list)
+    checkpoints: dict[str, Any] = field(default_factory=dict)
+    wall_seconds: float = 0.0
+
+
+def job_specs(exp: Experiment) -> list[JobSpec]:
+    """Every job of an experiment, conditions in file order, then seeds."""
+    from socialpoint.agents.policy import developmental_config
+    from socialpoint.develop import DevelopConfig
+
+    out = []
+    for cond in exp.conditions:
+        t = exp.teachers[cond.teacher]
+        seats = list(exp.table.robots)
+        policies = [(r.policy, policy_params(r.policy, r.params, exp.stages)) for r in seats]
+        if cond.policy is not None:
+            policies[0] = (cond.policy, policy_params(cond.policy, cond.params, exp.stages))
+        student, params = policies[0]
+        agent_cfg = developmental_config(params if student == "developmental"
+                                         else policy_params("developmental", {}, exp.stages))
+        for seed in exp.seeds:
+            cfg = DevelopConfig(seed=seed, steps=exp.steps, vision=exp.vision, camera=exp.camera,
+                                episode_length=exp.episode_length, p_help=t.p_help,
+                                help_delay=t.help_delay, present_every=t.present_every,
+                                placement_noise=t.placement_noise, blocks=exp.table.blocks,
+                                balls=exp.table.balls, eval_trials=exp.eval_trials, agent=agent_cfg,
+                                robots=len(seats), humans=exp.table.humans, seats=exp.table.seats,
+                                seating=exp.table.seating)
+            out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed, teacher=t.name,
+                               teacher_kind=t.kind, generation=t.generation + 1, develop=cfg,
+                               policies=tuple(policies), record_every=exp.record_every,
+                               window=exp.window))
+    return out
+
+
+def _factory(spec: JobSpec) -> Callable[[str, PolicyContext, np.random.Generator], Any]:
+    by_agent = {f"arm_{i}": p for i, p in enumerate(spec.policies)}
+
+    def make(agent_id: str, context: PolicyContext, rng: np.random.Generator) -> Any:
+        name, params = by_agent[agent_id]
+        return make_policy(name, context=context, rng=rng, params=params)
+    return make
+
+
+def _windows(timeline: list[dict[str, Any]], window: int) -> list[tuple[int, int, dict[str, float]]]:
+    """(last step, stage, rates) per window of training steps."""
+    out = []
+    for a in range(0, len(timeline), window):
+        w = timeline[a:a + window]
+        far = [t for t in w if t["only_far_present"]]
+        rates = {"touch_rate_play": float(np.mean([t["touched"] for t in w])),
+                 "help_rate_play": float(np.mean([t["fetched"] for t in w]))}
+        if far:
+            rates["pointing_rate_far_play"] = float(np.mean([t["pointing_far"] for t in far]))
+        out.append((w[-1]["step"], w[-1]["stage"], rates))
+    return out
+
+
+def _events(timeline: list[dict[str, Any]], lifts: list[tuple[str, int]]) -> list[tuple]:
+    """(step, stage, event, detail): stage lifts, pointing episodes (a run of consecutive
+    steps judged pointing at a far object; detail = its length), helps (fetches)."""
+    out = [(step, STAGE_OF_CONSTRAINT[name], "stage_lift", name) for name, step in lifts]
+    run_start = None
+    for i, t in enumerate(timeline):
+        if t["pointing_far"] and run_start is None:
+            run_start = i
+        end = run_start is not None and (not t["pointing_far"] or i == len(timeline) - 1)
+        if end:
+            last = i if t["pointing_far"] else i - 1
+            first = timeline[run_start]
+            out.append((first["step"], first["stage"], "pointing", str(last - run_start + 1)))
+            run_start = None
+        if t["fetched"]:
+            out.append((t["step"], t["stage"], "help", ""))
+    return sorted(out, key=lambda e: (e[0], e[2]))
+
+
+def _policy_state(policy: Any) -> dict[str, Any]:
+    state: dict[str, Any] = {"summary": summary_of(policy), "lifts": lifts_of(policy)}
+    if isinstance(policy, DevelopmentalAgent):
+        state["motor_vision_map"] = {str(f): k for f, k in sorted(policy.motor_vision_map.items())}
+    return state
+
+
+def _json_safe(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _json_safe(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.floating):
+        return float(x)
+    return x
+
+
+def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> JobResult:
+    """Train and evaluate one job (see the module docstring)."""
+    from socialpoint.develop import evaluate, train
+
+    t0 = time.perf_counter()
+    cfg = spec.develop
+    training = train(cfg, on_step=on_step, policy_factory=_factory(spec))
+    res = JobResult(spec=spec)
+    for i, (agent_id, policy) in enumerate(training.policies.items()):
+        name = spec.policies[i][0]
+        timeline = training.timelines[agent_id]
+        lifts = lifts_of(policy)
+        stage = 1 + len(lifts)
+        res.agents.append((agent_id, name, spec.teacher, spec.teacher_kind, spec.generation))
+        # time series
+        for t in timeline:
+            if t["step"] % spec.record_every == 0 or t["step"] == cfg.steps - 1:
+                res.metrics.append((agent_id, t["stage"], t["step"], "schemas", float(t["schemas"])))
+                res.metrics.append((agent_id, t["stage"], t["step"], "visual_fields",
+                                    float(t["visual_fields"])))
+        for step, st, rates in _windows(timeline, spec.window):
+            for metric, value in rates.items():
+                res.metrics.append((agent_id, st, step, metric, value))
+        # final numbers
+        metrics = evaluate(policy, cfg)
+        final_step = cfg.steps
+        for metric in EVAL_METRICS:
+            if metrics.get(metric) is not None:
+                res.metrics.append((agent_id, stage, final_step, metric, float(metrics[metric])))
+        summary = summary_of(policy)
+        for metric in SUMMARY_METRICS:
+            if metric in summary:
+                res.metrics.append((agent_id, stage, final_step, metric, float(summary[metric])))
+        res.metrics.append((agent_id, stage, final_step, "stage_reached", float(stage)))
+        for name_, step in lifts:
+            res.metrics.append((agent_id, STAGE_OF_CONSTRAINT[name_], final_step,
+                                f"stage_{STAGE_OF_CONSTRAINT[name_]}_step", float(step)))
+        res.events.extend((agent_id, *e) for e in _events(timeline, lifts))
+        res.timeline.extend((agent_id, t["step"], t["stage"], t["schemas"], t["visual_fields"],
+                             int(t["far_present"]), int(t["only_far_present"]),
+                             int(t["pointing_far"]), int(t["touched"]), int(t["fetched"]),
+                             t["choice"]) for t in timeline)
+        # schema memories at the end of every stage
+        snaps = training.snapshots if agent_id == "arm_0" else training.peer_snapshots.get(agent_id, {})
+        base = f"{spec.job_id}/{agent_id}"
+        for key, snap in snaps.items():
+            constraint = key.removeprefix("before_")
+            res.checkpoints[f"{base}/stage-{STAGE_OF_CONSTRAINT[constraint] - 1}.json"] = snap
+        memory = memory_of(policy)
+        if memory is not None:
+            res.checkpoints[f"{base}/stage-{stage}.json"] = memory_to_dict(memory)
+        if isinstance(policy, DevelopmentalAgent):
+            from socialpoint.develop.report import schema_tables
+            res.checkpoints[f"{base}/schemas.txt"] = schema_tables(
+                SimpleNamespace(agent=policy, snapshots=snaps))
+        res.checkpoints[f"{base}/policy.json"] = _json_safe({
+            "policy": name, "params": dict(spec.policies[i][1]), "teacher": spec.teacher,
+            "generation": spec.generation, "stage": stage, "evaluation": metrics,
+            **_policy_state(policy)})
+    res.wall_seconds = time.perf_counter() - t0
+    return res

@@ -1,0 +1,105 @@
+"""Figures comparing the conditions of a run (drawn from its store)."""
+
+from __future__ import annotations
+
+import io
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+_CONSTRAINT_OF_STAGE = {2: "vision", 3: "objects", 4: "others", 5: "words"}
+#: As in ``socialpoint.develop.report`` (not imported here: it loads the simulator).
+STAGE_NAMES = {"vision": "vision on (stage 2)", "objects": "objects (stage 3)",
+               "others": "other agents (stage 4)", "words": "words (stage 5)"}
+
+
+def _png(fig: plt.Figure) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _colours(conditions: list[str]) -> dict[str, Any]:
+    cmap = plt.get_cmap("tab10")
+    return {c: cmap(i % 10) for i, c in enumerate(conditions)}
+
+
+def _band(ax: Any, df: Any, colour: Any, label: str) -> None:
+    """Mean over seeds with the min-max spread shaded."""
+    g = df.groupby("step")["value"]
+    steps = np.asarray(g.mean().index)
+    ax.plot(steps, g.mean().to_numpy(), color=colour, lw=1.6, label=label)
+    ax.fill_between(steps, g.min().to_numpy(), g.max().to_numpy(), color=colour, alpha=0.2, lw=0)
+
+
+def conditions_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
+    """Fig. 3 per condition (schemas over training, mean and min-max over seeds, median
+    stage lifts dotted) above the pointing rate at far objects during training."""
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8.5, 6.8), sharex=True,
+                                 gridspec_kw={"height_ratios": [3, 2]})
+    colours = _colours(run.conditions)
+    schemas = run.series("schemas", agent=agent)
+    pointing = run.series("pointing_rate_far_play", agent=agent)
+    lifts = run.events("stage_lift", agent=agent)
+    n_seeds = {}
+    for cond in run.conditions:
+        c = colours[cond]
+        sub = schemas[schemas["condition"] == cond]
+        if sub.empty:
+            continue
+        n_seeds[cond] = sub["seed"].nunique()
+        _band(ax, sub, c, f"{cond} ({n_seeds[cond]} seeds)")
+        for stage, grp in lifts[lifts["condition"] == cond].groupby("stage"):
+            step = float(np.median(grp["step"]))
+            ax.axvline(step, color=c, ls=":", lw=1)
+            ax.text(step, 5, " " + STAGE_NAMES[_CONSTRAINT_OF_STAGE[int(stage)]], rotation=90,
+                    va="bottom", fontsize=7, color=c)
+        p = pointing[pointing["condition"] == cond]
+        if not p.empty:
+            _band(bx, p, c, cond)
+    ax.set_ylabel("schemas")
+    ax.set_title(f"{run.experiment.name}: schema growth by condition (paper Fig. 3; "
+                 "mean, min-max over seeds)", fontsize=10)
+    ax.legend(loc="upper left", fontsize=8)
+    bx.set_ylabel(f"pointing at far objects\n(per {run.experiment.window}-step window)")
+    bx.set_xlabel("training step")
+    bx.set_ylim(-0.02, 1.02)
+    return fig
+
+
+def final_metrics_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
+    """Frozen-evaluation metrics by condition: mean bar, one dot per seed."""
+    final = run.final(agent=agent)
+    metrics = [m for m in ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far")
+               if m in final]
+    fig, axes = plt.subplots(1, max(1, len(metrics)), figsize=(3.2 * max(1, len(metrics)), 3.4),
+                             squeeze=False)
+    colours = _colours(run.conditions)
+    for ax, m in zip(axes[0], metrics, strict=False):
+        for i, cond in enumerate(run.conditions):
+            vals = final.loc[final["condition"] == cond, m].dropna().to_numpy()
+            if len(vals):
+                ax.bar(i, vals.mean(), color=colours[cond], alpha=0.5)
+                ax.plot(np.full(len(vals), i) + np.linspace(-0.15, 0.15, len(vals)), vals, "o",
+                        color=colours[cond], ms=4)
+        ax.set_xticks(range(len(run.conditions)), run.conditions, rotation=20, fontsize=8)
+        ax.set_ylim(0, 1.05)
+        ax.set_title(m.replace("_", " "), fontsize=9)
+    fig.suptitle(f"{run.experiment.name}: frozen evaluation of {agent}", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def conditions_png(run: Any) -> bytes:
+    """:func:`conditions_figure` as PNG bytes."""
+    return _png(conditions_figure(run))
+
+
+def final_metrics_png(run: Any) -> bytes:
+    """:func:`final_metrics_figure` as PNG bytes."""
+    return _png(final_metrics_figure(run))

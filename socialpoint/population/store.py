@@ -1,0 +1,154 @@
+"""The results store of a run directory: one SQLite file, ``results.sqlite``.
+
+Tables (tidy; every row names its run, job, condition, teacher, generation, agent and seed):
+
+* ``meta(key, value)`` — format version, experiment name, digest and text;
+* ``jobs(job, condition, seed, teacher, wall_seconds, backend)`` — a row here is the
+  *job done* marker, written in the same transaction as the job's rows;
+* ``agents(run, job, condition, teacher, teacher_kind, generation, agent, policy, seed)``;
+* ``metrics(run, job, condition, teacher, generation, agent, policy, seed, stage, step,
+  metric, value)`` — time series (``schemas`` every ``record_every`` steps, windowed
+  ``pointing_rate_far_play``, ``touch_rate_play``, ``help_rate_play``) and final numbers
+  (frozen evaluation, schema counts, ``stage_reached``, ``stage_N_step``) at step = steps;
+* ``events(run, job, condition, teacher, generation, agent, seed, step, stage, event,
+  detail)`` — ``stage_lift`` (detail: the constraint), ``pointing`` (detail: its length
+  in steps), ``help`` (a fetch);
+* ``timeline(job, agent, step, stage, schemas, visual_fields, far_present,
+  only_far_present, pointing_far, touched, fetched, choice)`` — one row per robot and step.
+
+A kill -9 at any moment leaves either all of a job's rows and its marker or none.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+from typing import Any
+
+from socialpoint.population.jobs import JobResult
+
+FORMAT = "socialpoint-population-1"
+FILENAME = "results.sqlite"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS jobs (
+    job TEXT PRIMARY KEY, condition TEXT NOT NULL, seed INTEGER NOT NULL, teacher TEXT NOT NULL,
+    wall_seconds REAL NOT NULL, backend TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS agents (
+    run TEXT NOT NULL, job TEXT NOT NULL, condition TEXT NOT NULL, teacher TEXT NOT NULL,
+    teacher_kind TEXT NOT NULL, generation INTEGER NOT NULL, agent TEXT NOT NULL,
+    policy TEXT NOT NULL, seed INTEGER NOT NULL, PRIMARY KEY (job, agent));
+CREATE TABLE IF NOT EXISTS metrics (
+    run TEXT NOT NULL, job TEXT NOT NULL, condition TEXT NOT NULL, teacher TEXT NOT NULL,
+    generation INTEGER NOT NULL, agent TEXT NOT NULL, policy TEXT NOT NULL, seed INTEGER NOT NULL,
+    stage INTEGER NOT NULL, step INTEGER NOT NULL, metric TEXT NOT NULL, value REAL NOT NULL,
+    UNIQUE (job, agent, step, metric));
+CREATE TABLE IF NOT EXISTS events (
+    run TEXT NOT NULL, job TEXT NOT NULL, condition TEXT NOT NULL, teacher TEXT NOT NULL,
+    generation INTEGER NOT NULL, agent TEXT NOT NULL, seed INTEGER NOT NULL, step INTEGER NOT NULL,
+    stage INTEGER NOT NULL, event TEXT NOT NULL, detail TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS timeline (
+    job TEXT NOT NULL, agent TEXT NOT NULL, step INTEGER NOT NULL, stage INTEGER NOT NULL,
+    schemas INTEGER NOT NULL, visual_fields INTEGER NOT NULL, far_present INTEGER NOT NULL,
+    only_far_present INTEGER NOT NULL, pointing_far INTEGER NOT NULL, touched INTEGER NOT NULL,
+    fetched INTEGER NOT NULL, choice TEXT NOT NULL, PRIMARY KEY (job, agent, step));
+CREATE INDEX IF NOT EXISTS metrics_by_metric ON metrics (metric, condition);
+CREATE INDEX IF NOT EXISTS events_by_job ON events (job, agent);
+"""
+
+#: Tables whose content is the result (``jobs`` also holds wall times and the backend).
+RESULT_TABLES = ("agents", "metrics", "events", "timeline")
+
+
+class StoreError(Exception):
+    """The run directory's store cannot be used for this experiment."""
+
+
+class Store:
+    """The SQLite results store of one run directory.
+
+    Args:
+        path: The ``results.sqlite`` file (created if missing).
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.conn = sqlite3.connect(self.path, timeout=60)
+        self.conn.execute("PRAGMA synchronous=FULL")
+        with self.conn:
+            self.conn.executescript(_SCHEMA)
+
+    def close(self) -> None:
+        """Close the connection."""
+        self.conn.close()
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- meta -----------------------------------------------------------------------------
+
+    def meta(self) -> dict[str, str]:
+        """The ``meta`` table as a dict."""
+        return dict(self.conn.execute("SELECT key, value FROM meta"))
+
+    def claim(self, *, name: str, digest: str, source: str) -> None:
+        """Bind the store to an experiment, or check that it already is bound to this one."""
+        meta = self.meta()
+        if not meta:
+            with self.conn:
+                self.conn.executemany("INSERT INTO meta VALUES (?, ?)", [
+                    ("format", FORMAT), ("experiment", name), ("digest", digest), ("source", source)])
+            return
+        if meta.get("format") != FORMAT:
+            raise StoreError(f"{self.path} has format {meta.get('format')!r}, expected {FORMAT!r}")
+        if meta.get("digest") != digest:
+            raise StoreError(f"{self.path.parent} holds results of another experiment file "
+                             f"({meta.get('experiment')!r} with different content); "
+                             "choose another --out")
+
+    # -- jobs -----------------------------------------------------------------------------
+
+    def done_jobs(self) -> set[str]:
+        """Ids of the finished jobs."""
+        return {j for (j,) in self.conn.execute("SELECT job FROM jobs")}
+
+    def write_job(self, res: JobResult, *, backend: str) -> None:
+        """Write a finished job's rows and its done marker in one transaction."""
+        s = res.spec
+        head = (s.run, s.job_id, s.condition, s.teacher, s.generation)
+        policy = {a: p for a, p, *_ in res.agents}
+        with self.conn:
+            if self.conn.execute("SELECT 1 FROM jobs WHERE job = ?", (s.job_id,)).fetchone():
+                return                                   # already there: never duplicate
+            self.conn.executemany(
+                "INSERT INTO agents VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [(s.run, s.job_id, s.condition, s.teacher, kind, gen, a, p, s.seed)
+                 for a, p, _, kind, gen in res.agents])
+            self.conn.executemany(
+                "INSERT INTO metrics VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [(*head, a, policy[a], s.seed, stage, step, m, v) for a, stage, step, m, v in res.metrics])
+            self.conn.executemany(
+                "INSERT INTO events VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [(*head, a, s.seed, step, stage, e, d) for a, step, stage, e, d in res.events])
+            self.conn.executemany(
+                "INSERT INTO timeline VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [(s.job_id, *row) for row in res.timeline])
+            self.conn.execute("INSERT INTO jobs VALUES (?, ?, ?, ?, ?, ?)",
+                              (s.job_id, s.condition, s.seed, s.teacher, res.wall_seconds, backend))
+
+    # -- reading --------------------------------------------------------------------------
+
+    def rows(self, sql: str, params: tuple[Any, ...] = ()) -> list[tuple]:
+        """Run a read-only query."""
+        return self.conn.execute(sql, params).fetchall()
+
+    def dump(self, table: str) -> list[tuple]:
+        """Every row of a result table, sorted (for comparing runs)."""
+        if table not in RESULT_TABLES:
+            raise ValueError(f"unknown result table {table!r}")
+        return sorted(self.conn.execute(f"SELECT * FROM {table}").fetchall(),
+                      key=lambda r: tuple("" if x is None else str(x) for x in r))

@@ -1,0 +1,70 @@
+"""Small experiments and a shared small run for the population tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from socialpoint.population import load_run, loads_experiment, run_experiment
+
+#: Reaches stage 3 (objects) near step 765: long enough for every stage's checkpoint.
+SMALL = """
+name = "small"
+seeds = [0, 1]
+steps = 950
+eval_trials = 3
+window = 150
+
+[teachers.helpful]
+p_help = 1.0
+[teachers.never-fetches]
+p_help = 0.0
+
+[[conditions]]
+name = "helpful"
+teacher = "helpful"
+[[conditions]]
+name = "never-fetches"
+teacher = "never-fetches"
+"""
+
+#: Seconds per job: for backends and crash tests.
+TINY = """
+name = "tiny"
+seeds = [0, 1, 2]
+steps = {steps}
+eval_trials = 2
+camera = [390, 290]
+
+[teachers.helpful]
+p_help = 1.0
+[teachers.never]
+p_help = 0.0
+
+[[conditions]]
+name = "helpful"
+teacher = "helpful"
+[[conditions]]
+name = "never"
+teacher = "never"
+"""
+
+
+def tiny(steps: int = 100) -> str:
+    """The tiny experiment's text."""
+    return TINY.replace("{steps}", str(steps))
+
+
+@pytest.fixture(scope="session")
+def small_run(tmp_path_factory) -> Path:
+    """A serial run of the small experiment (shared by the store, API and notebook tests)."""
+    out = tmp_path_factory.mktemp("small_run")
+    run_experiment(loads_experiment(SMALL, where="small.toml"), out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def small(small_run):
+    """The small run, loaded."""
+    return load_run(small_run)

@@ -1,0 +1,115 @@
+"""Backends give identical results; a run killed with SIGKILL and resumed equals an
+uninterrupted one, without redoing finished jobs or duplicating rows."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from socialpoint.population import Store, load_run, loads_experiment, run_experiment
+from socialpoint.population.store import FILENAME, RESULT_TABLES
+
+from .conftest import tiny
+
+STEPS = 100
+
+
+def dump(out: Path) -> dict[str, list[tuple]]:
+    with Store(out / FILENAME) as store:
+        tables = {t: store.dump(t) for t in RESULT_TABLES}
+        tables["jobs"] = sorted(r[:4] for r in store.rows("SELECT * FROM jobs"))
+    tables["memories"] = sorted((str(p.relative_to(out)), p.read_bytes())
+                                for p in (out / "memories").rglob("*") if p.is_file())
+    return tables
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> dict[str, list[tuple]]:
+    out = tmp_path_factory.mktemp("serial")
+    run_experiment(loads_experiment(tiny(STEPS)), out, progress=False)
+    return dump(out)
+
+
+def test_reference_is_complete(reference):
+    assert len(reference["jobs"]) == 6
+    assert len(reference["timeline"]) == 6 * STEPS
+    assert {r[1] for r in reference["metrics"]} == {f"{c}/seed-{s}" for c in ("helpful", "never")
+                                                     for s in range(3)}
+
+
+@pytest.mark.parametrize("backend", ["process", "ray"])
+def test_backends_give_identical_results(backend, reference, tmp_path):
+    run_experiment(loads_experiment(tiny(STEPS)), tmp_path, backend=backend, workers=2,
+                   progress=False)
+    got = dump(tmp_path)
+    for table, rows in reference.items():
+        assert got[table] == rows, f"{backend}: {table} differs from serial"
+    assert set(load_run(tmp_path).jobs()["backend"]) == {backend}
+
+
+def _start(path: Path, out: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "socialpoint", "run", str(path), "--out", str(out),
+                             "--quiet", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+
+
+def _done(out: Path) -> int:
+    try:
+        conn = sqlite3.connect(f"file:{out / FILENAME}?mode=ro", uri=True, timeout=30)
+        try:
+            return conn.execute("SELECT COUNT(*) FROM jobs").fetchone()[0]
+        finally:
+            conn.close()
+    except sqlite3.Error:
+        return 0
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
+@pytest.mark.parametrize("backend", ["serial", "process"])
+def test_kill_9_then_resume_equals_an_uninterrupted_run(backend, reference, tmp_path):
+    path = tmp_path / "tiny.toml"
+    path.write_text(tiny(STEPS))
+    out = tmp_path / "run"
+    # 1. killed during start-up or the first job
+    proc = _start(path, out, "--backend", backend, "--workers", "2")
+    time.sleep(1.0)
+    _kill(proc)
+    # 2. killed right after some jobs finished, at a few different moments
+    before: dict[str, float] = {}
+    for target in (1, 3):
+        proc = _start(path, out, "--backend", backend, "--workers", "2", "--resume")
+        deadline = time.monotonic() + 120
+        while _done(out) < target and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        _kill(proc)
+        with Store(out / FILENAME) as store:
+            rows = store.rows("SELECT job, wall_seconds FROM jobs")
+            counts = store.rows("SELECT job, COUNT(*) FROM timeline GROUP BY job")
+        assert len(rows) >= target
+        assert all(n == STEPS for _, n in counts)              # no partial job in the store
+        assert {j for j, _ in counts} == {j for j, _ in rows}
+        for job, wall in before.items():
+            assert dict(rows)[job] == wall                       # finished jobs are never redone
+        before = dict(rows)
+    # 3. finish
+    proc = _start(path, out, "--backend", backend, "--workers", "2", "--resume")
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert f"{len(before)} already done" in stdout
+    with Store(out / FILENAME) as store:
+        for job, wall in store.rows("SELECT job, wall_seconds FROM jobs"):
+            if job in before:
+                assert wall == before[job]
+    assert dump(out) == reference
+    assert not list(out.rglob("*.tmp"))                          # no temporary file left

@@ -1,0 +1,144 @@
+"""Experiment files: the shipped ones load; broken ones get one clear line and exit code 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from socialpoint.cli import main
+from socialpoint.population import ExperimentError, job_specs, load_experiment, loads_experiment
+
+ROOT = Path(__file__).resolve().parents[2]
+
+GOOD = """
+name = "ok"
+seeds = [0, 1]
+steps = 100
+[teachers.helpful]
+p_help = 1.0
+[teachers.never]
+p_help = 0.0
+[[conditions]]
+name = "a"
+teacher = "helpful"
+[[conditions]]
+name = "b"
+teacher = "never"
+"""
+
+# (broken file text, fragment the one-line message must contain)
+BROKEN = {
+    "not_toml": ('name = "x"\nseeds = [0,\n', "not valid TOML"),
+    "missing_field": (GOOD.replace("steps = 100\n", ""), "steps: missing required field"),
+    "unknown_top_key": (GOOD.replace("steps = 100", "steps = 100\nstpes = 3"),
+                        "stpes: unknown key"),
+    "wrong_type_steps": (GOOD.replace("steps = 100", 'steps = "100"'),
+                         "steps: expected an integer, got a string '100'"),
+    "negative_seed": (GOOD.replace("seeds = [0, 1]", "seeds = [0, -1]"), "seeds[1]: must be >= 0"),
+    "negative_blocks": (GOOD.replace("steps = 100", "steps = 100\n[table]\nblocks = -2"),
+                        "table.blocks: must be >= 0, got -2"),
+    "p_help_out_of_range": (GOOD.replace("p_help = 1.0", "p_help = 1.5"),
+                            "teachers.helpful.p_help: must be <= 1"),
+    "unknown_teacher_key": (GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_dealy = 1.0"),
+                            "teachers.never.help_dealy: unknown key"),
+    "unknown_teacher": (GOOD.replace('teacher = "never"', 'teacher = "nobody"'),
+                        "conditions[1].teacher: unknown teacher 'nobody'"),
+    "too_many_at_table": (GOOD.replace("steps = 100", "steps = 100\n[table]\nseats = 3\nhumans = 3"),
+                          "table: 1 robots and 3 humans do not fit 3 seats"),
+    "seat_taken_twice": (GOOD.replace("steps = 100", "steps = 100\n[table]\nhuman_seats = [0]\n"
+                                      "[[table.robots]]\nseat = 0"),
+                         "impossible seating: seat 0 is taken twice"),
+    "seat_out_of_range": (GOOD.replace("steps = 100", "steps = 100\n[table]\nseats = 4\n"
+                                       "human_seats = [1]\n[[table.robots]]\nseat = 7"),
+                          "table.robots[0].seat: must be <= 3, got 7"),
+    "half_seating": (GOOD.replace("steps = 100", "steps = 100\n[table]\nhuman_seats = [1]"),
+                     "impossible seating"),
+    "no_humans": (GOOD.replace("steps = 100", "steps = 100\n[table]\nhumans = 0"),
+                  "table.humans: must be >= 1"),
+    "unknown_policy": (GOOD.replace("steps = 100", 'steps = 100\n[[table.robots]]\npolicy = "genius"'),
+                       "table.robots[0].policy: unknown policy 'genius'"),
+    "bad_policy_param": (GOOD.replace('name = "b"', 'name = "b"\npolicy = "developmental"\n'
+                                      "params = {discout = 0.5}"),
+                         "conditions[1].params: unknown developmental parameter 'discout'"),
+    "duplicate_condition": (GOOD.replace('name = "b"', 'name = "a"'),
+                            "conditions[1].name: condition 'a' is defined twice"),
+    "stage_too_high": (GOOD.replace("steps = 100", "steps = 100\nstages = 5"), "stages: must be <= 3"),
+    "bool_for_int": (GOOD.replace("steps = 100", "steps = true"),
+                     "steps: expected an integer, got a boolean"),
+}
+
+
+@pytest.mark.parametrize("name", ["default", "study"])
+def test_shipped_experiments_load(name):
+    exp = load_experiment(ROOT / "populations" / f"{name}.toml")
+    assert exp.name == name
+    names = [c.name for c in exp.conditions]
+    assert "helpful" in names and "never-fetches" in names
+    assert exp.teachers["never-fetches"].p_help == 0.0 and exp.teachers["helpful"].p_help == 1.0
+    assert len(exp.seeds) >= 3
+    specs = job_specs(exp)
+    assert len(specs) == len(exp.conditions) * len(exp.seeds)
+    assert len({s.job_id for s in specs}) == len(specs)
+    # paired: the same seed gives the same development config up to the caregiver
+    by = {(s.condition, s.seed): s.develop for s in specs}
+    a, b = by[("helpful", exp.seeds[0])], by[("never-fetches", exp.seeds[0])]
+    assert a.seed == b.seed and a.steps == b.steps and (a.p_help, b.p_help) == (1.0, 0.0)
+
+
+def test_study_is_larger_and_seats_baselines():
+    default = load_experiment(ROOT / "populations" / "default.toml")
+    study = load_experiment(ROOT / "populations" / "study.toml")
+    assert len(job_specs(study)) > 4 * len(job_specs(default))
+    policies = {c.policy for c in study.conditions}
+    assert {"random-babbler", "reaching-learner"} <= policies
+
+
+def test_good_file_parses_with_defaults():
+    exp = loads_experiment(GOOD)
+    assert exp.seeds == (0, 1) and exp.stages == 3 and exp.table.robots[0].policy == "developmental"
+    assert exp.table.seating is None
+    seated = loads_experiment(GOOD.replace("steps = 100", "steps = 100\n[table]\nhuman_seats = [2]\n"
+                                           "[[table.robots]]\nseat = 1"))
+    assert seated.table.seating == (1, 2)
+    assert job_specs(seated)[0].develop.seating == (1, 2)
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN))
+def test_broken_file_one_line_exit_2(case, tmp_path, capsys):
+    text, fragment = BROKEN[case]
+    with pytest.raises(ExperimentError) as err:
+        loads_experiment(text, where="x.toml")
+    assert fragment in str(err.value)
+    path = tmp_path / f"{case}.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    out, errors = capsys.readouterr()
+    lines = errors.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0] and str(path) in lines[0]
+    assert "Traceback" not in errors
+    assert not (tmp_path / "out" / "results.sqlite").exists()       # nothing was run
+
+
+def test_cli_bad_file_no_traceback_subprocess(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(BROKEN["negative_blocks"][0])
+    r = subprocess.run([sys.executable, "-m", "socialpoint", "run", str(path), "--out",
+                        str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip().count("\n") == 0 and "table.blocks" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_missing_file_and_bad_backend_options(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "nope.toml")]) == 2
+    assert "no such experiment file" in capsys.readouterr().err
+    good = tmp_path / "good.toml"
+    good.write_text(GOOD)
+    assert main(["run", str(good), "--backend", "gpu"]) == 2
+    assert "invalid choice" in capsys.readouterr().err
+    assert main(["run", str(good), "--address", "10.0.0.1:6379"]) == 2
+    assert "--address" in capsys.readouterr().err
+    assert main(["run", str(good), "--workers", "0"]) == 2

@@ -1,0 +1,136 @@
+"""The run directory: tidy store, events, per-stage memories, plots; it agrees with develop_one."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.persistence import memory_to_dict
+from socialpoint.cli import main
+from socialpoint.develop import DevelopConfig, develop_one
+from socialpoint.population import Store, StoreError, job_specs, loads_experiment, run_experiment, run_job
+from socialpoint.population.store import FILENAME
+
+from .conftest import SMALL, tiny
+
+
+def test_tidy_tables(small):
+    jobs = small.jobs()
+    assert sorted(jobs["job"]) == ["helpful/seed-0", "helpful/seed-1", "never-fetches/seed-0",
+                                   "never-fetches/seed-1"]
+    m = small.metrics()
+    assert list(m.columns) == ["run", "job", "condition", "teacher", "generation", "agent", "policy",
+                               "seed", "stage", "step", "metric", "value"]
+    assert set(m["run"]) == {"small"} and set(m["generation"]) == {0}
+    assert set(m["teacher"]) == {"helpful", "never-fetches"}
+    assert not m.duplicated(["job", "agent", "step", "metric"]).any()
+    final = small.final()
+    assert len(final) == 4
+    for col in ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far", "schemas",
+                "stage_reached", "stage_2_step"):
+        assert final[col].notna().all(), col
+    schemas = small.series("schemas")
+    per_job = schemas.groupby(["condition", "seed"], observed=True)["step"].agg(["min", "max", "count"])
+    assert (per_job["min"] == 0).all() and (per_job["max"] == 949).all()
+    assert (per_job["count"] == 96).all()                       # every 10th step and the last
+    assert (schemas.groupby(["condition", "seed"], observed=True)["value"]
+            .apply(lambda v: bool(np.all(np.diff(v.to_numpy()) >= 0))).all())    # schemas only grow
+    agents = small.agents()
+    assert set(agents["policy"]) == {"developmental"} and set(agents["teacher_kind"]) == {"human"}
+
+
+def test_events_match_the_timeline(small):
+    for job in small.jobs()["job"]:
+        tl = small.timeline(job)
+        ev = small.events()
+        ev = ev[ev["job"] == job]
+        helps = ev[ev["event"] == "help"]
+        assert len(helps) == int(tl["fetched"].sum())
+        pointing = ev[ev["event"] == "pointing"]
+        runs = int(((tl["pointing_far"] == 1) & (tl["pointing_far"].shift(fill_value=0) == 0)).sum())
+        assert len(pointing) == runs
+        assert pointing["detail"].astype(int).sum() == int(tl["pointing_far"].sum())
+        lifts = ev[ev["event"] == "stage_lift"]
+        final = small.final()
+        row = final[final["job"] == job].iloc[0]
+        assert len(lifts) == int(row["stage_reached"]) - 1
+        for _, lift in lifts.iterrows():
+            assert row[f"stage_{lift['stage']}_step"] == lift["step"]
+            assert tl.loc[tl["step"] == lift["step"] + 1, "stage"].tolist() in ([lift["stage"]], [])
+    if small.conditions == ["helpful", "never-fetches"]:
+        ev = small.events("help")
+        assert set(ev["condition"]) <= {"helpful"}                  # the control never fetches
+
+
+def test_memories_at_the_end_of_each_stage(small, small_run):
+    for job in small.jobs()["job"]:
+        reached = int(small.final().set_index("job").loc[job, "stage_reached"])
+        assert small.stages_saved(job) == list(range(1, reached + 1))
+        for stage in range(1, reached + 1):
+            assert len(small.memory(job, stage=stage)) > 0
+        sizes = [len(small.memory(job, stage=s)) for s in range(1, reached + 1)]
+        assert sizes == sorted(sizes)
+        info = small.policy_info(job)
+        assert info["teacher"] == job.split("/")[0] and info["generation"] == 0
+        assert "## A. Motor babbling" in small.schema_tables(job)
+    assert (small_run / "plots" / "conditions.png").read_bytes()[:4] == b"\x89PNG"
+    assert (small_run / "plots" / "final_metrics.png").read_bytes()[:4] == b"\x89PNG"
+    summary = json.loads((small_run / "summary.json").read_text())
+    assert set(summary["conditions"]) == {"helpful", "never-fetches"}
+
+
+def test_the_store_holds_what_develop_one_computes(small):
+    """The population job is the develop runner's development: same numbers, same memories."""
+    out = develop_one(DevelopConfig(seed=1, steps=950, eval_trials=3, p_help=0.0))
+    row = small.final().set_index("job").loc["never-fetches/seed-1"]
+    for k in ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far"):
+        assert row[k] == pytest.approx(out.metrics[k], abs=0)
+    assert row["schemas"] == len(out.agent.memory)
+    stage = out.agent.staging.stage
+    stored = small.memory("never-fetches/seed-1", stage=stage)
+    assert memory_to_dict(stored) == memory_to_dict(out.agent.memory)
+    if "before_objects" in out.training.snapshots:
+        assert memory_to_dict(small.memory("never-fetches/seed-1", stage=2)) == \
+            out.training.snapshots["before_objects"]
+    tl = small.timeline("never-fetches/seed-1")
+    assert tl["schemas"].tolist() == [t["schemas"] for t in out.training.timeline]
+    assert tl["pointing_far"].astype(bool).tolist() == [t["pointing_far"] for t in out.training.timeline]
+
+
+def test_a_crash_inside_the_write_leaves_no_rows(tmp_path):
+    exp = loads_experiment(tiny(40))
+    spec = job_specs(exp)[0]
+    res = run_job(spec)
+    res.timeline.append(("arm_0", 0, 1, 0, 0, 0, 0, 0, 0, 0, "stay"))    # a duplicate key: fails late
+    with Store(tmp_path / FILENAME) as store:
+        with pytest.raises(sqlite3.IntegrityError):
+            store.write_job(res, backend="serial")
+        for table in ("agents", "metrics", "events", "timeline"):
+            assert store.rows(f"SELECT COUNT(*) FROM {table}") == [(0,)], table
+        assert store.done_jobs() == set()
+        res.timeline.pop()
+        store.write_job(res, backend="serial")
+        store.write_job(res, backend="serial")                 # a second write adds nothing
+        assert store.done_jobs() == {spec.job_id}
+        assert store.rows("SELECT COUNT(*) FROM timeline") == [(40,)]
+
+
+def test_a_run_directory_belongs_to_one_experiment(tmp_path, capsys):
+    run_experiment(loads_experiment(tiny(30)), tmp_path, progress=False)
+    other = loads_experiment(tiny(31))
+    with pytest.raises(StoreError, match="another experiment"):
+        run_experiment(other, tmp_path, progress=False, resume=True)
+    path = tmp_path / "other.toml"
+    path.write_text(other.source)
+    assert main(["run", str(path), "--out", str(tmp_path), "--resume", "--quiet"]) == 2
+    assert "another experiment" in capsys.readouterr().err
+    path.write_text(tiny(30))
+    assert main(["run", str(path), "--out", str(tmp_path), "--quiet"]) == 2    # done, no --resume
+    assert "--resume" in capsys.readouterr().err
+
+
+def test_small_experiment_text_is_valid():
+    assert loads_experiment(SMALL).steps == 950
