@@ -392,12 +392,15 @@ class DevelopmentalAgent:
                     ) -> list[Choice]:
         cands: list[Choice] = []
         vision_on = "vision" not in self.staging.constrained
+        # Just after vision is switched on, every motor schema promises new (visual)
+        # post-conditions until it has been re-run; later lifts bring new contexts instead.
+        rerun = vision_on and self.staging.lifted[-1][0] == "vision"
         for k in range(self.n_motor_fields):
             s = self.memory.find(_NO_PRE, MotorAction(k))
             if s is None:
                 novel, value, acts = True, 0.0, 0
             else:
-                novel = vision_on and k not in self.tested_since_lift
+                novel = rerun and k not in self.tested_since_lift
                 value, acts = s.reward_probability, s.activations
             cands.append(Choice("motor", k, _NO_PRE, MotorAction(k), novel and learn, value, acts))
         if vision_on and self._eff_map:

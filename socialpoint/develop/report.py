@@ -61,12 +61,12 @@ def schema_growth_png(runs: dict[str, TrainingResult]) -> bytes:
             ax.axvline(step, color=colours.get(label), ls=":", lw=1)
             ax.text(step, 5, " " + STAGE_NAMES[name],
                     rotation=90, va="bottom", fontsize=7, color=colours.get(label))
-        x, y = windowed(res.timeline, "pointing_far", given="far_present", window=150)
+        x, y = windowed(res.timeline, "pointing_far", given="only_far_present", window=150)
         bx.plot(x, y, marker="o", ms=3, color=colours.get(label), label=label)
     ax.set_ylabel("schemas")
     ax.set_title("Schema growth through the LCAS stages (paper Fig. 3)")
     ax.legend(loc="upper left", fontsize=8)
-    bx.set_ylabel("pointing at far objects\n(fraction of steps with one)")
+    bx.set_ylabel("pointing, when only far\nobjects are on the table")
     bx.set_xlabel("step")
     bx.set_ylim(-0.02, 1.02)
     return _png(fig)
@@ -171,7 +171,13 @@ def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
         c = next(iter(s.pre))
         return agent.target_value(str(c.args[0]), int(c.args[1]))
 
-    best = _pick(counters, lambda s: (round(chain_value(s), 3), s.activations, -s.id))
+    def fetched(s: Schema) -> bool:          # no reward on the spot, an object came near
+        return s.reward_probability == 0 and any(
+            p.condition.kind == "object" and p.condition not in s.pre and p.probability >= 0.5
+            for p in s.post)
+
+    pool = [s for s in counters if fetched(s)] or counters
+    best = _pick(pool, lambda s: (s.activations, round(chain_value(s), 3), -s.id))
     section("D. Counter-example of the generalised schema (pointing plane)", best,
             "The general touch schema failed here: no touch. What follows instead is the "
             "caregiver's doing: the object reappears near the robot (an object condition "

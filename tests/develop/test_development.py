@@ -61,12 +61,13 @@ def _pointing_rate(outcome, window):
 def test_without_a_helper_pointing_fades(helpful, control):
     assert control.metrics["pointing_rate_far"] <= helpful.metrics["pointing_rate_far"] / 2
     assert control.metrics["touch_success_in_reach"] >= 0.8     # it still learnt to touch
-    # In play, during training: pointing grows with a helper, stays rare without one.
-    stage3 = helpful.training.lifts[1][1]
-    early_h = _pointing_rate(helpful, helpful.training.timeline[stage3:stage3 + 400])
-    late_h = _pointing_rate(helpful, helpful.training.timeline[-700:])
+    # In play, during training: without a helper the failed reaches into the pointing
+    # plane fade; with one, pointing stays frequent.
+    stage3 = control.training.lifts[1][1]
+    early_c = _pointing_rate(control, control.training.timeline[stage3:stage3 + 400])
     late_c = _pointing_rate(control, control.training.timeline[-700:])
-    assert late_h > early_h
+    late_h = _pointing_rate(helpful, helpful.training.timeline[-700:])
+    assert late_c < early_c
     assert late_h > 2 * late_c + 0.1
 
 
