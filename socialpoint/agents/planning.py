@@ -420,7 +420,7 @@ def plan(
             non-ground goal; bad ``max_depth``.
     """
     if (goal is None) == (not to_reward):
-        raise ValueError("give exactly one of goal=... or to_reward=True")
+        raise ValueError("pass exactly one of goal=... or to_reward=True")
     if isinstance(max_depth, bool) or not isinstance(max_depth, int) or max_depth < 1:
         raise ValueError(f"max_depth must be an int >= 1, got {max_depth!r}")
     st = normalise_state(state)

@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from socialpoint.agents.persistence import memory_to_dict
-from socialpoint.develop import DevelopConfig, develop_one, train
+from socialpoint.develop import DevelopConfig, develop_one, evaluate, train
 
 SEED = 11
 
@@ -76,6 +76,7 @@ def test_same_seed_same_memory():
     a, b = train(cfg), train(cfg)
     assert memory_to_dict(a.agent.memory) == memory_to_dict(b.agent.memory)
     assert a.timeline == b.timeline and a.lifts == b.lifts
+    assert evaluate(a.agent, cfg) == evaluate(b.agent, cfg)       # the report's measures
     c = train(DevelopConfig(seed=4, steps=820, eval_trials=2))
     assert c.timeline != a.timeline
 
