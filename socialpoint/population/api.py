@@ -195,6 +195,11 @@ class Run:
         from socialpoint.population.plots import final_metrics_figure
         return final_metrics_figure(self, agent=agent)
 
+    def plot_series(self, metric: str, *, agent: str = "arm_0") -> Any:
+        """A training-time metric by condition and seed (one line per seed)."""
+        from socialpoint.population.plots import series_figure
+        return series_figure(self, metric, agent=agent)
+
     def training_record(self, job: str, agent: str = "arm_0") -> Any:
         """A robot's timeline and lifts in the shape ``socialpoint.develop.report`` plots."""
         tl = self.timeline(job, agent)

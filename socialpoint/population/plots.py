@@ -1,15 +1,17 @@
-"""Figures comparing the conditions of a run (drawn from its store)."""
+"""Figures comparing the conditions of a run (drawn from its store).
+
+The ``*_figure`` functions return matplotlib figures (shown inline in a notebook);
+the ``*_png`` ones render and close them. No backend is forced here: without a
+display matplotlib falls back to Agg by itself.
+"""
 
 from __future__ import annotations
 
 import io
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 _CONSTRAINT_OF_STAGE = {2: "vision", 3: "objects", 4: "others", 5: "words"}
 #: As in ``socialpoint.develop.report`` (not imported here: it loads the simulator).
@@ -103,3 +105,20 @@ def conditions_png(run: Any) -> bytes:
 def final_metrics_png(run: Any) -> bytes:
     """:func:`final_metrics_figure` as PNG bytes."""
     return _png(final_metrics_figure(run))
+
+
+def series_figure(run: Any, metric: str, *, agent: str = "arm_0") -> plt.Figure:
+    """A training-time metric by condition (colour) and seed (one line each)."""
+    df = run.series(metric, agent=agent)
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    colours = _colours(run.conditions)
+    for cond in run.conditions:
+        sub = df[df["condition"] == cond]
+        for i, (_seed, grp) in enumerate(sub.groupby("seed")):
+            ax.plot(grp["step"], grp["value"], color=colours[cond], lw=1, alpha=0.8,
+                    label=cond if i == 0 else None)
+    ax.set_xlabel("training step")
+    ax.set_ylabel(metric.replace("_", " "))
+    ax.set_title(f"{run.experiment.name}: {metric} by condition, one line per seed", fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
