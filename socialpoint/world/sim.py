@@ -124,39 +124,23 @@ class Sim:
                 orientation: Quat = IDENTITY) -> tuple[int, int]:
         c = self.client
         if kind == "box":
-            half = [s / 2.0 for s in size]
-            vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba),
-                                      visualFramePosition=offset,
-                                      visualFrameOrientation=orientation)
-            col = (c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half,
-                                          collisionFramePosition=offset,
-                                          collisionFrameOrientation=orientation)
-                   if collide else -1)
+            geom = pybullet.GEOM_BOX
+            vis_args = col_args = {"halfExtents": [x / 2.0 for x in size]}
         elif kind == "sphere":
-            vis = c.createVisualShape(pybullet.GEOM_SPHERE, radius=size[0], rgbaColor=list(rgba),
-                                      visualFramePosition=offset)
-            col = (c.createCollisionShape(pybullet.GEOM_SPHERE, radius=size[0],
-                                          collisionFramePosition=offset) if collide else -1)
-        elif kind == "capsule":
+            geom = pybullet.GEOM_SPHERE
+            vis_args = col_args = {"radius": size[0]}
+        elif kind in ("capsule", "cylinder"):
+            geom = pybullet.GEOM_CAPSULE if kind == "capsule" else pybullet.GEOM_CYLINDER
             radius, length = size
-            vis = c.createVisualShape(pybullet.GEOM_CAPSULE, radius=radius, length=length,
-                                      rgbaColor=list(rgba), visualFramePosition=offset,
-                                      visualFrameOrientation=orientation)
-            col = (c.createCollisionShape(pybullet.GEOM_CAPSULE, radius=radius, height=length,
-                                          collisionFramePosition=offset,
-                                          collisionFrameOrientation=orientation)
-                   if collide else -1)
-        elif kind == "cylinder":
-            radius, length = size
-            vis = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=radius, length=length,
-                                      rgbaColor=list(rgba), visualFramePosition=offset,
-                                      visualFrameOrientation=orientation)
-            col = (c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=radius, height=length,
-                                          collisionFramePosition=offset,
-                                          collisionFrameOrientation=orientation)
-                   if collide else -1)
+            vis_args = {"radius": radius, "length": length}
+            col_args = {"radius": radius, "height": length}   # pybullet names it differently
         else:  # pragma: no cover - internal misuse
             raise ValueError(f"unknown primitive {kind!r}")
+        vis = c.createVisualShape(geom, rgbaColor=list(rgba), visualFramePosition=offset,
+                                  visualFrameOrientation=orientation, **vis_args)
+        col = (c.createCollisionShape(geom, collisionFramePosition=offset,
+                                      collisionFrameOrientation=orientation, **col_args)
+               if collide else -1)
         return col, vis
 
     def add_body(self, kind: str, size: Sequence[float], *, position: Vec3,
