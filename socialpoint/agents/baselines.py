@@ -109,9 +109,9 @@ class ReachingConfig:
         prior: Optimistic touch rate of an untried cell (one pseudo-trial).
     """
 
-    grid: int = 8
+    grid: int = 16
     epsilon: float = 0.1
-    threshold: float = 0.3
+    threshold: float = 0.2
     prior: float = 1.0
 
     def __post_init__(self) -> None:

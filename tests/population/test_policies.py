@@ -1,0 +1,159 @@
+"""Plug-in policies: protocol, registry, entry points, the example plug-in at the table, baselines."""
+
+from __future__ import annotations
+
+from importlib.metadata import entry_points
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.baselines import RandomBabbler, ReachingLearner
+from socialpoint.agents.developmental import DevelopmentalAgent
+from socialpoint.agents.policy import (
+    ENTRY_POINT_GROUP,
+    Policy,
+    PolicyContext,
+    available_policies,
+    get_policy,
+    make_policy,
+    register_policy,
+)
+from socialpoint.population import ExperimentError, load_run, loads_experiment, run_experiment
+
+CTX = PolicyContext(n_motor_fields=342, image_width=390, image_height=290, utterance_slots=2)
+
+
+def _rng(seed=0):
+    return np.random.Generator(np.random.PCG64(seed))
+
+
+def test_shipped_policies_are_entry_points():
+    names = {ep.name: ep.value for ep in entry_points(group=ENTRY_POINT_GROUP)}
+    assert names["developmental"] == "socialpoint.agents.policy:make_developmental"
+    assert names["random-babbler"] == "socialpoint.agents.baselines:make_random_babbler"
+    assert names["reaching-learner"] == "socialpoint.agents.baselines:make_reaching_learner"
+
+
+def test_example_plugin_is_installed_and_found_by_name():
+    names = {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+    assert "lifted-pointer" in names, "pip install -e examples/lifted-pointer"
+    assert names["lifted-pointer"].dist.name == "socialpoint-lifted-pointer"
+    factory = get_policy("lifted-pointer")
+    assert factory.__module__ == "socialpoint_lifted_pointer"
+    policy = make_policy("lifted-pointer", context=CTX, rng=_rng(), params={"hold": 2})
+    assert isinstance(policy, Policy)
+    state = policy.initial_state()
+    poses = []
+    for _ in range(6):
+        action, state = policy.step({}, 0.0, state)
+        poses.append(int(action[0]))
+    assert all(266 <= p < 342 for p in poses)                 # only lifted poses
+    assert poses[0] == poses[1] and poses[2] == poses[3]       # each held for 2 steps
+    assert "lifted-pointer" in available_policies()
+
+
+def test_registry_by_name_and_bad_names():
+    for name, cls in (("developmental", DevelopmentalAgent), ("random-babbler", RandomBabbler),
+                      ("reaching-learner", ReachingLearner)):
+        assert isinstance(make_policy(name, context=CTX, rng=_rng(), params={}), cls)
+    with pytest.raises(KeyError, match="unknown policy 'nope'"):
+        get_policy("nope")
+    with pytest.raises(ValueError, match="already registered"):
+        register_policy("developmental", lambda **kw: None)
+    register_policy("not-a-policy", lambda **kw: object())
+    with pytest.raises(TypeError, match="does not implement"):
+        make_policy("not-a-policy", context=CTX, rng=_rng(), params={})
+    with pytest.raises(ValueError, match="unknown random-babbler parameter 'speed'"):
+        make_policy("random-babbler", context=CTX, rng=_rng(), params={"speed": 2})
+    with pytest.raises(ValueError, match="'epsilon' must be in"):
+        make_policy("reaching-learner", context=CTX, rng=_rng(), params={"epsilon": 2})
+
+
+def test_explicit_state_same_seed_same_actions():
+    obs = {"det_mask": np.array([1, 1, 0]), "det_kind": np.array([1, 3, 0]),
+           "det_owner": np.array([1, 4, 0]), "det_uv": np.array([[100.0, 200.0], [120.0, 180.0], [0, 0]])}
+    for name in ("random-babbler", "reaching-learner"):
+        runs = []
+        for _ in range(2):
+            p = make_policy(name, context=CTX, rng=_rng(7), params={})
+            state, acts = p.initial_state(), []
+            for t in range(30):
+                a, state = p.step(obs, float(t % 5 == 0), state)
+                acts.append(int(a[0]))
+            runs.append(acts)
+        assert runs[0] == runs[1]
+        assert len(set(runs[0])) > (5 if name == "random-babbler" else 1)
+        other = make_policy(name, context=CTX, rng=_rng(8), params={})
+        state = other.initial_state()
+        assert [int(other.step(obs, 0.0, state)[0][0]) for _ in range(5)] != runs[0][:5]
+
+
+def test_reaching_learner_maps_its_finger_then_reaches():
+    p = ReachingLearner(n_motor_fields=4, image_size=(390, 290), utterance_slots=0, rng=_rng())
+    finger = {0: (50.0, 50.0), 1: (300.0, 250.0), 2: (200.0, 100.0), 3: (100.0, 250.0)}
+
+    def obs(motor, target=None):
+        dets = [(1, 1, finger[motor])] + ([(3, 4, target)] if target else [])
+        return {"det_mask": np.ones(len(dets)), "det_kind": np.array([d[0] for d in dets]),
+                "det_owner": np.array([d[1] for d in dets]), "det_uv": np.array([d[2] for d in dets])}
+
+    state, seen = p.initial_state(), 0
+    for _ in range(8):                                  # babbling: every field is tried first
+        a, state = p.step(obs(seen), 0.0, state)
+        seen = int(a[0])
+    assert p.summary()["motor_fields_mapped"] == 4
+    a, _ = p.step(obs(0, target=(205.0, 95.0)), 0.0, state, learn=False, mode="task")
+    assert int(a[0]) == 2                                # the field whose finger lands nearest
+
+
+TABLE = """
+name = "plugin"
+seeds = [0]
+steps = 80
+eval_trials = 2
+camera = [390, 290]
+[table]
+seats = 4
+humans = 1
+human_seats = [1]
+[[table.robots]]
+policy = "developmental"
+seat = 0
+[[table.robots]]
+policy = "lifted-pointer"
+seat = 2
+params = {hold = 2}
+[teachers.helpful]
+p_help = 1.0
+[[conditions]]
+name = "with-plugin"
+teacher = "helpful"
+[[conditions]]
+name = "babbler-student"
+teacher = "helpful"
+policy = "random-babbler"
+"""
+
+
+def test_an_experiment_seats_a_plugin_at_the_table(tmp_path):
+    run_experiment(loads_experiment(TABLE), tmp_path, progress=False)
+    run = load_run(tmp_path)
+    agents = run.agents()
+    seated = {(r.condition, r.agent): r.policy for r in agents.itertuples()}
+    assert seated == {("with-plugin", "arm_0"): "developmental", ("with-plugin", "arm_1"): "lifted-pointer",
+                      ("babbler-student", "arm_0"): "random-babbler",
+                      ("babbler-student", "arm_1"): "lifted-pointer"}
+    assert set(agents["teacher"]) == {"helpful"} and set(agents["generation"]) == {0}
+    for job in run.jobs()["job"]:
+        tl = run.timeline(job, "arm_1")
+        assert len(tl) == 80 and set(tl["choice"]) == {"lifted"}
+    final = run.final(agent=None)
+    assert set(final["agent"]) == {"arm_0", "arm_1"}
+    assert final["pointing_rate_far"].notna().all()
+    assert run.stages_saved("with-plugin/seed-0", "arm_0") == [1]
+    assert run.stages_saved("with-plugin/seed-0", "arm_1") == []          # keeps no memory
+
+
+def test_bad_plugin_params_are_caught_on_load():
+    with pytest.raises(ExperimentError, match=r"table.robots\[1\].params: unknown lifted-pointer parameter"):
+        loads_experiment(TABLE.replace("params = {hold = 2}", "params = {hodl = 2}"))
