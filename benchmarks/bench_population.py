@@ -1,0 +1,80 @@
+"""Population benchmark: wall time of the default experiment, and the speed-up of the process
+and Ray backends over serial on 8 independent seeds.
+
+    python benchmarks/bench_population.py [--workers 2] [--steps 2000] [--json FILE] [--skip-default]
+
+Targets (issue 5): ``populations/default.toml`` <= 5 minutes on 2 cores; process and Ray with
+2 workers >= 1.7x over serial on 8 seeds. Figures, not a test: timings depend on the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from socialpoint.population import load_experiment, loads_experiment, run_experiment
+from socialpoint.population.store import FILENAME, RESULT_TABLES, Store
+
+ROOT = Path(__file__).resolve().parents[1]
+
+EIGHT = """
+name = "eight-seeds"
+seeds = 8
+steps = {steps}
+eval_trials = 10
+[teachers.helpful]
+p_help = 1.0
+[[conditions]]
+name = "helpful"
+teacher = "helpful"
+"""
+
+
+def _timed(exp, backend: str, workers: int) -> tuple[float, dict]:
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        run_experiment(exp, tmp, backend=backend, workers=workers, progress=False)
+        wall = time.perf_counter() - t0
+        with Store(Path(tmp) / FILENAME) as store:
+            tables = {t: store.dump(t) for t in RESULT_TABLES}
+    return wall, tables
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--steps", type=int, default=2000, help="steps per job of the 8-seed run")
+    ap.add_argument("--json", help="also write the figures here")
+    ap.add_argument("--skip-default", action="store_true")
+    args = ap.parse_args()
+    figures: dict = {"cpus": len(os.sched_getaffinity(0)), "workers": args.workers}
+    if not args.skip_default:
+        exp = load_experiment(ROOT / "populations" / "default.toml")
+        for backend in ("serial", "process"):
+            wall, _ = _timed(exp, backend, args.workers)
+            figures[f"default_{backend}_seconds"] = round(wall, 1)
+            print(f"default.toml ({len(exp.conditions) * len(exp.seeds)} jobs x {exp.steps} steps), "
+                  f"{backend}: {wall:.1f} s", flush=True)
+    exp = loads_experiment(EIGHT.replace("{steps}", str(args.steps)))
+    ref = None
+    for backend in ("serial", "process", "ray"):
+        wall, tables = _timed(exp, backend, args.workers)
+        figures[f"eight_{backend}_seconds"] = round(wall, 1)
+        if ref is None:
+            ref = tables
+        figures[f"eight_{backend}_identical_to_serial"] = tables == ref
+        speed = figures["eight_serial_seconds"] / wall
+        figures[f"eight_{backend}_speedup"] = round(speed, 2)
+        print(f"8 seeds x {args.steps} steps, {backend} ({args.workers} workers): {wall:.1f} s, "
+              f"{speed:.2f}x serial, identical: {tables == ref}", flush=True)
+    print(json.dumps(figures, indent=2))
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
