@@ -20,17 +20,9 @@ from socialpoint.agents.planning import plan  # noqa: E402
 from socialpoint.agents.schema import Schema  # noqa: E402
 from socialpoint.agents.tables import format_schema  # noqa: E402
 from socialpoint.develop.training import TrainingResult  # noqa: E402
+from socialpoint.figures import STAGE_NAMES  # noqa: E402
+from socialpoint.figures import png_bytes as _png  # noqa: E402
 from socialpoint.io import write_bytes_atomic  # noqa: E402
-
-STAGE_NAMES = {"vision": "vision on (stage 2)", "objects": "objects (stage 3)",
-               "others": "other agents (stage 4)", "words": "words (stage 5)"}
-
-
-def _png(fig: plt.Figure) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def windowed(timeline: list[dict[str, Any]], key: str, *, given: str | None = None,

@@ -7,23 +7,15 @@ display matplotlib falls back to Agg by itself.
 
 from __future__ import annotations
 
-import io
 from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 
+from socialpoint.figures import STAGE_NAMES
+from socialpoint.figures import png_bytes as _png
+
 _CONSTRAINT_OF_STAGE = {2: "vision", 3: "objects", 4: "others", 5: "words"}
-#: As in ``socialpoint.develop.report`` (not imported here: it loads the simulator).
-STAGE_NAMES = {"vision": "vision on (stage 2)", "objects": "objects (stage 3)",
-               "others": "other agents (stage 4)", "words": "words (stage 5)"}
-
-
-def _png(fig: plt.Figure) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def _colours(conditions: list[str]) -> dict[str, Any]:

@@ -9,6 +9,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2] / "socialpoint" / "population"
 ALLOWED = ("socialpoint.develop", "socialpoint.agents", "socialpoint.io", "socialpoint.progress",
+           "socialpoint.figures",
            "socialpoint.population")
 
 
