@@ -12,6 +12,11 @@ from dataclasses import dataclass, field
 
 from socialpoint.agents.perception import CONSTRAINTS
 
+#: The stage that begins when a constraint is lifted (stage 1 has them all).
+STAGE_OF_CONSTRAINT: dict[str, int] = {c: i + 2 for i, c in enumerate(CONSTRAINTS)}
+#: The constraint whose lift begins a stage.
+CONSTRAINT_OF_STAGE: dict[int, str] = {v: k for k, v in STAGE_OF_CONSTRAINT.items()}
+
 
 @dataclass(frozen=True, kw_only=True)
 class StagingConfig:

@@ -14,13 +14,12 @@ import numpy as np
 
 from socialpoint.agents.developmental import DevelopmentalAgent
 from socialpoint.agents.persistence import save_memory
+from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
 from socialpoint.develop.evaluation import evaluate
 from socialpoint.develop.report import schema_growth_png, schema_tables, visual_fields_png, write_gif
 from socialpoint.develop.training import AGENT, DevelopConfig, TrainingResult, _object_names, make_env, train
 from socialpoint.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from socialpoint.world.config import HumanConfig
-
-STAGE_OF_CONSTRAINT = {"vision": 2, "objects": 3, "others": 4, "words": 5}
 
 
 @dataclass

@@ -25,12 +25,12 @@ from socialpoint.agents.policy import (
     memory_of,
     summary_of,
 )
+from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
 from socialpoint.population.experiment import Experiment, policy_params
 
 if TYPE_CHECKING:                      # the simulator is imported only when a job runs
     from socialpoint.develop import DevelopConfig
 
-STAGE_OF_CONSTRAINT = {"vision": 2, "objects": 3, "others": 4, "words": 5}
 #: Final per-agent numbers taken from a policy's ``summary()``.
 SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fields",
                    "motor_fields_mapped", "motor_schemas")

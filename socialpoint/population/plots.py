@@ -12,10 +12,9 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
+from socialpoint.agents.staging import CONSTRAINT_OF_STAGE
 from socialpoint.figures import STAGE_NAMES
 from socialpoint.figures import png_bytes as _png
-
-_CONSTRAINT_OF_STAGE = {2: "vision", 3: "objects", 4: "others", 5: "words"}
 
 
 def _colours(conditions: list[str]) -> dict[str, Any]:
@@ -51,7 +50,7 @@ def conditions_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
         for stage, grp in lifts[lifts["condition"] == cond].groupby("stage"):
             step = float(np.median(grp["step"]))
             ax.axvline(step, color=c, ls=":", lw=1)
-            ax.text(step, 5, " " + STAGE_NAMES[_CONSTRAINT_OF_STAGE[int(stage)]], rotation=90,
+            ax.text(step, 5, " " + STAGE_NAMES[CONSTRAINT_OF_STAGE[int(stage)]], rotation=90,
                     va="bottom", fontsize=7, color=c)
         p = pointing[pointing["condition"] == cond]
         if not p.empty:
