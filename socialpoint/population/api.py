@@ -76,15 +76,8 @@ class Run:
 
     def metrics(self, metric: str | None = None, *, agent: str | None = None) -> pd.DataFrame:
         """The tidy metrics table (optionally one metric, one agent)."""
-        sql, params = "SELECT * FROM metrics WHERE 1=1", []
-        if metric is not None:
-            sql += " AND metric = ?"
-            params.append(metric)
-        if agent is not None:
-            sql += " AND agent = ?"
-            params.append(agent)
-        df = self._query(sql + " ORDER BY condition, seed, agent, metric, step", tuple(params))
-        return self._ordered(df)
+        return self._ordered(self._filtered("metrics", "condition, seed, agent, metric, step",
+                                            metric=metric, agent=agent))
 
     def final(self, agent: str | None = "arm_0") -> pd.DataFrame:
         """Final numbers (frozen evaluation, schema counts, stage reached, lift steps):
@@ -105,14 +98,16 @@ class Run:
 
     def events(self, event: str | None = None, *, agent: str | None = None) -> pd.DataFrame:
         """Stage lifts, pointing episodes and helps."""
-        sql, params = "SELECT * FROM events WHERE 1=1", []
-        if event is not None:
-            sql += " AND event = ?"
-            params.append(event)
-        if agent is not None:
-            sql += " AND agent = ?"
-            params.append(agent)
-        return self._ordered(self._query(sql + " ORDER BY condition, seed, agent, step", tuple(params)))
+        return self._ordered(self._filtered("events", "condition, seed, agent, step",
+                                            event=event, agent=agent))
+
+    def _filtered(self, table: str, order: str, **equal: str | None) -> pd.DataFrame:
+        """Rows of ``table`` whose columns equal the given (non-None) values, ordered."""
+        where = [(col, v) for col, v in equal.items() if v is not None]
+        sql = f"SELECT * FROM {table}"
+        if where:
+            sql += " WHERE " + " AND ".join(f"{col} = ?" for col, _ in where)
+        return self._query(f"{sql} ORDER BY {order}", tuple(v for _, v in where))
 
     def timeline(self, job: str, agent: str = "arm_0") -> pd.DataFrame:
         """One robot's per-step record."""

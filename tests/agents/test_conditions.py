@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import ast
 import pathlib
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from conftest import assert_imports_only
 
 from socialpoint.agents import (
     Condition,
@@ -133,24 +133,10 @@ def test_motor_actions_equal_by_field_only():
 
 def test_schema_memory_modules_import_no_pybullet_and_no_global_random():
     root = pathlib.Path(__file__).resolve().parents[2] / "socialpoint" / "agents"
-    for path in sorted(root.glob("*.py")):     # every module of the agents package
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                names = [node.module or ""]
-            for n in names:
-                assert not n.startswith("pybullet"), f"{path.name} imports {n}"
-                if n.startswith("socialpoint"):
-                    # only simulator-free modules: the agents package, atomic output, the
-                    # observation vocabulary
-                    assert n.startswith(("socialpoint.agents", "socialpoint.io",
-                                         "socialpoint.contract")), f"{path.name} imports {n}"
-                assert n != "random", f"{path.name} imports random"
-        src = path.read_text()
-        assert "np.random." not in src.replace("np.random.Generator", ""), path.name
+    # only simulator-free modules: the agents package, atomic output, the vocabulary
+    paths = assert_imports_only(root, ("socialpoint.agents", "socialpoint.io",
+                                       "socialpoint.contract"))
+    assert len(paths) >= 10
 
 
 def test_importing_the_schema_memory_loads_no_simulator():

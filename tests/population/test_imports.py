@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import ast
 import pathlib
 import subprocess
 import sys
+
+from conftest import assert_imports_only
 
 ROOT = pathlib.Path(__file__).resolve().parents[2] / "socialpoint" / "population"
 ALLOWED = ("socialpoint.develop", "socialpoint.agents", "socialpoint.io", "socialpoint.progress",
@@ -14,25 +15,7 @@ ALLOWED = ("socialpoint.develop", "socialpoint.agents", "socialpoint.io", "socia
 
 
 def test_population_modules_import_only_the_allowed_parts():
-    paths = sorted(ROOT.glob("*.py"))
-    assert len(paths) >= 7
-    for path in paths:
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                names = [node.module or ""]
-            for n in names:
-                assert not n.startswith("pybullet"), f"{path.name} imports {n}"
-                if n.startswith("socialpoint"):
-                    assert n.startswith(ALLOWED), f"{path.name} imports {n}"
-                assert n != "random", f"{path.name} imports random"
-        src = path.read_text()
-        for ok in ("np.random.Generator", "np.random.PCG64", "np.random.SeedSequence"):
-            src = src.replace(ok, "")
-        assert "np.random." not in src, f"{path.name} uses numpy's global random state"
+    assert len(assert_imports_only(ROOT, ALLOWED)) >= 7
 
 
 def test_importing_the_population_api_loads_no_simulator():
