@@ -8,7 +8,9 @@ Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
   out-of-reach object, then (with probability ``p_help``, after ``help_delay``)
   carry that object into the robot's reach;
 * **request** — point at an object near a robot (and say "give <kind>" when
-  speaking) and take it when it is pushed towards the human;
+  speaking) and take it as soon as it is pushed towards the human (within the same env
+  step: she watches continuously), putting it away in her lap, out of every camera's
+  view, until she presents it again;
 * **speak** — say the object's name while fetching it; fetch X when a robot
   says "give X".
 
@@ -37,6 +39,12 @@ if TYPE_CHECKING:
     from socialpoint.world.world import World
 
 HAND_RADIUS = 0.03
+#: How much nearer to the requester (m, table plane) a requested object must come for her
+#: to take it.
+TAKE_DISTANCE = 0.04
+#: Height (m) of a taken object in the requester's lap: below the table top, where no
+#: camera sees it (``World.entities`` skips objects below -0.2 m).
+LAP_HEIGHT = -0.3
 
 
 def judge_pointing(world: World, robot: int, *, tolerance_deg: float) -> TableObject | None:
@@ -190,6 +198,9 @@ class ScriptedHuman:
         st = self.state
         cfg = self.cfg
         moving = any(m.blocking for m in st.motions)
+        if st.request is not None and not moving:
+            self._take_if_given(world)
+            moving = any(m.blocking for m in st.motions)
         if cfg.fetch and not moving and st.request is None:
             for robot in range(len(world.arms)):
                 if robot in st.decided or not world.arms[robot].settled:
@@ -327,16 +338,30 @@ class ScriptedHuman:
         self._say(world, "give", obj.kind)
         world.log_event("request", human=self.index, robot=robot, object=obj.name)
 
-    def _continue_request(self, world: World) -> None:
+    def _take_if_given(self, world: World) -> bool:
+        """Take the requested object if it has come ``TAKE_DISTANCE`` nearer to her: her hand
+        goes to it and puts it away in her lap, below the table edge (out of view)."""
         req = self.state.request
         assert req is not None
         pos = world.scene.position(req.obj)
         dist = float(np.linalg.norm(pos[:2] - self.rest[:2]))
-        if dist <= req.start_distance - 0.04:
-            world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
-            edge, _ = seat_pose(world.cfg.table, self.seat, -0.10)
-            self.state.request = None
-            self._pick_and_place(world, req.obj, edge)
+        if dist > req.start_distance - TAKE_DISTANCE:
+            return False
+        world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
+        self.state.request = None
+        lap, _ = seat_pose(world.cfg.table, self.seat, 0.12)
+        st = self.state
+        st.motions.append(_Motion(np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])))
+        st.motions.append(_Motion(np.array([lap[0], lap[1], 0.10]), carry=req.obj))
+        st.motions.append(_Motion(np.array([lap[0], lap[1], LAP_HEIGHT + 0.03]), carry=req.obj))
+        # no release: she keeps it (kinematic, out of view) until she presents it again
+        st.motions.append(_Motion(self.rest.copy(), blocking=False))
+        return True
+
+    def _continue_request(self, world: World) -> None:
+        req = self.state.request
+        assert req is not None
+        if self._take_if_given(world):
             return
         req.steps_left -= 1
         if req.steps_left <= 0:

@@ -137,6 +137,54 @@ def test_request_then_take_when_pushed_towards_the_human():
     w.scene.place(obj, pos[:2] + 0.08 * towards)
     report = w.step([None], [], 1)
     assert any(e["event"] == "took" for e in report.events)
+    # She puts it away in her lap: it leaves the table and every camera's view.
+    assert w.scene.position(obj)[2] < -0.2
+    assert obj.kind not in {d.kind for d in w.detect(0)}
+    w.close()
+
+
+def test_a_take_happens_in_the_step_of_the_push():
+    """The requester watches continuously: an object pushed towards her during a step is
+    taken in that step, so the pusher sees the outcome of its own action."""
+    w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                           request_timeout=5))
+    arm = w.arms[0]
+    w.scene.place(w.scene.objects[0], arm.to_world(np.array([0.3, 0.0, 0.0]))[:2])
+    report = w.step([None], [], 0)
+    assert any(e["event"] == "request" for e in report.events)
+    obj = w.scene.objects[0]
+    human = w.humans[0]
+    towards = human.rest[:2] - w.scene.position(obj)[:2]
+    towards /= np.linalg.norm(towards)
+    start = w.scene.position(obj)[:2].copy()
+
+    def push(world):
+        if world.humans[0].state.request is not None:
+            world.scene.place(obj, start + 0.06 * towards)   # as if a finger pushed it mid-step
+
+    w.frame_hook = push
+    report = w.step([None], [], 1)
+    w.frame_hook = None
+    assert [e["event"] for e in report.events].count("took") == 1
+    assert w.scene.position(obj)[2] < -0.2
+    w.close()
+
+
+def test_a_taken_object_is_presented_again():
+    w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                           request_timeout=5))
+    obj = w.scene.objects[0]
+    w.scene.place(obj, w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
+    w.step([None], [], 0)
+    human = w.humans[0]
+    towards = human.rest[:2] - w.scene.position(obj)[:2]
+    w.scene.place(obj, w.scene.position(obj)[:2] + 0.08 * towards / np.linalg.norm(towards))
+    w.step([None], [], 1)
+    assert w.scene.position(obj)[2] < -0.2
+    human.cfg = HumanConfig(present=True, present_every=1, fetch=False)
+    w.step([None], [], 2)
+    assert w.scene.position(obj)[2] > 0.0
+    assert obj.kind in {d.kind for d in w.detect(0)}
     w.close()
 
 
