@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE
 from socialpoint.io import write_json_atomic, write_png_atomic
 from socialpoint.progress import Progress
 from socialpoint.validation import (
@@ -171,7 +172,8 @@ def cmd_develop(args: argparse.Namespace) -> int:
         cfg = DevelopConfig(seed=args.seed, steps=args.steps, vision=args.vision,
                             camera=(args.width, args.height), eval_trials=args.eval_trials,
                             world=args.world, p_help=args.p_help, help_delay=args.help_delay,
-                            present_every=args.present_every, placement_noise=args.placement_noise)
+                            present_every=args.present_every, placement_noise=args.placement_noise,
+                            stages=args.stages)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
@@ -311,6 +313,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="steps between two presentations of an object")
     de.add_argument("--placement-noise", type=_float_flag(0.0, 1.0), default=0.01,
                     dest="placement_noise", help="SD (m) of where the caregiver puts objects")
+    de.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=DEFAULT_STAGES,
+                    help=f"last stage of the curriculum to develop (1-{LAST_STAGE}; 4 adds "
+                         "giving, measured against a robot whose 'others' never lift)")
     de.add_argument("--no-video", action="store_true", help="skip episodes.gif")
     de.add_argument("--quiet", action="store_true", help="no progress bars")
     de.add_argument("--world", choices=NOISE_PROFILES, default="realistic",

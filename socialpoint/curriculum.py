@@ -15,7 +15,8 @@ Training (``socialpoint.develop.training``), evaluation, the report, the populat
 the robot's LCAS staging (``socialpoint.agents.staging``) and the plots all read
 :data:`CURRICULUM`; adding a stage is adding one entry here and its measures there.
 
-This module imports nothing from the simulator (the agents package reads it).
+This module imports nothing from the simulator (the agents package reads it); it reads
+observations through :mod:`socialpoint.contract`.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+
+from socialpoint.contract import KINDS, OBJECT_KINDS
 
 #: Caregiver behaviours a stage can switch on (fields of ``world.config.HumanConfig``).
 BEHAVIOURS: frozenset[str] = frozenset({"present", "fetch", "request", "speak"})
@@ -42,10 +45,35 @@ def touch_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, n
     return 1.0 if np.any(after["touch"]) else 0.0
 
 
+#: Object kinds as ``det_kind`` codes them (1 + index in KINDS).
+_OBJECT_KIND_IDS = tuple(1 + KINDS.index(k) for k in OBJECT_KINDS)
+
+
+def _object_kinds_seen(obs: Mapping[str, np.ndarray]) -> set[int]:
+    kinds = np.asarray(obs["det_kind"])[np.asarray(obs["det_mask"]).astype(bool)]
+    return {int(k) for k in kinds if int(k) in _OBJECT_KIND_IDS}
+
+
+def given_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray]) -> float:
+    """Stage 4's success: a touch (stage 3's reward, still 1.0) plus 1.0 when a kind of object
+    the robot saw before its action is no longer seen after it — it left the table: a
+    requester who is given an object takes it and puts it away. So a give that touches
+    is worth 2.0, and what the robot learnt of touching keeps its worth. What the robot
+    sees only — its camera's detections and its touch sensors; a missed detection can fool
+    it now and then, as it would a child.
+
+    Args:
+        before: The robot's observation before its action (None at an episode start).
+        after: Its observation after the action.
+    """
+    gone = before is not None and bool(_object_kinds_seen(before) - _object_kinds_seen(after))
+    return touch_success(before, after) + (1.0 if gone else 0.0)
+
+
 #: Success signals by name: ``f(observation before, observation after) -> reward``. Each
 #: reads only what the robot itself observes.
 SUCCESS: Mapping[str, Callable[[Mapping[str, np.ndarray] | None, Mapping[str, np.ndarray]], float]] = (
-    MappingProxyType({"touch": touch_success}))
+    MappingProxyType({"touch": touch_success, "given": given_success}))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -136,12 +164,24 @@ CURRICULUM: tuple[Stage, ...] = (
                           measures=("touch_success_in_reach", "pointing_rate_far",
                                     "far_reach_value", "pointing_rate_play")),
           label="objects (stage 3)"),
+    Stage(number=4, name="recognising pointing in others and giving", paper="§I.A.4, §II.B, §IV.E",
+          lifts="others",
+          setup=Setup(objects=True, caregiver=frozenset({"present", "fetch", "request"})),
+          success="given",
+          measures=("giving_success", "giving_wrong_object", "perceptual_schemas", "mirror_links"),
+          control=Control(name="others never lifted", changes={"stages": 3},
+                          measures=("giving_success", "giving_wrong_object")),
+          label="others (stage 4)"),
 )
 
 #: The constraints in the order the curriculum lifts them.
 LIFT_ORDER: tuple[str, ...] = tuple(s.lifts for s in CURRICULUM if s.lifts is not None)
 #: The highest stage on main.
 LAST_STAGE: int = CURRICULUM[-1].number
+#: The stages a development runs by default: those whose targets hold on main. Stage 4
+#: (giving) is there to be developed and measured (``stages = 4``) but does not yet meet
+#: its targets (see docs/stages.md).
+DEFAULT_STAGES: int = 3
 
 
 def stage(number: int) -> Stage:

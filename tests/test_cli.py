@@ -47,6 +47,8 @@ def test_episode_is_deterministic(tmp_path):
     (["develop", "--steps", "99999999999"], "99999999999"),
     (["develop", "--eval-trials", "10000001"], "10000001"),
     (["develop", "--width", "100000"], "100000"),
+    (["develop", "--stages", "5"], "5"),
+    (["develop", "--stages", "0"], "0"),
     (["evaluate", "--agent", "x.json", "--seed", "-1"], "-1"),
     (["evaluate", "--agent", "missing.json", "--seed", "1"], "missing.json"),
     (["run", "nope.toml", "--workers", "100000"], "100000"),

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -46,6 +46,10 @@ from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.validation import MAX_STEPS, integer, number, one_of
 
 _NO_PRE: frozenset[Condition] = frozenset()
+#: Condition kinds of others (their hands and effectors), seen once "others" lifts.
+_OTHERS = frozenset({"hand", "other_effector"})
+#: What a perceptual schema records of a scene: the objects and the others in it.
+_WATCHED = _OTHERS | {"object"}
 #: Lift-joint angle (rad) above which the robot feels its arm raised out of the table plane.
 _LIFT_FELT = 0.05
 
@@ -88,6 +92,19 @@ class DevelopmentalConfig:
             of its motor space (the lift joint used or not, as its own joints tell it):
             the paper's suggested "second generalised schema representing the pointing
             space" (§V.D), found in the robot's body rather than in the image alone.
+        approach_radius: Once others are seen (stage 4), the robot may first put its finger
+            in a mapped table-plane field within this many pixels (at 780 px width) of an
+            object and reach for the object from there; what that does is learnt.
+        approach_fields: ... at most this many such fields per object, the nearest.
+        approach_similarity: Two reaches for an object look alike when the finger's start
+            and the other's hand, each relative to the object in the image, lie within this
+            many pixels (at 780 px width) of each other's ...
+        approach_weber: ... plus this fraction of their distance from the object.
+        approach_shrinkage: Pseudo-activations with which the value of reaches alike is
+            pulled towards that of every reach for objects near there.
+        caution: In task mode a move beside an object counts for the value of the reach it
+            leads to this many standard errors below its estimate.
+        A stage-4 action is novel when it would be a reach unlike any the robot made.
         map_tolerance: With repeated samples, a motor field enters the motor-vision map for
             the visual field holding the mean of where it put the effector, if that mean
             lies within this fraction of the field radius from the field's centre.
@@ -113,6 +130,12 @@ class DevelopmentalConfig:
     map_tolerance: float = 0.6
     neighbour_weighting: str = "activations"
     same_motor_plane: bool = True
+    approach_radius: float = 90.0
+    approach_fields: int = 16
+    approach_similarity: float = 20.0
+    approach_weber: float = 0.3
+    approach_shrinkage: float = 3.0
+    caution: float = 0.5
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -127,6 +150,12 @@ class DevelopmentalConfig:
                      "min_task_value", "prior_weight"):
             number(name, getattr(self, name), lo=0.0)
         integer("neighbours", self.neighbours, lo=1, hi=1000)
+        number("approach_radius", self.approach_radius, positive=True)
+        number("approach_similarity", self.approach_similarity, positive=True)
+        number("approach_weber", self.approach_weber, lo=0.0, hi=10.0)
+        number("approach_shrinkage", self.approach_shrinkage, lo=0.0)
+        number("caution", self.caution, lo=0.0)
+        integer("approach_fields", self.approach_fields, lo=0, hi=1000)
         integer("generalise_every", self.generalise_every, lo=1, hi=MAX_STEPS)
         integer("min_motor_samples", self.min_motor_samples, lo=1, hi=100)
         integer("max_motor_samples", self.max_motor_samples, lo=self.min_motor_samples, hi=100)
@@ -167,6 +196,9 @@ class Choice:
         excitement: novelty and reward, weighted.
         say: Token ids uttered with the action (the env's utterance slots); words are
             behind the "words" constraint, so nothing is said before that lifts.
+        expected: For a chosen target action once objects are seen: the reward the robot
+            expects from this very step (its schema's reward probability, or the prior of
+            nearby places; unchained) — what a stage with objects saturates on.
     """
 
     kind: str
@@ -178,6 +210,7 @@ class Choice:
     activations: int = 0
     excitement: float = 0.0
     say: tuple[int, ...] = ()
+    expected: float | None = None
 
 
 @dataclass
@@ -219,6 +252,7 @@ class DevelopmentalAgent:
         self.staging = Staging(cfg=self.cfg.staging)
         self.steps = 0
         self.excitation = self.cfg.novelty_weight          # starts eager
+        self.max_reward = 0.0                              # the largest reward it has had
         self.joints: dict[int, tuple[float, float, float]] = {}
         self._eff_map: dict[int, tuple[int, float]] = {}    # effector field -> (motor, p)
         self._eff_fields = np.zeros(0, dtype=np.int64)
@@ -227,6 +261,11 @@ class DevelopmentalAgent:
         #: Sums and counts of where each motor field put the effector in the image (px).
         self._uv_sum = np.zeros((n_motor_fields, 2))
         self._uv_n = np.zeros(n_motor_fields, dtype=np.int64)
+        #: Stage 4: every context the robot reached for an object from, by kind: (object
+        #: field, effector field or -1, the nearest other's condition or None), in the order
+        #: first tried.
+        self._approaches: dict[str, list[tuple[int, int, Condition | None]]] = {}
+        self._approach_index: dict[tuple[str, tuple[int, int, Condition | None]], int] = {}
         self._init_caches()
 
     def _init_caches(self) -> None:
@@ -249,12 +288,14 @@ class DevelopmentalAgent:
         self._near: dict[tuple[str, int], tuple[int, ...]] = {}
         self._values: dict[tuple[str, int, int], float] = {}
         self._values_version = -1
+        self._approach_arrays: dict[str, tuple[np.ndarray, ...]] = {}
+        self._near_fields: dict[int, tuple[int, ...]] = {}
 
     def _refresh_motor(self, k: int) -> Schema | None:
         s = self.memory.find(_NO_PRE, MotorAction(k))
         if s is not None:
             self._m_known[k] = True
-            self._m_value[k] = s.reward_probability
+            self._m_value[k] = s.mean_reward
             self._m_acts[k] = s.activations
             eff = [st.probability for st in s.post if st.condition.kind == "effector"]
             self._m_ambiguous[k] = bool(eff) and max(eff) < self.cfg.reliable
@@ -295,6 +336,9 @@ class DevelopmentalAgent:
                                            learn=learn)
         if learn and state.percept is not None and state.choice is not None:
             novel = self._learn(state.percept, state.choice, percept, observation, reward)
+            novel |= self._watch(state.percept, percept)
+            if "objects" not in self.staging.constrained:
+                novel = _surprised(state.choice, reward)
             if self.staging.observe(self.steps, novel) is not None:
                 self._tested[:] = 0
             if self.steps % self.cfg.generalise_every == 0:
@@ -327,6 +371,7 @@ class DevelopmentalAgent:
 
     def _learn(self, before: Percept, choice: Choice, after: Percept,
                observation: Mapping[str, np.ndarray], reward: float) -> bool:
+        self.max_reward = max(self.max_reward, float(reward))
         if choice.kind == "stay":
             return False
         body = set()
@@ -354,6 +399,9 @@ class DevelopmentalAgent:
             before = (self.memory.find(choice.pre, choice.action) if change is not None else None)
             result = self.memory.record(choice.pre, choice.action, post, reward=reward)
             novel |= result.novel or _changed(before, result.schema, change)
+            if _is_social(choice.pre):
+                self._note_approach(choice.pre, choice.action)
+                return novel
             for c in choice.pre:
                 if c.kind == "object":
                     kind, f = str(c.args[0]), int(c.args[1])
@@ -363,6 +411,29 @@ class DevelopmentalAgent:
                         self._kind_arrays.pop(kind, None)
                         self._near = {k: v for k, v in self._near.items() if k[0] != kind}
         return novel
+
+    def _watch(self, before: Percept, after: Percept) -> bool:
+        """Watching others (paper §IV.E), once the "others" constraint has lifted: when the
+        objects it sees changed while its own finger touched nothing and another's hand or
+        effector was in view, what it saw becomes a perceptual (action-less) schema — the
+        objects and the others' hands and effectors before, and after, in its own camera
+        frame. The memory links it to the robot's own schemas that bring about the same
+        world change (goal, not movement: a hand moving with no object changing makes no
+        goal and no link).
+
+        Returns:
+            Whether the observation was new (a new perceptual schema or post-condition).
+        """
+        if "others" in self.staging.constrained or after.touching:
+            return False
+        if before.object_conditions() == after.object_conditions():
+            return False
+        pre = frozenset(c for c in before.conditions if c.kind in _WATCHED)
+        if not any(c.kind in _OTHERS for c in pre):
+            return False
+        post = frozenset(c for c in after.conditions if c.kind in _WATCHED)
+        result = self.memory.record_observation(pre, post)
+        return bool(result.created or result.new_post)
 
     def _update_motor_map(self, k: int, s: Schema | None) -> None:
         """What motor field ``k`` reliably does, into the motor-vision map: its most probable
@@ -385,6 +456,7 @@ class DevelopmentalAgent:
             if old is None:
                 if self.cfg.same_motor_plane:
                     self._near.clear()
+                self._near_fields.clear()
                 self._eff_fields = np.append(self._eff_fields, f)
                 self._eff_centres = np.vstack([self._eff_centres,
                                                self.memory.visual_fields.centre(f)])
@@ -435,6 +507,7 @@ class DevelopmentalAgent:
             changed |= had != (f in self._eff_map)
         if changed:
             self._near.clear()                     # which plane a place is reached in may change
+            self._near_fields.clear()
             keep = [f for f in self._eff_fields.tolist() if f in self._eff_map]
             keep += [f for f in self._eff_map if f not in set(keep)]
             self._eff_fields = np.array(keep, dtype=np.int64)
@@ -480,7 +553,7 @@ class DevelopmentalAgent:
         return self._values
 
     def _specific_value(self, s: Schema, depth: int) -> float:
-        r = s.reward_probability
+        r = s.mean_reward
         if depth <= 0:
             return r
         chain = 0.0
@@ -571,7 +644,7 @@ class DevelopmentalAgent:
         best = 0.0
         for m in self.memory.applicable(pre):
             if m.is_general and m.action == act:
-                best = max(best, m.schema.reward_probability)
+                best = max(best, m.schema.mean_reward)
         return best
 
     def target_value(self, kind: str, f: int, depth: int = 1) -> float:
@@ -603,12 +676,277 @@ class DevelopmentalAgent:
         memo[key] = value
         return value
 
+    # -- stage 4: objects near others -----------------------------------------------------
+
+    def social_context(self, kind: str, f: int, eff: int | None, other: Condition | None
+                       ) -> frozenset[Condition]:
+        """Pre-conditions of acting on an object once others are seen: {Object kind in field
+        f, End effector in field eff, the other's hand (or effector) nearest the object}, each
+        where it is seen."""
+        conds = {obj(kind, f)}
+        if eff is not None:
+            conds.add(effector(eff))
+        if other is not None:
+            conds.add(other)
+        return frozenset(conds)
+
+    def _goto(self, f: int) -> TargetAction:
+        return TargetAction(frozenset({effector(f)}))
+
+    def _nearest_other(self, percept: Percept, f: int) -> Condition | None:
+        """The hand or other robot's effector seen nearest to visual field ``f``."""
+        vf = self.memory.visual_fields
+        cu, cv = vf.centre(f)
+        best, best_key = None, None
+        for c in percept.conditions:
+            if c.kind in _OTHERS:
+                hu, hv = vf.centre(int(c.args[0]))
+                key = ((hu - cu) ** 2 + (hv - cv) ** 2, c.kind, int(c.args[0]))
+                if best_key is None or key < best_key:
+                    best, best_key = c, key
+        return best
+
+    def _note_approach(self, pre: frozenset[Condition], action: TargetAction) -> None:
+        """Remember a context the robot reached for an object from (its pooled prior)."""
+        kind, f, eff, other = _social_parts(pre)
+        (target,) = action.conditions
+        if int(target.args[0]) != f:
+            return                                  # a move beside the object, not a reach
+        row = (f, -1 if eff is None else eff, other)
+        if (kind, row) not in self._approach_index:
+            self._approach_index[(kind, row)] = len(self._approaches.setdefault(kind, []))
+            self._approaches[kind].append(row)
+            self._approach_arrays.pop(kind, None)
+
+    def _approach_arrays_of(self, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        got = self._approach_arrays.get(kind)
+        if got is None:
+            rows = self._approaches.get(kind)
+            if not rows:
+                return None
+            vf = self.memory.visual_fields
+
+            def centre(g: int | None) -> tuple[float, float]:
+                return (np.nan, np.nan) if g is None or g < 0 else vf.centre(g)
+
+            got = self._approach_arrays[kind] = (
+                np.array([centre(r[0]) for r in rows]), np.array([centre(r[1]) for r in rows]),
+                np.array([centre(None if r[2] is None else int(r[2].args[0])) for r in rows]))
+        return got
+
+    def approach_value(self, kind: str, f: int, eff: int | None, other: Condition | None) -> float:
+        """Predicted (chained) reward of reaching for an object of ``kind`` in field ``f`` with
+        the finger in ``eff`` and ``other`` (hand or effector) nearest: that context's own
+        schema, pulled towards the prior of the most similar reaches the robot made (see
+        :meth:`_approach_prior`)."""
+        return self._approach(kind, f, eff, other)[0]
+
+    def approach_familiar(self, kind: str, f: int, eff: int | None, other: Condition | None) -> bool:
+        """Whether the robot has made a reach like this one (see :meth:`_approach_prior`):
+        a reach unlike any it made is novel."""
+        return self._approach(kind, f, eff, other)[1]
+
+    def _approach(self, kind: str, f: int, eff: int | None, other: Condition | None
+                  ) -> tuple[float, bool, float]:
+        """(value, familiar, evidence): the estimate, whether any reach alike was made, and
+        how many activations (real and pseudo) stand behind the estimate."""
+        memo = self._fresh_values()
+        key = ("approach", kind, f, eff, other)
+        hit = memo.get(key)
+        if hit is not None:
+            return hit
+        prior, familiar, evidence = self._approach_prior(kind, f, eff, other)
+        s = self.memory.find(self.social_context(kind, f, eff, other), self._goto(f))
+        if s is None:
+            value = prior
+        else:
+            n, n0 = s.activations, self.cfg.prior_weight
+            value = (n * self._social_value(s) + n0 * prior) / (n + n0)
+            familiar = True
+            evidence += n
+        memo[key] = got = (value, familiar, evidence)
+        return got
+
+    def _social_value(self, s: Schema) -> float:
+        """A stage-4 schema's value: its mean reward, or the discounted value of reaching
+        again for the objects it moved, where they went (from what the robot's reaches for
+        objects near there have brought since others were seen)."""
+        r = s.mean_reward
+        chain = 0.0
+        for st in s.post:
+            c = st.condition
+            if c.kind == "object" and c not in s.pre:
+                chain += st.probability * self._reward_near(str(c.args[0]), int(c.args[1]))
+        return max(r, self.cfg.discount * min(1.0, chain))
+
+    def _reward_near(self, kind: str, f: int) -> float:
+        """Mean reward of the robot's reaches (since others were seen) for objects of ``kind``
+        within ``neighbour_radius`` of field ``f``, activation-weighted over the nearest
+        ``neighbours``; with none, what it knew of reaching there before (unchained)."""
+        memo = self._fresh_values()
+        key = ("near", kind, f)
+        hit = memo.get(key)
+        if hit is not None:
+            return hit
+        arrays = self._approach_arrays_of(kind)
+        value = None
+        if arrays is not None:
+            here = np.asarray(self.memory.visual_fields.centre(f))
+            d = np.sqrt(np.sum((arrays[0] - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
+                                                                     * self.scale)
+            total = acts = 0.0
+            rows = self._approaches[kind]
+            for i in np.argsort(d, kind="stable")[: self.cfg.neighbours]:
+                if d[i] > 1.0:
+                    break
+                a, e, o = rows[int(i)]
+                n = self.memory.find(self.social_context(kind, a, None if e < 0 else e, o),
+                                     self._goto(a))
+                if n is not None:
+                    total += n.total_reward
+                    acts += n.activations
+            if acts:
+                value = total / acts
+        if value is None:
+            value = self.target_value(kind, f, 0)
+        memo[key] = value
+        return value
+
+    def _approach_prior(self, kind: str, f: int, eff: int | None, other: Condition | None
+                        ) -> tuple[float, bool, float]:
+        """The pooled value of the most similar reaches the robot made, and whether there were
+        any: similar in how they looked from the object — where the finger started and where
+        the other's hand was, relative to the object in the image, each within
+        ``approach_similarity`` px plus ``approach_weber`` of its distance from the object (a
+        far hand need not be placed as precisely as a near one), the object itself within
+        ``neighbour_radius`` — weighted by activations. With none alike: its reaches for
+        objects near there; with none, what it knew of reaching for the object there before
+        others were seen. Returned with whether there were reaches alike and the
+        activations behind the estimate (with ``approach_shrinkage`` pseudo-activations)."""
+        arrays = self._approach_arrays_of(kind)
+        k = self.cfg.approach_shrinkage
+        if arrays is None:
+            return self.target_value(kind, f), False, k
+        vf = self.memory.visual_fields
+        here = np.asarray(vf.centre(f))
+        a_c, e_c, o_c = arrays
+        scale = self.scale
+        near = np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius * scale)
+        dist = near
+        for col, g in ((e_c, eff), (o_c, None if other is None else int(other.args[0]))):
+            if g is None:
+                d = np.where(np.isnan(col[:, 0]), 0.0, np.inf)
+            else:
+                offset = np.asarray(vf.centre(g)) - here
+                tolerance = (self.cfg.approach_similarity * scale
+                             + self.cfg.approach_weber * float(np.hypot(*offset)))
+                with np.errstate(invalid="ignore"):
+                    d = np.sqrt(np.sum(((col - a_c) - offset) ** 2, axis=1))
+                d = np.where(np.isnan(d), np.inf, d) / tolerance
+            dist = np.maximum(dist, d)
+        own = (f, -1 if eff is None else eff, other)
+        base = self._pool(kind, near, own)               # reaches for objects near here
+        baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
+        alike = self._pool(kind, dist, own)
+        if alike is None:
+            return baseline, False, k
+        # a few lucky reaches say little: they are pulled towards the baseline
+        return (alike[0] + k * baseline) / (alike[1] + k), True, alike[1] + k
+
+    def _pool(self, kind: str, dist: np.ndarray, own: tuple[int, int, Condition | None]
+              ) -> tuple[float, float] | None:
+        """(sum of value x activations, activations) over the ``neighbours`` nearest reaches
+        with ``dist <= 1`` (not ``own``), or None if there are none."""
+        rows = self._approaches[kind]
+        total = acts = 0.0
+        found = 0
+        for i in np.argsort(dist, kind="stable")[: self.cfg.neighbours + 1]:
+            if dist[i] > 1.0 or found >= self.cfg.neighbours:
+                break
+            a, e, o = rows[int(i)]
+            if (a, e, o) == own:
+                continue
+            n = self.memory.find(self.social_context(kind, a, None if e < 0 else e, o),
+                                 self._goto(a))
+            if n is not None:
+                total += self._social_value(n) * n.activations
+                acts += n.activations
+                found += 1
+        return (total, acts) if found else None
+
+    def _beside(self, f: int) -> tuple[int, ...]:
+        """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest
+        first, at most ``approach_fields``): where the finger may go before a reach."""
+        got = self._near_fields.get(f)
+        if got is not None:
+            return got
+        out: list[int] = []
+        if len(self._eff_fields):
+            c = np.asarray(self.memory.visual_fields.centre(f))
+            d = np.sqrt(np.sum((self._eff_centres - c) ** 2, axis=1))
+            radius = self.cfg.approach_radius * self.scale
+            for i in np.argsort(d, kind="stable"):
+                if d[i] > radius or len(out) >= self.cfg.approach_fields:
+                    break
+                g = int(self._eff_fields[i])
+                if g != f and self._reach_plane(g) is False:
+                    out.append(g)
+        self._near_fields[f] = got = tuple(out)
+        return got
+
+    def _social_targets(self, percept: Percept, *, learn: bool, current: int | None,
+                        task: bool = False) -> list[Choice]:
+        """Once others are seen: for each object, reaching for it from where the finger is, or
+        first moving the finger beside it (valued by the reach it leads to, discounted). In
+        task mode a detour counts for the lower confidence bound of the reach it leads to
+        (``caution`` standard errors below it, the spread bounded by the largest reward the
+        robot has had): it goes round only when it knows that is better, not on a few lucky
+        reaches."""
+        cfg = self.cfg
+        eff = percept.effector_field
+        out = []
+
+        top = max(self.max_reward, 1.0)
+
+        def sure(v: float, evidence: float) -> float:
+            # the Bhatia-Davis bound on the spread of rewards in [0, top] with mean v
+            if not task:
+                return v
+            return v - cfg.caution * math.sqrt(max(v * (top - v), 0.0) / max(evidence, 1.0))
+
+        for kind, f in percept.objects:
+            h = self._nearest_other(percept, f)
+            pre = self.social_context(kind, f, eff, h)
+            v, familiar, evidence = self._approach(kind, f, eff, h)
+            moves = [(f, v, learn and not familiar, 1.0)]
+            for g in self._beside(f):
+                v, familiar, evidence = self._approach(kind, f, g, h)
+                moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
+            for g, v, novel, discount in moves:
+                k = self.resolve(g)
+                if k is None or k == current:
+                    continue
+                act = self._goto(g)
+                s = self.memory.find(pre, act)
+                value = discount * v
+                if s is not None and g != f:
+                    value = max(value, self._social_value(s))
+                # a move beside the object is as exciting as the reach it leads to, one step
+                # later: its novelty is that reach's
+                out.append(Choice("target", k, pre, act, novel, value,
+                                  0 if s is None else s.activations,
+                                  discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)))
+        return out
+
     # -- choosing -----------------------------------------------------------------------
 
-    def _targets(self, percept: Percept, *, learn: bool, current: int | None) -> list[Choice]:
+    def _targets(self, percept: Percept, *, learn: bool, current: int | None,
+                 task: bool = False) -> list[Choice]:
         """Target actions toward the objects seen (with their excitement)."""
         if "vision" in self.staging.constrained or not self._eff_map:
             return []
+        if "others" not in self.staging.constrained:
+            return self._social_targets(percept, learn=learn, current=current, task=task)
         cfg = self.cfg
         out = []
         for kind, f in percept.objects:
@@ -641,7 +979,7 @@ class DevelopmentalAgent:
     def _choose(self, percept: Percept, *, mode: str, learn: bool, current: int | None) -> Choice:
         """Choose the next action. Motor candidates are valued in bulk (arrays kept up to
         date as motor schemas change), target candidates one by one (a few objects)."""
-        targets = self._targets(percept, learn=learn, current=current)
+        targets = self._targets(percept, learn=learn, current=current, task=mode == "task")
         if mode == "task":
             best = max(targets, key=lambda c: c.value, default=None)
             if best is None or best.value < self.cfg.min_task_value:
@@ -670,6 +1008,10 @@ class DevelopmentalAgent:
                             float(self._m_value[i]), int(acts[i]), float(exc[i]))
         else:
             choice = targets[i - self.n_motor_fields]
+            if learn and "objects" not in self.staging.constrained:
+                (kind, f), = ((str(c.args[0]), int(c.args[1])) for c in choice.pre
+                              if c.kind == "object")
+                choice = replace(choice, expected=self.target_value(kind, f, 0))
         if learn:
             self.excitation += cfg.excitation_rate * (choice.excitement - self.excitation)
         return choice
@@ -743,6 +1085,7 @@ class DevelopmentalAgent:
             "staging": self.staging.to_dict(),
             "steps": self.steps,
             "excitation": self.excitation,
+            "max_reward": self.max_reward,
             "runs_since_lift": [int(x) for x in self._tested],
             "effector_samples": [[float(x), float(y), int(c)]
                                  for (x, y), c in zip(self._uv_sum, self._uv_n, strict=True)],
@@ -751,6 +1094,8 @@ class DevelopmentalAgent:
             "map_order": [int(f) for f in self._eff_fields],
             "motor_places": [[k, f, float(self._motor_dist[k])] for k, f in self._motor_field.items()],
             "target_fields": {kind: sorted(fs) for kind, fs in self._target_fields.items()},
+            "approaches": {kind: [[a, e, None if o is None else [o.kind, int(o.args[0])]]
+                                  for a, e, o in rows] for kind, rows in self._approaches.items()},
             "rng": generator_state(self.rng),
         }
 
@@ -784,6 +1129,10 @@ class DevelopmentalAgent:
         self.staging = staging
         self.steps = steps
         self.excitation = float(excitation)
+        max_reward = state.get("max_reward", 0.0)
+        if isinstance(max_reward, bool) or not isinstance(max_reward, int | float) or max_reward < 0:
+            raise ValueError(f"max_reward must be a number >= 0, got {max_reward!r}")
+        self.max_reward = float(max_reward)
         runs = [int(x) for x in state["runs_since_lift"]]
         if len(runs) != self.n_motor_fields or min(runs, default=0) < 0:
             raise ValueError(f"runs_since_lift must hold {self.n_motor_fields} counts >= 0")
@@ -795,6 +1144,15 @@ class DevelopmentalAgent:
         self._target_fields = {str(kind): {int(f) for f in fs}
                                for kind, fs in state["target_fields"].items()}
         self.rng = rng
+        self._approaches, self._approach_index = {}, {}
+        for kind, rows in state.get("approaches", {}).items():
+            for a, e, o in rows:
+                other = None if o is None else Condition(str(o[0]), (int(o[1]),))
+                if other is not None and other.kind not in _OTHERS:
+                    raise ValueError(f"approaches: {o!r} is not a hand or other effector")
+                row = (int(a), int(e), other)
+                self._approach_index[(str(kind), row)] = len(self._approaches.setdefault(str(kind), []))
+                self._approaches[str(kind)].append(row)
         samples = state["effector_samples"]
         if len(samples) != self.n_motor_fields:
             raise ValueError(f"effector_samples must hold {self.n_motor_fields} entries")
@@ -833,8 +1191,43 @@ class DevelopmentalAgent:
                                     if s.counter_example_of is not None),
             "lifts": {name: step for name, step in self.staging.lifted},
             "excitation": self.excitation,
+            "perceptual_schemas": len(mem.perceptual_schemas()),
+            "mirror_links": len(mem.mirror_links()),
         }
 
+
+
+def _is_social(pre: frozenset[Condition]) -> bool:
+    """Whether a target context is a stage-4 one (it names the finger or a hand)."""
+    return any(c.kind in ("effector", "hand", "other_effector") for c in pre)
+
+
+def _social_parts(pre: frozenset[Condition]) -> tuple[str, int, int | None, Condition | None]:
+    """(object kind, object field, effector field, the other's condition) of a stage-4
+    context."""
+    kind = f = eff = other = None
+    for c in pre:
+        if c.kind == "object":
+            kind, f = str(c.args[0]), int(c.args[1])
+        elif c.kind == "effector":
+            eff = int(c.args[0])
+        else:
+            other = c
+    assert kind is not None and f is not None
+    return kind, f, eff, other
+
+
+def _surprised(choice: Choice, reward: float) -> bool:
+    """Whether a target action brought what the robot did not expect of this very step:
+    rewarded when it expected less than even odds, or unrewarded when it expected more.
+    Once objects are on the table every new place is a new schema, so a stage with objects
+    saturates on *prediction* instead of creation: when what the robot expects of its
+    reaches (from that place's schema or from nearby places) foretells what they bring, at
+    most ``max_novel`` surprises in the window, it has habituated to the stage. Motor
+    babbling was learnt in stage 1 and surprises nobody."""
+    if choice.expected is None:
+        return False
+    return (reward > 0) != (choice.expected >= 0.5)
 
 
 def _changed(before: Schema | None, after: Schema, threshold: float | None) -> bool:

@@ -15,7 +15,16 @@ Ground truth comes from ``infos``, read here and never by a policy:
   a pose that a human observer judges as pointing at it with its first action;
 * ``far_reach_value`` (stage 3) — in the same far trials, the robot's own value of
   reaching for the object it sees (``object_value``), averaged over the trials (fields);
-  None for a policy that does not report values.
+  None for a policy that does not report values;
+* ``giving_success`` (stage 4) — both objects in the robot's reach, a caregiver who
+  requests one of them (her hand goes towards it and stops short) while the robot's finger
+  goes to a random motor field; after her request the robot acts in task mode for
+  ``GIVE_STEPS`` steps; success when she takes the object she
+  asked for (it came ``TAKE_DISTANCE`` nearer to her);
+* ``giving_wrong_object`` (stage 4) — in the same trials, the other object came
+  ``TAKE_DISTANCE`` nearer to her instead (and what she asked for did not);
+* ``perceptual_schemas``, ``mirror_links`` (stage 4) — counts in the robot's memory (None
+  for a policy without one).
 
 Measures are functions of an :class:`EvalSession` registered in :data:`MEASURES` by the
 keys they report; a stage names the keys.
@@ -29,11 +38,18 @@ from typing import Any
 
 import numpy as np
 
-from socialpoint.agents.policy import has_reach_map, object_value_of
+from socialpoint.agents.policy import has_reach_map, memory_of, object_value_of
 from socialpoint.curriculum import up_to
 from socialpoint.develop.training import IDLE, DevelopConfig, make_env, object_names, seeds
 from socialpoint.env import SocialPointEnv
-from socialpoint.world.config import Placement
+from socialpoint.world.config import HumanConfig, Placement
+from socialpoint.world.humans import TAKE_DISTANCE
+
+#: Steps the robot has to answer a request (the evaluation episode's steps after it).
+GIVE_STEPS = 3
+#: The caregiver of the giving trials: she only requests, at once, and waits for it.
+REQUESTER = HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                        request_timeout=GIVE_STEPS + 1, speak=False)
 
 
 @dataclass
@@ -41,7 +57,7 @@ class EvalSession:
     """What the measures share: the env, the evaluation generator, the robot.
 
     Attributes:
-        env: The evaluation env (the training table, 3 steps per episode).
+        env: The evaluation env (the training table, ``1 + GIVE_STEPS`` steps per episode).
         rng: The evaluation generator (seeded from the run's seed tree).
         policy: The robot, frozen (``learn=False``).
         cfg: The development run.
@@ -132,29 +148,91 @@ def far_measure(s: EvalSession) -> dict[str, Any]:
             "far_reach_value": float(np.mean(values)) if values else None}
 
 
+def giving_measure(s: EvalSession) -> dict[str, Any]:
+    """``giving_success`` and ``giving_wrong_object``: fresh requests from a caregiver for one
+    of two objects in the robot's reach (ground truth: her ``request`` and ``took`` events and
+    the objects' positions, read here only)."""
+    if not s.env.world.humans:
+        return {"giving_success": None, "giving_wrong_object": None, "giving_trials": 0}
+    here = Placement("in_reach", robot=s.index)
+    layout = dict.fromkeys(s.names, here)
+    given = wrong = trials = 0
+    for _ in range(4 * s.cfg.eval_trials):
+        if trials == s.cfg.eval_trials:
+            break
+        s.env.reset(options={"human": REQUESTER, "layout": layout})
+        # she asks while the robot's finger is somewhere (a random motor field)
+        obs, _, _, _, infos = s.act(s.motor(int(s.rng.integers(s.env.n_motor_fields))))
+        asked = [e for e in infos[s.agent]["events"]
+                 if e["event"] == "request" and e["robot"] == s.index]
+        if not asked:
+            continue                                          # she asked another robot
+        trials += 1
+        human = s.env.world.humans[asked[0]["human"]]
+        rest = human.rest[:2].copy()
+        start = {n: np.linalg.norm(np.asarray(p[:2]) - rest)
+                 for n, p in infos[s.agent]["object_positions"].items()}
+        state = s.policy.initial_state()
+        took = False
+        for _ in range(GIVE_STEPS):
+            if not s.env.agents:
+                break
+            action, state = s.policy.step(obs[s.agent], 0.0, state, learn=False, mode="task")
+            obs, _, _, _, infos = s.act(action)
+            took |= any(e["event"] == "took" and e["object"] == asked[0]["object"]
+                        for e in infos[s.agent]["events"])
+            if took:
+                break
+        given += took
+        if not took:
+            now = infos[s.agent]["object_positions"]
+            wrong += any(n != asked[0]["object"] and now[n][2] > 0
+                         and start[n] - np.linalg.norm(np.asarray(now[n][:2]) - rest) >= TAKE_DISTANCE
+                         for n in now)
+    return {"giving_success": given / trials if trials else None,
+            "giving_wrong_object": wrong / trials if trials else None,
+            "giving_trials": trials}
+
+
+def memory_counts(s: EvalSession) -> dict[str, Any]:
+    """``perceptual_schemas`` and ``mirror_links`` of the robot's memory."""
+    memory = memory_of(s.policy)
+    if memory is None:
+        return {"perceptual_schemas": None, "mirror_links": None}
+    return {"perceptual_schemas": len(memory.perceptual_schemas()),
+            "mirror_links": len(memory.mirror_links())}
+
+
 #: Measures by the keys they report (a function reporting several keys is run once).
 MEASURES: dict[str, Measure] = {
     "reach_accuracy": reach_measure,
     "touch_success_in_reach": touch_measure,
     "pointing_rate_far": far_measure,
     "far_reach_value": far_measure,
+    "giving_success": giving_measure,
+    "giving_wrong_object": giving_measure,
+    "perceptual_schemas": memory_counts,
+    "mirror_links": memory_counts,
 }
 
 
-def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None) -> dict[str, Any]:
+def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
+             stages: int | None = None) -> dict[str, Any]:
     """Every frozen-memory measure of stages 1..``cfg.stages`` for one trained robot.
 
     Args:
         policy: Any :class:`~socialpoint.agents.policy.Policy`.
         cfg: The development run it was trained in (its seed seeds the evaluation).
         agent: The robot's agent id at that table (default: the run's student).
+        stages: Measure stages 1..``stages`` instead (a control that never reached the
+            run's last stage is measured on it too).
 
     Returns:
         Measure key -> value, plus ``eval_trials``.
     """
     agent = agent or cfg.student_id
     rng = np.random.Generator(np.random.PCG64(seeds(cfg)["eval"]))
-    env = make_env(cfg, max_cycles=3)
+    env = make_env(cfg, max_cycles=1 + GIVE_STEPS)
     if agent not in env.possible_agents:
         env.close()
         raise ValueError(f"no robot {agent!r} at this table (robots: {env.possible_agents})")
@@ -165,7 +243,7 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None) -> di
     out: dict[str, Any] = {}
     done: list[Measure] = []
     try:
-        for st in up_to(cfg.stages):
+        for st in up_to(stages or cfg.stages):
             for key in st.measures:
                 measure = MEASURES[key]
                 if measure not in done:

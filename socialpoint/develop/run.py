@@ -88,13 +88,14 @@ def agent_meta(cfg: DevelopConfig, training: TrainingResult, agent: str | None =
                          **training_metrics(training.timelines[a], cfg)}}
 
 
-def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None
-                ) -> DevelopmentOutcome:
+def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None,
+                measure_stages: int | None = None) -> DevelopmentOutcome:
     """Train the robots from a newborn state, keep the student as it is (its agent
-    document), then evaluate it with its memory frozen."""
+    document), then evaluate it with its memory frozen (on stages 1..``measure_stages``,
+    default its own last stage)."""
     training = train(cfg, on_step=on_step)
     doc = training.agent_document(meta=agent_meta(cfg, training))
-    metrics = evaluate(training.agent, cfg)
+    metrics = evaluate(training.agent, cfg, stages=measure_stages)
     metrics.update(training_metrics(training.timeline, cfg))
     return DevelopmentOutcome(cfg, training, metrics, doc)
 
@@ -251,7 +252,8 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     for label, c in runs:
         title = "develop" if label == "main" else f"control: {stage(cfg.stages).control.name}"
         with Progress(total=c.steps, label=title, enabled=progress) as bar:
-            outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1))
+            outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
+                                          measure_stages=cfg.stages)
     main, control = outcomes["main"], outcomes.get("control")
     report = build_report(main, control, time.perf_counter() - t0)
     for outcome, agent_file, memory_file in ((main, AGENT_FILE, "memory.json"),

@@ -35,7 +35,7 @@ from socialpoint.agents.policy import (
     tally_of,
     with_last_stage,
 )
-from socialpoint.curriculum import LAST_STAGE, SUCCESS, Setup, Stage, stage
+from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE, SUCCESS, Setup, Stage, stage
 from socialpoint.env import SocialPointEnv, parallel_env
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
@@ -86,6 +86,8 @@ class DevelopConfig:
         world: The world's noise profile (``socialpoint.world.config.NOISE_PROFILES``):
             ``"realistic"`` (the default: the paper's robot, camera and caregiver) or
             ``"ideal"`` (noise-free).
+        p_request: Probability per step that an idle caregiver who requests (stage 4)
+            starts a request.
     """
 
     seed: int = 0
@@ -106,10 +108,11 @@ class DevelopConfig:
     seating: tuple[int, ...] | None = None
     placement_noise: float = 0.01
     student: int = 0
-    stages: int = LAST_STAGE
+    stages: int = DEFAULT_STAGES
     policies: tuple[SeatPolicy, ...] | None = None
     reach_trials: int | None = None
     world: str = "realistic"
+    p_request: float = 0.3
 
     def __post_init__(self) -> None:
         integer("seed", self.seed, lo=0, hi=MAX_SEED)
@@ -142,7 +145,7 @@ class DevelopConfig:
                         or not isinstance(seat[0], str) or not isinstance(seat[1], Mapping)):
                     raise ValueError(f"policies[{i}] must be (policy name, params), got {seat!r}")
         HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
-                    present_every=self.present_every,
+                    present_every=self.present_every, p_request=self.p_request,
                     placement_noise=self.placement_noise)          # validates them
 
     @property
@@ -156,8 +159,8 @@ class DevelopConfig:
         on = setup.caregiver if setup is not None else stage(3).setup.caregiver
         return HumanConfig(present="present" in on, present_every=self.present_every,
                            fetch="fetch" in on, p_help=self.p_help, help_delay=self.help_delay,
-                           request="request" in on, speak="speak" in on,
-                           placement_noise=self.placement_noise)
+                           request="request" in on, p_request=self.p_request,
+                           speak="speak" in on, placement_noise=self.placement_noise)
 
     def seat_policies(self) -> tuple[SeatPolicy, ...]:
         """(policy name, params) of every robot seat, the experiment's ``stages`` applied to
@@ -322,14 +325,16 @@ def make_policies(cfg: DevelopConfig, env: SocialPointEnv) -> dict[str, Any]:
             for a, (name, params) in zip(agents, cfg.seat_policies(), strict=True)}
 
 
-def current_stage(policy: Any) -> Stage:
-    """The curriculum stage the policy is in."""
-    return stage(min(stage_of(policy), LAST_STAGE))
+def current_stage(policy: Any, last: int = LAST_STAGE) -> Stage:
+    """The curriculum stage the policy is in (at most ``last``, the run's last stage: a
+    policy without constraints is in it)."""
+    return stage(min(stage_of(policy), last))
 
 
-def success_of(policy: Any) -> Callable[[Mapping[str, np.ndarray] | None, Mapping[str, np.ndarray]], float]:
+def success_of(policy: Any, last: int = LAST_STAGE
+               ) -> Callable[[Mapping[str, np.ndarray] | None, Mapping[str, np.ndarray]], float]:
     """The success signal of the policy's current stage (read from its observations)."""
-    return SUCCESS[current_stage(policy).success]
+    return SUCCESS[current_stage(policy, last).success]
 
 
 def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -> TrainingResult:
@@ -364,7 +369,7 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
     clock = time.perf_counter
     while step < cfg.steps:
         obs, infos = env.reset(seed=env_seed if first else None,
-                               options=episode_options(cfg, current_stage(agent).setup))
+                               options=episode_options(cfg, current_stage(agent, cfg.stages).setup))
         first = False
         states = {a: p.initial_state() for a, p in policies.items()}
         rewards = dict.fromkeys(policies, 0.0)
@@ -379,7 +384,7 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
             obs, _, _, _, infos = env.step(actions)
             physics_steps += infos[student_id]["sim_steps"]
             for a, p in policies.items():
-                rewards[a] = success_of(p)(before_obs[a], obs[a])
+                rewards[a] = success_of(p, cfg.stages)(before_obs[a], obs[a])
                 info, tally = infos[a], tally_of(p, states[a])
                 timelines[a].append({
                     "step": step,

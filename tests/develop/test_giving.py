@@ -1,0 +1,183 @@
+"""Stage 4 pieces: watching others (perceptual schemas, mirror links by goal), the robot's
+own success signal for giving, and the giving measure (which can fail and succeed)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.actions import TargetAction
+from socialpoint.agents.conditions import effector, hand, obj
+from socialpoint.agents.developmental import DevelopmentalAgent
+from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE, SUCCESS, stage, stage_lifting
+from socialpoint.develop import DevelopConfig
+from socialpoint.develop.evaluation import EvalSession, giving_measure
+from socialpoint.develop.training import make_env
+from socialpoint.world.arm import fingertip_local, motor_fields
+from tests.agents.test_perception import observation
+
+
+def _robot_in_stage_4() -> DevelopmentalAgent:
+    agent = DevelopmentalAgent(n_motor_fields=10, image_width=780, utterance_slots=2,
+                               rng=np.random.default_rng(0))
+    agent.staging.lifted = [("vision", 1), ("objects", 2), ("others", 3)]
+    return agent
+
+
+def _watch(agent, scenes):
+    """Feed a sequence of observations; the robot's own finger touches nothing."""
+    state = agent.initial_state()
+    for o in scenes:
+        _, state = agent.step(o, 0.0, state)
+    return state
+
+
+BEFORE = observation([("block", "object", 300, 200), ("hand", "human", 420, 120),
+                      ("effector", "self", 100, 400)])
+MOVED = observation([("block", "object", 360, 160), ("hand", "human", 380, 150),
+                     ("effector", "self", 100, 400)])
+PANTOMIME = observation([("block", "object", 300, 200), ("hand", "human", 310, 190),
+                         ("effector", "self", 100, 400)])
+
+
+def test_stage_4_lifts_others_and_is_not_the_default_yet():
+    assert stage_lifting("others").number == 4 == LAST_STAGE
+    assert stage(4).success == "given" and "request" in stage(4).setup.caregiver
+    assert DevelopConfig().stages == DEFAULT_STAGES == 3
+    assert stage(4).control is not None and stage(4).control.changes == {"stages": 3}
+
+
+def test_given_success_is_an_object_leaving_the_robots_view():
+    given = SUCCESS["given"]
+    two = observation([("block", "object", 300, 200), ("ball", "object", 200, 200)])
+    one = observation([("ball", "object", 200, 200)])
+    assert given(two, one) == 1.0
+    assert given(one, two) == 0.0 and given(two, two) == 0.0 and given(None, one) == 0.0
+    touched = dict(one, touch=np.array([1, 0, 0, 0], np.int8))
+    assert given(one, touched) == 1.0 and given(two, touched) == 2.0
+    hands_only = observation([("hand", "human", 300, 200)])
+    assert given(observation([("hand", "human", 100, 100)]), hands_only) == 0.0
+
+
+def test_watching_an_object_moved_records_a_perceptual_schema():
+    agent = _robot_in_stage_4()
+    _watch(agent, [BEFORE, MOVED])
+    (p,) = agent.memory.perceptual_schemas()
+    vf = agent.memory.visual_fields
+    assert obj("block", vf.field_of(300, 200)) in p.pre
+    assert hand(vf.field_of(420, 120)) in p.pre
+    assert obj("block", vf.field_of(360, 160)) in p.post_conditions
+    assert agent.summary()["perceptual_schemas"] == 1
+
+
+def test_nothing_is_watched_before_others_lift_or_in_a_pantomime():
+    agent = _robot_in_stage_4()
+    agent.staging.lifted = agent.staging.lifted[:2]
+    _watch(agent, [BEFORE, MOVED])
+    assert agent.memory.perceptual_schemas() == []
+    agent = _robot_in_stage_4()
+    _watch(agent, [BEFORE, PANTOMIME, BEFORE])          # the hand moves; no object changes
+    assert agent.memory.perceptual_schemas() == []
+    assert agent.memory.mirror_links() == frozenset()
+
+
+def test_an_observed_outcome_links_to_the_robots_own_schema_with_that_outcome():
+    agent = _robot_in_stage_4()
+    vf = agent.memory.visual_fields
+    a, b = vf.observe(300, 200), vf.observe(360, 160)
+    # the robot itself once pushed the block from field a to field b
+    own = agent.memory.record({obj("block", a)}, TargetAction(frozenset({effector(a)})),
+                              {obj("block", b), effector(a)}).schema
+    other = agent.memory.record({obj("block", a)}, TargetAction(frozenset({effector(b)})),
+                                {effector(b)}).schema
+    _watch(agent, [BEFORE, MOVED])
+    (p,) = agent.memory.perceptual_schemas()
+    linked = {s.id for s in agent.memory.linked_schemas(p.id)}
+    assert own.id in linked and other.id not in linked
+
+
+class _Scripted:
+    """An evaluation-only test policy: it moves to the motor fields the test gives it."""
+
+    def __init__(self, plan):
+        self.plan = plan
+
+    def initial_state(self):
+        return 0
+
+    def step(self, observation, reward, state, *, learn=True, mode="play"):
+        return self.plan(state), state + 1
+
+
+def _session(policy, trials=6):
+    cfg = DevelopConfig(seed=3, eval_trials=trials, world="ideal", blocks=1, balls=1)
+    env = make_env(cfg, max_cycles=3)
+    env.reset(seed=11)
+    return EvalSession(env=env, rng=np.random.default_rng(0), policy=policy, cfg=cfg,
+                       agent="arm_0", index=0)
+
+
+def test_the_giving_measure_fails_a_robot_that_keeps_still():
+    s = _session(None)
+    s.policy = _Scripted(lambda _t: s.env.stay)
+    out = giving_measure(s)
+    s.env.close()
+    assert out["giving_trials"] == 6
+    assert out["giving_success"] <= 0.5
+
+
+def test_the_giving_measure_counts_a_push_to_the_requester():
+    """A test harness that reads ground truth (never a policy in socialpoint) pushes the
+    asked-for object from behind towards the requester: some trials must count as given."""
+    s = _session(None, trials=8)
+    world = s.env.world
+    arm = world.arms[0]
+    fields = motor_fields(world.cfg.arm)
+    planar = [i for i, f in enumerate(fields) if not f.lifted]
+    tips = np.array([arm.to_world(fingertip_local(world.cfg.arm, fields[i].joint1,
+                                                  fields[i].joint2, fields[i].joint3))[:2]
+                     for i in planar])
+
+    def nearest(xy):
+        return planar[int(np.argmin(np.sum((tips - xy) ** 2, axis=1)))]
+
+    def plan(t):
+        h = world.humans[0]
+        req = h.state.request
+        if req is None:
+            return s.env.stay
+        o = world.scene.position(req.obj)[:2]
+        d = (h.rest[:2] - o) / np.linalg.norm(h.rest[:2] - o)
+        return nearest(o - 0.06 * d) if t == 0 else nearest(o + 0.10 * d)
+
+    s.policy = _Scripted(plan)
+    out = giving_measure(s)
+    s.env.close()
+    assert out["giving_success"] > 0.0
+    assert out["giving_success"] + out["giving_wrong_object"] <= 1.0
+
+
+@pytest.mark.parametrize("bad", [0, LAST_STAGE + 1])
+def test_stages_outside_the_curriculum_are_refused(bad):
+    with pytest.raises(ValueError, match="stages"):
+        DevelopConfig(stages=bad)
+
+
+def test_a_stage_4_robots_reaches_survive_saving():
+    agent = _robot_in_stage_4()
+    vf = agent.memory.visual_fields
+    a, e, h = vf.observe(300, 200), vf.observe(330, 260), vf.observe(320, 120)
+    e2, elsewhere = vf.observe(332, 262), vf.observe(200, 200)
+    pre = agent.social_context("block", a, e, hand(h))
+    agent.memory.record(pre, TargetAction(frozenset({effector(a)})), {effector(a)}, reward=1.0)
+    agent._note_approach(pre, TargetAction(frozenset({effector(a)})))
+    state = agent.state_dict()
+    clone = _robot_in_stage_4()
+    clone.load_state_dict(json.loads(json.dumps(state)))
+    assert clone.state_dict() == state
+    assert clone.approach_value("block", a, e, hand(h)) == agent.approach_value("block", a, e, hand(h))
+    # a similar reach is familiar, an unlike one is not
+    assert clone.approach_familiar("block", a, e2, hand(h))
+    assert not clone.approach_familiar("block", a, elsewhere, hand(h))

@@ -1,0 +1,94 @@
+"""Stage 4 end to end (slow): a robot developed through the fourth stage in the default noisy
+world reaches it by its own saturation, watches others (perceptual schemas, mirror links),
+answers some fresh requests, restores bit for bit, and the same seed gives the same bytes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.agent_file import restore_agent
+from socialpoint.agents.persistence import memory_to_dict
+from socialpoint.cli import main
+from socialpoint.curriculum import stage
+from socialpoint.develop import DevelopConfig, develop_one
+from socialpoint.develop.training import episode_options, make_env
+
+pytestmark = pytest.mark.slow
+
+CFG = DevelopConfig(seed=61, steps=2300, stages=4, eval_trials=20)
+
+
+@pytest.fixture(scope="module")
+def outcome():
+    return develop_one(CFG)
+
+
+def test_others_lift_on_saturation_and_the_robot_watches(outcome):
+    lifts = dict(outcome.training.lifts)
+    assert set(lifts) == {"vision", "objects", "others"}
+    assert lifts["vision"] < lifts["objects"] < lifts["others"] < CFG.steps
+    m = outcome.metrics
+    assert m["perceptual_schemas"] > 0 and m["mirror_links"] > 0
+    assert m["perceptual_schemas"] == len(outcome.agent.memory.perceptual_schemas())
+
+
+def test_a_short_run_answers_some_requests(outcome):
+    m = outcome.metrics
+    assert m["giving_trials"] == CFG.eval_trials
+    assert 0.0 < m["giving_success"] <= 1.0
+    assert 0.0 <= m["giving_wrong_object"] <= 1.0 - m["giving_success"]
+
+
+def _drive_both_with_requests(a, b, *, steps, seed, modes):
+    """Feed both robots the observations of stage-4 episodes (the caregiver presents,
+    fetches and requests) driven by ``a``'s actions; count the steps whose actions differ."""
+    env = make_env(CFG)
+    options = episode_options(CFG, stage(4).setup)
+    obs, _ = env.reset(seed=seed, options=options)
+    sa, sb, reward, differ = a.initial_state(), b.initial_state(), 0.0, 0
+    for t in range(steps):
+        mode = modes(t)
+        xa, sa = a.step(obs["arm_0"], reward, sa, learn=mode == "play", mode=mode)
+        xb, sb = b.step(obs["arm_0"], reward, sb, learn=mode == "play", mode=mode)
+        differ += not np.array_equal(xa, xb)
+        obs, rewards, _, _, _ = env.step({"arm_0": xa})
+        reward = rewards["arm_0"]
+        if not env.agents:
+            obs, _ = env.reset(options=options)
+            sa, sb, reward = a.initial_state(), b.initial_state(), 0.0
+    env.close()
+    return differ
+
+
+def test_a_stage_4_robot_restores_bit_for_bit(outcome):
+    doc = outcome.training.agent_document()
+    live, clone = restore_agent(doc).policy, restore_agent(doc).policy
+    assert clone.state_dict() == live.state_dict()
+    differ = _drive_both_with_requests(live, clone, steps=120, seed=9,
+                                       modes=lambda t: "play" if t < 90 else "task")
+    assert differ == 0
+    assert clone.state_dict() == live.state_dict()
+    same, other = restore_agent(doc).policy, restore_agent(doc).policy   # the check can fail
+    other.rng = np.random.Generator(np.random.PCG64(7))
+    assert _drive_both_with_requests(same, other, steps=40, seed=9, modes=lambda t: "play") > 0
+
+
+def test_the_same_seed_gives_the_same_bytes(outcome):
+    again = develop_one(CFG)
+    assert json.dumps(again.metrics, sort_keys=True) == json.dumps(outcome.metrics, sort_keys=True)
+    assert memory_to_dict(again.agent.memory) == memory_to_dict(outcome.agent.memory)
+
+
+def test_develop_stages_4_reports_giving_and_its_control(tmp_path):
+    out = tmp_path / "d"
+    assert main(["develop", "--stages", "4", "--steps", "500", "--eval-trials", "3",
+                 "--out", str(out), "--no-video", "--quiet"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    for key in ("giving_success", "giving_wrong_object", "perceptual_schemas", "mirror_links",
+                "giving_success_control", "giving_wrong_object_control"):
+        assert key in report, key
+    assert report["control"]["removes"] == "others never lifted"
+    assert report["control"]["changes"] == {"stages": 3}
