@@ -135,7 +135,7 @@ class DevelopmentalConfig:
     approach_similarity: float = 20.0
     approach_weber: float = 0.3
     approach_shrinkage: float = 3.0
-    caution: float = 0.5
+    caution: float = 0.25
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -819,9 +819,10 @@ class DevelopmentalAgent:
         the other's hand was, relative to the object in the image, each within
         ``approach_similarity`` px plus ``approach_weber`` of its distance from the object (a
         far hand need not be placed as precisely as a near one), the object itself within
-        ``neighbour_radius`` — weighted by activations. With none alike: its reaches for
-        objects near there; with none, what it knew of reaching for the object there before
-        others were seen. Returned with whether there were reaches alike and the
+        ``neighbour_radius`` — weighted by activations, and pulled towards a baseline: its
+        reaches for objects near there with the other where it is now (from anywhere),
+        else all its reaches for objects near there, else what it knew of reaching for the
+        object there before others were seen. Returned with whether there were reaches alike and the
         activations behind the estimate (with ``approach_shrinkage`` pseudo-activations)."""
         arrays = self._approach_arrays_of(kind)
         k = self.cfg.approach_shrinkage
@@ -832,7 +833,7 @@ class DevelopmentalAgent:
         a_c, e_c, o_c = arrays
         scale = self.scale
         near = np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius * scale)
-        dist = near
+        offsets = []
         for col, g in ((e_c, eff), (o_c, None if other is None else int(other.args[0]))):
             if g is None:
                 d = np.where(np.isnan(col[:, 0]), 0.0, np.inf)
@@ -843,25 +844,31 @@ class DevelopmentalAgent:
                 with np.errstate(invalid="ignore"):
                     d = np.sqrt(np.sum(((col - a_c) - offset) ** 2, axis=1))
                 d = np.where(np.isnan(d), np.inf, d) / tolerance
-            dist = np.maximum(dist, d)
+            offsets.append(d)
         own = (f, -1 if eff is None else eff, other)
-        base = self._pool(kind, near, own)               # reaches for objects near here
+        # the baseline: reaches for objects near here with the other where it is, from
+        # anywhere; failing that, every reach for objects near here
+        wide = 4 * self.cfg.neighbours
+        base = (self._pool(kind, np.maximum(near, offsets[1]), own, wide)
+                or self._pool(kind, near, own, wide))
         baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
-        alike = self._pool(kind, dist, own)
+        alike = self._pool(kind, np.maximum(near, np.maximum(*offsets)), own)
         if alike is None:
             return baseline, False, k
         # a few lucky reaches say little: they are pulled towards the baseline
         return (alike[0] + k * baseline) / (alike[1] + k), True, alike[1] + k
 
-    def _pool(self, kind: str, dist: np.ndarray, own: tuple[int, int, Condition | None]
-              ) -> tuple[float, float] | None:
-        """(sum of value x activations, activations) over the ``neighbours`` nearest reaches
-        with ``dist <= 1`` (not ``own``), or None if there are none."""
+    def _pool(self, kind: str, dist: np.ndarray, own: tuple[int, int, Condition | None],
+              limit: int | None = None) -> tuple[float, float] | None:
+        """(sum of value x activations, activations) over the ``limit`` (default
+        ``neighbours``) nearest reaches with ``dist <= 1`` (not ``own``), or None if there
+        are none."""
         rows = self._approaches[kind]
+        limit = self.cfg.neighbours if limit is None else limit
         total = acts = 0.0
         found = 0
-        for i in np.argsort(dist, kind="stable")[: self.cfg.neighbours + 1]:
-            if dist[i] > 1.0 or found >= self.cfg.neighbours:
+        for i in np.argsort(dist, kind="stable")[: limit + 1]:
+            if dist[i] > 1.0 or found >= limit:
                 break
             a, e, o = rows[int(i)]
             if (a, e, o) == own:
