@@ -165,7 +165,8 @@ def cmd_episode(args: argparse.Namespace) -> int:
 
 
 def cmd_develop(args: argparse.Namespace) -> int:
-    """One robot through stages 1-3 with a helpful caregiver, and the never-fetching control."""
+    """One robot through stages 1-3 (or ``--stages``) with a helpful caregiver, and the
+    control of its last stage (stage 3: a caregiver who never fetches)."""
     from socialpoint.develop import DevelopConfig, run_develop
 
     try:
@@ -289,8 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="noise profile of the world (ideal: noise-free)")
     ep.set_defaults(func=cmd_episode)
 
-    de = command("develop", "one robot through stages 1-3 with a helpful caregiver, and the "
-                 "control whose caregiver never fetches (~1-2 min)",
+    de = command("develop", "one robot through stages 1-3 (--stages 4: and giving) with a helpful "
+                 "caregiver, and the control of its last stage (stage 3: a caregiver who never "
+                 "fetches; stage 4: 'others' never lifted) (~1-2 min)",
                  "DIR/report.json, DIR/agent.json and DIR/agent_control.json (the whole trained "
                  "robots, for `socialpoint evaluate`), DIR/memory.json, DIR/memory_control.json, "
                  "DIR/schema_growth.png (Fig. 3), DIR/teaching.png, DIR/visual_fields.png (Fig. 4), "

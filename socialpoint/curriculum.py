@@ -28,25 +28,29 @@ from typing import Any
 
 import numpy as np
 
-from socialpoint.contract import KINDS, OBJECT_KINDS
+from socialpoint.contract import KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS
 
 #: Caregiver behaviours a stage can switch on (fields of ``world.config.HumanConfig``).
 BEHAVIOURS: frozenset[str] = frozenset({"present", "fetch", "request", "speak"})
 
 
-def touch_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray]) -> float:
+def touch_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray], *,
+                  image_width: int = NOMINAL_WIDTH) -> float:
     """1.0 when any of the finger's touch sensors fired during the step (paper §IV.F: "a
     reward for successfully touching an object"), else 0.0.
 
     Args:
         before: The robot's observation before its action (unused; None at an episode start).
         after: Its observation after the action.
+        image_width: Width of its camera image (px; unused).
     """
     return 1.0 if np.any(after["touch"]) else 0.0
 
 
 #: Object kinds as ``det_kind`` codes them (1 + index in KINDS).
 _OBJECT_KIND_IDS = tuple(1 + KINDS.index(k) for k in OBJECT_KINDS)
+#: Owners of others' hands and effectors as ``det_owner`` codes them (1 + index in OWNERS).
+_OTHER_OWNER_IDS = tuple(1 + OWNERS.index(o) for o in ("robot", "human"))
 
 
 def _object_kinds_seen(obs: Mapping[str, np.ndarray]) -> set[int]:
@@ -54,25 +58,52 @@ def _object_kinds_seen(obs: Mapping[str, np.ndarray]) -> set[int]:
     return {int(k) for k in kinds if int(k) in _OBJECT_KIND_IDS}
 
 
-def given_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray]) -> float:
-    """Stage 4's success: a touch (stage 3's reward, still 1.0) plus 1.0 when a kind of object
-    the robot saw before its action is no longer seen after it — it left the table: a
-    requester who is given an object takes it and puts it away. So a give that touches
-    is worth 2.0, and what the robot learnt of touching keeps its worth. What the robot
-    sees only — its camera's detections and its touch sensors; a missed detection can fool
-    it now and then, as it would a child.
+#: How near (px at the paper's 780 px image width) to someone's hand an object must be
+#: seen for its leaving the table to count as given to them.
+GIVE_RADIUS = 150.0
+
+
+def _taken_from_near_a_hand(before: Mapping[str, np.ndarray], after: Mapping[str, np.ndarray],
+                            radius: float) -> bool:
+    """Some object kind was seen within ``radius`` px of a hand (or another robot's
+    effector) before, and is not seen at all after."""
+    mask = np.asarray(before["det_mask"]).astype(bool)
+    kinds = np.asarray(before["det_kind"])[mask]
+    owners = np.asarray(before["det_owner"])[mask]
+    uv = np.asarray(before["det_uv"], dtype=np.float64)[mask]
+    hands = uv[np.isin(owners, _OTHER_OWNER_IDS)]
+    if not len(hands):
+        return False
+    gone = _object_kinds_seen(before) - _object_kinds_seen(after)
+    for k, p in zip(kinds, uv, strict=True):
+        if int(k) in gone and np.min(np.hypot(*(hands - p).T)) <= radius:
+            return True
+    return False
+
+
+def given_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray], *,
+                  image_width: int = NOMINAL_WIDTH) -> float:
+    """Stage 4's success: a touch (stage 3's reward, still 1.0) plus 1.0 when an object the
+    robot saw near someone's hand (within :data:`GIVE_RADIUS`, scaled to its image width)
+    before its action is no longer seen after it — it went to the hand and left the table:
+    a requester who is given an object takes it and puts it away. So a give that touches is
+    worth 2.0, and what the robot learnt of touching keeps its worth. What the robot sees
+    only — its camera's detections and its touch sensors; a missed detection can fool it
+    now and then, as it would a child.
 
     Args:
         before: The robot's observation before its action (None at an episode start).
         after: Its observation after the action.
+        image_width: Width of its camera image (px).
     """
-    gone = before is not None and bool(_object_kinds_seen(before) - _object_kinds_seen(after))
-    return touch_success(before, after) + (1.0 if gone else 0.0)
+    radius = GIVE_RADIUS * image_width / NOMINAL_WIDTH
+    given = before is not None and _taken_from_near_a_hand(before, after, radius)
+    return touch_success(before, after) + (1.0 if given else 0.0)
 
 
-#: Success signals by name: ``f(observation before, observation after) -> reward``. Each
-#: reads only what the robot itself observes.
-SUCCESS: Mapping[str, Callable[[Mapping[str, np.ndarray] | None, Mapping[str, np.ndarray]], float]] = (
+#: Success signals by name: ``f(observation before, observation after, *, image_width)
+#: -> reward``. Each reads only what the robot itself observes.
+SUCCESS: Mapping[str, Callable[..., float]] = (
     MappingProxyType({"touch": touch_success, "given": given_success}))
 
 

@@ -331,8 +331,7 @@ def current_stage(policy: Any, last: int = LAST_STAGE) -> Stage:
     return stage(min(stage_of(policy), last))
 
 
-def success_of(policy: Any, last: int = LAST_STAGE
-               ) -> Callable[[Mapping[str, np.ndarray] | None, Mapping[str, np.ndarray]], float]:
+def success_of(policy: Any, last: int = LAST_STAGE) -> Callable[..., float]:
     """The success signal of the policy's current stage (read from its observations)."""
     return SUCCESS[current_stage(policy, last).success]
 
@@ -384,7 +383,8 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
             obs, _, _, _, infos = env.step(actions)
             physics_steps += infos[student_id]["sim_steps"]
             for a, p in policies.items():
-                rewards[a] = success_of(p, cfg.stages)(before_obs[a], obs[a])
+                rewards[a] = success_of(p, cfg.stages)(before_obs[a], obs[a],
+                                                       image_width=contexts[a].image_width)
                 info, tally = infos[a], tally_of(p, states[a])
                 timelines[a].append({
                     "step": step,

@@ -49,16 +49,23 @@ def test_stage_4_lifts_others_and_is_not_the_default_yet():
     assert stage(4).control is not None and stage(4).control.changes == {"stages": 3}
 
 
-def test_given_success_is_an_object_leaving_the_robots_view():
+def test_given_success_is_an_object_near_a_hand_leaving_the_robots_view():
     given = SUCCESS["given"]
-    two = observation([("block", "object", 300, 200), ("ball", "object", 200, 200)])
-    one = observation([("ball", "object", 200, 200)])
-    assert given(two, one) == 1.0
-    assert given(one, two) == 0.0 and given(two, two) == 0.0 and given(None, one) == 0.0
-    touched = dict(one, touch=np.array([1, 0, 0, 0], np.int8))
-    assert given(one, touched) == 1.0 and given(two, touched) == 2.0
-    hands_only = observation([("hand", "human", 300, 200)])
-    assert given(observation([("hand", "human", 100, 100)]), hands_only) == 0.0
+    near = observation([("block", "object", 300, 200), ("ball", "object", 600, 500),
+                        ("hand", "human", 330, 120)])
+    ball_only = observation([("ball", "object", 600, 500), ("hand", "human", 330, 120)])
+    block_only = observation([("block", "object", 300, 200), ("hand", "human", 330, 120)])
+    assert given(near, ball_only) == 1.0                 # the block, by the hand, is gone
+    assert given(near, block_only) == 0.0                # the ball was nowhere near a hand
+    assert given(near, near) == 0.0 and given(None, ball_only) == 0.0
+    no_hand = observation([("block", "object", 300, 200)])
+    assert given(no_hand, observation([])) == 0.0         # nobody there to take it
+    touched = dict(ball_only, touch=np.array([1, 0, 0, 0], np.int8))
+    assert given(near, touched) == 2.0 and given(ball_only, touched) == 1.0
+    # the radius scales with the image: at half the width the hand is twice as far
+    far = observation([("block", "object", 150, 100), ("hand", "human", 150, 10)])
+    assert given(far, observation([("hand", "human", 150, 10)]), image_width=780) == 1.0
+    assert given(far, observation([("hand", "human", 150, 10)]), image_width=390) == 0.0
 
 
 def test_watching_an_object_moved_records_a_perceptual_schema():

@@ -128,6 +128,13 @@ def test_good_file_parses_with_defaults():
     assert job_specs(seated)[0].develop.seating == (1, 2)
 
 
+def test_stage_4_is_open_to_experiment_files():
+    exp = loads_experiment(GOOD.replace("steps = 100", "steps = 100\nstages = 4"))
+    spec = job_specs(exp)[0]
+    assert exp.stages == 4 and spec.develop.stages == 4
+    assert spec.develop.seat_policies()[0][1]["staging"]["last_stage"] == 4
+
+
 @pytest.mark.parametrize("case", sorted(BROKEN))
 def test_broken_file_one_line_exit_2(case, tmp_path, capsys):
     text, fragment = BROKEN[case]
