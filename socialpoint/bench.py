@@ -125,8 +125,10 @@ TARGETS = {"env_over_physics_project": 1.5, "render_perception_over_bare": 1.2,
            "develop_wall_over_physics": 1.25}
 
 
-def develop(*, seed: int = 101, steps: int = 2500, echo: Callable[[str], None] = print) -> dict:
-    """One development (stages 1-3, ``project`` vision, one process): where its time goes.
+def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
+            echo: Callable[[str], None] = print) -> dict:
+    """One development (stages 1-``stages``, ``project`` vision, one process): where its
+    time goes.
 
     Returns:
         ``develop.wall_s`` (training), ``develop.physics_s`` (inside ``stepSimulation``),
@@ -136,13 +138,15 @@ def develop(*, seed: int = 101, steps: int = 2500, echo: Callable[[str], None] =
     """
     from socialpoint.develop import DevelopConfig, train
 
-    t = train(DevelopConfig(seed=seed, steps=steps)).timing
-    out = {"develop.seed": seed, "develop.wall_s": t["wall_s"], "develop.physics_s": t["physics_s"],
+    t = train(DevelopConfig(seed=seed, steps=steps, stages=stages)).timing
+    out = {"develop.seed": seed, "develop.stages": stages, "develop.wall_s": t["wall_s"],
+           "develop.physics_s": t["physics_s"],
            "develop.agent_s": t["agent_s"], "develop.steps": t["steps"],
            "develop.substeps_per_action": t["physics_steps"] / t["steps"],
            "develop.wall_over_physics": t["wall_s"] / t["physics_s"]}
     ratio = out["develop.wall_over_physics"]
-    echo(f"develop seed {seed}, {steps} steps: {t['wall_s']:.1f} s wall, {t['physics_s']:.1f} s in "
+    echo(f"develop seed {seed}, stages 1-{stages}, {steps} steps: {t['wall_s']:.1f} s wall, "
+         f"{t['physics_s']:.1f} s in "
          f"stepSimulation, {t['agent_s']:.1f} s in the policy's step "
          f"({1000 * t['agent_s'] / t['steps']:.2f} ms/step), "
          f"{out['develop.substeps_per_action']:.1f} physics steps per action; wall/physics = "

@@ -249,7 +249,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.develop:
         from socialpoint.bench import develop
 
-        figures = develop(seed=args.seed, steps=args.steps)
+        figures = develop(seed=args.seed, steps=args.steps, stages=args.stages)
     else:
         figures = run(quick=args.quick)
     if args.json:
@@ -356,10 +356,12 @@ def build_parser() -> argparse.ArgumentParser:
                  "(~2 min)", "the figures on stdout; FILE with --json.")
     be.add_argument("--quick", action="store_true", help="fewer repetitions")
     be.add_argument("--develop", action="store_true",
-                    help="instead: one development (stages 1-3) and where its time goes "
+                    help="instead: one development (stages 1-3, or --stages) and where its time goes "
                          "(develop.wall_s, physics_s, agent_s, steps, substeps_per_action)")
     be.add_argument("--seed", type=SEED, default=101, help="the development's seed (--develop)")
     be.add_argument("--steps", type=STEPS, default=2500, help="the development's steps (--develop)")
+    be.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=DEFAULT_STAGES,
+                    help="the development's last stage (--develop)")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.set_defaults(func=cmd_bench)
     return parser

@@ -282,9 +282,14 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     write_json_atomic(out / "report.json", report)
     control_note = (f" (control {report['pointing_rate_far_control']:.2f})"
                     if "pointing_rate_far_control" in report else "")
+    giving = ""
+    if report.get("giving_success") is not None:
+        ctl = report.get("giving_success_control")
+        giving = (f", giving {report['giving_success']:.2f}"
+                  + (f" (control {ctl:.2f})" if ctl is not None else ""))
     echo(f"stages lifted at {report['stage_lifted_at_step']}; reach {report['reach_accuracy']:.2f}, "
          f"touch {report['touch_success_in_reach']:.2f}, pointing at far objects "
-         f"{report['pointing_rate_far']:.2f}{control_note}; wrote {out}")
+         f"{report['pointing_rate_far']:.2f}{control_note}{giving}; wrote {out}")
     return report
 
 
