@@ -115,12 +115,16 @@ class Condition:
         teacher: The teacher profile's name.
         policy: Another policy for the student's seat (``arm_0``), or None.
         params: That policy's parameters.
+        stages: The condition's robots develop only to this stage (at most the
+            experiment's ``stages``, on which every condition is measured), e.g. a control
+            whose "others" never lift; None: the experiment's.
     """
 
     name: str
     teacher: str
     policy: str | None = None
     params: Mapping[str, Any] = field(default_factory=dict)
+    stages: int | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -254,7 +258,7 @@ _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "visio
 _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls"}
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every"}
-_CONDITION = {"name", "teacher", "policy", "params"}
+_CONDITION = {"name", "teacher", "policy", "params", "stages"}
 
 
 def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int
@@ -391,7 +395,10 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         if "policy" in c or "params" in c:
             pol, params = _policy(ck, c.get("policy", robots[0].policy), f"{p}.policy",
                                   c.get("params", {}), f"{p}.params", stages)
-        conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params))
+        cstages = (None if "stages" not in c
+                   else ck.int_(c["stages"], f"{p}.stages", lo=1, hi=stages))
+        conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,
+                                    stages=cstages))
 
     return Experiment(name=name, description=description, seeds=seeds, steps=steps, stages=stages,
                       eval_trials=eval_trials, vision=vision, world=world, camera=camera,

@@ -48,6 +48,9 @@ class JobSpec:
         policies: (policy name, params) per robot seat, ``arm_0`` first.
         record_every: Steps between two samples of the schema counts.
         window: Steps per window of the training-time rates.
+        measure_stages: Stages of the curriculum the robots are measured on (the
+            experiment's; ``develop.stages`` may stop earlier, for a control); None: the
+            development's.
     """
 
     run: str
@@ -60,6 +63,7 @@ class JobSpec:
     policies: tuple[tuple[str, Mapping[str, Any]], ...]
     record_every: int = 10
     window: int = 100
+    measure_stages: int | None = None
 
     @property
     def job_id(self) -> str:
@@ -115,12 +119,12 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 placement_noise=t.placement_noise, blocks=exp.table.blocks,
                                 balls=exp.table.balls, eval_trials=exp.eval_trials, agent=agent_cfg,
                                 robots=len(seats), humans=exp.table.humans, seats=exp.table.seats,
-                                seating=exp.table.seating, stages=exp.stages,
+                                seating=exp.table.seating, stages=cond.stages or exp.stages,
                                 policies=tuple(policies))
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed, teacher=t.name,
                                teacher_kind=t.kind, generation=t.generation + 1, develop=cfg,
                                policies=cfg.seat_policies(), record_every=exp.record_every,
-                               window=exp.window))
+                               window=exp.window, measure_stages=exp.stages))
     return out
 
 
@@ -196,7 +200,8 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
             for metric, value in rates.items():
                 res.metrics.append((agent_id, st, step, metric, value))
         # final numbers: frozen evaluation in its own seat, and its behaviour in play
-        metrics = {**evaluate(policy, cfg, agent=agent_id), **training_metrics(timeline, cfg)}
+        metrics = {**evaluate(policy, cfg, agent=agent_id, stages=spec.measure_stages),
+                   **training_metrics(timeline, cfg)}
         final_step = cfg.steps
         for metric in EVAL_METRICS:
             if metrics.get(metric) is not None:

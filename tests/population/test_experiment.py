@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -108,6 +109,23 @@ def test_shipped_experiments_load(name):
     by = {(s.condition, s.seed): s.develop for s in specs}
     a, b = by[("helpful", exp.seeds[0])], by[("never-fetches", exp.seeds[0])]
     assert a.seed == b.seed and a.steps == b.steps and (a.p_help, b.p_help) == (1.0, 0.0)
+
+
+def test_giving_pairs_others_lifted_with_others_never_lifted():
+    exp = load_experiment(ROOT / "populations" / "giving.toml")
+    assert exp.stages == 4
+    by = {(s.condition, s.seed): s for s in job_specs(exp)}
+    lifted, never = by[("others-lifted", 0)], by[("others-never-lifted", 0)]
+    assert lifted.develop.stages == 4 and never.develop.stages == 3
+    assert lifted.measure_stages == never.measure_stages == 4        # both measured on giving
+    assert never.develop.seat_policies()[0][1]["staging"]["last_stage"] == 3
+    assert replace(lifted.develop, stages=3) == never.develop          # paired otherwise
+
+
+def test_a_condition_cannot_develop_past_the_experiment():
+    bad = GOOD.replace('name = "b"', 'name = "b"\nstages = 4')
+    with pytest.raises(ExperimentError, match=r"conditions\[1\]\.stages"):
+        loads_experiment(bad)
 
 
 def test_study_is_larger_and_seats_baselines():
