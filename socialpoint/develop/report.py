@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from socialpoint.agents.actions import MotorAction, TargetAction  # noqa: E402
+from socialpoint.agents.conditions import condition_sort_key  # noqa: E402
 from socialpoint.agents.persistence import memory_from_dict  # noqa: E402
 from socialpoint.agents.planning import plan  # noqa: E402
 from socialpoint.agents.schema import Schema  # noqa: E402
@@ -206,7 +207,10 @@ def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
                                               if p.condition.kind == "effector"), default=0),
                                          -s.id)))
     specific = mem.specific_schemas()
-    targets = [s for s in specific if isinstance(s.action, TargetAction) and s.pre]
+    # reaches for an object in a field (stage 3's contexts; stage 4's name the finger and
+    # the other's hand too, and are left to the memory's own tables)
+    targets = [s for s in specific if isinstance(s.action, TargetAction) and s.pre
+               and all(c.kind == "object" for c in s.pre)]
     touching = [s for s in targets if s.reward_probability > 0 and s.counter_example_of is None]
     section("C. Touching an object", _pick(touching, lambda s: (s.reward_probability,
                                                                  s.activations, -s.id)))
@@ -217,7 +221,7 @@ def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
     counters = [s for s in targets if s.counter_example_of is not None]
 
     def chain_value(s: Schema) -> float:
-        c = next(iter(s.pre))
+        c = next(c for c in sorted(s.pre, key=condition_sort_key) if c.kind == "object")
         return agent.target_value(str(c.args[0]), int(c.args[1]))
 
     def fetched(s: Schema) -> bool:          # no reward on the spot, an object came near

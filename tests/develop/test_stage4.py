@@ -92,3 +92,12 @@ def test_develop_stages_4_reports_giving_and_its_control(tmp_path):
         assert key in report, key
     assert report["control"]["removes"] == "others never lifted"
     assert report["control"]["changes"] == {"stages": 3}
+
+
+def test_the_paper_tables_read_a_stage_4_memory(outcome):
+    """Stage-4 contexts name the finger and the hand as well as the object; the §V tables
+    keep to the reaches they describe."""
+    from socialpoint.develop.report import schema_tables
+
+    text = schema_tables(outcome.training)
+    assert "A. Motor babbling" in text and "D. Counter-example" in text
