@@ -289,6 +289,8 @@ class DevelopmentalAgent:
         self._values: dict[tuple[str, int, int], float] = {}
         self._values_version = -1
         self._approach_arrays: dict[str, tuple[np.ndarray, ...]] = {}
+        self._approach_keys: dict[str, list[tuple[frozenset[Condition], TargetAction]]] = {}
+        self._gotos: dict[int, TargetAction] = {}
         self._near_fields: dict[int, tuple[int, ...]] = {}
 
     def _refresh_motor(self, k: int) -> Schema | None:
@@ -691,7 +693,11 @@ class DevelopmentalAgent:
         return frozenset(conds)
 
     def _goto(self, f: int) -> TargetAction:
-        return TargetAction(frozenset({effector(f)}))
+        """The target action "End effector in field f" (made once per field)."""
+        got = self._gotos.get(f)
+        if got is None:
+            got = self._gotos[f] = TargetAction(frozenset({effector(f)}))
+        return got
 
     def _nearest_other(self, percept: Percept, f: int) -> Condition | None:
         """The hand or other robot's effector seen nearest to visual field ``f``."""
@@ -795,13 +801,10 @@ class DevelopmentalAgent:
             d = np.sqrt(np.sum((arrays[0] - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
                                                                      * self.scale)
             total = acts = 0.0
-            rows = self._approaches[kind]
             for i in np.argsort(d, kind="stable")[: self.cfg.neighbours]:
                 if d[i] > 1.0:
                     break
-                a, e, o = rows[int(i)]
-                n = self.memory.find(self.social_context(kind, a, None if e < 0 else e, o),
-                                     self._goto(a))
+                n = self._row_schema(kind, int(i))
                 if n is not None:
                     total += n.total_reward
                     acts += n.activations
@@ -828,35 +831,53 @@ class DevelopmentalAgent:
         k = self.cfg.approach_shrinkage
         if arrays is None:
             return self.target_value(kind, f), False, k
-        vf = self.memory.visual_fields
-        here = np.asarray(vf.centre(f))
         a_c, e_c, o_c = arrays
-        scale = self.scale
-        near = np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius * scale)
-        offsets = []
-        for col, g in ((e_c, eff), (o_c, None if other is None else int(other.args[0]))):
-            if g is None:
-                d = np.where(np.isnan(col[:, 0]), 0.0, np.inf)
-            else:
-                offset = np.asarray(vf.centre(g)) - here
-                tolerance = (self.cfg.approach_similarity * scale
-                             + self.cfg.approach_weber * float(np.hypot(*offset)))
-                with np.errstate(invalid="ignore"):
-                    d = np.sqrt(np.sum(((col - a_c) - offset) ** 2, axis=1))
-                d = np.where(np.isnan(d), np.inf, d) / tolerance
-            offsets.append(d)
+        near, with_other = self._object_distances(kind, f, other)
         own = (f, -1 if eff is None else eff, other)
         # the baseline: reaches for objects near here with the other where it is, from
         # anywhere; failing that, every reach for objects near here
         wide = 4 * self.cfg.neighbours
-        base = (self._pool(kind, np.maximum(near, offsets[1]), own, wide)
-                or self._pool(kind, near, own, wide))
+        base = (self._pool(kind, with_other, own, wide) or self._pool(kind, near, own, wide))
         baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
-        alike = self._pool(kind, np.maximum(near, np.maximum(*offsets)), own)
+        alike = self._pool(kind, np.maximum(with_other, self._offset_distance(
+            a_c, e_c, f, eff)), own)
         if alike is None:
             return baseline, False, k
         # a few lucky reaches say little: they are pulled towards the baseline
         return (alike[0] + k * baseline) / (alike[1] + k), True, alike[1] + k
+
+    def _offset_distance(self, a_c: np.ndarray, col: np.ndarray, f: int, g: int | None
+                         ) -> np.ndarray:
+        """How unlike each remembered reach is in where ``g`` (a finger or hand field) lay
+        relative to its object, against ``g`` relative to field ``f`` now: in units of the
+        tolerance (1 = just alike); a missing one matches only a missing one."""
+        if g is None:
+            return np.where(np.isnan(col[:, 0]), 0.0, np.inf)
+        vf = self.memory.visual_fields
+        offset = np.asarray(vf.centre(g)) - np.asarray(vf.centre(f))
+        tolerance = (self.cfg.approach_similarity * self.scale
+                     + self.cfg.approach_weber * float(np.hypot(*offset)))
+        with np.errstate(invalid="ignore"):
+            d = np.sqrt(np.sum(((col - a_c) - offset) ** 2, axis=1))
+        return np.where(np.isnan(d), np.inf, d) / tolerance
+
+    def _object_distances(self, kind: str, f: int, other: Condition | None
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        """For every remembered reach for ``kind``: how far its object was from field ``f``
+        (units of ``neighbour_radius``), and the larger of that and how unlike its other's
+        place was (memoised until the memory next changes: the candidates of one object
+        share them)."""
+        memo = self._fresh_values()
+        key = ("geometry", kind, f, other)
+        got = memo.get(key)
+        if got is None:
+            a_c, _, o_c = self._approach_arrays_of(kind)
+            here = np.asarray(self.memory.visual_fields.centre(f))
+            near = np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
+                                                                 * self.scale)
+            hand = self._offset_distance(a_c, o_c, f, None if other is None else int(other.args[0]))
+            got = memo[key] = (near, np.maximum(near, hand))
+        return got
 
     def _pool(self, kind: str, dist: np.ndarray, own: tuple[int, int, Condition | None],
               limit: int | None = None) -> tuple[float, float] | None:
@@ -870,16 +891,35 @@ class DevelopmentalAgent:
         for i in np.argsort(dist, kind="stable")[: limit + 1]:
             if dist[i] > 1.0 or found >= limit:
                 break
-            a, e, o = rows[int(i)]
-            if (a, e, o) == own:
+            i = int(i)
+            if rows[i] == own:
                 continue
-            n = self.memory.find(self.social_context(kind, a, None if e < 0 else e, o),
-                                 self._goto(a))
-            if n is not None:
-                total += self._social_value(n) * n.activations
-                acts += n.activations
+            stats = self._row_stats(kind, i)
+            if stats is not None:
+                total += stats[0] * stats[1]
+                acts += stats[1]
                 found += 1
         return (total, acts) if found else None
+
+    def _row_stats(self, kind: str, i: int) -> tuple[float, int] | None:
+        """(value, activations) of the ``i``-th reach remembered for ``kind`` (memoised until
+        the memory next changes), or None if its schema is gone."""
+        memo = self._fresh_values()
+        key = ("row", kind, i)
+        if key in memo:
+            return memo[key]
+        n = self._row_schema(kind, i)
+        memo[key] = got = None if n is None else (self._social_value(n), n.activations)
+        return got
+
+    def _row_schema(self, kind: str, i: int) -> Schema | None:
+        """The schema of the ``i``-th reach remembered for ``kind`` (as the memory has it now)."""
+        keys = self._approach_keys.setdefault(kind, [])
+        rows = self._approaches[kind]
+        while len(keys) < len(rows):                     # the schema keys of new reaches
+            a, e, o = rows[len(keys)]
+            keys.append((self.social_context(kind, a, None if e < 0 else e, o), self._goto(a)))
+        return self.memory.find(*keys[i])
 
     def _beside(self, f: int) -> tuple[int, ...]:
         """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest
