@@ -189,11 +189,14 @@ def _fields_overlay(img: np.ndarray, agent: Any) -> np.ndarray:
 def record_episodes(agent: Any, cfg: DevelopConfig, *, episodes: int = 3,
                     steps: int = 3, view: tuple[int, int] = (390, 290)) -> list[np.ndarray]:
     """Frames of a few frozen-memory episodes with a helpful caregiver: far objects
-    (the robot points, the caregiver fetches, the robot touches) and near ones."""
+    (the robot points, the caregiver fetches, the robot touches) and near ones; from stage 4
+    on, also a request answered (the first of a few tries in which she is given the object,
+    else the last try)."""
+    from socialpoint.develop.evaluation import GIVE_STEPS
     from socialpoint.viz import caption, draw_detections, mosaic
 
     helper = HumanConfig(present=False, fetch=True, p_help=1.0, help_delay=cfg.help_delay)
-    env = make_env(cfg, max_cycles=steps)
+    env = make_env(cfg, max_cycles=max(steps, 1 + GIVE_STEPS))
     world = env.world
     names = object_names(cfg)
     frames: list[np.ndarray] = []
@@ -223,16 +226,49 @@ def record_episodes(agent: Any, cfg: DevelopConfig, *, episodes: int = 3,
                            options={"human": helper, "layout": layout})
         state = agent.initial_state()
         t = 0
-        while env.agents:
+        while env.agents and t < steps:
             action, state = agent.step(obs[me], 0.0, state, learn=False, mode="task")
             label["text"] = (f"episode {e + 1} of {episodes}: the {name.split('_')[0]} is "
                              f"{'beyond reach' if where == 'far' else 'within reach'} "
                              f"- action {t + 1}")
             obs, _, _, _, _ = env.step({me: action})
             t += 1
+    if cfg.stages >= 4 and stage_of(agent) >= 4:
+        _record_a_give(env, agent, cfg, rng, frames, label)
     world.frame_hook = None
     env.close()
     return frames
+
+
+def _record_a_give(env: Any, agent: Any, cfg: DevelopConfig, rng: np.random.Generator,
+                   frames: list[np.ndarray], label: dict[str, str], *, tries: int = 8) -> None:
+    """Frames of a request (both objects in reach, the finger somewhere): the first of
+    ``tries`` in which she is given what she asked for (ground truth: her ``took`` event),
+    else the last try."""
+    from socialpoint.develop.evaluation import GIVE_STEPS, REQUESTER
+
+    me = cfg.student_id
+    layout = dict.fromkeys(object_names(cfg), Placement("in_reach", robot=cfg.student))
+    for attempt in range(tries):
+        start = len(frames)
+        env.reset(options={"human": REQUESTER, "layout": layout})
+        label["text"] = "a request: her hand goes towards an object"
+        obs, _, _, _, infos = env.step({me: int(rng.integers(env.n_motor_fields))})
+        asked = next((e["object"] for e in infos[me]["events"] if e["event"] == "request"), None)
+        state, given = agent.initial_state(), False
+        for t in range(GIVE_STEPS):
+            if asked is None or not env.agents or given:
+                break
+            action, state = agent.step(obs[me], 0.0, state, learn=False, mode="task")
+            label["text"] = f"she asks for the {asked.split('_')[0]} - action {t + 1}"
+            obs, _, _, _, infos = env.step({me: action})
+            given = any(e["event"] == "took" and e["object"] == asked for e in infos[me]["events"])
+        if given or attempt == tries - 1:
+            if given and env.agents:                           # the outcome, a moment longer
+                label["text"] = f"given: she has taken the {asked.split('_')[0]}"
+                env.step({me: env.stay})
+            return
+        del frames[start:]
 
 
 # -- the command ----------------------------------------------------------------------------

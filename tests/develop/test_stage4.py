@@ -101,3 +101,14 @@ def test_the_paper_tables_read_a_stage_4_memory(outcome):
 
     text = schema_tables(outcome.training)
     assert "A. Motor babbling" in text and "D. Counter-example" in text
+
+
+def test_episodes_show_a_request_from_stage_4_on(outcome):
+    from dataclasses import replace
+
+    from socialpoint.develop.run import record_episodes
+
+    with_request = record_episodes(outcome.agent, CFG)
+    without = record_episodes(outcome.agent, replace(CFG, stages=3))
+    assert len(with_request) > len(without) > 0
+    assert all(np.array_equal(a, b) for a, b in zip(without, with_request, strict=False))
