@@ -265,7 +265,7 @@ class DevelopmentalAgent:
         #: field, effector field or -1, the nearest other's condition or None), in the order
         #: first tried.
         self._approaches: dict[str, list[tuple[int, int, Condition | None]]] = {}
-        self._approach_index: dict[tuple[str, tuple[int, int, Condition | None]], int] = {}
+        self._approach_seen: set[tuple[str, tuple[int, int, Condition | None]]] = set()
         self._init_caches()
 
     def _init_caches(self) -> None:
@@ -338,8 +338,8 @@ class DevelopmentalAgent:
                                            learn=learn)
         if learn and state.percept is not None and state.choice is not None:
             novel = self._learn(state.percept, state.choice, percept, observation, reward)
-            novel |= self._watch(state.percept, percept)
-            if "objects" not in self.staging.constrained:
+            self._watch(state.percept, percept)
+            if "objects" not in self.staging.constrained:       # saturation on prediction
                 novel = _surprised(state.choice, reward)
             if self.staging.observe(self.steps, novel) is not None:
                 self._tested[:] = 0
@@ -414,28 +414,24 @@ class DevelopmentalAgent:
                         self._near = {k: v for k, v in self._near.items() if k[0] != kind}
         return novel
 
-    def _watch(self, before: Percept, after: Percept) -> bool:
+    def _watch(self, before: Percept, after: Percept) -> None:
         """Watching others (paper §IV.E), once the "others" constraint has lifted: when the
         objects it sees changed while its own finger touched nothing and another's hand or
         effector was in view, what it saw becomes a perceptual (action-less) schema — the
         objects and the others' hands and effectors before, and after, in its own camera
         frame. The memory links it to the robot's own schemas that bring about the same
         world change (goal, not movement: a hand moving with no object changing makes no
-        goal and no link).
-
-        Returns:
-            Whether the observation was new (a new perceptual schema or post-condition).
+        goal and no link). (Stages with objects saturate on prediction, so what it watches
+        does not count towards saturation.)
         """
         if "others" in self.staging.constrained or after.touching:
-            return False
+            return
         if before.object_conditions() == after.object_conditions():
-            return False
+            return
         pre = frozenset(c for c in before.conditions if c.kind in _WATCHED)
-        if not any(c.kind in _OTHERS for c in pre):
-            return False
-        post = frozenset(c for c in after.conditions if c.kind in _WATCHED)
-        result = self.memory.record_observation(pre, post)
-        return bool(result.created or result.new_post)
+        if any(c.kind in _OTHERS for c in pre):
+            post = frozenset(c for c in after.conditions if c.kind in _WATCHED)
+            self.memory.record_observation(pre, post)
 
     def _update_motor_map(self, k: int, s: Schema | None) -> None:
         """What motor field ``k`` reliably does, into the motor-vision map: its most probable
@@ -719,9 +715,9 @@ class DevelopmentalAgent:
         if int(target.args[0]) != f:
             return                                  # a move beside the object, not a reach
         row = (f, -1 if eff is None else eff, other)
-        if (kind, row) not in self._approach_index:
-            self._approach_index[(kind, row)] = len(self._approaches.setdefault(kind, []))
-            self._approaches[kind].append(row)
+        if (kind, row) not in self._approach_seen:
+            self._approach_seen.add((kind, row))
+            self._approaches.setdefault(kind, []).append(row)
             self._approach_arrays.pop(kind, None)
 
     def _approach_arrays_of(self, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -1191,15 +1187,15 @@ class DevelopmentalAgent:
         self._target_fields = {str(kind): {int(f) for f in fs}
                                for kind, fs in state["target_fields"].items()}
         self.rng = rng
-        self._approaches, self._approach_index = {}, {}
+        self._approaches, self._approach_seen = {}, set()
         for kind, rows in state.get("approaches", {}).items():
             for a, e, o in rows:
                 other = None if o is None else Condition(str(o[0]), (int(o[1]),))
                 if other is not None and other.kind not in _OTHERS:
                     raise ValueError(f"approaches: {o!r} is not a hand or other effector")
                 row = (int(a), int(e), other)
-                self._approach_index[(str(kind), row)] = len(self._approaches.setdefault(str(kind), []))
-                self._approaches[str(kind)].append(row)
+                self._approach_seen.add((str(kind), row))
+                self._approaches.setdefault(str(kind), []).append(row)
         samples = state["effector_samples"]
         if len(samples) != self.n_motor_fields:
             raise ValueError(f"effector_samples must hold {self.n_motor_fields} entries")
@@ -1238,15 +1234,13 @@ class DevelopmentalAgent:
                                     if s.counter_example_of is not None),
             "lifts": {name: step for name, step in self.staging.lifted},
             "excitation": self.excitation,
-            "perceptual_schemas": len(mem.perceptual_schemas()),
-            "mirror_links": len(mem.mirror_links()),
         }
 
 
 
 def _is_social(pre: frozenset[Condition]) -> bool:
     """Whether a target context is a stage-4 one (it names the finger or a hand)."""
-    return any(c.kind in ("effector", "hand", "other_effector") for c in pre)
+    return any(c.kind in _OTHERS or c.kind == "effector" for c in pre)
 
 
 def _social_parts(pre: frozenset[Condition]) -> tuple[str, int, int | None, Condition | None]:

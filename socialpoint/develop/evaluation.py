@@ -148,47 +148,77 @@ def far_measure(s: EvalSession) -> dict[str, Any]:
             "far_reach_value": float(np.mean(values)) if values else None}
 
 
+@dataclass
+class RequestTrial:
+    """One fresh request and the robot's answer (ground truth, for evaluation only).
+
+    Attributes:
+        asked: The object she asked for; None if she asked another robot.
+        given: She took it.
+        start: Each object's distance (m, table plane) from her seat when she asked.
+        rest: Her hand's resting place (world, m).
+        infos: The robot's ``infos`` after its last action.
+    """
+
+    asked: str | None
+    given: bool
+    start: dict[str, float]
+    rest: np.ndarray
+    infos: dict[str, Any]
+
+
+def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
+                  layout: dict[str, Any], rng: np.random.Generator, *,
+                  before_action: Callable[[int, str], None] | None = None) -> RequestTrial:
+    """A caregiver (``REQUESTER``) asks for one of the objects of ``layout`` while the robot's
+    finger goes to a random motor field; the robot, frozen, then acts in task mode for up
+    to ``GIVE_STEPS`` steps. ``before_action(t, asked)`` is called before its action ``t``
+    (labels for pictures)."""
+    env.reset(options={"human": REQUESTER, "layout": layout})
+    obs, _, _, _, infos = env.step({agent: int(rng.integers(env.n_motor_fields))})
+    asked = next((e for e in infos[agent]["events"]
+                  if e["event"] == "request" and e["robot"] == index), None)
+    if asked is None:
+        return RequestTrial(None, False, {}, np.zeros(2), infos[agent])
+    rest = env.world.humans[asked["human"]].rest[:2].copy()
+    start = {n: float(np.linalg.norm(np.asarray(p[:2]) - rest))
+             for n, p in infos[agent]["object_positions"].items()}
+    state, given = policy.initial_state(), False
+    for t in range(GIVE_STEPS):
+        if not env.agents:
+            break
+        if before_action is not None:
+            before_action(t, asked["object"])
+        action, state = policy.step(obs[agent], 0.0, state, learn=False, mode="task")
+        obs, _, _, _, infos = env.step({agent: action})
+        given = any(e["event"] == "took" and e["object"] == asked["object"]
+                    for e in infos[agent]["events"])
+        if given:
+            break
+    return RequestTrial(asked["object"], given, start, rest, infos[agent])
+
+
 def giving_measure(s: EvalSession) -> dict[str, Any]:
     """``giving_success`` and ``giving_wrong_object``: fresh requests from a caregiver for one
     of two objects in the robot's reach (ground truth: her ``request`` and ``took`` events and
     the objects' positions, read here only)."""
     if not s.env.world.humans:
         return {"giving_success": None, "giving_wrong_object": None, "giving_trials": 0}
-    here = Placement("in_reach", robot=s.index)
-    layout = dict.fromkeys(s.names, here)
+    layout = dict.fromkeys(s.names, Placement("in_reach", robot=s.index))
     given = wrong = trials = 0
     for _ in range(4 * s.cfg.eval_trials):
         if trials == s.cfg.eval_trials:
             break
-        s.env.reset(options={"human": REQUESTER, "layout": layout})
-        # she asks while the robot's finger is somewhere (a random motor field)
-        obs, _, _, _, infos = s.act(s.motor(int(s.rng.integers(s.env.n_motor_fields))))
-        asked = [e for e in infos[s.agent]["events"]
-                 if e["event"] == "request" and e["robot"] == s.index]
-        if not asked:
+        trial = request_trial(s.env, s.policy, s.agent, s.index, layout, s.rng)
+        if trial.asked is None:
             continue                                          # she asked another robot
         trials += 1
-        human = s.env.world.humans[asked[0]["human"]]
-        rest = human.rest[:2].copy()
-        start = {n: np.linalg.norm(np.asarray(p[:2]) - rest)
-                 for n, p in infos[s.agent]["object_positions"].items()}
-        state = s.policy.initial_state()
-        took = False
-        for _ in range(GIVE_STEPS):
-            if not s.env.agents:
-                break
-            action, state = s.policy.step(obs[s.agent], 0.0, state, learn=False, mode="task")
-            obs, _, _, _, infos = s.act(action)
-            took |= any(e["event"] == "took" and e["object"] == asked[0]["object"]
-                        for e in infos[s.agent]["events"])
-            if took:
-                break
-        given += took
-        if not took:
-            now = infos[s.agent]["object_positions"]
-            wrong += any(n != asked[0]["object"] and now[n][2] > 0
-                         and start[n] - np.linalg.norm(np.asarray(now[n][:2]) - rest) >= TAKE_DISTANCE
-                         for n in now)
+        given += trial.given
+        if not trial.given:
+            now = trial.infos["object_positions"]
+            wrong += any(n != trial.asked and now[n][2] > 0
+                         and trial.start[n] - np.linalg.norm(np.asarray(now[n][:2]) - trial.rest)
+                         >= TAKE_DISTANCE for n in now)
     return {"giving_success": given / trials if trials else None,
             "giving_wrong_object": wrong / trials if trials else None,
             "giving_trials": trials}

@@ -245,28 +245,22 @@ def _record_a_give(env: Any, agent: Any, cfg: DevelopConfig, rng: np.random.Gene
     """Frames of a request (both objects in reach, the finger somewhere): the first of
     ``tries`` in which she is given what she asked for (ground truth: her ``took`` event),
     else the last try."""
-    from socialpoint.develop.evaluation import GIVE_STEPS, REQUESTER
+    from socialpoint.develop.evaluation import request_trial
 
-    me = cfg.student_id
     layout = dict.fromkeys(object_names(cfg), Placement("in_reach", robot=cfg.student))
+
+    def caption(t: int, asked: str) -> None:
+        label["text"] = f"she asks for the {asked.split('_')[0]} - action {t + 1}"
+
     for attempt in range(tries):
         start = len(frames)
-        env.reset(options={"human": REQUESTER, "layout": layout})
         label["text"] = "a request: her hand goes towards an object"
-        obs, _, _, _, infos = env.step({me: int(rng.integers(env.n_motor_fields))})
-        asked = next((e["object"] for e in infos[me]["events"] if e["event"] == "request"), None)
-        state, given = agent.initial_state(), False
-        for t in range(GIVE_STEPS):
-            if asked is None or not env.agents or given:
-                break
-            action, state = agent.step(obs[me], 0.0, state, learn=False, mode="task")
-            label["text"] = f"she asks for the {asked.split('_')[0]} - action {t + 1}"
-            obs, _, _, _, infos = env.step({me: action})
-            given = any(e["event"] == "took" and e["object"] == asked for e in infos[me]["events"])
-        if given or attempt == tries - 1:
-            if given and env.agents:                           # the outcome, a moment longer
-                label["text"] = f"given: she has taken the {asked.split('_')[0]}"
-                env.step({me: env.stay})
+        trial = request_trial(env, agent, cfg.student_id, cfg.student, layout, rng,
+                              before_action=caption)
+        if trial.given or attempt == tries - 1:
+            if trial.given and env.agents:                     # the outcome, a moment longer
+                label["text"] = f"given: she has taken the {trial.asked.split('_')[0]}"
+                env.step({cfg.student_id: env.stay})
             return
         del frames[start:]
 

@@ -76,7 +76,7 @@ def test_watching_an_object_moved_records_a_perceptual_schema():
     assert obj("block", vf.field_of(300, 200)) in p.pre
     assert hand(vf.field_of(420, 120)) in p.pre
     assert obj("block", vf.field_of(360, 160)) in p.post_conditions
-    assert agent.summary()["perceptual_schemas"] == 1
+    assert p.action is None                               # watched, not done
 
 
 def test_nothing_is_watched_before_others_lift_or_in_a_pantomime():
@@ -126,19 +126,9 @@ def _session(policy, trials=6):
                        agent="arm_0", index=0)
 
 
-def test_the_giving_measure_fails_a_robot_that_keeps_still():
-    s = _session(None)
-    s.policy = _Scripted(lambda _t: s.env.stay)
-    out = giving_measure(s)
-    s.env.close()
-    assert out["giving_trials"] == 6
-    assert out["giving_success"] <= 0.5
-
-
-def test_the_giving_measure_counts_a_push_to_the_requester():
-    """A test harness that reads ground truth (never a policy in socialpoint) pushes the
-    asked-for object from behind towards the requester: some trials must count as given."""
-    s = _session(None, trials=8)
+def _pusher(s):
+    """A test harness that reads ground truth (never a policy in socialpoint): it pushes the
+    asked-for object from behind towards the requester."""
     world = s.env.world
     arm = world.arms[0]
     fields = motor_fields(world.cfg.arm)
@@ -159,11 +149,24 @@ def test_the_giving_measure_counts_a_push_to_the_requester():
         d = (h.rest[:2] - o) / np.linalg.norm(h.rest[:2] - o)
         return nearest(o - 0.06 * d) if t == 0 else nearest(o + 0.10 * d)
 
-    s.policy = _Scripted(plan)
-    out = giving_measure(s)
-    s.env.close()
-    assert out["giving_success"] > 0.0
-    assert out["giving_success"] + out["giving_wrong_object"] <= 1.0
+    return _Scripted(plan)
+
+
+def test_the_giving_measure_counts_pushes_to_the_requester_not_stillness():
+    """The same requests and random starts (the same session seeds): a robot that pushes
+    the asked-for object towards her is given credit, one that keeps still (after the random
+    start) less."""
+    still = _session(None, trials=8)
+    still.policy = _Scripted(lambda _t: still.env.stay)
+    kept = giving_measure(still)
+    still.env.close()
+    pushed_s = _session(None, trials=8)
+    pushed_s.policy = _pusher(pushed_s)
+    pushed = giving_measure(pushed_s)
+    pushed_s.env.close()
+    assert kept["giving_trials"] == pushed["giving_trials"] == 8
+    assert pushed["giving_success"] > kept["giving_success"]
+    assert pushed["giving_success"] + pushed["giving_wrong_object"] <= 1.0
 
 
 @pytest.mark.parametrize("bad", [0, LAST_STAGE + 1])
