@@ -389,7 +389,9 @@ class DevelopmentalAgent:
         self.joints.setdefault(k, joints)
         motor = MotorAction(k, joints=self.joints[k])
         novel = False
-        change = self.cfg.staging.probability_change
+        # stages with objects saturate on prediction: probability changes are not looked for
+        change = (self.cfg.staging.probability_change if "objects" in self.staging.constrained
+                  else None)
         before_motor = self.memory.find(_NO_PRE, motor) if change is not None else None
         result = self.memory.record(_NO_PRE, motor, post, reward=reward)
         novel |= result.novel or _changed(before_motor, result.schema, change)
