@@ -36,6 +36,7 @@ from socialpoint.agents.policy import (
     with_last_stage,
 )
 from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE, SUCCESS, Setup, Stage, stage
+from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
@@ -268,6 +269,10 @@ class TrainingResult:
     robot at the table by agent id (the student included).
 
     Attributes:
+        timeline: The student's per-step record (rows read as dicts: ``step``, ``stage``,
+            ``schemas``, ``visual_fields``, ``choice`` and ground-truth flags), stored by
+            column (:class:`~socialpoint.develop.timeline.Timeline`).
+        timelines: agent id -> that robot's per-step record.
         checkpoints: agent id -> {stage number -> the robot at the end of that stage}.
         seats: agent id -> (policy name, params).
         contexts: agent id -> the seat's :class:`PolicyContext`.
@@ -278,11 +283,11 @@ class TrainingResult:
     """
 
     agent: Any
-    timeline: list[dict[str, Any]]
+    timeline: Timeline
     lifts: list[tuple[str, int]]
     wall_seconds: float
     policies: dict[str, Any] = field(default_factory=dict)
-    timelines: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    timelines: dict[str, Timeline] = field(default_factory=dict)
     checkpoints: dict[str, dict[int, Checkpoint]] = field(default_factory=dict)
     seats: dict[str, SeatPolicy] = field(default_factory=dict)
     contexts: dict[str, PolicyContext] = field(default_factory=dict)
@@ -357,7 +362,7 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
     student_id = cfg.student_id
     agent = policies[student_id]
     env_seed = int(tree["env"].generate_state(1)[0])
-    timelines: dict[str, list[dict[str, Any]]] = {a: [] for a in policies}
+    timelines: dict[str, Timeline] = {a: Timeline() for a in policies}
     checkpoints: dict[str, dict[int, Checkpoint]] = {a: {} for a in policies}
     index = {a: i for i, a in enumerate(env.possible_agents)}
     step = 0
