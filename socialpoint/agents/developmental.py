@@ -78,6 +78,17 @@ class DevelopmentalConfig:
         reliable: Probability above which a motor schema's effector field counts as
             its effect (the motor-vision map).
         prior_weight: Pseudo-activations of the prior (nearby places) in a field's value.
+        plane_weight: Pseudo-activations, in that prior, of every place where the robot
+            reached for an object of the kind in the same plane of its motor space (their
+            activation-weighted mean): the nearby places' evidence is pulled towards what it
+            knows of reaching in that plane (hierarchical shrinkage), so that a few unlucky
+            neighbours, each tried once, do not condemn a place never tried (0: nearby
+            places alone, the noise-free prior).
+        neighbour_evidence: How much an activation at a nearby place counts, against one at
+            the place itself, in the weight of that prior: ``prior_weight`` plus this times
+            the nearby places' activations (0: ``prior_weight`` alone, the noise-free
+            weight). Where the caregiver helps only sometimes, one failure here then says
+            less than several helps around it.
         min_motor_samples: After the vision lift, every motor schema is worth re-running
             (novel) until it has been run this many times, so that its effector field is
             known from repeated samples, not one look.
@@ -125,6 +136,8 @@ class DevelopmentalConfig:
     min_task_value: float = 0.25
     reliable: float = 0.8
     prior_weight: float = 1.0
+    plane_weight: float = 4.0
+    neighbour_evidence: float = 0.5
     min_motor_samples: int = 2
     max_motor_samples: int = 5
     map_tolerance: float = 0.6
@@ -147,7 +160,7 @@ class DevelopmentalConfig:
             if getattr(self, name) == 0:
                 raise ValueError(f"{name} must be in (0, 1], got 0")
         for name in ("novelty_weight", "reward_weight", "activation_bonus", "excitation_threshold",
-                     "min_task_value", "prior_weight"):
+                     "min_task_value", "prior_weight", "plane_weight", "neighbour_evidence"):
             number(name, getattr(self, name), lo=0.0)
         integer("neighbours", self.neighbours, lo=1, hi=1000)
         number("approach_radius", self.approach_radius, positive=True)
@@ -168,9 +181,11 @@ class DevelopmentalConfig:
     def noise_free(cls, **changes: Any) -> DevelopmentalConfig:
         """The controller as it was for the noise-free world: one look at each motor field
         after the vision lift, a motor-vision map that never forgets, a plain mean of the 3
-        nearest places as a field's prior and saturation on novelty alone. In the ideal
+        nearest places as a field's prior (not pulled towards the plane's places, weighed
+        as one activation) and saturation on novelty alone. In the ideal
         world it reproduces the earlier figures exactly (tested)."""
-        base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3,
+        base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
+                    neighbour_evidence=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
                     staging=StagingConfig(probability_change=None))
         return cls(**{**base, **changes})
@@ -288,6 +303,9 @@ class DevelopmentalAgent:
         self._near: dict[tuple[str, int], tuple[int, ...]] = {}
         self._values: dict[tuple[str, int, int], float] = {}
         self._values_version = -1
+        self._target_values: dict[tuple, float | None] = {}
+        self._target_values_version: tuple[int, int] = (-1, -1)
+        self._map_version = 0                  # counts changes of the motor-vision map
         self._approach_arrays: dict[str, tuple[np.ndarray, ...]] = {}
         self._approach_keys: dict[str, list[tuple[frozenset[Condition], TargetAction]]] = {}
         self._gotos: dict[int, TargetAction] = {}
@@ -453,6 +471,8 @@ class DevelopmentalAgent:
         old = self._eff_map.get(f)
         if old is None or p > old[1]:
             self._eff_map[f] = (k, p)
+            if old is None or old[0] != k:
+                self._map_version += 1
             if old is None:
                 if self.cfg.same_motor_plane:
                     self._near.clear()
@@ -499,11 +519,14 @@ class DevelopmentalAgent:
             members = self._field_members.get(f, set())
             best = min(members, key=lambda m: (self._motor_dist[m], m), default=None)
             had = f in self._eff_map
+            was = self._eff_map[f][0] if had else None
             if best is None:
                 self._eff_map.pop(f, None)
             else:
                 s = self.memory.find(_NO_PRE, MotorAction(best))
                 self._eff_map[f] = (best, 0.0 if s is None else s.probability(effector(f)))
+            if was != best:
+                self._map_version += 1
             changed |= had != (f in self._eff_map)
         if changed:
             self._near.clear()                     # which plane a place is reached in may change
@@ -621,11 +644,12 @@ class DevelopmentalAgent:
             return None
         return self.joints[k][2] > _LIFT_FELT
 
-    def _neighbour_value(self, kind: str, f: int, depth: int) -> float | None:
+    def _neighbour_value(self, kind: str, f: int, depth: int) -> tuple[float, float] | None:
         """Value of the nearest other fields (within ``neighbour_radius``) that hold a
         specific schema for reaching an object of ``kind`` — their mean, each weighted by its
         activations (``neighbour_weighting = "activations"``: what was tried often says more)
-        or plainly (``"uniform"``); None if there are none."""
+        or plainly (``"uniform"``) — and the weight of that evidence (their activations, or
+        their number); None if there are none."""
         vals, weights = [], []
         for g in self._neighbours(kind, f):
             gp, ga = self.reach_context(kind, g)
@@ -636,8 +660,29 @@ class DevelopmentalAgent:
         if not vals:
             return None
         if self.cfg.neighbour_weighting == "uniform":
-            return float(np.mean(vals))
-        return float(np.dot(vals, weights) / sum(weights))
+            return float(np.mean(vals)), float(len(vals))
+        return float(np.dot(vals, weights) / sum(weights)), float(sum(weights))
+
+    def _plane_value(self, kind: str, plane: bool | None, depth: int) -> float | None:
+        """Activation-weighted mean value of every place holding a specific schema for
+        reaching an object of ``kind`` whose reach lies in motor plane ``plane`` (with
+        ``same_motor_plane`` off, every place: ``plane`` None); None if there is none.
+        Memoised with the target values (:meth:`target_value` keeps the memo fresh)."""
+        memo = self._target_values
+        key = ("plane", kind, plane, depth)
+        if key in memo:
+            return memo[key]
+        total = weight = 0.0
+        for g in sorted(self._target_fields.get(kind, ())):
+            if self.cfg.same_motor_plane and self._reach_plane(g) != plane:
+                continue
+            gp, ga = self.reach_context(kind, g)
+            gs = self.memory.find(gp, ga)
+            if gs is not None:
+                total += gs.activations * self._specific_value(gs, depth)
+                weight += gs.activations
+        memo[key] = got = total / weight if weight else None
+        return got
 
     def _general_value(self, kind: str, f: int) -> float:
         pre, act = self.reach_context(kind, f)
@@ -651,27 +696,47 @@ class DevelopmentalAgent:
         """Predicted (chained) reward of reaching for an object of ``kind`` in field ``f``.
 
         The prior is what the robot knows of nearby places: the mean value of the nearest
-        fields with a specific schema (within ``neighbour_radius``), or else the general
-        ``$x`` schema. A specific schema for ``f`` itself moves the estimate away from the
-        prior as its activations accumulate: ``(n v + n0 prior) / (n + n0)`` with
-        ``n0 = prior_weight``, so one unlucky failure (the caregiver took the object away
+        fields with a specific schema (within ``neighbour_radius``), pulled towards the mean
+        of every such place in the same plane of the robot's motor space with
+        ``plane_weight`` pseudo-activations; where no nearby place was tried, the general
+        ``$x`` schema's value. A specific schema for ``f`` itself
+        moves the estimate away from the prior as its activations accumulate:
+        ``(n v + n0 prior) / (n + n0)`` with ``n0 = prior_weight + neighbour_evidence * N``
+        (``N``: the nearby places' activations), so one unlucky failure (the caregiver took the object away
         mid-reach) does not condemn a place for ever, while repeated ones do.
 
-        Values are memoised until the memory next changes.
+        Values are memoised until a schema other than a motor schema or the motor-vision
+        map next changes (a value is made of target and general schemas, and of which plane
+        of its motor space the robot reaches a place in).
         """
-        memo = self._fresh_values()
+        memo = self._target_values
+        version = (self.memory.version_beyond_motor, self._map_version)
+        if self._target_values_version != version:
+            memo.clear()
+            self._target_values_version = version
         key = (kind, f, depth)
         hit = memo.get(key)
         if hit is not None:
             return hit
         near = self._neighbour_value(kind, f, depth)
-        prior = near if near is not None else self._general_value(kind, f)
+        w = self.cfg.plane_weight
+        evidence = 0.0
+        if near is None:
+            prior = self._general_value(kind, f)
+        else:
+            v, evidence = near
+            prior = v
+            if w > 0:
+                plane = self._plane_value(kind, self._reach_plane(f) if self.cfg.same_motor_plane
+                                          else None, depth)
+                if plane is not None:
+                    prior = (evidence * v + w * plane) / (evidence + w)
         pre, act = self.reach_context(kind, f)
         s = self.memory.find(pre, act)
         if s is None:
             value = prior
         else:
-            n, n0 = s.activations, self.cfg.prior_weight
+            n, n0 = s.activations, self.cfg.prior_weight + self.cfg.neighbour_evidence * evidence
             value = (n * self._specific_value(s, depth) + n0 * prior) / (n + n0)
         memo[key] = value
         return value

@@ -138,6 +138,7 @@ class SchemaMemory:
 
         self._next_id = 0
         self._version = 0
+        self._version_beyond_motor = 0
         self._schemas: dict[int, Schema] = {}
         # condition -> the one object of it stored in the memory (see _intern)
         self._canon: dict[Condition, Condition] = {}
@@ -185,6 +186,17 @@ class SchemaMemory:
     def version(self) -> int:
         """Increases on every change (for caches)."""
         return self._version
+
+    @property
+    def version_beyond_motor(self) -> int:
+        """Increases on every change of a schema other than a plain motor schema (no
+        pre-conditions, a ground motor action): for caches of what only those decide."""
+        return self._version_beyond_motor
+
+    def _changed(self, s: Schema) -> None:
+        self._version += 1
+        if s.pre or s.is_general or not isinstance(s.action, MotorAction):
+            self._version_beyond_motor += 1
 
     @property
     def next_id(self) -> int:
@@ -340,7 +352,7 @@ class SchemaMemory:
             raise ValueError(f"duplicate schema id {s.id}")
         self._schemas[s.id] = s
         self._next_id = max(self._next_id, s.id + 1)
-        self._version += 1
+        self._changed(s)
         if s.action is None:
             if s.is_general:
                 raise ValueError(f"schema {s.id}: perceptual schemas must be ground")
@@ -368,7 +380,7 @@ class SchemaMemory:
         """Replace the snapshot of an existing schema (same context)."""
         sid = new.id
         self._schemas[sid] = new
-        self._version += 1
+        self._changed(new)
         if sid in self._gen:
             self._gen.replace(new)
             self._mirror.update(new, self.link_threshold)

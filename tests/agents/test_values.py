@@ -1,0 +1,75 @@
+"""A place's value: what was seen there, pulled towards nearby places and those towards
+every place reached in the same plane of the motor space (hierarchical shrinkage), so that where a caregiver helps only sometimes one
+failure does not condemn a place, while repeated ones still do."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalConfig
+
+
+def _agent(**changes) -> DevelopmentalAgent:
+    return DevelopmentalAgent(n_motor_fields=10, image_width=780, utterance_slots=2,
+                              rng=np.random.default_rng(0), config=DevelopmentalConfig(**changes))
+
+
+def _place(agent: DevelopmentalAgent, rewards: dict[tuple[int, int], list[float]]) -> dict:
+    """Reaches for a block at image points (px) with these rewards; their visual fields."""
+    fields = {}
+    for (u, v), rs in rewards.items():
+        f = agent.memory.visual_fields.observe(u, v)
+        pre, act = agent.reach_context("block", f)
+        for r in rs:
+            agent.memory.record(pre, act, frozenset(), reward=r)
+        fields[(u, v)] = f
+    agent._target_fields["block"] = set(fields.values())
+    return fields
+
+
+HERE = (300, 300)
+AROUND = {(340, 300): [0.9], (260, 300): [0.0], (300, 340): [0.9], (300, 260): [0.0]}
+
+
+def test_one_failure_amid_helped_places_says_less_than_the_places_around():
+    values = {}
+    for evidence in (0.0, 0.5):
+        agent = _agent(plane_weight=0.0, neighbour_evidence=evidence)
+        f = _place(agent, {HERE: [0.0], **AROUND})[HERE]
+        values[evidence] = agent.target_value("block", f)
+    # nearby places: mean 0.45 over 4 activations; here one failure
+    assert values[0.0] == pytest.approx(0.45 * 1 / 2)          # prior weighed as 1 activation
+    assert values[0.5] == pytest.approx(0.45 * 3 / 4)          # ... as 1 + 0.5 x 4
+    assert values[0.0] < DevelopmentalConfig().min_task_value <= values[0.5]
+
+
+def test_repeated_failures_at_a_place_still_condemn_it():
+    agent = _agent(plane_weight=0.0, neighbour_evidence=0.5)
+    f = _place(agent, {HERE: [0.0] * 10, **AROUND})[HERE]
+    assert agent.target_value("block", f) == pytest.approx(0.45 * 3 / 13)
+    assert agent.target_value("block", f) < DevelopmentalConfig().min_task_value
+
+
+def test_a_place_never_tried_is_pulled_towards_the_places_of_its_plane():
+    values = {}
+    neighbours = {(340, 300): [0.0], (260, 300): [0.0]}            # two unlucky ones nearby
+    elsewhere = {(600, 100): [0.9], (630, 100): [0.9], (660, 100): [0.9]}   # beyond the radius
+    for weight, helped in ((0.0, 0.9), (2.0, 0.9), (2.0, 0.0)):
+        agent = _agent(plane_weight=weight, neighbour_evidence=0.5)
+        fields = _place(agent, {**neighbours, **{uv: [helped] for uv in elsewhere}})
+        here = agent.memory.visual_fields.observe(*HERE)
+        assert here not in fields.values()
+        values[weight, helped] = agent.target_value("block", here)
+    assert values[0.0, 0.9] == 0.0                                 # the neighbours alone
+    plane = 3 * 0.9 / 5                                            # every place, by activations
+    assert values[2.0, 0.9] == pytest.approx((2 * 0.0 + 2 * plane) / (2 + 2))
+    assert values[2.0, 0.0] == 0.0                  # where nothing was ever helped, nothing lifts it
+
+
+def test_the_weights_are_checked():
+    for name in ("plane_weight", "neighbour_evidence"):
+        with pytest.raises(ValueError, match=name):
+            DevelopmentalConfig(**{name: -1.0})
+    free = DevelopmentalConfig.noise_free()
+    assert free.plane_weight == 0.0 and free.neighbour_evidence == 0.0
