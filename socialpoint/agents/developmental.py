@@ -84,6 +84,8 @@ class DevelopmentalConfig:
             knows of reaching in that plane (hierarchical shrinkage), so that a few unlucky
             neighbours, each tried once, do not condemn a place never tried (0: nearby
             places alone, the noise-free prior).
+        plane_every: While learning, the plane's pooled value is refreshed every this many
+            steps (frozen, it is always exact).
         neighbour_evidence: How much an activation at a nearby place counts, against one at
             the place itself, in the weight of that prior: ``prior_weight`` plus this times
             the nearby places' activations (0: ``prior_weight`` alone, the noise-free
@@ -138,6 +140,7 @@ class DevelopmentalConfig:
     prior_weight: float = 1.0
     plane_weight: float = 4.0
     neighbour_evidence: float = 0.5
+    plane_every: int = 100
     min_motor_samples: int = 2
     max_motor_samples: int = 5
     map_tolerance: float = 0.6
@@ -170,6 +173,7 @@ class DevelopmentalConfig:
         number("caution", self.caution, lo=0.0)
         integer("approach_fields", self.approach_fields, lo=0, hi=1000)
         integer("generalise_every", self.generalise_every, lo=1, hi=MAX_STEPS)
+        integer("plane_every", self.plane_every, lo=1, hi=MAX_STEPS)
         integer("min_motor_samples", self.min_motor_samples, lo=1, hi=100)
         integer("max_motor_samples", self.max_motor_samples, lo=self.min_motor_samples, hi=100)
         number("map_tolerance", self.map_tolerance, lo=0.0, hi=1.0)
@@ -304,8 +308,13 @@ class DevelopmentalAgent:
         self._values: dict[tuple[str, int, int], float] = {}
         self._values_version = -1
         self._target_values: dict[tuple, float | None] = {}
-        self._target_values_version: tuple[int, int] = (-1, -1)
+        self._target_values_version: tuple[int, int, bool] = (-1, -1, False)
         self._map_version = 0                  # counts changes of the motor-vision map
+        self._plane_values: dict[tuple, float | None] = {}
+        self._planes: dict[int, bool | None] = {}          # field -> its reach plane
+        self._planes_version = -1
+        self._plane_epoch = -1
+        self._learning = False                 # inside a learning step (see _plane_value)
         self._approach_arrays: dict[str, tuple[np.ndarray, ...]] = {}
         self._approach_keys: dict[str, list[tuple[frozenset[Condition], TargetAction]]] = {}
         self._gotos: dict[int, TargetAction] = {}
@@ -352,6 +361,14 @@ class DevelopmentalAgent:
         """
         if mode not in ("play", "task"):
             raise ValueError(f"mode must be 'play' or 'task', got {mode!r}")
+        self._learning = learn
+        try:
+            return self._step(observation, reward, state, learn=learn, mode=mode)
+        finally:
+            self._learning = False
+
+    def _step(self, observation: Mapping[str, np.ndarray], reward: float, state: EpisodeState, *,
+              learn: bool, mode: str) -> tuple[np.ndarray, EpisodeState]:
         percept = self.perception.perceive(observation, constrained=self.staging.constrained,
                                            learn=learn)
         if learn and state.percept is not None and state.choice is not None:
@@ -403,8 +420,9 @@ class DevelopmentalAgent:
         post = frozenset(body | changed)
         k = choice.motor
         assert k is not None
-        joints = tuple(float(x) for x in observation["joints"])
-        self.joints.setdefault(k, joints)
+        if k not in self.joints:
+            self.joints[k] = tuple(float(x) for x in observation["joints"])
+            self._map_version += 1                 # which plane a place is reached in
         motor = MotorAction(k, joints=self.joints[k])
         novel = False
         # stages with objects saturate on prediction: probability changes are not looked for
@@ -639,10 +657,15 @@ class DevelopmentalAgent:
         """Whether reaching into visual field ``f`` uses the lift joint: the robot's own
         proprioception of the motor field its motor-vision map resolves ``f`` to (the table
         plane or the raised plane of paper Fig. 5); None if it cannot reach there yet."""
+        if self._planes_version != self._map_version:
+            self._planes.clear()
+            self._planes_version = self._map_version
+        if f in self._planes:
+            return self._planes[f]
         k = self.resolve(f)
-        if k is None or k not in self.joints:
-            return None
-        return self.joints[k][2] > _LIFT_FELT
+        got = None if k is None or k not in self.joints else self.joints[k][2] > _LIFT_FELT
+        self._planes[f] = got
+        return got
 
     def _neighbour_value(self, kind: str, f: int, depth: int) -> tuple[float, float] | None:
         """Value of the nearest other fields (within ``neighbour_radius``) that hold a
@@ -667,8 +690,17 @@ class DevelopmentalAgent:
         """Activation-weighted mean value of every place holding a specific schema for
         reaching an object of ``kind`` whose reach lies in motor plane ``plane`` (with
         ``same_motor_plane`` off, every place: ``plane`` None); None if there is none.
-        Memoised with the target values (:meth:`target_value` keeps the memo fresh)."""
-        memo = self._target_values
+        While learning it is what the robot knew of the plane when it last pooled it
+        (every ``plane_every`` steps: pooling every place, chained, costs ~6 ms, several
+        decisions' worth, and the pool moves slowly); frozen, it is exact (memoised with the
+        target values, which :meth:`target_value` keeps fresh)."""
+        if self._learning:
+            memo, epoch = self._plane_values, self.steps // self.cfg.plane_every
+            if self._plane_epoch != epoch:
+                memo.clear()
+                self._plane_epoch = epoch
+        else:
+            memo = self._target_values
         key = ("plane", kind, plane, depth)
         if key in memo:
             return memo[key]
@@ -710,7 +742,7 @@ class DevelopmentalAgent:
         of its motor space the robot reaches a place in).
         """
         memo = self._target_values
-        version = (self.memory.version_beyond_motor, self._map_version)
+        version = (self.memory.version_beyond_motor, self._map_version, self._learning)
         if self._target_values_version != version:
             memo.clear()
             self._target_values_version = version
@@ -1206,6 +1238,8 @@ class DevelopmentalAgent:
             "target_fields": {kind: sorted(fs) for kind, fs in self._target_fields.items()},
             "approaches": {kind: [[a, e, None if o is None else [o.kind, int(o.args[0])]]
                                   for a, e, o in rows] for kind, rows in self._approaches.items()},
+            "plane_pool": {"epoch": self._plane_epoch,
+                           "values": [[k[1], k[2], k[3], v] for k, v in self._plane_values.items()]},
             "rng": generator_state(self.rng),
         }
 
@@ -1270,6 +1304,20 @@ class DevelopmentalAgent:
         self._uv_n = np.array([int(c) for _, _, c in samples], dtype=np.int64)
         self._init_caches()
         self._tested[:] = runs
+        pool = state.get("plane_pool", {"epoch": -1, "values": []})
+        epoch = pool["epoch"]
+        if isinstance(epoch, bool) or not isinstance(epoch, int) or epoch < -1:
+            raise ValueError(f"plane_pool epoch must be an integer >= -1, got {epoch!r}")
+        self._plane_epoch = epoch
+        for kind, plane, depth, value in pool["values"]:
+            if (not isinstance(kind, str) or plane not in (True, False, None)
+                    or isinstance(depth, bool) or not isinstance(depth, int)
+                    or not (value is None or (isinstance(value, int | float)
+                                              and not isinstance(value, bool)))):
+                raise ValueError(f"plane_pool entry {[kind, plane, depth, value]!r} is not "
+                                 f"[kind, plane, depth, value]")
+            self._plane_values[("plane", kind, plane, depth)] = (None if value is None
+                                                                 else float(value))
         for k, f, dist in state["motor_places"]:
             k, f = int(k), int(f)
             if not 0 <= k < self.n_motor_fields or not 0 <= f < len(memory.visual_fields):
