@@ -46,6 +46,22 @@ from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.validation import MAX_STEPS, integer, number, one_of
 
 _NO_PRE: frozenset[Condition] = frozenset()
+
+
+class _Memo(dict):
+    """A memo that holds for one version of what it was computed from: :meth:`fresh`
+    empties it when the version has moved on."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.version: Any = None
+
+    def fresh(self, version: Any) -> _Memo:
+        if self.version != version:
+            self.clear()
+            self.version = version
+        return self
+
 #: Condition kinds of others (their hands and effectors), seen once "others" lifts.
 _OTHERS = frozenset({"hand", "other_effector"})
 #: What a perceptual schema records of a scene: the objects and the others in it.
@@ -305,15 +321,11 @@ class DevelopmentalAgent:
         self._kind_arrays: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._contexts: dict[tuple[str, int], tuple[frozenset[Condition], TargetAction]] = {}
         self._near: dict[tuple[str, int], tuple[int, ...]] = {}
-        self._values: dict[tuple[str, int, int], float] = {}
-        self._values_version = -1
-        self._target_values: dict[tuple, float | None] = {}
-        self._target_values_version: tuple[int, int, bool] = (-1, -1, False)
+        self._values = _Memo()                 # stage-4 values, per memory version
+        self._target_values = _Memo()          # per (non-motor version, map version, learning)
         self._map_version = 0                  # counts changes of the motor-vision map
-        self._plane_values: dict[tuple, float | None] = {}
-        self._planes: dict[int, bool | None] = {}          # field -> its reach plane
-        self._planes_version = -1
-        self._plane_epoch = -1
+        self._plane_values = _Memo()           # while learning, per plane_every epoch
+        self._planes = _Memo()                 # field -> its reach plane, per map version
         self._learning = False                 # inside a learning step (see _plane_value)
         self._approach_arrays: dict[str, tuple[np.ndarray, ...]] = {}
         self._approach_keys: dict[str, list[tuple[frozenset[Condition], TargetAction]]] = {}
@@ -588,10 +600,7 @@ class DevelopmentalAgent:
 
     def _fresh_values(self) -> dict[tuple[str, int, int], float]:
         """The memo of target values, emptied whenever the memory has changed."""
-        if self._values_version != self.memory.version:
-            self._values.clear()
-            self._values_version = self.memory.version
-        return self._values
+        return self._values.fresh(self.memory.version)
 
     def _specific_value(self, s: Schema, depth: int) -> float:
         r = s.mean_reward
@@ -657,14 +666,12 @@ class DevelopmentalAgent:
         """Whether reaching into visual field ``f`` uses the lift joint: the robot's own
         proprioception of the motor field its motor-vision map resolves ``f`` to (the table
         plane or the raised plane of paper Fig. 5); None if it cannot reach there yet."""
-        if self._planes_version != self._map_version:
-            self._planes.clear()
-            self._planes_version = self._map_version
-        if f in self._planes:
-            return self._planes[f]
+        planes = self._planes.fresh(self._map_version)
+        if f in planes:
+            return planes[f]
         k = self.resolve(f)
         got = None if k is None or k not in self.joints else self.joints[k][2] > _LIFT_FELT
-        self._planes[f] = got
+        planes[f] = got
         return got
 
     def _neighbour_value(self, kind: str, f: int, depth: int) -> tuple[float, float] | None:
@@ -694,13 +701,8 @@ class DevelopmentalAgent:
         (every ``plane_every`` steps: pooling every place, chained, costs ~6 ms, several
         decisions' worth, and the pool moves slowly); frozen, it is exact (memoised with the
         target values, which :meth:`target_value` keeps fresh)."""
-        if self._learning:
-            memo, epoch = self._plane_values, self.steps // self.cfg.plane_every
-            if self._plane_epoch != epoch:
-                memo.clear()
-                self._plane_epoch = epoch
-        else:
-            memo = self._target_values
+        memo = (self._plane_values.fresh(self.steps // self.cfg.plane_every) if self._learning
+                else self._target_values)
         key = ("plane", kind, plane, depth)
         if key in memo:
             return memo[key]
@@ -741,11 +743,8 @@ class DevelopmentalAgent:
         map next changes (a value is made of target and general schemas, and of which plane
         of its motor space the robot reaches a place in).
         """
-        memo = self._target_values
-        version = (self.memory.version_beyond_motor, self._map_version, self._learning)
-        if self._target_values_version != version:
-            memo.clear()
-            self._target_values_version = version
+        memo = self._target_values.fresh(
+            (self.memory.version_beyond_motor, self._map_version, self._learning))
         key = (kind, f, depth)
         hit = memo.get(key)
         if hit is not None:
@@ -1238,7 +1237,8 @@ class DevelopmentalAgent:
             "target_fields": {kind: sorted(fs) for kind, fs in self._target_fields.items()},
             "approaches": {kind: [[a, e, None if o is None else [o.kind, int(o.args[0])]]
                                   for a, e, o in rows] for kind, rows in self._approaches.items()},
-            "plane_pool": {"epoch": self._plane_epoch,
+            "plane_pool": {"epoch": (-1 if self._plane_values.version is None
+                                     else self._plane_values.version),
                            "values": [[k[1], k[2], k[3], v] for k, v in self._plane_values.items()]},
             "rng": generator_state(self.rng),
         }
@@ -1308,7 +1308,7 @@ class DevelopmentalAgent:
         epoch = pool["epoch"]
         if isinstance(epoch, bool) or not isinstance(epoch, int) or epoch < -1:
             raise ValueError(f"plane_pool epoch must be an integer >= -1, got {epoch!r}")
-        self._plane_epoch = epoch
+        self._plane_values.fresh(None if epoch == -1 else epoch)
         for kind, plane, depth, value in pool["values"]:
             if (not isinstance(kind, str) or plane not in (True, False, None)
                     or isinstance(depth, bool) or not isinstance(depth, int)
