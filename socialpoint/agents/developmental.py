@@ -693,6 +693,13 @@ class DevelopmentalAgent:
             return float(np.mean(vals)), float(len(vals))
         return float(np.dot(vals, weights) / sum(weights)), float(sum(weights))
 
+    def _target_memo(self) -> _Memo:
+        """The memo of target values: they hold until a schema other than a motor schema or
+        the motor-vision map next changes, and are kept apart while learning (when the
+        plane's pool may be older than the memory)."""
+        return self._target_values.fresh(
+            (self.memory.version_beyond_motor, self._map_version, self._learning))
+
     def _plane_value(self, kind: str, plane: bool | None, depth: int) -> float | None:
         """Activation-weighted mean value of every place holding a specific schema for
         reaching an object of ``kind`` whose reach lies in motor plane ``plane`` (with
@@ -700,9 +707,9 @@ class DevelopmentalAgent:
         While learning it is what the robot knew of the plane when it last pooled it
         (every ``plane_every`` steps: pooling every place, chained, costs ~6 ms, several
         decisions' worth, and the pool moves slowly); frozen, it is exact (memoised with the
-        target values, which :meth:`target_value` keeps fresh)."""
+        target values)."""
         memo = (self._plane_values.fresh(self.steps // self.cfg.plane_every) if self._learning
-                else self._target_values)
+                else self._target_memo())
         key = ("plane", kind, plane, depth)
         if key in memo:
             return memo[key]
@@ -743,8 +750,7 @@ class DevelopmentalAgent:
         map next changes (a value is made of target and general schemas, and of which plane
         of its motor space the robot reaches a place in).
         """
-        memo = self._target_values.fresh(
-            (self.memory.version_beyond_motor, self._map_version, self._learning))
+        memo = self._target_memo()
         key = (kind, f, depth)
         hit = memo.get(key)
         if hit is not None:
