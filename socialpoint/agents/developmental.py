@@ -137,6 +137,18 @@ class DevelopmentalConfig:
         map_tolerance: With repeated samples, a motor field enters the motor-vision map for
             the visual field holding the mean of where it put the effector, if that mean
             lies within this fraction of the field radius from the field's centre.
+        landing_surprise: Testing the reliability of its movements (paper Fig. 3): a motor
+            command run again lands (its measured joint angles) somewhere near where it
+            first landed; when one joint lands more than this many standard deviations of a
+            difference of two landings away, the robot is surprised, and the step counts
+            as learning in a stage without objects. The standard deviation per joint is the
+            robot's own estimate, pooled over every repeated command it has run. Babbling
+            therefore lasts until re-running its commands stops surprising it: how long
+            depends on how its arm landed. 0: landings never surprise (the noise-free
+            controller, whose babbling is one run of every command).
+        landing_resolution_deg: ... and never by less than this (degrees): differences the
+            arm's settling leaves even without noise (at most about 0.11 degrees) are not
+            felt.
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -168,6 +180,8 @@ class DevelopmentalConfig:
     approach_weber: float = 0.3
     approach_shrinkage: float = 3.0
     caution: float = 0.25
+    landing_surprise: float = 3.0
+    landing_resolution_deg: float = 0.2
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -193,6 +207,8 @@ class DevelopmentalConfig:
         integer("min_motor_samples", self.min_motor_samples, lo=1, hi=100)
         integer("max_motor_samples", self.max_motor_samples, lo=self.min_motor_samples, hi=100)
         number("map_tolerance", self.map_tolerance, lo=0.0, hi=1.0)
+        number("landing_surprise", self.landing_surprise, lo=0.0, hi=100.0)
+        number("landing_resolution_deg", self.landing_resolution_deg, lo=0.0, hi=90.0)
         one_of("neighbour_weighting", self.neighbour_weighting, ("uniform", "activations"))
         if not isinstance(self.same_motor_plane, bool):
             raise TypeError(f"same_motor_plane must be true or false, got {self.same_motor_plane!r}")
@@ -202,10 +218,11 @@ class DevelopmentalConfig:
         """The controller as it was for the noise-free world: one look at each motor field
         after the vision lift, a motor-vision map that never forgets, a plain mean of the 3
         nearest places as a field's prior (not pulled towards the plane's places, weighed
-        as one activation) and saturation on novelty alone. In the ideal
+        as one activation), landings that never surprise and saturation on novelty alone.
+        In the ideal
         world it reproduces the earlier figures exactly (tested)."""
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
-                    neighbour_evidence=0.0,
+                    neighbour_evidence=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
                     staging=StagingConfig(probability_change=None))
         return cls(**{**base, **changes})
@@ -289,6 +306,10 @@ class DevelopmentalAgent:
         self.excitation = self.cfg.novelty_weight          # starts eager
         self.max_reward = 0.0                              # the largest reward it has had
         self.joints: dict[int, tuple[float, float, float]] = {}
+        #: Repeated landings: how many, and per joint the sum of squared differences
+        #: (rad^2) from where each command first landed (the robot's own reliability).
+        self._landings = 0
+        self._landing_sq = np.zeros(3)
         self._eff_map: dict[int, tuple[int, float]] = {}    # effector field -> (motor, p)
         self._eff_fields = np.zeros(0, dtype=np.int64)
         self._eff_centres = np.zeros((0, 2))
@@ -432,11 +453,13 @@ class DevelopmentalAgent:
         post = frozenset(body | changed)
         k = choice.motor
         assert k is not None
+        novel = False
         if k not in self.joints:
             self.joints[k] = tuple(float(x) for x in observation["joints"])
             self._map_version += 1                 # which plane a place is reached in
+        elif self.cfg.landing_surprise > 0:
+            novel = self._landed(k, observation["joints"])
         motor = MotorAction(k, joints=self.joints[k])
-        novel = False
         # stages with objects saturate on prediction: probability changes are not looked for
         change = (self.cfg.staging.probability_change if "objects" in self.staging.constrained
                   else None)
@@ -463,6 +486,23 @@ class DevelopmentalAgent:
                         self._kind_arrays.pop(kind, None)
                         self._near = {k: v for k, v in self._near.items() if k[0] != kind}
         return novel
+
+    def _landed(self, k: int, joints: np.ndarray) -> bool:
+        """Where a repeated command landed: whether it surprised the robot (a joint beyond
+        ``landing_surprise`` standard deviations of its estimate, or beyond the resolution
+        while it has none), then that estimate updated with the landing."""
+        d = np.asarray(joints, dtype=np.float64) - np.asarray(self.joints[k])
+        if self._landings:
+            # of a difference of two landings (twice the variance of one landing)
+            sd = np.sqrt(self._landing_sq / self._landings)
+        else:
+            sd = np.zeros(3)
+        limit = np.maximum(self.cfg.landing_surprise * sd,
+                           math.radians(self.cfg.landing_resolution_deg))
+        surprised = bool(np.any(np.abs(d) > limit))
+        self._landings += 1
+        self._landing_sq += d * d
+        return surprised
 
     def _watch(self, before: Percept, after: Percept) -> None:
         """Watching others (paper §IV.E), once the "others" constraint has lifted: when the
@@ -1237,6 +1277,7 @@ class DevelopmentalAgent:
             "effector_samples": [[float(x), float(y), int(c)]
                                  for (x, y), c in zip(self._uv_sum, self._uv_n, strict=True)],
             "joints": [[k, list(q)] for k, q in self.joints.items()],
+            "landings": {"n": self._landings, "sq": [float(x) for x in self._landing_sq]},
             "motor_vision_map": [[f, k, p] for f, (k, p) in self._eff_map.items()],
             "map_order": [int(f) for f in self._eff_fields],
             "motor_places": [[k, f, float(self._motor_dist[k])] for k, f in self._motor_field.items()],
@@ -1287,6 +1328,15 @@ class DevelopmentalAgent:
         if len(runs) != self.n_motor_fields or min(runs, default=0) < 0:
             raise ValueError(f"runs_since_lift must hold {self.n_motor_fields} counts >= 0")
         self.joints = joints
+        landings = state.get("landings", {"n": 0, "sq": [0.0, 0.0, 0.0]})
+        n_land, sq = landings["n"], landings["sq"]
+        if (isinstance(n_land, bool) or not isinstance(n_land, int) or n_land < 0
+                or len(sq) != 3 or any(isinstance(x, bool) or not isinstance(x, int | float)
+                                       or not x >= 0 for x in sq)):
+            raise ValueError(f"landings must be {{'n': count >= 0, 'sq': 3 numbers >= 0}}, "
+                             f"got {landings!r}")
+        self._landings = n_land
+        self._landing_sq = np.array([float(x) for x in sq])
         self._eff_map = {f: (k, p) for f, k, p in eff}
         self._eff_fields = np.array([f for f, _, _ in eff], dtype=np.int64)
         self._eff_centres = (np.array([memory.visual_fields.centre(f) for f, _, _ in eff])

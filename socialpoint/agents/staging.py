@@ -3,8 +3,9 @@
 Constraints on the robot's input are lifted one at a time, in the order of the
 curriculum (:data:`socialpoint.curriculum.LIFT_ORDER`), when the current stage
 saturates: few steps over a window of recent ones learnt something — a new schema, a new
-post-condition, or a post-condition probability that moved by more than
-``probability_change``.
+post-condition, a post-condition probability that moved by more than
+``probability_change``, or a re-run motor command that landed where the robot did not
+expect (``DevelopmentalConfig.landing_surprise``).
 Each lift is recorded with the step at which it happened. Constraints that no stage
 of the curriculum lifts stay in force.
 """

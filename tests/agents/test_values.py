@@ -1,6 +1,7 @@
 """A place's value: what was seen there, pulled towards nearby places and those towards
-every place reached in the same plane of the motor space (hierarchical shrinkage), so that where a caregiver helps only sometimes one
-failure does not condemn a place, while repeated ones still do."""
+every place reached in the same plane of the motor space (hierarchical shrinkage), so that
+where a caregiver helps only sometimes one failure does not condemn a place, while repeated
+ones still do."""
 
 from __future__ import annotations
 

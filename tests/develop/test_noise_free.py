@@ -42,14 +42,17 @@ def noisy_runs():
 
 
 def test_with_noise_stage_lifts_depend_on_experience(noisy_runs):
-    """Stage 2 lasts until the effector's place under each motor field is known from repeated
-    samples and probabilities have stopped moving: longer than one look per field, and by a
-    number of steps that differs between seeds."""
+    """Babbling lasts until re-running its commands stops surprising the robot (where they
+    land), stage 2 until the effector's place under each motor field is known from repeated
+    samples and probabilities have stopped moving: each longer than one look per field, and
+    by a number of steps that differs between seeds."""
     lifts = {seed: dict(r.lifts) for seed, r in noisy_runs.items()}
-    assert {v["vision"] for v in lifts.values()} == {382}   # babbling: each motor field once
+    vision = {seed: v["vision"] for seed, v in lifts.items()}
+    assert all(v > 382 for v in vision.values()), vision             # re-runs surprised it
+    assert len(set(vision.values())) == 3, vision                    # experience decides
     objects = {seed: v["objects"] for seed, v in lifts.items()}
-    assert all(o > 382 + 2 * 342 for o in objects.values())          # repeated samples
-    assert len(set(objects.values())) == 3, objects                  # experience decides
+    assert all(o > vision[s] + 342 for s, o in objects.items()), objects  # repeated samples
+    assert len(set(objects.values())) == 3, objects
     for seed, r in noisy_runs.items():
         stage2 = [t for t in r.timeline if lifts[seed]["vision"] <= t["step"] < objects[seed]]
         assert stage2 and all(t["stage"] == 2 for t in stage2)
