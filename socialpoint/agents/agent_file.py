@@ -7,7 +7,7 @@ name, its parameters and the seat's sizes) and free-form metadata from whoever s
 (e.g. the development run that trained it)::
 
     {
-      "format_version": 1,
+      "format_version": 2,
       "kind": "socialpoint.agent",
       "policy": "developmental",
       "params": {...},                       # the factory's params
@@ -24,6 +24,12 @@ actions, learning included). Any policy can be saved if it implements
 
 A damaged, truncated or wrong-version file raises :class:`AgentFileError` naming the
 file and the problem.
+
+Version history: 2 added the developmental robot's ``kind_weight``, ``landing_surprise``
+and ``landing_resolution_deg`` (and its state's ``landings``). A version-1 file still
+loads: a developmental parameter it does not name, among those added since, takes the
+value that switches its feature off (:data:`ADDED_SINCE_VERSION_1`), so the robot acts
+as it did when it was saved.
 """
 
 from __future__ import annotations
@@ -44,7 +50,11 @@ __all__ = ["AGENT_FORMAT_VERSION", "AgentFileError", "SavedAgent", "agent_docume
            "restore_agent", "save_agent"]
 
 #: Version of the agent-file format written by :func:`save_agent`.
-AGENT_FORMAT_VERSION = 1
+AGENT_FORMAT_VERSION = 2
+#: Developmental parameters added since format version 1, each with the value that switches
+#: its feature off (what a robot saved without it did).
+ADDED_SINCE_VERSION_1: dict[str, Any] = {"plane_weight": 0.0, "neighbour_evidence": 0.0,
+                                         "kind_weight": 0.0, "landing_surprise": 0.0}
 _KIND = "socialpoint.agent"
 _KEYS = ("format_version", "kind", "policy", "params", "context", "state", "meta")
 
@@ -126,8 +136,8 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     if doc.get("kind") != _KIND:
         raise fail(f"not an agent file ('kind' is {doc.get('kind')!r}, expected {_KIND!r})")
     version = doc.get("format_version")
-    if version != AGENT_FORMAT_VERSION or isinstance(version, bool):
-        raise fail(f"unsupported agent format_version {version!r} (this version reads "
+    if version not in (1, AGENT_FORMAT_VERSION) or isinstance(version, bool):
+        raise fail(f"unsupported agent format_version {version!r} (this version reads 1 to "
                    f"{AGENT_FORMAT_VERSION})")
     missing = [k for k in _KEYS if k not in doc]
     if missing:
@@ -135,6 +145,8 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     name, params, ctx, meta = doc["policy"], doc["params"], doc["context"], doc["meta"]
     if not isinstance(name, str) or not isinstance(params, dict) or not isinstance(meta, dict):
         raise fail("'policy' must be a string, 'params' and 'meta' objects")
+    if version == 1 and name == "developmental":
+        params = {**ADDED_SINCE_VERSION_1, **params}
     try:
         context = PolicyContext(**ctx)
     except TypeError as exc:

@@ -100,6 +100,10 @@ class DevelopmentalConfig:
             knows of reaching in that plane (hierarchical shrinkage), so that a few unlucky
             neighbours, each tried once, do not condemn a place never tried (0: nearby
             places alone, the noise-free prior).
+        kind_weight: Pseudo-activations with which the plane's mean for one kind of object
+            is pulled towards its mean over every kind (what reaching in that plane brought,
+            whatever was reached for): a kind reached for there only a few times, unluckily,
+            borrows from the others (0: each kind alone).
         plane_every: While learning, the plane's pooled value is refreshed every this many
             steps (frozen, it is always exact).
         neighbour_evidence: How much an activation at a nearby place counts, against one at
@@ -166,7 +170,8 @@ class DevelopmentalConfig:
     min_task_value: float = 0.25
     reliable: float = 0.8
     prior_weight: float = 1.0
-    plane_weight: float = 4.0
+    plane_weight: float = 8.0
+    kind_weight: float = 8.0
     neighbour_evidence: float = 0.5
     plane_every: int = 100
     min_motor_samples: int = 2
@@ -193,7 +198,8 @@ class DevelopmentalConfig:
             if getattr(self, name) == 0:
                 raise ValueError(f"{name} must be in (0, 1], got 0")
         for name in ("novelty_weight", "reward_weight", "activation_bonus", "excitation_threshold",
-                     "min_task_value", "prior_weight", "plane_weight", "neighbour_evidence"):
+                     "min_task_value", "prior_weight", "plane_weight", "kind_weight",
+                     "neighbour_evidence"):
             number(name, getattr(self, name), lo=0.0)
         integer("neighbours", self.neighbours, lo=1, hi=1000)
         number("approach_radius", self.approach_radius, positive=True)
@@ -222,7 +228,7 @@ class DevelopmentalConfig:
         In the ideal
         world it reproduces the earlier figures exactly (tested)."""
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
-                    neighbour_evidence=0.0, landing_surprise=0.0,
+                    neighbour_evidence=0.0, kind_weight=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
                     staging=StagingConfig(probability_change=None))
         return cls(**{**base, **changes})
@@ -489,8 +495,8 @@ class DevelopmentalAgent:
 
     def _landed(self, k: int, joints: np.ndarray) -> bool:
         """Where a repeated command landed: whether it surprised the robot (a joint beyond
-        ``landing_surprise`` standard deviations of its estimate, or beyond the resolution
-        while it has none), then that estimate updated with the landing."""
+        ``landing_surprise`` standard deviations of its estimate, and never within
+        ``landing_resolution_deg``), then that estimate updated with the landing."""
         d = np.asarray(joints, dtype=np.float64) - np.asarray(self.joints[k])
         if self._landings:
             # of a difference of two landings (twice the variance of one landing)
@@ -743,7 +749,9 @@ class DevelopmentalAgent:
     def _plane_value(self, kind: str, plane: bool | None, depth: int) -> float | None:
         """Activation-weighted mean value of every place holding a specific schema for
         reaching an object of ``kind`` whose reach lies in motor plane ``plane`` (with
-        ``same_motor_plane`` off, every place: ``plane`` None); None if there is none.
+        ``same_motor_plane`` off, every place: ``plane`` None), pulled with ``kind_weight``
+        pseudo-activations towards the same mean over every kind of object; None if no
+        kind has a place there.
         While learning it is what the robot knew of the plane when it last pooled it
         (every ``plane_every`` steps: pooling every place, chained, costs ~6 ms, several
         decisions' worth, and the pool moves slowly); frozen, it is exact (memoised with the
@@ -753,6 +761,19 @@ class DevelopmentalAgent:
         key = ("plane", kind, plane, depth)
         if key in memo:
             return memo[key]
+        total, weight = self._plane_pool(kind, plane, depth)
+        kw = self.cfg.kind_weight
+        if kw > 0:
+            every = [self._plane_pool(k, plane, depth) for k in sorted(self._target_fields)]
+            t_all, w_all = sum(t for t, _ in every), sum(w for _, w in every)
+            if w_all:
+                total, weight = total + kw * t_all / w_all, weight + kw
+        memo[key] = got = total / weight if weight else None
+        return got
+
+    def _plane_pool(self, kind: str, plane: bool | None, depth: int) -> tuple[float, float]:
+        """(activation-weighted sum of values, activations) of the places where the robot
+        reached for an object of ``kind`` in motor plane ``plane``."""
         total = weight = 0.0
         for g in sorted(self._target_fields.get(kind, ())):
             if self.cfg.same_motor_plane and self._reach_plane(g) != plane:
@@ -762,8 +783,7 @@ class DevelopmentalAgent:
             if gs is not None:
                 total += gs.activations * self._specific_value(gs, depth)
                 weight += gs.activations
-        memo[key] = got = total / weight if weight else None
-        return got
+        return total, weight
 
     def _general_value(self, kind: str, f: int) -> float:
         pre, act = self.reach_context(kind, f)
@@ -1298,6 +1318,7 @@ class DevelopmentalAgent:
         """
         from socialpoint.agents.persistence import memory_from_dict
 
+        n_land, land_sq = _landings_from(state.get("landings", {"n": 0, "sq": [0.0, 0.0, 0.0]}))
         memory = memory_from_dict(state["memory"])
         memory.set_pending_generalisation(state["memory_pending"])
         if memory.visual_fields.radius != self.memory.visual_fields.radius:
@@ -1328,15 +1349,7 @@ class DevelopmentalAgent:
         if len(runs) != self.n_motor_fields or min(runs, default=0) < 0:
             raise ValueError(f"runs_since_lift must hold {self.n_motor_fields} counts >= 0")
         self.joints = joints
-        landings = state.get("landings", {"n": 0, "sq": [0.0, 0.0, 0.0]})
-        n_land, sq = landings["n"], landings["sq"]
-        if (isinstance(n_land, bool) or not isinstance(n_land, int) or n_land < 0
-                or len(sq) != 3 or any(isinstance(x, bool) or not isinstance(x, int | float)
-                                       or not x >= 0 for x in sq)):
-            raise ValueError(f"landings must be {{'n': count >= 0, 'sq': 3 numbers >= 0}}, "
-                             f"got {landings!r}")
-        self._landings = n_land
-        self._landing_sq = np.array([float(x) for x in sq])
+        self._landings, self._landing_sq = n_land, land_sq
         self._eff_map = {f: (k, p) for f, k, p in eff}
         self._eff_fields = np.array([f for f, _, _ in eff], dtype=np.int64)
         self._eff_centres = (np.array([memory.visual_fields.centre(f) for f, _, _ in eff])
@@ -1407,6 +1420,21 @@ class DevelopmentalAgent:
             "excitation": self.excitation,
         }
 
+
+
+def _landings_from(landings: Any) -> tuple[int, np.ndarray]:
+    """(count, per-joint sum of squares) of a saved ``landings`` entry, checked."""
+    ok = isinstance(landings, Mapping) and set(landings) == {"n", "sq"}
+    if ok:
+        n, sq = landings["n"], landings["sq"]
+        ok = (not isinstance(n, bool) and isinstance(n, int) and n >= 0
+              and isinstance(sq, list | tuple) and len(sq) == 3
+              and all(not isinstance(x, bool) and isinstance(x, int | float)
+                      and math.isfinite(x) and x >= 0 for x in sq))
+    if not ok:
+        raise ValueError(f"landings must be {{'n': count >= 0, 'sq': 3 finite numbers >= 0}}, "
+                         f"got {landings!r}")
+    return int(landings["n"]), np.array([float(x) for x in landings["sq"]])
 
 
 def _is_social(pre: frozenset[Condition]) -> bool:

@@ -94,9 +94,31 @@ def test_landings_round_trip_through_the_state_and_damage_is_named():
     other.load_state_dict(state)
     assert other._landings == agent._landings
     assert np.array_equal(other._landing_sq, agent._landing_sq)
-    state["landings"] = {"n": -1, "sq": [0.0, 0.0, 0.0]}
+
+
+@pytest.mark.parametrize("damaged", [{"n": -1, "sq": [0.0, 0.0, 0.0]},
+                                     {"n": 3, "sq": [float("inf"), 0.0, 0.0]},
+                                     {"n": 3, "sq": [0.0, 0.0]}, {"n": 3}, [3, [0, 0, 0]],
+                                     {"n": 3, "sq": 0.0}, {"n": True, "sq": [0, 0, 0]}])
+def test_damaged_landings_are_refused_by_name_before_anything_is_restored(damaged):
+    agent = _agent()
+    _babble(agent, sd_deg=0.25, seed=2, steps=150)
+    state = agent.state_dict()
+    state["landings"] = damaged
+    fresh = _agent()
     with pytest.raises(ValueError, match="landings"):
-        _agent().load_state_dict(state)
+        fresh.load_state_dict(state)
+    assert fresh.steps == 0 and not fresh.joints            # nothing half-restored
+
+
+def test_a_state_saved_before_landings_existed_loads_knowing_none():
+    agent = _agent()
+    _babble(agent, sd_deg=0.25, seed=2, steps=150)
+    state = agent.state_dict()
+    del state["landings"]
+    old = _agent()
+    old.load_state_dict(state)
+    assert old._landings == 0 and not old._landing_sq.any()
 
 
 @pytest.mark.parametrize("name, value", [("landing_surprise", -1.0),

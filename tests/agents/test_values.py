@@ -16,16 +16,18 @@ def _agent(**changes) -> DevelopmentalAgent:
                               rng=np.random.default_rng(0), config=DevelopmentalConfig(**changes))
 
 
-def _place(agent: DevelopmentalAgent, rewards: dict[tuple[int, int], list[float]]) -> dict:
-    """Reaches for a block at image points (px) with these rewards; their visual fields."""
+def _place(agent: DevelopmentalAgent, rewards: dict[tuple[int, int], list[float]],
+           kind: str = "block") -> dict:
+    """Reaches for an object of ``kind`` at image points (px) with these rewards; their
+    visual fields."""
     fields = {}
     for (u, v), rs in rewards.items():
         f = agent.memory.visual_fields.observe(u, v)
-        pre, act = agent.reach_context("block", f)
+        pre, act = agent.reach_context(kind, f)
         for r in rs:
             agent.memory.record(pre, act, frozenset(), reward=r)
         fields[(u, v)] = f
-    agent._target_fields["block"] = set(fields.values())
+    agent._target_fields.setdefault(kind, set()).update(fields.values())
     return fields
 
 
@@ -68,8 +70,33 @@ def test_a_place_never_tried_is_pulled_towards_the_places_of_its_plane():
     assert values[2.0, 0.0] == 0.0                  # where nothing was ever helped, nothing lifts it
 
 
+def test_a_kind_reached_for_rarely_in_a_plane_borrows_from_the_other_kinds_there():
+    """Two unlucky reaches for a block beside a place never tried; elsewhere in the plane
+    reaches for a ball were helped. The block's own plane mean is 0; pulled towards every
+    kind's with ``kind_weight`` pseudo-activations, it is not."""
+    neighbours = {(340, 300): [0.0], (260, 300): [0.0]}
+    balls = {(600, 100): [0.9], (630, 100): [0.9], (660, 100): [0.9]}
+    values = {}
+    for kind_weight in (0.0, 4.0):
+        agent = _agent(plane_weight=2.0, neighbour_evidence=0.5, kind_weight=kind_weight)
+        _place(agent, neighbours)
+        _place(agent, balls, kind="ball")
+        values[kind_weight] = agent.target_value("block", agent.memory.visual_fields.observe(*HERE))
+    assert values[0.0] == 0.0
+    every = 3 * 0.9 / 5                                   # both kinds' places, by activations
+    block_plane = (0.0 + 4.0 * every) / (2 + 4.0)
+    assert values[4.0] == pytest.approx((2 * 0.0 + 2.0 * block_plane) / (2 + 2.0))
+
+
+def test_where_no_kind_was_ever_helped_pooling_the_kinds_lifts_nothing():
+    agent = _agent(plane_weight=2.0, neighbour_evidence=0.5, kind_weight=8.0)
+    _place(agent, {(340, 300): [0.0], (260, 300): [0.0]})
+    _place(agent, {(600, 100): [0.0], (630, 100): [0.0, 0.0]}, kind="ball")
+    assert agent.target_value("block", agent.memory.visual_fields.observe(*HERE)) == 0.0
+
+
 def test_the_weights_are_checked():
-    for name in ("plane_weight", "neighbour_evidence"):
+    for name in ("plane_weight", "neighbour_evidence", "kind_weight"):
         with pytest.raises(ValueError, match=name):
             DevelopmentalConfig(**{name: -1.0})
     free = DevelopmentalConfig.noise_free()

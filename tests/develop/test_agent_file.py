@@ -172,3 +172,21 @@ def test_a_policy_without_state_cannot_be_saved(tmp_path):
                        "params": {}, "context": {"n_motor_fields": 3, "image_width": 8,
                                                  "image_height": 8, "utterance_slots": 1},
                        "state": {}, "meta": {}}, where="doc")
+
+
+def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since(outcome):
+    """Format 1 predates kind pooling and landing surprise: a robot saved then had neither,
+    so a parameter its file does not name is switched off (a named one is kept)."""
+    from socialpoint.agents.agent_file import ADDED_SINCE_VERSION_1
+
+    doc = outcome.training.agent_document()
+    assert doc["format_version"] == 2
+    params = {k: v for k, v in doc["params"].items()
+              if k not in ("kind_weight", "landing_surprise", "landing_resolution_deg")}
+    state = {k: v for k, v in doc["state"].items() if k != "landings"}
+    old = restore_agent(dict(doc, format_version=1, params=params, state=state)).policy
+    assert old.cfg.kind_weight == 0.0 and old.cfg.landing_surprise == 0.0
+    assert old.cfg.plane_weight == doc["params"]["plane_weight"]       # named: kept
+    assert set(ADDED_SINCE_VERSION_1) >= {"kind_weight", "landing_surprise"}
+    now = restore_agent(doc).policy
+    assert now.cfg.kind_weight == doc["params"]["kind_weight"] > 0

@@ -18,7 +18,8 @@ from socialpoint.develop.training import episode_options, make_env
 
 pytestmark = pytest.mark.slow
 
-CFG = DevelopConfig(seed=61, steps=2300, stages=4, eval_trials=20)
+#: Stage 4 from step ~1,670 (babbling saturates on landings): ~1,100 steps of it.
+CFG = DevelopConfig(seed=61, steps=2800, stages=4, eval_trials=20)
 
 
 @pytest.fixture(scope="module")
