@@ -761,13 +761,16 @@ class DevelopmentalAgent:
         key = ("plane", kind, plane, depth)
         if key in memo:
             return memo[key]
-        total, weight = self._plane_pool(kind, plane, depth)
         kw = self.cfg.kind_weight
         if kw > 0:
-            every = [self._plane_pool(k, plane, depth) for k in sorted(self._target_fields)]
-            t_all, w_all = sum(t for t, _ in every), sum(w for _, w in every)
+            every = {k: self._plane_pool(k, plane, depth) for k in sorted(self._target_fields)}
+            total, weight = every.get(kind, (0.0, 0.0))
+            t_all = sum(t for t, _ in every.values())
+            w_all = sum(w for _, w in every.values())
             if w_all:
                 total, weight = total + kw * t_all / w_all, weight + kw
+        else:
+            total, weight = self._plane_pool(kind, plane, depth)
         memo[key] = got = total / weight if weight else None
         return got
 
