@@ -225,8 +225,7 @@ class DevelopmentalConfig:
         after the vision lift, a motor-vision map that never forgets, a plain mean of the 3
         nearest places as a field's prior (not pulled towards the plane's places, weighed
         as one activation), landings that never surprise and saturation on novelty alone.
-        In the ideal
-        world it reproduces the earlier figures exactly (tested)."""
+        In the ideal world it reproduces the earlier figures exactly (tested)."""
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
                     neighbour_evidence=0.0, kind_weight=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
@@ -498,11 +497,8 @@ class DevelopmentalAgent:
         ``landing_surprise`` standard deviations of its estimate, and never within
         ``landing_resolution_deg``), then that estimate updated with the landing."""
         d = np.asarray(joints, dtype=np.float64) - np.asarray(self.joints[k])
-        if self._landings:
-            # of a difference of two landings (twice the variance of one landing)
-            sd = np.sqrt(self._landing_sq / self._landings)
-        else:
-            sd = np.zeros(3)
+        # of a difference of two landings (twice the variance of one); 0 before any re-run
+        sd = np.sqrt(self._landing_sq / max(self._landings, 1))
         limit = np.maximum(self.cfg.landing_surprise * sd,
                            math.radians(self.cfg.landing_resolution_deg))
         surprised = bool(np.any(np.abs(d) > limit))
@@ -803,11 +799,11 @@ class DevelopmentalAgent:
         fields with a specific schema (within ``neighbour_radius``), pulled towards the mean
         of every such place in the same plane of the robot's motor space with
         ``plane_weight`` pseudo-activations; where no nearby place was tried, the general
-        ``$x`` schema's value. A specific schema for ``f`` itself
-        moves the estimate away from the prior as its activations accumulate:
-        ``(n v + n0 prior) / (n + n0)`` with ``n0 = prior_weight + neighbour_evidence * N``
-        (``N``: the nearby places' activations), so one unlucky failure (the caregiver took the object away
-        mid-reach) does not condemn a place for ever, while repeated ones do.
+        ``$x`` schema's value. A specific schema for ``f`` itself moves the estimate away
+        from the prior as its activations accumulate: ``(n v + n0 prior) / (n + n0)`` with
+        ``n0 = prior_weight + neighbour_evidence * N`` (``N``: the nearby places'
+        activations), so one unlucky failure (the caregiver took the object away mid-reach)
+        does not condemn a place for ever, while repeated ones do.
 
         Values are memoised until a schema other than a motor schema or the motor-vision
         map next changes (a value is made of target and general schemas, and of which plane
@@ -1377,9 +1373,7 @@ class DevelopmentalAgent:
         self._init_caches()
         self._tested[:] = runs
         pool = state.get("plane_pool", {"epoch": -1, "values": []})
-        epoch = pool["epoch"]
-        if isinstance(epoch, bool) or not isinstance(epoch, int) or epoch < -1:
-            raise ValueError(f"plane_pool epoch must be an integer >= -1, got {epoch!r}")
+        epoch = integer("plane_pool epoch", pool["epoch"], lo=-1)
         self._plane_values.fresh(None if epoch == -1 else epoch)
         for kind, plane, depth, value in pool["values"]:
             if (not isinstance(kind, str) or plane not in (True, False, None)
@@ -1427,17 +1421,13 @@ class DevelopmentalAgent:
 
 def _landings_from(landings: Any) -> tuple[int, np.ndarray]:
     """(count, per-joint sum of squares) of a saved ``landings`` entry, checked."""
-    ok = isinstance(landings, Mapping) and set(landings) == {"n", "sq"}
-    if ok:
-        n, sq = landings["n"], landings["sq"]
-        ok = (not isinstance(n, bool) and isinstance(n, int) and n >= 0
-              and isinstance(sq, list | tuple) and len(sq) == 3
-              and all(not isinstance(x, bool) and isinstance(x, int | float)
-                      and math.isfinite(x) and x >= 0 for x in sq))
-    if not ok:
-        raise ValueError(f"landings must be {{'n': count >= 0, 'sq': 3 finite numbers >= 0}}, "
-                         f"got {landings!r}")
-    return int(landings["n"]), np.array([float(x) for x in landings["sq"]])
+    if not isinstance(landings, Mapping) or set(landings) != {"n", "sq"}:
+        raise ValueError(f"landings must be {{'n': count, 'sq': 3 numbers}}, got {landings!r}")
+    sq = landings["sq"]
+    if not isinstance(sq, list | tuple) or len(sq) != 3:
+        raise ValueError(f"landings sq must be 3 numbers, got {sq!r}")
+    n = integer("landings n", landings["n"], lo=0)
+    return n, np.array([number(f"landings sq[{i}]", x, lo=0.0) for i, x in enumerate(sq)])
 
 
 def _is_social(pre: frozenset[Condition]) -> bool:
