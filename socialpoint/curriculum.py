@@ -199,9 +199,11 @@ CURRICULUM: tuple[Stage, ...] = (
           lifts="others",
           setup=Setup(objects=True, caregiver=frozenset({"present", "fetch", "request"})),
           success="given",
-          measures=("giving_success", "giving_wrong_object", "perceptual_schemas", "mirror_links"),
+          measures=("giving_success", "giving_wrong_object", "perceptual_schemas", "mirror_links",
+                    "giving_success_robot_requester"),
           control=Control(name="others never lifted", changes={"stages": 3},
-                          measures=("giving_success", "giving_wrong_object")),
+                          measures=("giving_success", "giving_wrong_object",
+                                    "giving_success_robot_requester")),
           label="others (stage 4)"),
 )
 

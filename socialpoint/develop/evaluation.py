@@ -23,6 +23,15 @@ Ground truth comes from ``infos``, read here and never by a policy:
   asked for (it came ``TAKE_DISTANCE`` nearer to her);
 * ``giving_wrong_object`` (stage 4) — in the same trials, the other object came
   ``TAKE_DISTANCE`` nearer to her instead (and what she asked for did not);
+* ``giving_success_robot_requester`` (stage 4) — a saved stage-3 robot (the *requester*,
+  frozen) is seated beside the robot, on the free seat nearest to it; one object lies beyond
+  the requester's reach, in its pointing band, where the robot can push it into the
+  requester's reach. The requester acts first, in task mode, while the robot's finger goes
+  to a random motor field; a trial is a request when a human observer judges the requester
+  to point at the object. The robot then acts in task mode for ``GIVE_STEPS`` steps and the
+  requester (acting at every step) has one step more; success when the requester touches
+  the object (ground truth: its ``touching_objects``). ``robot_request_trials`` counts the
+  requests and ``robot_requests`` their share of the tries. None without a requester;
 * ``perceptual_schemas``, ``mirror_links`` (stage 4) — counts in the robot's memory (None
   for a policy without one).
 
@@ -38,10 +47,11 @@ from typing import Any
 
 import numpy as np
 
+from socialpoint.agents.agent_file import restore_agent
 from socialpoint.agents.policy import has_reach_map, memory_of, object_value_of
 from socialpoint.curriculum import up_to
 from socialpoint.develop.training import IDLE, DevelopConfig, make_env, object_names, seeds
-from socialpoint.env import SocialPointEnv
+from socialpoint.env import SocialPointEnv, parallel_env
 from socialpoint.world.config import HumanConfig, Placement
 from socialpoint.world.humans import TAKE_DISTANCE
 
@@ -63,6 +73,9 @@ class EvalSession:
         cfg: The development run.
         agent: The robot's agent id.
         index: Its robot index.
+        requester: A saved stage-3 robot that requests by pointing: its agent document
+            (restored afresh for the measure, frozen) or a policy; None:
+            ``giving_success_robot_requester`` is None.
     """
 
     env: SocialPointEnv
@@ -71,6 +84,7 @@ class EvalSession:
     cfg: DevelopConfig
     agent: str
     index: int
+    requester: Any = None
 
     @property
     def names(self) -> list[str]:
@@ -224,6 +238,95 @@ def giving_measure(s: EvalSession) -> dict[str, Any]:
             "giving_trials": trials}
 
 
+def requester_seating(env: SocialPointEnv, index: int) -> tuple[int, ...]:
+    """The seating of ``env``'s table with one more robot on the free seat nearest to robot
+    ``index`` (robots first, the new robot last among them, then the humans).
+
+    Raises:
+        ValueError: No seat is free.
+    """
+    robots, humans = env.cfg.seat_assignment()
+    n = env.cfg.table.seats
+    taken = set(robots) | set(humans)
+    mine = robots[index]
+    for d in range(1, n):
+        for seat in ((mine + d) % n, (mine - d) % n):
+            if seat not in taken:
+                return (*robots, seat, *humans)
+    raise ValueError(f"no free seat for a requester at a table of {n} seats")
+
+
+def requester_env(s: EvalSession) -> SocialPointEnv:
+    """The table of ``giving_success_robot_requester``: the robot's own, with a requester
+    (the last robot) on the free seat nearest to it and every human idle."""
+    cfg = s.cfg
+    return parallel_env(robots=cfg.robots + 1, humans=cfg.humans, seats=cfg.seats,
+                        seating=requester_seating(s.env, s.index), vision=cfg.vision,
+                        camera_width=cfg.camera[0], camera_height=cfg.camera[1],
+                        blocks=cfg.blocks, balls=cfg.balls, max_cycles=2 + GIVE_STEPS,
+                        human=IDLE, noise=cfg.world)
+
+
+def robot_request_measure(s: EvalSession, *, env: SocialPointEnv | None = None
+                          ) -> dict[str, Any]:
+    """``giving_success_robot_requester``: requests by pointing from a saved stage-3 robot
+    seated beside the robot (see the module docstring; ground truth — the requester's
+    judged pointing and what it touches — read here only).
+
+    Args:
+        s: The session (its ``requester`` asks).
+        env: The table to use (default: :func:`requester_env`; it is closed either way).
+    """
+    none = {"giving_success_robot_requester": None, "robot_requests": None,
+            "robot_request_trials": 0}
+    if s.requester is None:
+        return none
+    cfg = s.cfg
+    requester = (restore_agent(s.requester, where="the requester").policy
+                 if isinstance(s.requester, dict) else s.requester)
+    env = env or requester_env(s)
+    r = cfg.robots                                   # the requester's robot index
+    rid = f"arm_{r}"
+    given = trials = tries = 0
+    try:
+        env.reset(seed=int(s.rng.integers(2**31)),
+                  options={"human": IDLE, "layout": dict.fromkeys(s.names, "off")})
+        for t in range(4 * cfg.eval_trials):
+            if trials == cfg.eval_trials:
+                break
+            tries += 1
+            name = s.names[t % len(s.names)]
+            layout = {o: (Placement("far", robot=r, reachable_by=s.index) if o == name else "off")
+                      for o in s.names}
+            obs, _ = env.reset(options={"human": IDLE, "layout": layout})
+            rstate = requester.initial_state()
+            ask, rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
+            obs, _, _, _, infos = env.step({s.agent: int(s.rng.integers(env.n_motor_fields)),
+                                            rid: ask})
+            if infos[rid]["pointing_at"] != name:
+                continue                             # it did not ask for the object
+            trials += 1
+            state = s.policy.initial_state()
+            for k in range(GIVE_STEPS + 1):
+                if not env.agents:
+                    break
+                actions = {}
+                if k < GIVE_STEPS:
+                    actions[s.agent], state = s.policy.step(obs[s.agent], 0.0, state,
+                                                            learn=False, mode="task")
+                actions[rid], rstate = requester.step(obs[rid], 0.0, rstate, learn=False,
+                                                      mode="task")
+                obs, _, _, _, infos = env.step(actions)
+                if name in infos[rid]["touching_objects"]:
+                    given += 1
+                    break
+    finally:
+        env.close()
+    return {"giving_success_robot_requester": given / trials if trials else None,
+            "robot_requests": trials / tries if tries else None,
+            "robot_request_trials": trials}
+
+
 def memory_counts(s: EvalSession) -> dict[str, Any]:
     """``perceptual_schemas`` and ``mirror_links`` of the robot's memory."""
     memory = memory_of(s.policy)
@@ -241,13 +344,14 @@ MEASURES: dict[str, Measure] = {
     "far_reach_value": far_measure,
     "giving_success": giving_measure,
     "giving_wrong_object": giving_measure,
+    "giving_success_robot_requester": robot_request_measure,
     "perceptual_schemas": memory_counts,
     "mirror_links": memory_counts,
 }
 
 
 def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
-             stages: int | None = None) -> dict[str, Any]:
+             stages: int | None = None, requester: Any = None) -> dict[str, Any]:
     """Every frozen-memory measure of stages 1..``cfg.stages`` for one trained robot.
 
     Args:
@@ -256,6 +360,8 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
         agent: The robot's agent id at that table (default: the run's student).
         stages: Measure stages 1..``stages`` instead (a control that never reached the
             run's last stage is measured on it too).
+        requester: The agent document of the saved stage-3 robot of
+            ``giving_success_robot_requester`` (restored afresh, frozen), or None.
 
     Returns:
         Measure key -> value, plus ``eval_trials``.
@@ -267,7 +373,7 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
         env.close()
         raise ValueError(f"no robot {agent!r} at this table (robots: {env.possible_agents})")
     session = EvalSession(env=env, rng=rng, policy=policy, cfg=cfg, agent=agent,
-                          index=env.possible_agents.index(agent))
+                          index=env.possible_agents.index(agent), requester=requester)
     eval_seed = int(rng.integers(2**31))
     env.reset(seed=eval_seed, options={"human": IDLE, "layout": dict.fromkeys(session.names, "off")})
     out: dict[str, Any] = {}

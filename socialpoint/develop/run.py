@@ -4,6 +4,7 @@ agent files and pictures. ``socialpoint evaluate``: a saved robot on fresh episo
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -15,7 +16,7 @@ import numpy as np
 
 from socialpoint.agents.agent_file import SavedAgent, load_agent
 from socialpoint.agents.persistence import save_memory
-from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of
+from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of, with_last_stage
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
 from socialpoint.curriculum import stage
 from socialpoint.develop.evaluation import evaluate, training_metrics
@@ -88,14 +89,39 @@ def agent_meta(cfg: DevelopConfig, training: TrainingResult, agent: str | None =
                          **training_metrics(training.timelines[a], cfg)}}
 
 
+def stage3_requester(training: TrainingResult, agent: str | None = None) -> dict[str, Any] | None:
+    """The saved stage-3 robot that requests by pointing in
+    ``giving_success_robot_requester``: the student's agent document as its stage 3 ended,
+    held at stage 3 (the "others" it had just lifted put back, its ``last_stage`` 3, so that
+    it acts as the robot it was through stage 3), or None if it never got past stage 3 or
+    cannot be saved. ``agent``: another robot of the run than the student."""
+    ck = training.checkpoints.get(agent or training.student, {}).get(3)
+    if ck is None or ck.agent is None or ck.agent.get("policy") != "developmental":
+        return None
+    doc = copy.deepcopy(ck.agent)
+    doc["params"] = with_last_stage("developmental", doc["params"], 3)
+    doc["state"]["staging"]["lifted"] = doc["state"]["staging"]["lifted"][:2]
+    return doc
+
+
 def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None,
-                measure_stages: int | None = None) -> DevelopmentOutcome:
+                measure_stages: int | None = None, requester: dict[str, Any] | None = None
+                ) -> DevelopmentOutcome:
     """Train the robots from a newborn state, keep the student as it is (its agent
     document), then evaluate it with its memory frozen (on stages 1..``measure_stages``,
-    default its own last stage)."""
+    default its own last stage).
+
+    Args:
+        cfg: The run.
+        on_step: Called with the step index after every training step.
+        measure_stages: Measure stages 1..this (default: the run's last stage).
+        requester: The agent document of the stage-3 robot that requests of the student by
+            pointing (default: the student itself as its stage 3 ended, if it did).
+    """
     training = train(cfg, on_step=on_step)
     doc = training.agent_document(meta=agent_meta(cfg, training))
-    metrics = evaluate(training.agent, cfg, stages=measure_stages)
+    metrics = evaluate(training.agent, cfg, stages=measure_stages,
+                       requester=requester or stage3_requester(training))
     metrics.update(training_metrics(training.timeline, cfg))
     return DevelopmentOutcome(cfg, training, metrics, doc)
 
@@ -279,11 +305,14 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     if stage(cfg.stages).control is not None:
         runs.append(("control", cfg.control()))
     outcomes: dict[str, DevelopmentOutcome] = {}
+    requester = None                  # the control is asked by the main run's stage-3 robot
     for label, c in runs:
         title = "develop" if label == "main" else f"control: {stage(cfg.stages).control.name}"
         with Progress(total=c.steps, label=title, enabled=progress) as bar:
             outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
-                                          measure_stages=cfg.stages)
+                                          measure_stages=cfg.stages, requester=requester)
+        if label == "main":
+            requester = stage3_requester(outcomes[label].training)
     main, control = outcomes["main"], outcomes.get("control")
     report = build_report(main, control, time.perf_counter() - t0)
     for outcome, agent_file, memory_file in ((main, AGENT_FILE, "memory.json"),

@@ -30,7 +30,7 @@ SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fie
 #: Frozen-evaluation metrics and training-record measures (``socialpoint.curriculum``).
 EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far", "far_reach_value",
                 "pointing_rate_play", "giving_success", "giving_wrong_object", "perceptual_schemas",
-                "mirror_links")
+                "mirror_links", "giving_success_robot_requester")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -174,7 +174,7 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
     from socialpoint.develop import evaluate, train
     from socialpoint.develop.evaluation import training_metrics
     from socialpoint.develop.report import schema_tables
-    from socialpoint.develop.run import agent_meta
+    from socialpoint.develop.run import agent_meta, stage3_requester
     from socialpoint.develop.training import checkpoint
 
     t0 = time.perf_counter()
@@ -200,7 +200,8 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
             for metric, value in rates.items():
                 res.metrics.append((agent_id, st, step, metric, value))
         # final numbers: frozen evaluation in its own seat, and its behaviour in play
-        metrics = {**evaluate(policy, cfg, agent=agent_id, stages=spec.measure_stages),
+        metrics = {**evaluate(policy, cfg, agent=agent_id, stages=spec.measure_stages,
+                              requester=stage3_requester(training, agent_id)),
                    **training_metrics(timeline, cfg)}
         final_step = cfg.steps
         for metric in EVAL_METRICS:

@@ -13,7 +13,13 @@ from socialpoint.agents.conditions import effector, hand, obj
 from socialpoint.agents.developmental import DevelopmentalAgent
 from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE, SUCCESS, stage, stage_lifting
 from socialpoint.develop import DevelopConfig
-from socialpoint.develop.evaluation import EvalSession, giving_measure
+from socialpoint.develop.evaluation import (
+    EvalSession,
+    giving_measure,
+    requester_env,
+    requester_seating,
+    robot_request_measure,
+)
 from socialpoint.develop.training import make_env
 from socialpoint.world.arm import fingertip_local, motor_fields
 from tests.agents.test_perception import observation
@@ -167,6 +173,87 @@ def test_the_giving_measure_counts_pushes_to_the_requester_not_stillness():
     assert kept["giving_trials"] == pushed["giving_trials"] == 8
     assert pushed["giving_success"] > kept["giving_success"]
     assert pushed["giving_success"] + pushed["giving_wrong_object"] <= 1.0
+
+
+def test_the_requester_sits_on_the_free_seat_nearest_the_robot():
+    s = _session(None)
+    assert s.env.cfg.seat_assignment() == ((0,), (4,))
+    assert requester_seating(s.env, 0) == (0, 1, 4)          # robots first, then the human
+    s.env.close()
+    full = make_env(DevelopConfig(robots=4, humans=3, seats=7))
+    with pytest.raises(ValueError, match="no free seat"):
+        requester_seating(full, 0)
+    full.close()
+
+
+def _planar_fields(world, arm):
+    fields = motor_fields(world.cfg.arm)
+    planar = [i for i, f in enumerate(fields) if not f.lifted]
+    tips = np.array([arm.to_world(fingertip_local(world.cfg.arm, fields[i].joint1,
+                                                  fields[i].joint2, fields[i].joint3))[:2]
+                     for i in planar])
+    return fields, planar, tips
+
+
+def _scripted_requester(env):
+    """A test harness reading ground truth: it lifts its finger towards the one object on
+    the table while that lies beyond its reach, and touches it once it is within reach."""
+    world = env.world
+    arm = world.arms[-1]
+    fields, planar, tips = _planar_fields(world, arm)
+    lifted = [i for i, f in enumerate(fields) if f.lifted]
+
+    def plan(_t):
+        o = next(world.scene.position(x) for x in world.scene.objects
+                 if world.scene.position(x)[2] > -0.2)
+        if arm.in_reach(np.asarray(o[:2])):
+            return planar[int(np.argmin(np.sum((tips - o[:2]) ** 2, axis=1)))]
+        cam = world.cameras[-1]                   # the lifted pose whose eye-tip ray meets it
+        return min(lifted, key=lambda i: cam.ray_angle_deg(arm.fingertip_world_fk(i), o))
+
+    return _Scripted(plan)
+
+
+def _scripted_giver(env, towards_requester):
+    """A test harness reading ground truth: it pushes the object from behind towards the
+    requester's shoulder (or keeps still)."""
+    world = env.world
+    me, them = world.arms[0], world.arms[-1]
+    _, planar, tips = _planar_fields(world, me)
+
+    def nearest(xy):
+        return planar[int(np.argmin(np.sum((tips - xy) ** 2, axis=1)))]
+
+    def plan(t):
+        if not towards_requester:
+            return env.stay
+        o = next(np.asarray(world.scene.position(x)[:2]) for x in world.scene.objects
+                 if world.scene.position(x)[2] > -0.2)
+        d = np.asarray(them.base_xy) - o
+        d /= np.linalg.norm(d)
+        return nearest(o - 0.06 * d) if t == 0 else nearest(o + 0.10 * d)
+
+    return _Scripted(plan)
+
+
+def test_the_robot_requester_measure_counts_what_the_requester_is_given():
+    """The same requests and random starts: a robot that pushes the object towards the
+    pointing robot is credited more often than one that keeps still; without a requester
+    there is no measure."""
+    out = {}
+    for pushes in (False, True):
+        s = _session(None, trials=6)
+        env = requester_env(s)
+        s.requester = _scripted_requester(env)
+        s.policy = _scripted_giver(env, pushes)
+        out[pushes] = robot_request_measure(s, env=env)
+        s.env.close()
+    assert out[False]["robot_request_trials"] == out[True]["robot_request_trials"] == 6
+    assert out[False]["robot_requests"] == out[True]["robot_requests"] > 0.5
+    assert out[True]["giving_success_robot_requester"] > out[False]["giving_success_robot_requester"]
+    s = _session(None)
+    assert robot_request_measure(s)["giving_success_robot_requester"] is None
+    s.env.close()
 
 
 @pytest.mark.parametrize("bad", [0, LAST_STAGE + 1])

@@ -43,6 +43,21 @@ def test_a_short_run_answers_some_requests(outcome):
     assert 0.0 <= m["giving_wrong_object"] <= 1.0 - m["giving_success"]
 
 
+def test_a_saved_stage_3_robot_beside_it_requests_by_pointing(outcome):
+    """The requester is the student as its stage 3 ended (a saved stage-3 robot): seated
+    beside the student it points at objects beyond its reach, and the student is measured
+    on answering it."""
+    from socialpoint.agents.policy import stage_of
+    from socialpoint.develop.run import stage3_requester
+
+    doc = stage3_requester(outcome.training)
+    assert doc is not None and stage_of(restore_agent(doc).policy) == 3
+    m = outcome.metrics
+    assert m["robot_request_trials"] == CFG.eval_trials
+    assert m["robot_requests"] >= 0.5                 # a stage-3 robot points at far objects
+    assert 0.0 <= m["giving_success_robot_requester"] <= 1.0
+
+
 def _drive_both_with_requests(a, b, *, steps, seed, modes):
     """Feed both robots the observations of stage-4 episodes (the caregiver presents,
     fetches and requests) driven by ``a``'s actions; count the steps whose actions differ."""
@@ -89,7 +104,8 @@ def test_develop_stages_4_reports_giving_and_its_control(tmp_path):
                  "--out", str(out), "--no-video", "--quiet"]) == 0
     report = json.loads((out / "report.json").read_text())
     for key in ("giving_success", "giving_wrong_object", "perceptual_schemas", "mirror_links",
-                "giving_success_control", "giving_wrong_object_control"):
+                "giving_success_control", "giving_wrong_object_control",
+                "giving_success_robot_requester", "giving_success_robot_requester_control"):
         assert key in report, key
     assert report["control"]["removes"] == "others never lifted"
     assert report["control"]["changes"] == {"stages": 3}
