@@ -262,8 +262,10 @@ def make_developmental(*, context: PolicyContext, rng: np.random.Generator,
 
 def _builtins() -> None:
     from socialpoint.agents.baselines import make_random_babbler, make_reaching_learner
+    from socialpoint.agents.saved import make_saved
 
     register_policy("developmental", make_developmental)
+    register_policy("saved", make_saved)
     register_policy("random-babbler", make_random_babbler)
     register_policy("reaching-learner", make_reaching_learner)
 

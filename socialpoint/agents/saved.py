@@ -1,0 +1,114 @@
+"""A saved robot in a seat: the registered policy ``"saved"``.
+
+A trained robot written to an agent file (by ``socialpoint develop``, a population run, or
+:func:`~socialpoint.agents.agent_file.save_agent`) takes a seat at another table and acts
+only with what it learnt: the same memory, the same values, the same random generator
+state, seeing only its own observation. By default it is frozen (it learns nothing more)
+and seeks reward (``mode = "task"``): a stage-3 robot points at what lies beyond its reach
+and touches what lies within it. This is how a robot becomes a requester for a younger
+robot, and later a teacher.
+
+Params (``DevelopConfig.policies``, experiment files' ``[[table.robots]]``)::
+
+    ("saved", {"agent_file": "runs/d/agent.json", "learn": False, "mode": "task"})
+
+* ``agent_file`` — the agent file (required);
+* ``learn`` — whether it goes on learning at this table (default False: frozen);
+* ``mode`` — ``"task"`` (seek reward, the default), ``"play"`` (explore as in training), or
+  ``"asked"`` (whatever the caller asks: play in training, task in evaluation).
+
+The agent file must have been trained with the seat's sizes (motor fields, image size,
+utterance slots); a mismatch is refused, naming both.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from socialpoint.agents.policy import PolicyContext
+from socialpoint.validation import flag, one_of
+
+#: The params of a saved robot's seat.
+PARAMS = frozenset({"agent_file", "learn", "mode"})
+#: How a saved robot acts.
+MODES = ("task", "play", "asked")
+
+
+class SavedRobot:
+    """A robot restored from an agent file, acting in a seat (see the module docstring).
+
+    Everything a developmental agent exposes (its stage, memory, tally, motor-vision map,
+    ``state_dict``) is read through to the restored robot.
+
+    Args:
+        policy: The restored policy.
+        agent_file: Where it came from.
+        learn: Whether it learns at this table.
+        mode: ``"task"``, ``"play"`` or ``"asked"``.
+    """
+
+    def __init__(self, *, policy: Any, agent_file: str, learn: bool = False,
+                 mode: str = "task") -> None:
+        self.policy = policy
+        self.agent_file = agent_file
+        self.learn = bool(learn)
+        self.mode = mode
+
+    def initial_state(self) -> Any:
+        """The restored robot's episode state."""
+        return self.policy.initial_state()
+
+    def step(self, observation: Mapping[str, np.ndarray], reward: float, state: Any, *,
+             learn: bool = True, mode: str = "play") -> tuple[np.ndarray, Any]:
+        """Its action: learning only if both its seat and the caller allow it; in its own
+        mode unless that is ``"asked"``."""
+        return self.policy.step(observation, reward, state, learn=learn and self.learn,
+                                mode=mode if self.mode == "asked" else self.mode)
+
+    def observe_outcome(self, observation: Mapping[str, np.ndarray], reward: float,
+                        state: Any) -> None:
+        """Learn from an episode's last action, if it learns here."""
+        if self.learn:
+            self.policy.observe_outcome(observation, reward, state)
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "policy":                  # not set yet (e.g. while unpickling)
+            raise AttributeError(name)
+        return getattr(self.policy, name)
+
+
+def make_saved(*, context: PolicyContext, rng: np.random.Generator,
+               params: Mapping[str, Any]) -> SavedRobot:
+    """The ``"saved"`` policy factory. ``rng`` is unused: the robot keeps the generator
+    state saved with it, so it acts bit for bit as it would have.
+
+    Raises:
+        ValueError / TypeError: Unknown or bad params, an agent file that cannot be loaded
+            (:class:`~socialpoint.agents.agent_file.AgentFileError`), or one trained for
+            other seat sizes (each message names it).
+    """
+    from socialpoint.agents.agent_file import load_agent
+
+    unknown = sorted(set(params) - PARAMS)
+    if unknown:
+        raise ValueError(f"unknown saved parameter {unknown[0]!r}; known: {', '.join(sorted(PARAMS))}")
+    path = params.get("agent_file")
+    if not isinstance(path, str | Path) or not str(path):
+        raise ValueError(f"saved parameter 'agent_file' must name an agent file, got {path!r}")
+    learn = flag("saved parameter 'learn'", params.get("learn", False))
+    mode = params.get("mode", "task")
+    one_of("saved parameter 'mode'", mode, MODES)
+    saved = load_agent(path)                  # AgentFileError is a ValueError naming the file
+    have, want = saved.context, context
+    for what in ("n_motor_fields", "image_width", "image_height", "utterance_slots"):
+        if getattr(have, what) != getattr(want, what):
+            raise ValueError(f"{path}: the robot was trained with {what} = {getattr(have, what)}, "
+                             f"the seat {want.agent_id} has {getattr(want, what)}")
+    return SavedRobot(policy=saved.policy, agent_file=str(path), learn=learn, mode=mode)
+
+
+__all__ = ["MODES", "PARAMS", "SavedRobot", "make_saved"]

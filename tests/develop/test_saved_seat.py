@@ -1,0 +1,135 @@
+"""A saved robot in a seat (the ``"saved"`` policy): it acts bit for bit as the robot in its
+agent file, frozen unless its seat lets it learn; a bad agent file or one trained for other
+seat sizes is refused by name; a development can seat one beside the student."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.agent_file import AgentFileError, restore_agent
+from socialpoint.agents.persistence import memory_to_dict
+from socialpoint.agents.policy import PolicyContext, make_policy, stage_of
+from socialpoint.agents.saved import SavedRobot
+from socialpoint.develop import DevelopConfig, train
+from socialpoint.develop.training import make_env
+from socialpoint.population.experiment import ExperimentError, parse_experiment
+
+CFG = DevelopConfig(seed=5, steps=300, eval_trials=2)
+CTX = PolicyContext(n_motor_fields=342, image_width=780, image_height=580, utterance_slots=2)
+
+
+@pytest.fixture(scope="module")
+def agent_file(tmp_path_factory):
+    """A robot developed for a few hundred steps, written to an agent file."""
+    training = train(CFG)
+    path = tmp_path_factory.mktemp("saved") / "agent.json"
+    path.write_text(json.dumps(training.agent_document()))
+    return path
+
+
+def _drive(a, b, *, steps, learn, mode, seed=3):
+    """Feed both policies the observations of episodes driven by ``a``; count differing actions."""
+    env = make_env(CFG)
+    obs, _ = env.reset(seed=seed)
+    sa, sb, reward, differ = a.initial_state(), b.initial_state(), 0.0, 0
+    for _ in range(steps):
+        xa, sa = a.step(obs["arm_0"], reward, sa, learn=learn, mode=mode)
+        xb, sb = b.step(obs["arm_0"], reward, sb, learn=learn, mode=mode)
+        differ += not np.array_equal(xa, xb)
+        obs, rewards, _, _, _ = env.step({"arm_0": xa})
+        reward = rewards["arm_0"]
+        if not env.agents:
+            obs, _ = env.reset()
+            sa, sb, reward = a.initial_state(), b.initial_state(), 0.0
+    env.close()
+    return differ
+
+
+def _seat(path, **params):
+    return make_policy("saved", context=CTX, rng=np.random.default_rng(0),
+                       params={"agent_file": str(path), **params})
+
+
+def test_a_seated_robot_acts_as_its_file_says_and_stays_frozen(agent_file):
+    seated = _seat(agent_file)
+    assert isinstance(seated, SavedRobot)
+    restored = restore_agent(json.loads(agent_file.read_text())).policy
+    before = memory_to_dict(seated.memory)
+    # the seat asks for play with learning; a frozen task-mode robot acts as a restored
+    # robot asked for the task, frozen
+    env_like = _drive(seated, _Asked(restored, learn=False, mode="task"), steps=40, learn=True,
+                      mode="play")
+    assert env_like == 0
+    assert memory_to_dict(seated.memory) == before
+    assert stage_of(seated) == stage_of(restored)
+
+
+def test_a_seat_that_learns_changes_the_robot_and_the_check_can_fail(agent_file):
+    learner = _seat(agent_file, learn=True, mode="asked")
+    frozen = _seat(agent_file)
+    before = memory_to_dict(learner.memory)
+    _drive(learner, frozen, steps=40, learn=True, mode="play")
+    assert memory_to_dict(learner.memory) != before
+    assert memory_to_dict(frozen.memory) == before
+
+
+class _Asked:
+    """A policy asked always with the given learning and mode."""
+
+    def __init__(self, policy, *, learn, mode):
+        self.policy, self.learn, self.mode = policy, learn, mode
+
+    def initial_state(self):
+        return self.policy.initial_state()
+
+    def step(self, obs, reward, state, *, learn=True, mode="play"):
+        return self.policy.step(obs, reward, state, learn=self.learn, mode=self.mode)
+
+
+def test_bad_seats_are_refused_by_name(agent_file, tmp_path):
+    with pytest.raises(ValueError, match="unknown saved parameter 'teach'"):
+        _seat(agent_file, teach=True)
+    with pytest.raises(ValueError, match="'agent_file' must name an agent file"):
+        make_policy("saved", context=CTX, rng=np.random.default_rng(0), params={})
+    with pytest.raises(AgentFileError, match="no-such.json: no such agent file"):
+        _seat(tmp_path / "no-such.json")
+    with pytest.raises(ValueError, match="mode' must be one of"):
+        _seat(agent_file, mode="dream")
+    with pytest.raises(TypeError, match="learn' must be true or false"):
+        _seat(agent_file, learn="yes")
+    small = PolicyContext(n_motor_fields=342, image_width=390, image_height=290, utterance_slots=2)
+    with pytest.raises(ValueError, match="image_width = 780, the seat arm_0 has 390"):
+        make_policy("saved", context=small, rng=np.random.default_rng(0),
+                    params={"agent_file": str(agent_file)})
+
+
+def test_a_development_seats_a_saved_robot_beside_the_student(agent_file):
+    cfg = DevelopConfig(seed=9, steps=80, robots=2, seating=(0, 1, 4), policies=(
+        ("developmental", {}), ("saved", {"agent_file": str(agent_file)})))
+    training = train(cfg)
+    peer = training.policies["arm_1"]
+    assert isinstance(peer, SavedRobot)
+    assert memory_to_dict(peer.memory) == memory_to_dict(
+        restore_agent(json.loads(agent_file.read_text())).policy.memory)      # frozen
+    assert len(training.timelines["arm_1"]) == cfg.steps
+    doc = training.agent_document("arm_1")
+    assert doc["policy"] == "saved" and doc["params"]["agent_file"] == str(agent_file)
+    again = restore_agent(doc).policy                     # its seat, brought back whole
+    assert memory_to_dict(again.memory) == memory_to_dict(peer.memory)
+
+
+def test_experiment_files_check_a_saved_robots_file(agent_file, tmp_path):
+    def experiment(path):
+        return {"name": "x", "seeds": 1, "steps": 10,
+                "table": {"humans": 1, "robots": [
+                    {"policy": "developmental"},
+                    {"policy": "saved", "params": {"agent_file": str(path)}}]},
+                "teachers": {"t": {}}, "conditions": [{"name": "c", "teacher": "t"}]}
+
+    exp = parse_experiment(experiment(agent_file))
+    assert exp.table.robots[1].policy == "saved"
+    with pytest.raises(ExperimentError, match=r"table\.robots\[1\]\.params.*no such agent file"):
+        parse_experiment(experiment(tmp_path / "gone.json"))
