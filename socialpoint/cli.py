@@ -193,7 +193,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     try:
         run_evaluate(args.agent, out, seed=args.seed, trials=args.trials,
-                     echo=(lambda _m: None) if args.quiet else print)
+                     requester=args.requester, echo=(lambda _m: None) if args.quiet else print)
     except AgentFileError as exc:
         raise UsageError(str(exc)) from None
     except (TypeError, ValueError) as exc:
@@ -332,6 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", default="runs/evaluate", help="output directory")
     ev.add_argument("--trials", type=TRIALS, default=None,
                     help="trials per measure (default: as in the agent's development)")
+    ev.add_argument("--requester", default=None, metavar="FILE",
+                    help="agent file of a robot that requests by pointing, seated beside it, for "
+                         "giving_success_robot_requester (stage 4; default: not measured)")
     ev.add_argument("--quiet", action="store_true", help="no summary line")
     ev.set_defaults(func=cmd_evaluate)
 

@@ -168,13 +168,16 @@ def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, w
     return report
 
 
-def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None) -> dict[str, Any]:
+def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
+                   requester: Any = None) -> dict[str, Any]:
     """Evaluate a saved robot on fresh episodes (no training) at the table it was trained at,
     with the evaluation seeded by ``seed``: the same keys as ``develop``'s report for the
     robot. With the seed its development used, the figures are ``develop``'s exactly.
 
     Training-record measures (behaviour during play, stage lifts) cannot be re-measured
-    from a saved robot; they are copied from the agent file under ``trained``.
+    from a saved robot; they are copied from the agent file under ``trained``. ``requester``
+    (an agent document or a policy) requests by pointing in
+    ``giving_success_robot_requester``; None: that measure is None.
 
     Raises:
         ValueError: The agent file holds no development run to evaluate at.
@@ -185,7 +188,7 @@ def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None) -
     cfg = DevelopConfig.from_dict(meta["develop"])
     cfg = replace(cfg, seed=seed, eval_trials=trials or cfg.eval_trials)
     agent = meta.get("agent", cfg.student_id)
-    metrics = evaluate(saved.policy, cfg, agent=agent)
+    metrics = evaluate(saved.policy, cfg, agent=agent, requester=requester)
     report = {"seed": seed, "evaluated": "saved robot, frozen, no training",
               "vision": cfg.vision, "camera": list(cfg.camera), "stages": cfg.stages,
               "student": agent, "policy": saved.name}
@@ -342,10 +345,12 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     control_note = (f" (control {report['pointing_rate_far_control']:.2f})"
                     if "pointing_rate_far_control" in report else "")
     giving = ""
-    if report.get("giving_success") is not None:
-        ctl = report.get("giving_success_control")
-        giving = (f", giving {report['giving_success']:.2f}"
-                  + (f" (control {ctl:.2f})" if ctl is not None else ""))
+    for key, what in (("giving_success", "giving"),
+                      ("giving_success_robot_requester", "to a robot requester")):
+        if report.get(key) is not None:
+            ctl = report.get(f"{key}_control")
+            giving += (f", {what} {report[key]:.2f}"
+                       + (f" (control {ctl:.2f})" if ctl is not None else ""))
     echo(f"stages lifted at {report['stage_lifted_at_step']}; reach {report['reach_accuracy']:.2f}, "
          f"touch {report['touch_success_in_reach']:.2f}, pointing at far objects "
          f"{report['pointing_rate_far']:.2f}{control_note}{giving}; wrote {out}")
@@ -353,16 +358,21 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
 
 
 def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None = None,
+                 requester: str | Path | None = None,
                  echo: Callable[[str], None] = print) -> dict[str, Any]:
     """``socialpoint evaluate``: load an agent file, evaluate it, write ``report.json``.
+    ``requester``: the agent file of a robot that requests by pointing (stage 4).
 
     Raises:
-        AgentFileError: The file cannot be loaded (one line naming it and the problem).
+        AgentFileError: A file cannot be loaded (one line naming it and the problem).
     """
     saved = load_agent(path)
+    asker = None if requester is None else load_agent(requester).policy
     t0 = time.perf_counter()
-    report = evaluate_saved(saved, seed=seed, trials=trials)
+    report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker)
     report["agent_file"] = str(path)
+    if requester is not None:
+        report["requester_file"] = str(requester)
     report["wall_seconds"] = round(time.perf_counter() - t0, 2)
     write_json_atomic(out / "report.json", report)
     parts = [f"{k} {report[k]:.2f}" for k in ("reach_accuracy", "touch_success_in_reach",

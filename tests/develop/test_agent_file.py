@@ -151,6 +151,19 @@ def test_evaluate_command_on_a_damaged_file_exits_2_with_one_line(outcome, tmp_p
     assert len(lines) == 1 and str(path) in lines[0] and "Traceback" not in proc.stderr, proc.stderr
 
 
+def test_evaluate_with_a_requester_that_cannot_be_loaded_exits_2_naming_it(outcome, tmp_path):
+    good = tmp_path / "agent.json"
+    good.write_text(json.dumps(outcome.agent_document))
+    missing = tmp_path / "asker.json"
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", "evaluate", "--agent", str(good),
+                           "--seed", "1", "--requester", str(missing), "--out", str(tmp_path / "ev")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(missing) in lines[0] and "Traceback" not in proc.stderr, proc.stderr
+    assert not (tmp_path / "ev" / "report.json").exists()
+
+
 def test_an_agent_without_a_development_cannot_be_evaluated(outcome):
     saved = restore_agent(outcome.training.agent_document(meta={}))
     with pytest.raises(ValueError, match="no development run"):

@@ -58,6 +58,22 @@ def test_a_saved_stage_3_robot_beside_it_requests_by_pointing(outcome):
     assert 0.0 <= m["giving_success_robot_requester"] <= 1.0
 
 
+def test_evaluating_the_saved_robot_with_its_requester_reproduces_develop(outcome):
+    """``socialpoint evaluate --requester``: the saved stage-4 robot, asked by the same saved
+    stage-3 robot with the development's seed, gives develop's figures exactly."""
+    from socialpoint.develop import evaluate_saved
+    from socialpoint.develop.run import stage3_requester
+
+    doc = outcome.agent_document                  # as it was when training ended
+    saved = restore_agent(doc)
+    report = evaluate_saved(saved, seed=CFG.seed, requester=stage3_requester(outcome.training))
+    for key in ("giving_success", "giving_success_robot_requester", "robot_requests"):
+        assert report[key] == outcome.metrics[key], key
+    alone = evaluate_saved(restore_agent(doc), seed=CFG.seed)
+    assert alone["giving_success_robot_requester"] is None
+    assert alone["giving_success"] == outcome.metrics["giving_success"]
+
+
 def _drive_both_with_requests(a, b, *, steps, seed, modes):
     """Feed both robots the observations of stage-4 episodes (the caregiver presents,
     fetches and requests) driven by ``a``'s actions; count the steps whose actions differ."""
