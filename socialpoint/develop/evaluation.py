@@ -52,7 +52,7 @@ from socialpoint.agents.policy import has_reach_map, memory_of, object_value_of
 from socialpoint.curriculum import up_to
 from socialpoint.develop.training import IDLE, DevelopConfig, make_env, object_names, seeds
 from socialpoint.env import SocialPointEnv, parallel_env
-from socialpoint.world.config import HumanConfig, Placement
+from socialpoint.world.config import ArmConfig, HumanConfig, Placement
 from socialpoint.world.humans import TAKE_DISTANCE
 
 #: Steps the robot has to answer a request (the evaluation episode's steps after it).
@@ -264,7 +264,7 @@ def requester_env(s: EvalSession) -> SocialPointEnv:
                         seating=requester_seating(s.env, s.index), vision=cfg.vision,
                         camera_width=cfg.camera[0], camera_height=cfg.camera[1],
                         blocks=cfg.blocks, balls=cfg.balls, max_cycles=2 + GIVE_STEPS,
-                        human=IDLE, noise=cfg.world)
+                        human=IDLE, noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync))
 
 
 def robot_request_measure(s: EvalSession, *, env: SocialPointEnv | None = None

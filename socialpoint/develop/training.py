@@ -43,10 +43,11 @@ from socialpoint.validation import (
     MAX_EVAL_TRIALS,
     MAX_SEED,
     MAX_STEPS,
+    flag,
     integer,
     one_of,
 )
-from socialpoint.world.config import NOISE_PROFILES, HumanConfig
+from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig
 
 IDLE = HumanConfig(present=False, fetch=False, request=False, speak=False)
 
@@ -89,6 +90,8 @@ class DevelopConfig:
             ``"ideal"`` (noise-free).
         p_request: Probability per step that an idle caregiver who requests (stage 4)
             starts a request.
+        joint_sync: The arms move their joints in synchrony, every joint arriving together
+            (``ArmConfig.joint_sync``); False: each joint at its speed limit.
     """
 
     seed: int = 0
@@ -114,12 +117,14 @@ class DevelopConfig:
     reach_trials: int | None = None
     world: str = "realistic"
     p_request: float = 0.3
+    joint_sync: bool = False
 
     def __post_init__(self) -> None:
         integer("seed", self.seed, lo=0, hi=MAX_SEED)
         integer("steps", self.steps, lo=1, hi=MAX_STEPS)
         one_of("vision", self.vision, ("project", "render"))
         one_of("world", self.world, NOISE_PROFILES)
+        flag("joint_sync", self.joint_sync)
         if not isinstance(self.camera, tuple | list) or len(self.camera) != 2:
             raise ValueError(f"camera must be (width, height), got {self.camera!r}")
         for name, v in zip(("camera width", "camera height"), self.camera, strict=True):
@@ -222,7 +227,7 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None) -> SocialPoin
                         vision=cfg.vision, camera_width=cfg.camera[0], camera_height=cfg.camera[1],
                         blocks=cfg.blocks, balls=cfg.balls,
                         max_cycles=max_cycles or cfg.episode_length, human=cfg.caregiver(),
-                        noise=cfg.world)
+                        noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync))
 
 
 def episode_options(cfg: DevelopConfig, setup: Setup) -> dict[str, Any]:

@@ -197,9 +197,23 @@ class Arm:
             j3 = min(max(target.joint3 + e3, 0.5 * target.joint3), math.radians(89.0))
         return (float(j1), float(j3), float(j2))
 
+    #: With ``joint_sync``, no joint's speed limit falls below this share of
+    #: ``max_joint_speed`` (a joint that barely moves can still hold its pose).
+    SYNC_FLOOR = 0.1
+
     def _drive(self, targets: tuple[float, float, float]) -> None:
-        self.sim.set_joint_targets(self.body, targets, force=self.cfg.motor_force,
-                                   max_velocity=self.cfg.max_joint_speed)
+        cfg = self.cfg
+        if not cfg.joint_sync:
+            self.sim.set_joint_targets(self.body, targets, force=cfg.motor_force,
+                                       max_velocity=cfg.max_joint_speed)
+            return
+        q = self._joint_state()[0]
+        change = [abs(t - c) for t, c in zip(targets, q, strict=True)]
+        most = max(change)
+        speeds = [cfg.max_joint_speed * (max(d / most, self.SYNC_FLOOR) if most > 0 else 1.0)
+                  for d in change]
+        self.sim.set_joint_targets(self.body, targets, force=cfg.motor_force,
+                                   max_velocity=speeds)
 
     def command(self, field: int | None) -> None:
         """Start moving to a motor field (None: stay where commanded last).

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from socialpoint.validation import MAX_EPISODE_LENGTH, integer, number, probability
+from socialpoint.validation import MAX_EPISODE_LENGTH, flag, integer, number, probability
 
 VISION_BACKENDS = ("project", "render")
 
@@ -49,6 +49,10 @@ class ArmConfig:
         lift_deg: Lift angles of joint 3 available with a straight arm (degrees, > 0).
         max_joint_speed: Joint speed limit of the position controller (rad/s).
         motor_force: Maximum motor torque (N m).
+        joint_sync: Synchronised point-to-point moves: each joint's speed limit is scaled by
+            its share of the largest joint change, so that every joint arrives together and
+            the fingertip keeps nearer a straight line (as industrial controllers move);
+            False (the default): every joint moves at ``max_joint_speed`` until it arrives.
     """
 
     upper_length: float = 0.25
@@ -62,8 +66,10 @@ class ArmConfig:
     lift_deg: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
     max_joint_speed: float = 2.0
     motor_force: float = 40.0
+    joint_sync: bool = False
 
     def __post_init__(self) -> None:
+        flag("joint_sync", self.joint_sync)
         for name in ("upper_length", "fore_length", "shoulder_height", "finger_length",
                      "tip_radius", "step_deg", "max_joint_speed", "motor_force"):
             _positive(name, getattr(self, name))

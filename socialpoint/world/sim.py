@@ -268,12 +268,15 @@ class Sim:
         self.epoch += 1
 
     def set_joint_targets(self, body: int, targets: Sequence[float], *, force: float,
-                          max_velocity: float) -> None:
-        """Position-control joints 0..len(targets)-1 towards ``targets`` (rad)."""
+                          max_velocity: float | Sequence[float]) -> None:
+        """Position-control joints 0..len(targets)-1 towards ``targets`` (rad), each at most
+        at ``max_velocity`` (rad/s; one for all joints, or one per joint)."""
         c = self.client
-        for j, q in enumerate(targets):
+        limits = ([float(max_velocity)] * len(targets) if isinstance(max_velocity, int | float)
+                  else [float(v) for v in max_velocity])
+        for j, (q, v) in enumerate(zip(targets, limits, strict=True)):
             c.setJointMotorControl2(body, j, pybullet.POSITION_CONTROL, targetPosition=float(q),
-                                    force=force, maxVelocity=max_velocity, positionGain=0.3,
+                                    force=force, maxVelocity=v, positionGain=0.3,
                                     velocityGain=1.0)
 
     def reset_joints(self, body: int, angles: Sequence[float]) -> None:

@@ -114,3 +114,34 @@ def test_reward_is_the_touch_felt_by_the_robots_own_sensors(make_env):
             assert rewards[a] == float(obs[a]["touch"].any())
             touched += rewards[a] > 0
     assert touched >= 3
+
+
+def _joint_progress(joint_sync: bool) -> list[tuple[float, float]]:
+    """(progress of joint 1, progress of joint 2) at every check of a move from (-70°, 40°)
+    to (70°, 80°): each joint's share of its way done."""
+    w = World(cfg=WorldConfig(robots=1, humans=0, noise="ideal", arm=ArmConfig(joint_sync=joint_sync),
+                              objects=ObjectsConfig(blocks=0, balls=0)))
+    w.reset(np.random.SeedSequence(0))
+    arm = w.arms[0]
+    by_pose = {(round(math.degrees(f.joint1)), round(math.degrees(f.joint2))): f.index
+               for f in arm.fields if not f.lifted}
+    w.step([by_pose[(-70, 40)]], [], 0)
+    q0 = arm.joint_angles()
+    goal = np.radians([70.0, 80.0])
+    arm.command(by_pose[(70, 80)])
+    out = []
+    while not arm.update():
+        w.sim.step(w.cfg.physics.check_every)
+        q = arm.joint_angles()
+        out.append(tuple(float(x) for x in (q[:2] - q0[:2]) / (goal - q0[:2])))
+    assert np.allclose(arm.joint_angles()[:2], goal, atol=0.03)      # it arrives either way
+    w.close()
+    return out
+
+
+def test_synchronised_joints_arrive_together_and_free_ones_do_not():
+    free, sync = _joint_progress(False), _joint_progress(True)
+    gap = {name: max(abs(a - b) for a, b in run) for name, run in (("free", free), ("sync", sync))}
+    assert gap["sync"] < 0.12 < 0.25 < gap["free"], gap
+    with pytest.raises(TypeError, match="joint_sync must be true or false"):
+        ArmConfig(joint_sync="yes")
