@@ -174,7 +174,7 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             camera=(args.width, args.height), eval_trials=args.eval_trials,
                             world=args.world, p_help=args.p_help, help_delay=args.help_delay,
                             present_every=args.present_every, placement_noise=args.placement_noise,
-                            stages=args.stages)
+                            stages=args.stages, joint_sync=args.joint_sync)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
@@ -322,6 +322,9 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--quiet", action="store_true", help="no progress bars")
     de.add_argument("--world", choices=NOISE_PROFILES, default="realistic",
                     help="noise profile of the world (ideal: noise-free)")
+    de.add_argument("--joint-sync", action="store_true",
+                    help="the arm's joints move in synchrony, arriving together (a straighter "
+                         "push; default: each joint at its speed limit)")
     de.set_defaults(func=cmd_develop)
 
     ev = command("evaluate", "a saved robot (an agent file) on fresh episodes, frozen, no training",

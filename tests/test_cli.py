@@ -70,3 +70,12 @@ def test_out_path_that_is_a_file_exits_2(tmp_path):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(blocker) in lines[0]
+
+
+def test_develop_joint_sync_reaches_the_run(tmp_path):
+    for flag, want in (([], False), (["--joint-sync"], True)):
+        out = tmp_path / str(want)
+        assert main(["develop", "--steps", "12", "--eval-trials", "1", "--no-video", "--quiet",
+                     "--out", str(out), *flag]) == 0
+        report = json.loads((out / "report.json").read_text())
+        assert report["config"]["joint_sync"] is want
