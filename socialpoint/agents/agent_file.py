@@ -93,9 +93,18 @@ def agent_document(policy: Any, *, name: str, params: Mapping[str, Any], context
         context: The seat it was made for.
         meta: Anything JSON-ready to keep with it.
 
+    A saved robot in a seat (:class:`~socialpoint.agents.saved.SavedRobot`) is saved as the
+    robot itself — its own policy name and params, not the seat's — so that the document
+    needs no other file to come back.
+
     Raises:
         TypeError: The policy cannot be saved (no ``state_dict``).
     """
+    from socialpoint.agents.saved import SavedRobot
+
+    if isinstance(policy, SavedRobot):
+        return agent_document(policy.policy, name=policy.name, params=policy.params,
+                              context=context, meta=meta)
     if not callable(getattr(policy, "state_dict", None)) or not callable(
             getattr(policy, "load_state_dict", None)):
         raise TypeError(f"policy {name!r} ({type(policy).__name__}) cannot be saved: it has no "

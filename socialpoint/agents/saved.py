@@ -18,7 +18,10 @@ Params (``DevelopConfig.policies``, experiment files' ``[[table.robots]]``)::
   ``"asked"`` (whatever the caller asks: play in training, task in evaluation).
 
 The agent file must have been trained with the seat's sizes (motor fields, image size,
-utterance slots); a mismatch is refused, naming both.
+utterance slots); a mismatch is refused, naming both. The robot keeps the generator state
+saved with it (the seat's generator is not used), so the same robot makes the same random
+choices at every table and seed it sits at. Saved again (a checkpoint, an agent file), it
+is saved as the robot itself, not as a reference to its file.
 """
 
 from __future__ import annotations
@@ -46,14 +49,18 @@ class SavedRobot:
 
     Args:
         policy: The restored policy.
+        name: Its registered policy name (from the agent file).
+        params: Its factory's params (from the agent file).
         agent_file: Where it came from.
         learn: Whether it learns at this table.
         mode: ``"task"``, ``"play"`` or ``"asked"``.
     """
 
-    def __init__(self, *, policy: Any, agent_file: str, learn: bool = False,
-                 mode: str = "task") -> None:
+    def __init__(self, *, policy: Any, name: str, params: Mapping[str, Any], agent_file: str,
+                 learn: bool = False, mode: str = "task") -> None:
         self.policy = policy
+        self.name = name
+        self.params = dict(params)
         self.agent_file = agent_file
         self.learn = bool(learn)
         self.mode = mode
@@ -76,9 +83,26 @@ class SavedRobot:
             self.policy.observe_outcome(observation, reward, state)
 
     def __getattr__(self, name: str) -> Any:
-        if name == "policy":                  # not set yet (e.g. while unpickling)
+        if name in ("policy", "name", "params"):   # not set yet (e.g. while unpickling)
             raise AttributeError(name)
         return getattr(self.policy, name)
+
+
+#: The sizes a saved robot and its seat must share.
+SEAT_SIZES = ("n_motor_fields", "image_width", "image_height", "utterance_slots")
+
+
+def check_seat(trained: PolicyContext, seat: PolicyContext, *, where: str) -> None:
+    """Refuse a robot trained for other seat sizes than ``seat``'s.
+
+    Raises:
+        ValueError: Naming ``where``, the size, the robot's value and the seat's.
+    """
+    for what in SEAT_SIZES:
+        if getattr(trained, what) != getattr(seat, what):
+            raise ValueError(f"{where}: the robot was trained with {what} = "
+                             f"{getattr(trained, what)}, the seat {seat.agent_id} has "
+                             f"{getattr(seat, what)}")
 
 
 def make_saved(*, context: PolicyContext, rng: np.random.Generator,
@@ -103,12 +127,9 @@ def make_saved(*, context: PolicyContext, rng: np.random.Generator,
     mode = params.get("mode", "task")
     one_of("saved parameter 'mode'", mode, MODES)
     saved = load_agent(path)                  # AgentFileError is a ValueError naming the file
-    have, want = saved.context, context
-    for what in ("n_motor_fields", "image_width", "image_height", "utterance_slots"):
-        if getattr(have, what) != getattr(want, what):
-            raise ValueError(f"{path}: the robot was trained with {what} = {getattr(have, what)}, "
-                             f"the seat {want.agent_id} has {getattr(want, what)}")
-    return SavedRobot(policy=saved.policy, agent_file=str(path), learn=learn, mode=mode)
+    check_seat(saved.context, context, where=str(path))
+    return SavedRobot(policy=saved.policy, name=saved.name, params=saved.params,
+                      agent_file=str(path), learn=learn, mode=mode)
 
 
-__all__ = ["MODES", "PARAMS", "SavedRobot", "make_saved"]
+__all__ = ["MODES", "PARAMS", "SEAT_SIZES", "SavedRobot", "check_seat", "make_saved"]

@@ -48,12 +48,14 @@ from typing import Any
 import numpy as np
 
 from socialpoint.agents.agent_file import restore_agent
-from socialpoint.agents.policy import has_reach_map, memory_of, object_value_of
+from socialpoint.agents.policy import PolicyContext, has_reach_map, memory_of, object_value_of
+from socialpoint.agents.saved import check_seat
 from socialpoint.curriculum import up_to
 from socialpoint.develop.training import IDLE, DevelopConfig, make_env, object_names, seeds
-from socialpoint.env import SocialPointEnv, parallel_env
-from socialpoint.world.config import ArmConfig, HumanConfig, Placement
+from socialpoint.env import SocialPointEnv
+from socialpoint.world.config import HumanConfig, Placement
 from socialpoint.world.humans import TAKE_DISTANCE
+from socialpoint.world.world import NoSpotError
 
 #: Steps the robot has to answer a request (the evaluation episode's steps after it).
 GIVE_STEPS = 3
@@ -238,90 +240,110 @@ def giving_measure(s: EvalSession) -> dict[str, Any]:
             "giving_trials": trials}
 
 
-def requester_seating(env: SocialPointEnv, index: int) -> tuple[int, ...]:
-    """The seating of ``env``'s table with one more robot on the free seat nearest to robot
-    ``index`` (robots first, the new robot last among them, then the humans).
-
-    Raises:
-        ValueError: No seat is free.
-    """
+def requester_seating(env: SocialPointEnv, index: int) -> tuple[int, ...] | None:
+    """The seating of ``env``'s table with one more robot on a free seat beside robot
+    ``index`` (the next seat round the table, else the one before; robots first, the new
+    robot last among them, then the humans), or None if both are taken or the table would
+    hold more robots than it can (:data:`MAX_REQUESTER_TABLE`)."""
     robots, humans = env.cfg.seat_assignment()
+    if len(robots) + 1 > MAX_REQUESTER_TABLE:
+        return None
     n = env.cfg.table.seats
     taken = set(robots) | set(humans)
     mine = robots[index]
-    for d in range(1, n):
-        for seat in ((mine + d) % n, (mine - d) % n):
-            if seat not in taken:
-                return (*robots, seat, *humans)
-    raise ValueError(f"no free seat for a requester at a table of {n} seats")
+    for seat in ((mine + 1) % n, (mine - 1) % n):
+        if seat not in taken:
+            return (*robots, seat, *humans)
+    return None
 
 
-def requester_env(s: EvalSession) -> SocialPointEnv:
+#: Most robots a table may hold with the requester (the env's limit).
+MAX_REQUESTER_TABLE = 4
+
+
+def requester_env(s: EvalSession) -> SocialPointEnv | None:
     """The table of ``giving_success_robot_requester``: the robot's own, with a requester
-    (the last robot) on the free seat nearest to it and every human idle."""
-    cfg = s.cfg
-    return parallel_env(robots=cfg.robots + 1, humans=cfg.humans, seats=cfg.seats,
-                        seating=requester_seating(s.env, s.index), vision=cfg.vision,
-                        camera_width=cfg.camera[0], camera_height=cfg.camera[1],
-                        blocks=cfg.blocks, balls=cfg.balls, max_cycles=2 + GIVE_STEPS,
-                        human=IDLE, noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync))
+    (the last robot) on a free seat beside it and every human idle; None if there is no
+    such seat."""
+    seating = requester_seating(s.env, s.index)
+    if seating is None:
+        return None
+    return make_env(s.cfg, max_cycles=2 + GIVE_STEPS, robots=s.cfg.robots + 1, seating=seating,
+                    human=IDLE)
 
 
 def robot_request_measure(s: EvalSession, *, env: SocialPointEnv | None = None
                           ) -> dict[str, Any]:
     """``giving_success_robot_requester``: requests by pointing from a saved stage-3 robot
     seated beside the robot (see the module docstring; ground truth — the requester's
-    judged pointing and what it touches — read here only).
+    judged pointing and what it touches — read here only). None when there is no requester,
+    no free seat beside the robot, or no spot that both robots' reaches allow.
 
     Args:
         s: The session (its ``requester`` asks).
         env: The table to use (default: :func:`requester_env`; it is closed either way).
+
+    Raises:
+        ValueError: The requester was trained for other seat sizes than its seat's.
     """
     none = {"giving_success_robot_requester": None, "robot_requests": None,
             "robot_request_trials": 0}
     if s.requester is None:
         return none
-    cfg = s.cfg
-    requester = (restore_agent(s.requester, where="the requester").policy
-                 if isinstance(s.requester, dict) else s.requester)
     env = env or requester_env(s)
-    r = cfg.robots                                   # the requester's robot index
-    rid = f"arm_{r}"
-    given = trials = tries = 0
+    if env is None:
+        return none
+    r = s.cfg.robots                                 # the requester's robot index
     try:
+        if isinstance(s.requester, dict):
+            saved = restore_agent(s.requester, where="the requester")
+            check_seat(saved.context, PolicyContext.from_env(env, f"arm_{r}"),
+                       where="the requester")
+            requester = saved.policy
+        else:
+            requester = s.requester
         env.reset(seed=int(s.rng.integers(2**31)),
                   options={"human": IDLE, "layout": dict.fromkeys(s.names, "off")})
-        for t in range(4 * cfg.eval_trials):
-            if trials == cfg.eval_trials:
-                break
-            tries += 1
-            name = s.names[t % len(s.names)]
-            layout = {o: (Placement("far", robot=r, reachable_by=s.index) if o == name else "off")
-                      for o in s.names}
-            obs, _ = env.reset(options={"human": IDLE, "layout": layout})
-            rstate = requester.initial_state()
-            ask, rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
-            obs, _, _, _, infos = env.step({s.agent: int(s.rng.integers(env.n_motor_fields)),
-                                            rid: ask})
-            if infos[rid]["pointing_at"] != name:
-                continue                             # it did not ask for the object
-            trials += 1
-            state = s.policy.initial_state()
-            for k in range(GIVE_STEPS + 1):
-                if not env.agents:
-                    break
-                actions = {}
-                if k < GIVE_STEPS:
-                    actions[s.agent], state = s.policy.step(obs[s.agent], 0.0, state,
-                                                            learn=False, mode="task")
-                actions[rid], rstate = requester.step(obs[rid], 0.0, rstate, learn=False,
-                                                      mode="task")
-                obs, _, _, _, infos = env.step(actions)
-                if name in infos[rid]["touching_objects"]:
-                    given += 1
-                    break
+        return _robot_requests(s, env, requester, r)
+    except NoSpotError:
+        return none                                  # the two reaches share no free spot
     finally:
         env.close()
+
+
+def _robot_requests(s: EvalSession, env: SocialPointEnv, requester: Any, r: int
+                    ) -> dict[str, Any]:
+    cfg, rid = s.cfg, f"arm_{r}"
+    given = trials = tries = 0
+    for t in range(4 * cfg.eval_trials):
+        if trials == cfg.eval_trials:
+            break
+        tries += 1
+        name = s.names[t % len(s.names)]
+        layout = {o: (Placement("far", robot=r, reachable_by=s.index) if o == name else "off")
+                  for o in s.names}
+        obs, _ = env.reset(options={"human": IDLE, "layout": layout})
+        rstate = requester.initial_state()
+        ask, rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
+        obs, _, _, _, infos = env.step({s.agent: int(s.rng.integers(env.n_motor_fields)),
+                                        rid: ask})
+        if infos[rid]["pointing_at"] != name:
+            continue                                 # it did not ask for the object
+        trials += 1
+        state = s.policy.initial_state()
+        for k in range(GIVE_STEPS + 1):
+            if not env.agents:
+                break
+            actions = {}
+            if k < GIVE_STEPS:
+                actions[s.agent], state = s.policy.step(obs[s.agent], 0.0, state,
+                                                        learn=False, mode="task")
+            actions[rid], rstate = requester.step(obs[rid], 0.0, rstate, learn=False,
+                                                  mode="task")
+            obs, _, _, _, infos = env.step(actions)
+            if name in infos[rid]["touching_objects"]:
+                given += 1
+                break
     return {"giving_success_robot_requester": given / trials if trials else None,
             "robot_requests": trials / tries if tries else None,
             "robot_request_trials": trials}

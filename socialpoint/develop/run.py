@@ -5,6 +5,7 @@ agent files and pictures. ``socialpoint evaluate``: a saved robot on fresh episo
 from __future__ import annotations
 
 import copy
+import json
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -42,6 +43,8 @@ from socialpoint.world.config import HumanConfig, Placement
 
 #: What ``socialpoint develop`` and ``socialpoint evaluate`` write.
 AGENT_FILE, CONTROL_AGENT_FILE = "agent.json", "agent_control.json"
+#: The saved stage-3 robot that asked in ``giving_success_robot_requester`` (stage-4 runs).
+REQUESTER_FILE = "requester.json"
 
 
 @dataclass
@@ -89,19 +92,30 @@ def agent_meta(cfg: DevelopConfig, training: TrainingResult, agent: str | None =
                          **training_metrics(training.timelines[a], cfg)}}
 
 
+def held_at_stage_3(doc: dict[str, Any]) -> dict[str, Any]:
+    """A developmental robot's agent document held at stage 3: the lifts after the second
+    put back and its ``last_stage`` 3, so that it acts as the robot it was in stage 3 (the
+    rest of its state — memory, values, generator — as saved). Other documents unchanged.
+    The input is not changed."""
+    if doc.get("policy") != "developmental":
+        return doc
+    out = copy.deepcopy(doc)
+    out["params"] = with_last_stage("developmental", out["params"], 3)
+    staging = out["state"]["staging"]
+    staging["lifted"] = staging["lifted"][:2]
+    return out
+
+
 def stage3_requester(training: TrainingResult, agent: str | None = None) -> dict[str, Any] | None:
     """The saved stage-3 robot that requests by pointing in
-    ``giving_success_robot_requester``: the student's agent document as its stage 3 ended,
-    held at stage 3 (the "others" it had just lifted put back, its ``last_stage`` 3, so that
-    it acts as the robot it was through stage 3), or None if it never got past stage 3 or
-    cannot be saved. ``agent``: another robot of the run than the student."""
+    ``giving_success_robot_requester``: the student's agent document as its stage 3 ended
+    (checkpointed at the step "others" lifted), held at stage 3 (:func:`held_at_stage_3`),
+    or None if it never got past stage 3 or cannot be saved. ``agent``: another robot of
+    the run than the student."""
     ck = training.checkpoints.get(agent or training.student, {}).get(3)
     if ck is None or ck.agent is None or ck.agent.get("policy") != "developmental":
         return None
-    doc = copy.deepcopy(ck.agent)
-    doc["params"] = with_last_stage("developmental", doc["params"], 3)
-    doc["state"]["staging"]["lifted"] = doc["state"]["staging"]["lifted"][:2]
-    return doc
+    return held_at_stage_3(ck.agent)
 
 
 def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None,
@@ -318,6 +332,8 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
             requester = stage3_requester(outcomes[label].training)
     main, control = outcomes["main"], outcomes.get("control")
     report = build_report(main, control, time.perf_counter() - t0)
+    if requester is not None:
+        write_doc(out / REQUESTER_FILE, requester)
     for outcome, agent_file, memory_file in ((main, AGENT_FILE, "memory.json"),
                                              (control, CONTROL_AGENT_FILE, "memory_control.json")):
         if outcome is None:
@@ -361,13 +377,21 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
                  requester: str | Path | None = None,
                  echo: Callable[[str], None] = print) -> dict[str, Any]:
     """``socialpoint evaluate``: load an agent file, evaluate it, write ``report.json``.
-    ``requester``: the agent file of a robot that requests by pointing (stage 4).
+    ``requester``: the agent file of a robot that requests by pointing (stage 4), held at
+    stage 3 (:func:`held_at_stage_3`; ``develop`` writes the one it used as
+    ``requester.json``).
 
     Raises:
         AgentFileError: A file cannot be loaded (one line naming it and the problem).
     """
     saved = load_agent(path)
-    asker = None if requester is None else load_agent(requester).policy
+    asker = None
+    if requester is not None:
+        load_agent(requester)                     # refuses a bad file, naming it
+        if int(saved.meta.get("develop", {}).get("stages", 0)) < 4:
+            raise ValueError(f"--requester needs a robot developed to stage 4 (giving); this "
+                             f"one was developed to stage {saved.meta.get('develop', {}).get('stages')}")
+        asker = held_at_stage_3(json.loads(Path(requester).read_text(encoding="utf-8")))
     t0 = time.perf_counter()
     report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker)
     report["agent_file"] = str(path)

@@ -221,12 +221,23 @@ class DevelopConfig:
         return cls(**d)
 
 
-def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None) -> SocialPointEnv:
-    """The env of a development run: the configured table, its caregiver profile."""
-    return parallel_env(robots=cfg.robots, humans=cfg.humans, seats=cfg.seats, seating=cfg.seating,
+def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int | None = None,
+             seating: tuple[int, ...] | None = None, human: HumanConfig | None = None
+             ) -> SocialPointEnv:
+    """The env of a development run: the configured table, its caregiver profile.
+
+    Args:
+        cfg: The run.
+        max_cycles: Steps per episode (default: ``cfg.episode_length``).
+        robots, seating, human: The table with another number of robots, another seating
+            or another caregiver profile (default: the run's).
+    """
+    return parallel_env(robots=cfg.robots if robots is None else robots, humans=cfg.humans,
+                        seats=cfg.seats, seating=cfg.seating if seating is None else seating,
                         vision=cfg.vision, camera_width=cfg.camera[0], camera_height=cfg.camera[1],
                         blocks=cfg.blocks, balls=cfg.balls,
-                        max_cycles=max_cycles or cfg.episode_length, human=cfg.caregiver(),
+                        max_cycles=max_cycles or cfg.episode_length,
+                        human=cfg.caregiver() if human is None else human,
                         noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync))
 
 

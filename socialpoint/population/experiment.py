@@ -261,8 +261,13 @@ _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every"}
 _CONDITION = {"name", "teacher", "policy", "params", "stages"}
 
 
-def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int
-            ) -> tuple[str, dict[str, Any]]:
+#: The seat sizes a policy is checked against at load time besides the experiment's camera:
+#: the default arm's motor fields and the env's utterance slots (tested against the env).
+N_MOTOR_FIELDS, UTTERANCE_SLOTS = 342, 2
+
+
+def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int,
+            camera: tuple[int, int]) -> tuple[str, dict[str, Any]]:
     name = ck.str_(value, path)
     try:
         factory = get_policy(name)
@@ -272,8 +277,8 @@ def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, 
     if not isinstance(params, dict):
         raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
     try:                      # the factory checks its own parameters
-        factory(context=PolicyContext(n_motor_fields=342, image_width=780, image_height=580,
-                                      utterance_slots=2),
+        factory(context=PolicyContext(n_motor_fields=N_MOTOR_FIELDS, image_width=camera[0],
+                                      image_height=camera[1], utterance_slots=UTTERANCE_SLOTS),
                 rng=np.random.Generator(np.random.PCG64(0)),
                 params=policy_params(name, params, stages))
     except (TypeError, ValueError) as exc:
@@ -337,7 +342,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         p = f"table.robots[{i}]"
         r = ck.table(r, p, known=_ROBOT)
         pol, params = _policy(ck, r.get("policy", "developmental"), f"{p}.policy",
-                              r.get("params", {}), f"{p}.params", stages)
+                              r.get("params", {}), f"{p}.params", stages, camera)
         seat = None if "seat" not in r else ck.int_(r["seat"], f"{p}.seat", lo=0, hi=seats - 1)
         robots.append(RobotSeat(policy=pol, params=params, seat=seat))
     if len(robots) + humans > seats:
@@ -394,7 +399,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         pol, params = None, {}
         if "policy" in c or "params" in c:
             pol, params = _policy(ck, c.get("policy", robots[0].policy), f"{p}.policy",
-                                  c.get("params", {}), f"{p}.params", stages)
+                                  c.get("params", {}), f"{p}.params", stages, camera)
         cstages = (None if "stages" not in c
                    else ck.int_(c["stages"], f"{p}.stages", lo=1, hi=stages))
         conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,

@@ -38,6 +38,11 @@ from socialpoint.world.vision import (
 )
 
 
+class NoSpotError(RuntimeError):
+    """A reset's layout asks for a spot the table has no room for (e.g. a shared spot of
+    two robots' reaches that other objects or robots leave no room in)."""
+
+
 @dataclass
 class StepReport:
     """What happened in one world step (ground truth for infos and evaluation)."""
@@ -184,7 +189,7 @@ class World:
                 xy = self.random_spot(self.rng, where.robot, in_reach=where.where == "in_reach",
                                       reachable_by=where.reachable_by)
                 if xy is None:
-                    raise RuntimeError(f"no free spot on the table for {obj.name} at {where!r}")
+                    raise NoSpotError(f"no free spot on the table for {obj.name} at {where!r}")
                 self.scene.place(obj, xy, yaw=float(self.rng.uniform(-math.pi, math.pi)))
                 continue
             if isinstance(where, Placement):           # the string form is robot 0's
@@ -195,7 +200,7 @@ class World:
             if xy is None:
                 xy = self.random_spot(self.rng, robot, in_reach=not in_reach)
             if xy is None:
-                raise RuntimeError(f"no free spot on the table for {obj.name}")
+                raise NoSpotError(f"no free spot on the table for {obj.name}")
             self.scene.place(obj, xy, yaw=float(self.rng.uniform(-math.pi, math.pi)))
 
     def random_spot(self, rng: np.random.Generator, robot: int, *, in_reach: bool,
@@ -511,4 +516,4 @@ def _generator(seq: np.random.SeedSequence) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(seq))
 
 
-__all__ = ["World", "StepReport", "HAND_RADIUS"]
+__all__ = ["World", "StepReport", "HAND_RADIUS", "NoSpotError"]

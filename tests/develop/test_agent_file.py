@@ -162,6 +162,12 @@ def test_evaluate_with_a_requester_that_cannot_be_loaded_exits_2_naming_it(outco
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(missing) in lines[0] and "Traceback" not in proc.stderr, proc.stderr
     assert not (tmp_path / "ev" / "report.json").exists()
+    # a stage-3 robot is never asked to give: the option is refused, not ignored
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", "evaluate", "--agent", str(good),
+                           "--seed", "1", "--requester", str(good), "--out", str(tmp_path / "ev")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "needs a robot developed to stage 4" in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
 
 
 def test_an_agent_without_a_development_cannot_be_evaluated(outcome):

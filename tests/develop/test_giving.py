@@ -180,9 +180,12 @@ def test_the_requester_sits_on_the_free_seat_nearest_the_robot():
     assert s.env.cfg.seat_assignment() == ((0,), (4,))
     assert requester_seating(s.env, 0) == (0, 1, 4)          # robots first, then the human
     s.env.close()
-    full = make_env(DevelopConfig(robots=4, humans=3, seats=7))
-    with pytest.raises(ValueError, match="no free seat"):
-        requester_seating(full, 0)
+    crowded = make_env(DevelopConfig(robots=2, humans=2, seating=(0, 2, 1, 7)))
+    assert requester_seating(crowded, 0) is None              # both seats beside it taken
+    assert requester_seating(crowded, 1) == (0, 2, 3, 1, 7)
+    crowded.close()
+    full = make_env(DevelopConfig(robots=4, humans=0))
+    assert requester_seating(full, 0) is None                 # a fifth robot is one too many
     full.close()
 
 

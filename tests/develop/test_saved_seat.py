@@ -30,8 +30,9 @@ def agent_file(tmp_path_factory):
     return path
 
 
-def _drive(a, b, *, steps, learn, mode, seed=3):
-    """Feed both policies the observations of episodes driven by ``a``; count differing actions."""
+def _drive(a, b, *, steps, learn, mode, seed=3, moves=None):
+    """Feed both policies the observations of episodes driven by ``a``; count differing
+    actions (and, into ``moves``, the motor fields ``a`` sent that were not "stay")."""
     env = make_env(CFG)
     obs, _ = env.reset(seed=seed)
     sa, sb, reward, differ = a.initial_state(), b.initial_state(), 0.0, 0
@@ -39,6 +40,8 @@ def _drive(a, b, *, steps, learn, mode, seed=3):
         xa, sa = a.step(obs["arm_0"], reward, sa, learn=learn, mode=mode)
         xb, sb = b.step(obs["arm_0"], reward, sb, learn=learn, mode=mode)
         differ += not np.array_equal(xa, xb)
+        if moves is not None and int(xa[0]) != env.stay:
+            moves.append(int(xa[0]))
         obs, rewards, _, _, _ = env.step({"arm_0": xa})
         reward = rewards["arm_0"]
         if not env.agents:
@@ -65,6 +68,21 @@ def test_a_seated_robot_acts_as_its_file_says_and_stays_frozen(agent_file):
     assert env_like == 0
     assert memory_to_dict(seated.memory) == before
     assert stage_of(seated) == stage_of(restored)
+
+
+def test_a_seated_robot_in_play_chooses_as_the_restored_one_bit_for_bit(agent_file):
+    """In play (frozen), its choices are drawn from its own generator: the seated robot and
+    the restored one make the same moves, and one with another generator does not."""
+    doc = json.loads(agent_file.read_text())
+    moves = []
+    same = _drive(_seat(agent_file, mode="asked"), _Asked(restore_agent(doc).policy, learn=False,
+                                                          mode="play"),
+                  steps=40, learn=False, mode="play", moves=moves)
+    assert same == 0 and len(set(moves)) > 5           # it moved, to many places
+    other = restore_agent(doc).policy
+    other.rng = np.random.Generator(np.random.PCG64(1))
+    assert _drive(_seat(agent_file, mode="asked"), _Asked(other, learn=False, mode="play"),
+                  steps=40, learn=False, mode="play") > 0
 
 
 def test_a_seat_that_learns_changes_the_robot_and_the_check_can_fail(agent_file):
@@ -115,10 +133,16 @@ def test_a_development_seats_a_saved_robot_beside_the_student(agent_file):
     assert memory_to_dict(peer.memory) == memory_to_dict(
         restore_agent(json.loads(agent_file.read_text())).policy.memory)      # frozen
     assert len(training.timelines["arm_1"]) == cfg.steps
-    doc = training.agent_document("arm_1")
-    assert doc["policy"] == "saved" and doc["params"]["agent_file"] == str(agent_file)
-    again = restore_agent(doc).policy                     # its seat, brought back whole
+    doc = training.agent_document("arm_1")               # saved as the robot, not its file
+    saved = json.loads(agent_file.read_text())
+    assert doc["policy"] == saved["policy"] and doc["params"] == saved["params"]
+    agent_file.rename(agent_file.with_suffix(".moved"))
+    try:
+        again = restore_agent(doc).policy                  # needs no other file
+    finally:
+        agent_file.with_suffix(".moved").rename(agent_file)
     assert memory_to_dict(again.memory) == memory_to_dict(peer.memory)
+    assert again.state_dict() == peer.state_dict()
 
 
 def test_experiment_files_check_a_saved_robots_file(agent_file, tmp_path):
@@ -133,3 +157,18 @@ def test_experiment_files_check_a_saved_robots_file(agent_file, tmp_path):
     assert exp.table.robots[1].policy == "saved"
     with pytest.raises(ExperimentError, match=r"table\.robots\[1\]\.params.*no such agent file"):
         parse_experiment(experiment(tmp_path / "gone.json"))
+
+
+def test_an_experiment_checks_a_saved_robot_against_its_own_camera(agent_file):
+    """The robot in the file was trained with a 780 x 580 camera: an experiment at that camera
+    seats it, one at 390 x 290 refuses it, naming the size."""
+    def experiment(camera):
+        return {"name": "x", "seeds": 1, "steps": 10, "camera": camera,
+                "table": {"humans": 1, "robots": [
+                    {"policy": "developmental"},
+                    {"policy": "saved", "params": {"agent_file": str(agent_file)}}]},
+                "teachers": {"t": {}}, "conditions": [{"name": "c", "teacher": "t"}]}
+
+    assert parse_experiment(experiment([780, 580])).table.robots[1].policy == "saved"
+    with pytest.raises(ExperimentError, match="image_width = 780, the seat arm_0 has 390"):
+        parse_experiment(experiment([390, 290]))

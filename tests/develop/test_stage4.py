@@ -74,6 +74,21 @@ def test_evaluating_the_saved_robot_with_its_requester_reproduces_develop(outcom
     assert alone["giving_success"] == outcome.metrics["giving_success"]
 
 
+def test_evaluate_command_holds_a_stage_3_checkpoint_at_stage_3(outcome, tmp_path):
+    """``socialpoint evaluate --requester`` with the checkpoint a population run writes at the
+    end of stage 3 (taken as "others" lifted) asks as develop's requester did."""
+    from socialpoint.develop.run import run_evaluate
+
+    agent = tmp_path / "agent.json"
+    agent.write_text(json.dumps(outcome.agent_document))
+    ck = tmp_path / "agent-stage-3.json"
+    ck.write_text(json.dumps(outcome.training.checkpoints["arm_0"][3].agent))
+    (tmp_path / "ev").mkdir()
+    report = run_evaluate(agent, tmp_path / "ev", seed=CFG.seed, requester=ck, echo=lambda _m: None)
+    assert report["giving_success_robot_requester"] == outcome.metrics["giving_success_robot_requester"]
+    assert report["requester_file"] == str(ck)
+
+
 def _drive_both_with_requests(a, b, *, steps, seed, modes):
     """Feed both robots the observations of stage-4 episodes (the caregiver presents,
     fetches and requests) driven by ``a``'s actions; count the steps whose actions differ."""

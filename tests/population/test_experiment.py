@@ -199,3 +199,17 @@ def test_world_profiles_are_the_worlds():
     assert loads_experiment(GOOD).world == "realistic"
     assert job_specs(loads_experiment(GOOD.replace("steps = 100", 'steps = 100\nworld = "ideal"')))[0] \
         .develop.world == "ideal"
+
+
+def test_policies_are_checked_against_the_seat_an_experiment_makes():
+    """The sizes a policy's factory is checked with at load time are those of the env the
+    experiment builds (its camera, the arm's motor fields, the utterance slots)."""
+    from socialpoint.agents.policy import PolicyContext
+    from socialpoint.env import parallel_env
+    from socialpoint.population.experiment import N_MOTOR_FIELDS, UTTERANCE_SLOTS
+
+    env = parallel_env(camera_width=390, camera_height=290)
+    ctx = PolicyContext.from_env(env, "arm_0")
+    env.close()
+    assert (ctx.n_motor_fields, ctx.utterance_slots) == (N_MOTOR_FIELDS, UTTERANCE_SLOTS)
+    assert (ctx.image_width, ctx.image_height) == (390, 290)
