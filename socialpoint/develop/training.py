@@ -47,7 +47,7 @@ from socialpoint.validation import (
     integer,
     one_of,
 )
-from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig
+from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig, TableConfig, WorldConfig
 
 IDLE = HumanConfig(present=False, fetch=False, request=False, speak=False)
 
@@ -219,6 +219,18 @@ class DevelopConfig:
         if d.get("policies") is not None:
             d["policies"] = tuple((n, dict(p)) for n, p in d["policies"])
         return cls(**d)
+
+
+def table_seats(*, robots: int, humans: int, seats: int, seating: tuple[int, ...] | None = None
+                ) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """(robot seats, human seats) of a table of ``seats`` seats (``seating``: robots then
+    humans; None: the env's default).
+
+    Raises:
+        ValueError: A seating that does not fit.
+    """
+    return WorldConfig(robots=robots, humans=humans, table=TableConfig(seats=seats),
+                       seating=seating).seat_assignment()
 
 
 def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int | None = None,

@@ -48,19 +48,29 @@ class ExperimentError(ValueError):
 
 @dataclass(frozen=True, kw_only=True)
 class Teacher:
-    """Whoever occupies the caregiver's seat.
+    """Who answers the student's pointing.
 
-    Today every teacher is a scripted human (``kind = "human"``) with a profile; a
-    trained robot (a later generation's teacher) will take the same seat.
+    A scripted human (``kind = "human"``) occupies the caregiver's seat with a profile. A
+    trained robot (``kind = "robot"``: an agent file, e.g. from ``socialpoint develop
+    --stages 4`` or an earlier run) takes the seat beside the student and teaches only
+    with what it learnt: frozen, seeking reward, it sees the student's raised finger like
+    anything else and may push the object into the student's reach, or not. The human at
+    the table then only presents objects (``present_every``, ``placement_noise``) and never
+    fetches.
 
     Attributes:
         name: The profile's name (the ``[teachers.NAME]`` table).
-        kind: ``"human"``.
-        p_help: Probability of fetching what the student points at.
-        help_delay: Seconds of pointing before the teacher reacts.
-        placement_noise: Standard deviation (m) of where the teacher puts objects.
+        kind: ``"human"`` or ``"robot"``.
+        p_help: Probability of fetching what the student points at (a human's; 0 with a
+            robot teacher: the human never fetches).
+        help_delay: Seconds of pointing before the teacher reacts (a human's).
+        placement_noise: Standard deviation (m) of where the human puts objects.
         present_every: Steps between two presentations of an object.
-        generation: The teacher's generation (-1: a scripted human; students are one more).
+        generation: The teacher's generation (-1: a scripted human; a robot's from its agent
+            file, 0 if it names none; students are one more).
+        agent_file: A robot teacher's agent file.
+        seat: A robot teacher's seat (beside the student: the next seat round the table,
+            else the one before).
     """
 
     name: str
@@ -70,6 +80,8 @@ class Teacher:
     placement_noise: float = 0.01
     present_every: int = 6
     generation: int = -1
+    agent_file: str | None = None
+    seat: int | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -257,7 +269,9 @@ _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "visio
         "episode_length", "record_every", "window", "table", "teachers", "conditions"}
 _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls"}
 _ROBOT = {"policy", "params", "seat"}
-_TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every"}
+_TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file"}
+#: What only a scripted human teacher has.
+_HUMAN_ONLY = ("p_help", "help_delay")
 _CONDITION = {"name", "teacher", "policy", "params", "stages"}
 
 
@@ -375,13 +389,22 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         p = f"teachers.{tname}"
         ck.str_(tname, p, name=True)
         t = ck.table(t, p, known=_TEACHER)
-        teachers[tname] = Teacher(
-            name=tname, kind=ck.str_(t.get("kind", "human"), f"{p}.kind", choices=("human",)),
-            p_help=ck.num(t.get("p_help", 1.0), f"{p}.p_help", lo=0, hi=1),
-            help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=10),
-            placement_noise=ck.num(t.get("placement_noise", 0.01), f"{p}.placement_noise", lo=0, hi=0.2),
-            present_every=ck.int_(t.get("present_every", 6), f"{p}.present_every", lo=1,
-                                  hi=MAX_EPISODE_LENGTH))
+        kind = ck.str_(t.get("kind", "human"), f"{p}.kind", choices=("human", "robot"))
+        common = {
+            "placement_noise": ck.num(t.get("placement_noise", 0.01), f"{p}.placement_noise",
+                                      lo=0, hi=0.2),
+            "present_every": ck.int_(t.get("present_every", 6), f"{p}.present_every", lo=1,
+                                     hi=MAX_EPISODE_LENGTH)}
+        if kind == "human":
+            if "agent_file" in t:
+                raise ck.fail(f"{p}.agent_file", "only a robot teacher has an agent file "
+                                                 "(kind = \"robot\")")
+            teachers[tname] = Teacher(
+                name=tname, kind=kind, **common,
+                p_help=ck.num(t.get("p_help", 1.0), f"{p}.p_help", lo=0, hi=1),
+                help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=10))
+        else:
+            teachers[tname] = _robot_teacher(ck, tname, t, common, table, stages, camera)
 
     # conditions
     raw_conds = ck.list_(top["conditions"], "conditions", min_len=1)
@@ -409,6 +432,39 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                       eval_trials=eval_trials, vision=vision, world=world, camera=camera,
                       episode_length=episode_length, record_every=record_every, window=window,
                       table=table, teachers=teachers, conditions=tuple(conditions), source=source)
+
+
+def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mapping[str, Any],
+                   table: Table, stages: int, camera: tuple[int, int]) -> Teacher:
+    """A robot teacher's profile: its agent file checked like a saved seat's, its seat
+    beside the student, its generation from its file."""
+    from socialpoint.agents.agent_file import load_agent
+    from socialpoint.develop.training import table_seats
+
+    p = f"teachers.{name}"
+    for key in _HUMAN_ONLY:
+        if key in t:
+            raise ck.fail(f"{p}.{key}", "a robot teacher answers with what it learnt; "
+                                        f"{key} is a scripted human's")
+    if "agent_file" not in t:
+        raise ck.fail(p, "a robot teacher needs agent_file")
+    path = ck.str_(t["agent_file"], f"{p}.agent_file")
+    _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path}, f"{p}.agent_file", stages,
+            camera)
+    meta = load_agent(path).meta
+    generation = meta.get("generation", 0)
+    if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
+        raise ck.fail(f"{p}.agent_file", f"{path}: meta.generation must be an integer >= 0, "
+                                         f"got {generation!r}")
+    robots, humans = table_seats(robots=len(table.robots), humans=table.humans,
+                                 seats=table.seats, seating=table.seating)
+    taken = set(robots) | set(humans)
+    seat = next((s for s in ((robots[0] + 1) % table.seats, (robots[0] - 1) % table.seats)
+                 if s not in taken), None)
+    if seat is None:
+        raise ck.fail(p, f"no free seat beside the student (seat {robots[0]}) for a robot teacher")
+    return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=generation,
+                   agent_file=path, seat=seat, **common)
 
 
 def loads_experiment(text: str, *, where: str = "<experiment>") -> Experiment:

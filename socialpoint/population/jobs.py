@@ -42,7 +42,8 @@ class JobSpec:
         condition: The condition's name.
         seed: The root seed.
         teacher: The teacher profile's name.
-        teacher_kind: ``"human"`` today (a trained robot later).
+        teacher_kind: ``"human"`` or ``"robot"`` (a saved robot beside the student, the
+            last robot seat).
         generation: The students' generation (the teacher's + 1).
         develop: The development run (table, caregiver, steps, evaluation).
         policies: (policy name, params) per robot seat, ``arm_0`` first.
@@ -111,6 +112,11 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
             policies[0] = (cond.policy, dict(cond.params))
         student, params = policies[0]
         agent_cfg = developmental_config(params if student == "developmental" else {})
+        robots, seating = len(seats), exp.table.seating
+        if t.kind == "robot":                 # the teacher robot beside the student, frozen
+            policies.append(("saved", {"agent_file": t.agent_file}))
+            robot_seats, human_seats = _seat_assignment(exp)
+            robots, seating = robots + 1, (*robot_seats, t.seat, *human_seats)
         for seed in exp.seeds:
             cfg = DevelopConfig(seed=seed, steps=exp.steps, vision=exp.vision, world=exp.world,
                                 camera=exp.camera,
@@ -118,14 +124,22 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 help_delay=t.help_delay, present_every=t.present_every,
                                 placement_noise=t.placement_noise, blocks=exp.table.blocks,
                                 balls=exp.table.balls, eval_trials=exp.eval_trials, agent=agent_cfg,
-                                robots=len(seats), humans=exp.table.humans, seats=exp.table.seats,
-                                seating=exp.table.seating, stages=cond.stages or exp.stages,
+                                robots=robots, humans=exp.table.humans, seats=exp.table.seats,
+                                seating=seating, stages=cond.stages or exp.stages,
                                 policies=tuple(policies))
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed, teacher=t.name,
                                teacher_kind=t.kind, generation=t.generation + 1, develop=cfg,
                                policies=cfg.seat_policies(), record_every=exp.record_every,
                                window=exp.window, measure_stages=exp.stages))
     return out
+
+
+def _seat_assignment(exp: Experiment) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """(robot seats, human seats) of the experiment's table."""
+    from socialpoint.develop.training import table_seats
+
+    t = exp.table
+    return table_seats(robots=len(t.robots), humans=t.humans, seats=t.seats, seating=t.seating)
 
 
 def _windows(timeline: list[dict[str, Any]], window: int) -> list[tuple[int, int, dict[str, float]]]:
@@ -186,6 +200,8 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
               for a, p in training.policies.items()}
     for i, (agent_id, policy) in enumerate(training.policies.items()):
         name = spec.policies[i][0]
+        if name == "saved" and spec.teacher_kind == "robot" and i == len(spec.policies) - 1:
+            continue                          # the robot teacher: frozen, not a student
         timeline = training.timelines[agent_id]
         lifts = lifts_of(policy)
         stage = stage_of(policy)
