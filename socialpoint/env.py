@@ -87,8 +87,8 @@ Arguments
 ---------
 ``parallel_env(robots=1, humans=1, vision="project", render_mode=None,
 max_cycles=200, camera_width=780, camera_height=580, seats=8, seating=None,
-blocks=2, balls=2, p_in_reach=0.5, max_utterance=2, human=HumanConfig(),
-arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic")``
+blocks=2, balls=2, p_in_reach=0.5, far_reachable_by=None, max_utterance=2,
+human=HumanConfig(), arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic")``
 
 * ``robots`` — 1-4 arms; ``humans`` — 0-3 scripted humans; together they must
   fit ``seats`` (1-8; the default 8 seats every combination; a smaller table
@@ -97,6 +97,9 @@ arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic")``
   robot and one human sit opposite each other, at seats 0 and 4). Robots on
   neighbouring seats share part of their reach: one can push what the other
   points at into the other's reach (``Placement(..., reachable_by=...)``);
+  ``far_reachable_by`` names a robot whose reach holds every spot drawn beyond another
+  robot's reach (at a reset and when a human presents), e.g. a robot teacher beside the
+  student (default None: a far spot lies in no robot's reach);
 * ``vision`` — ``"project"`` (analytic, fast, default) or ``"render"``
   (TinyRenderer image + OpenCV);
 * ``render_mode`` — None or ``"rgb_array"`` (an overhead view, uint8 HxWx3);
@@ -173,7 +176,8 @@ class SocialPointEnv(ParallelEnv):
                  render_mode: str | None = None, max_cycles: int = 200,
                  camera_width: int = 780, camera_height: int = 580, seats: int = 8,
                  seating: tuple[int, ...] | None = None, blocks: int = 2, balls: int = 2,
-                 p_in_reach: float = 0.5, max_utterance: int = 2,
+                 p_in_reach: float = 0.5, far_reachable_by: int | None = None,
+                 max_utterance: int = 2,
                  human: HumanConfig | None = None, arm: ArmConfig | None = None,
                  physics: PhysicsConfig | None = None, camera: CameraConfig | None = None,
                  noise: str | NoiseConfig = "realistic") -> None:
@@ -189,7 +193,8 @@ class SocialPointEnv(ParallelEnv):
             seating=None if seating is None else tuple(seating),
             max_utterance=max_utterance, arm=arm or ArmConfig(), camera=camera,
             table=TableConfig(seats=seats),
-            objects=ObjectsConfig(blocks=blocks, balls=balls, p_in_reach=p_in_reach),
+            objects=ObjectsConfig(blocks=blocks, balls=balls, p_in_reach=p_in_reach,
+                                  far_reachable_by=far_reachable_by),
             human=human or HumanConfig(), physics=physics or PhysicsConfig(),
             noise=NoiseConfig.named(noise))
         self.render_mode = render_mode

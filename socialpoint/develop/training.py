@@ -92,6 +92,9 @@ class DevelopConfig:
             starts a request.
         joint_sync: The arms move their joints in synchrony, every joint arriving together
             (``ArmConfig.joint_sync``); False: each joint at its speed limit.
+        far_reachable_by: A robot whose reach holds every spot drawn beyond another robot's
+            reach (``ObjectsConfig.far_reachable_by``: a robot teacher beside the student);
+            None: a far spot lies in no robot's reach.
     """
 
     seed: int = 0
@@ -118,6 +121,7 @@ class DevelopConfig:
     world: str = "realistic"
     p_request: float = 0.3
     joint_sync: bool = False
+    far_reachable_by: int | None = None
 
     def __post_init__(self) -> None:
         integer("seed", self.seed, lo=0, hi=MAX_SEED)
@@ -125,6 +129,8 @@ class DevelopConfig:
         one_of("vision", self.vision, ("project", "render"))
         one_of("world", self.world, NOISE_PROFILES)
         flag("joint_sync", self.joint_sync)
+        if self.far_reachable_by is not None:
+            integer("far_reachable_by", self.far_reachable_by, lo=0, hi=self.robots - 1)
         if not isinstance(self.camera, tuple | list) or len(self.camera) != 2:
             raise ValueError(f"camera must be (width, height), got {self.camera!r}")
         for name, v in zip(("camera width", "camera height"), self.camera, strict=True):
@@ -247,7 +253,7 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
     return parallel_env(robots=cfg.robots if robots is None else robots, humans=cfg.humans,
                         seats=cfg.seats, seating=cfg.seating if seating is None else seating,
                         vision=cfg.vision, camera_width=cfg.camera[0], camera_height=cfg.camera[1],
-                        blocks=cfg.blocks, balls=cfg.balls,
+                        blocks=cfg.blocks, balls=cfg.balls, far_reachable_by=cfg.far_reachable_by,
                         max_cycles=max_cycles or cfg.episode_length,
                         human=cfg.caregiver() if human is None else human,
                         noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync))

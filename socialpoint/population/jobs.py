@@ -112,11 +112,12 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
             policies[0] = (cond.policy, dict(cond.params))
         student, params = policies[0]
         agent_cfg = developmental_config(params if student == "developmental" else {})
-        robots, seating = len(seats), exp.table.seating
+        robots, seating, helper = len(seats), exp.table.seating, None
         if t.kind == "robot":                 # the teacher robot beside the student, frozen
             policies.append(("saved", {"agent_file": t.agent_file}))
             robot_seats, human_seats = _seat_assignment(exp)
             robots, seating = robots + 1, (*robot_seats, t.seat, *human_seats)
+            helper = robots - 1               # far objects lie where the teacher can push them
         for seed in exp.seeds:
             cfg = DevelopConfig(seed=seed, steps=exp.steps, vision=exp.vision, world=exp.world,
                                 camera=exp.camera,
@@ -126,7 +127,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 balls=exp.table.balls, eval_trials=exp.eval_trials, agent=agent_cfg,
                                 robots=robots, humans=exp.table.humans, seats=exp.table.seats,
                                 seating=seating, stages=cond.stages or exp.stages,
-                                policies=tuple(policies))
+                                policies=tuple(policies), far_reachable_by=helper)
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed, teacher=t.name,
                                teacher_kind=t.kind, generation=t.generation + 1, develop=cfg,
                                policies=cfg.seat_policies(), record_every=exp.record_every,

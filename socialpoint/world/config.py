@@ -173,6 +173,10 @@ class ObjectsConfig:
         mass: Mass of each object (kg).
         p_in_reach: Probability that the scenario places an object in the reach of
             a robot (otherwise beyond its reach, in its pointing band).
+        far_reachable_by: A robot whose reach holds every spot drawn beyond another robot's
+            reach (at the reset and when a human presents an object), so that it can push
+            the object into that robot's reach — a robot teacher beside the student; None:
+            a far spot lies in no robot's reach.
     """
 
     blocks: int = 2
@@ -180,8 +184,11 @@ class ObjectsConfig:
     size: float = 0.05
     mass: float = 0.1
     p_in_reach: float = 0.5
+    far_reachable_by: int | None = None
 
     def __post_init__(self) -> None:
+        if self.far_reachable_by is not None:
+            _non_negative_int("far_reachable_by", self.far_reachable_by)
         _non_negative_int("blocks", self.blocks)
         _non_negative_int("balls", self.balls)
         if self.blocks + self.balls > 12:
@@ -484,6 +491,10 @@ class WorldConfig:
     def __post_init__(self) -> None:
         integer("robots", self.robots, lo=1, hi=4)
         integer("humans", self.humans, lo=0, hi=3)
+        helper = self.objects.far_reachable_by
+        if helper is not None and helper >= self.robots:
+            raise ValueError(f"far_reachable_by must be one of the {self.robots} robots "
+                             f"(0-{self.robots - 1}), got {helper!r}")
         if self.vision not in VISION_BACKENDS:
             raise ValueError(f"unknown vision backend {self.vision!r}; choose one of {VISION_BACKENDS}")
         n = self.robots + self.humans

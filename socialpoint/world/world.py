@@ -210,7 +210,8 @@ class World:
         In reach: from 2 cm beyond the folded arm to 0.9 of the reach, azimuth within ±50°.
         Beyond: from just past
         the reach to 0.95 m from the base, azimuth within ±40°, and on the table.
-        A far spot lies in no robot's reach, except ``reachable_by``'s.
+        A far spot lies in no robot's reach, except ``reachable_by``'s (by default
+        ``ObjectsConfig.far_reachable_by``'s, unless that is ``robot`` itself).
 
         Args:
             rng: The generator to draw from.
@@ -223,6 +224,10 @@ class World:
         Returns:
             The spot (world xy, m), or None if none was found.
         """
+        if reachable_by is None and not in_reach:
+            helper = self.cfg.objects.far_reachable_by
+            if helper is not None and helper != robot:
+                reachable_by = helper
         if reachable_by is not None:
             return self._shared_spot(rng, robot, reachable_by, in_reach=in_reach)
         arm = self.arms[robot]

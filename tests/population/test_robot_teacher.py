@@ -54,6 +54,8 @@ def test_a_robot_teacher_sits_beside_the_student_and_the_human_only_presents(tea
     assert (human.develop.robots, human.generation, human.teacher_kind) == (1, 0, "human")
     assert robot.develop.robots == 2 and robot.develop.seating == (0, 1, 4)
     assert robot.develop.p_help == 0.0                     # nobody but the robot answers
+    assert robot.develop.far_reachable_by == 1             # far objects within its reach
+    assert human.develop.far_reachable_by is None
     assert robot.policies[-1] == ("saved", {"agent_file": str(teacher_file)})
     assert (robot.generation, robot.teacher_kind) == (3, "robot")
 

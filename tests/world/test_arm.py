@@ -145,3 +145,25 @@ def test_synchronised_joints_arrive_together_and_free_ones_do_not():
     assert gap["sync"] < 0.12 < 0.25 < gap["free"], gap
     with pytest.raises(TypeError, match="joint_sync must be true or false"):
         ArmConfig(joint_sync="yes")
+
+
+def test_far_spots_can_be_kept_where_a_neighbour_can_push_them():
+    """``far_reachable_by``: spots beyond robot 0's reach (resets, presentations) lie in its
+    neighbour's reach; without it they lie in no robot's reach."""
+    def spots(helper):
+        w = World(cfg=WorldConfig(robots=2, humans=1, seating=(0, 1, 4), noise="ideal",
+                                  objects=ObjectsConfig(blocks=0, balls=0, far_reachable_by=helper)))
+        w.reset(np.random.SeedSequence(1))
+        rng = np.random.default_rng(2)
+        out = [w.random_spot(rng, 0, in_reach=False) for _ in range(20)]
+        inside = [bool(w.arms[1].in_reach(p)) for p in out]
+        far = [not w.arms[0].in_reach(p) for p in out]
+        w.close()
+        return inside, far
+
+    inside, far = spots(1)
+    assert all(inside) and all(far)
+    inside, far = spots(None)
+    assert not any(inside) and all(far)
+    with pytest.raises(ValueError, match="far_reachable_by must be one of the 2 robots"):
+        WorldConfig(robots=2, objects=ObjectsConfig(far_reachable_by=2))
