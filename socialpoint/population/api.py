@@ -16,6 +16,7 @@ Everything here reads the store and the checkpoints; nothing runs the simulator.
 
 from __future__ import annotations
 
+import io
 import json
 import re
 import sqlite3
@@ -241,6 +242,17 @@ class Run:
             return restore_agent(self._json(path), where=str(path))
         except AgentFileError as exc:
             raise RunError(str(exc)) from None
+
+    def lineage(self) -> Any:
+        """Who taught whom (a ``networkx.DiGraph`` from the run's ``lineage.graphml``): a node
+        per job (``condition``, ``seed``, ``generation``, ``teacher_kind``) and per scripted
+        teacher profile (``teacher:NAME``), an edge from each teacher to the job it taught."""
+        import networkx as nx
+
+        path = self.path / "lineage.graphml"
+        if not path.is_file():
+            raise RunError(f"{path}: no lineage graph (a run from before lineages)")
+        return nx.read_graphml(io.BytesIO(path.read_bytes()))
 
     def policy_info(self, job: str, agent: str = "arm_0") -> dict[str, Any]:
         """The robot's policy, teacher, generation, evaluation and summary."""

@@ -130,6 +130,11 @@ class Condition:
         stages: The condition's robots develop only to this stage (at most the
             experiment's ``stages``, on which every condition is measured), e.g. a control
             whose "others" never lift; None: the experiment's.
+        taught_by: An earlier condition whose student of the same seed, as it ended its
+            training (its last agent file), is this condition's teacher: a robot teacher
+            beside the student (``teacher`` then names that robot's generation's condition);
+            chains and trees of generations are conditions taught by conditions. None: the
+            ``teacher`` profile teaches.
     """
 
     name: str
@@ -137,6 +142,7 @@ class Condition:
     policy: str | None = None
     params: Mapping[str, Any] = field(default_factory=dict)
     stages: int | None = None
+    taught_by: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -272,7 +278,7 @@ _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file"}
 #: What only a scripted human teacher has.
 _HUMAN_ONLY = ("p_help", "help_delay")
-_CONDITION = {"name", "teacher", "policy", "params", "stages"}
+_CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
 
 
 #: The seat sizes a policy is checked against at load time besides the experiment's camera:
@@ -411,14 +417,28 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     conditions = []
     for i, c in enumerate(raw_conds):
         p = f"conditions[{i}]"
-        c = ck.table(c, p, known=_CONDITION, required={"name", "teacher"})
+        c = ck.table(c, p, known=_CONDITION, required={"name"})
         cname = ck.str_(c["name"], f"{p}.name", name=True)
         if any(x.name == cname for x in conditions):
             raise ck.fail(f"{p}.name", f"condition {cname!r} is defined twice")
-        teacher = ck.str_(c["teacher"], f"{p}.teacher")
-        if teacher not in teachers:
-            raise ck.fail(f"{p}.teacher", f"unknown teacher {teacher!r} (teachers: "
-                                          f"{', '.join(sorted(teachers))})")
+        taught_by = None
+        if "taught_by" in c:
+            if "teacher" in c:
+                raise ck.fail(f"{p}.teacher", "give a teacher profile or taught_by, not both")
+            taught_by = ck.str_(c["taught_by"], f"{p}.taught_by")
+            if not any(x.name == taught_by for x in conditions):
+                earlier = ", ".join(x.name for x in conditions) or "none"
+                raise ck.fail(f"{p}.taught_by", f"{taught_by!r} is not an earlier condition "
+                                                f"(earlier: {earlier})")
+            teachers.setdefault(f"robot:{taught_by}", _lineage_teacher(ck, p, taught_by, table))
+            teacher = f"robot:{taught_by}"
+        elif "teacher" not in c:
+            raise ck.fail(p, "needs a teacher (a profile) or taught_by (an earlier condition)")
+        else:
+            teacher = ck.str_(c["teacher"], f"{p}.teacher")
+            if teacher not in teachers:
+                raise ck.fail(f"{p}.teacher", f"unknown teacher {teacher!r} (teachers: "
+                                              f"{', '.join(sorted(teachers))})")
         pol, params = None, {}
         if "policy" in c or "params" in c:
             pol, params = _policy(ck, c.get("policy", robots[0].policy), f"{p}.policy",
@@ -426,7 +446,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         cstages = (None if "stages" not in c
                    else ck.int_(c["stages"], f"{p}.stages", lo=1, hi=stages))
         conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,
-                                    stages=cstages))
+                                    stages=cstages, taught_by=taught_by))
 
     return Experiment(name=name, description=description, seeds=seeds, steps=steps, stages=stages,
                       eval_trials=eval_trials, vision=vision, world=world, camera=camera,
@@ -439,7 +459,6 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
     """A robot teacher's profile: its agent file checked like a saved seat's, its seat
     beside the student, its generation from its file."""
     from socialpoint.agents.agent_file import load_agent
-    from socialpoint.develop.training import table_seats
 
     p = f"teachers.{name}"
     for key in _HUMAN_ONLY:
@@ -456,15 +475,29 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
     if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
         raise ck.fail(f"{p}.agent_file", f"{path}: meta.generation must be an integer >= 0, "
                                          f"got {generation!r}")
+    return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=generation,
+                   agent_file=path, seat=_teacher_seat(ck, p, table), **common)
+
+
+def _teacher_seat(ck: _Checker, path: str, table: Table) -> int:
+    """The seat beside the student (the next round the table, else the one before)."""
+    from socialpoint.develop.training import table_seats
+
     robots, humans = table_seats(robots=len(table.robots), humans=table.humans,
                                  seats=table.seats, seating=table.seating)
     taken = set(robots) | set(humans)
     seat = next((s for s in ((robots[0] + 1) % table.seats, (robots[0] - 1) % table.seats)
                  if s not in taken), None)
     if seat is None:
-        raise ck.fail(p, f"no free seat beside the student (seat {robots[0]}) for a robot teacher")
-    return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=generation,
-                   agent_file=path, seat=seat, **common)
+        raise ck.fail(path, f"no free seat beside the student (seat {robots[0]}) for a robot teacher")
+    return seat
+
+
+def _lineage_teacher(ck: _Checker, path: str, taught_by: str, table: Table) -> Teacher:
+    """The robot teacher of a condition taught by an earlier condition's students: its agent
+    file is known only when that job has run (``JobSpec.teacher_job``)."""
+    return Teacher(name=f"robot:{taught_by}", kind="robot", p_help=0.0, help_delay=0.2,
+                   seat=_teacher_seat(ck, path, table))
 
 
 def loads_experiment(text: str, *, where: str = "<experiment>") -> Experiment:

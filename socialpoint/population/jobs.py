@@ -52,6 +52,9 @@ class JobSpec:
         measure_stages: Stages of the curriculum the robots are measured on (the
             experiment's; ``develop.stages`` may stop earlier, for a control); None: the
             development's.
+        teacher_job: The job whose student teaches this job's student (a condition
+            ``taught_by`` another): its agent file is put in the teacher's seat by
+            :func:`with_teacher_file` once that job has run; None: no such job.
     """
 
     run: str
@@ -65,6 +68,7 @@ class JobSpec:
     record_every: int = 10
     window: int = 100
     measure_stages: int | None = None
+    teacher_job: str | None = None
 
     @property
     def job_id(self) -> str:
@@ -104,8 +108,11 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
     from socialpoint.develop import DevelopConfig
 
     out = []
+    generation = {}
     for cond in exp.conditions:
         t = exp.teachers[cond.teacher]
+        gen = t.generation + 1 if cond.taught_by is None else generation[cond.taught_by] + 1
+        generation[cond.name] = gen
         seats = list(exp.table.robots)
         policies = [(r.policy, dict(r.params)) for r in seats]
         if cond.policy is not None:
@@ -114,7 +121,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
         agent_cfg = developmental_config(params if student == "developmental" else {})
         robots, seating, helper = len(seats), exp.table.seating, None
         if t.kind == "robot":                 # the teacher robot beside the student, frozen
-            policies.append(("saved", {"agent_file": t.agent_file}))
+            policies.append(("saved", {"agent_file": t.agent_file or TEACHER_TO_COME}))
             robot_seats, human_seats = _seat_assignment(exp)
             robots, seating = robots + 1, (*robot_seats, t.seat, *human_seats)
             helper = robots - 1               # far objects lie where the teacher can push them
@@ -128,10 +135,49 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 robots=robots, humans=exp.table.humans, seats=exp.table.seats,
                                 seating=seating, stages=cond.stages or exp.stages,
                                 policies=tuple(policies), far_reachable_by=helper)
-            out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed, teacher=t.name,
-                               teacher_kind=t.kind, generation=t.generation + 1, develop=cfg,
+            out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed,
+                               teacher=t.name if cond.taught_by is None else cond.taught_by,
+                               teacher_kind=t.kind, generation=gen, develop=cfg,
                                policies=cfg.seat_policies(), record_every=exp.record_every,
-                               window=exp.window, measure_stages=exp.stages))
+                               window=exp.window, measure_stages=exp.stages,
+                               teacher_job=(None if cond.taught_by is None
+                                            else f"{cond.taught_by}/seed-{seed}")))
+    return out
+
+
+#: The teacher seat's agent file until its job has run (see :func:`with_teacher_file`).
+TEACHER_TO_COME = "<the teacher job's agent file>"
+
+
+def with_teacher_file(spec: JobSpec, path: str) -> JobSpec:
+    """The job with its teacher's agent file (``path``) in the teacher's seat (the last)."""
+    from dataclasses import replace
+
+    if spec.teacher_job is None:
+        return spec
+    seat = ("saved", {"agent_file": str(path)})
+    cfg = replace(spec.develop, policies=(*spec.develop.policies[:-1], seat))
+    return replace(spec, develop=cfg, policies=cfg.seat_policies())
+
+
+def waves(specs: list[JobSpec]) -> list[list[JobSpec]]:
+    """The jobs in waves: each job after the job that teaches it (chains and trees of
+    generations; the rest in the first wave), file order kept within a wave."""
+    depth: dict[str, int] = {}
+    by_id = {s.job_id: s for s in specs}
+
+    def level(s: JobSpec) -> int:
+        if s.job_id not in depth:
+            t = s.teacher_job
+            depth[s.job_id] = 0 if t is None or t not in by_id else level(by_id[t]) + 1
+        return depth[s.job_id]
+
+    out: list[list[JobSpec]] = []
+    for s in specs:
+        d = level(s)
+        while len(out) <= d:
+            out.append([])
+        out[d].append(s)
     return out
 
 

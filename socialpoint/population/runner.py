@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import io
 import json
 import os
 import socket
@@ -34,10 +35,12 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+import networkx as nx
+
 from socialpoint.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from socialpoint.population.backends import execute
 from socialpoint.population.experiment import Experiment
-from socialpoint.population.jobs import JobResult, job_specs
+from socialpoint.population.jobs import JobResult, JobSpec, job_specs, waves, with_teacher_file
 from socialpoint.population.store import FILENAME, FileRecord, Store, StoreError
 from socialpoint.progress import Progress
 
@@ -102,16 +105,69 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
         todo = [s for s in specs if s.job_id not in done]
         say(f"{exp.name}: {len(specs)} jobs ({len(exp.conditions)} conditions x "
             f"{len(exp.seeds)} seeds), {len(done)} already done, {len(todo)} to run on {backend}")
+        write_bytes_atomic(out / LINEAGE_FILE, lineage_graphml(specs))
         steps = sum(s.develop.steps for s in todo)
         with Progress(total=max(1, steps), label=f"run {exp.name}", enabled=progress and bool(todo)) as bar:
             per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
-            for res in execute(todo, backend=backend, workers=workers, address=address, on_step=per_step):
-                store.write_job(res, backend=backend, files=write_checkpoints(out, res))
-                if per_step is None:
-                    bar.update(res.spec.develop.steps, note=res.spec.job_id)
+            for wave in waves(todo):          # a job after the job whose student teaches it
+                wave = [with_teacher_file(s, str(teacher_file(out, s.teacher_job)))
+                        if s.teacher_job is not None else s for s in wave]
+                for res in execute(wave, backend=backend, workers=workers, address=address,
+                                   on_step=per_step):
+                    store.write_job(res, backend=backend, files=write_checkpoints(out, res))
+                    if per_step is None:
+                        bar.update(res.spec.develop.steps, note=res.spec.job_id)
         write_outputs(out)
     return RunSummary(out=out, jobs=len(specs), skipped=len(done), ran=len(todo),
                       wall_seconds=time.perf_counter() - t0)
+
+
+#: The lineage graph of a run (who taught whom), GraphML.
+LINEAGE_FILE = "lineage.graphml"
+
+
+def teacher_file(out: Path, job: str, agent: str = "arm_0") -> Path:
+    """The agent file of ``job``'s student as it ended its training (the highest stage it
+    was saved at), in the run directory ``out``.
+
+    Raises:
+        StoreError: The job saved no agent file (its policy cannot be saved, or it has not
+            run).
+    """
+    folder = out / "memories" / job / agent
+    stages = sorted(int(p.stem.rsplit("-", 1)[1]) for p in folder.glob("agent-stage-*.json")
+                    if p.stem.rsplit("-", 1)[1].isdigit())
+    if not stages:
+        raise StoreError(f"{job}: no agent file of {agent} in {folder} to teach with (its "
+                         "policy cannot be saved, or the job has not run)")
+    return folder / f"agent-stage-{stages[-1]}.json"
+
+
+def lineage_graph(specs: list[JobSpec]) -> nx.DiGraph:
+    """Who teaches whom: a node per job (condition, seed, generation, teacher kind) and per
+    scripted teacher profile (``teacher:NAME``); an edge from each teacher to the job it
+    teaches (a robot teacher is the job whose student it is)."""
+    g = nx.DiGraph()
+    for s in specs:
+        g.add_node(s.job_id, kind="job", condition=s.condition, seed=s.seed,
+                   generation=s.generation, teacher_kind=s.teacher_kind)
+    for s in specs:
+        if s.teacher_job is not None:
+            g.add_edge(s.teacher_job, s.job_id, seed=s.seed)
+        else:
+            node = f"teacher:{s.teacher}"
+            if node not in g:
+                g.add_node(node, kind=s.teacher_kind, condition="", seed=-1, generation=-1,
+                           teacher_kind=s.teacher_kind)
+            g.add_edge(node, s.job_id, seed=s.seed)
+    return g
+
+
+def lineage_graphml(specs: list[JobSpec]) -> bytes:
+    """:func:`lineage_graph` as GraphML bytes (the same bytes for the same experiment)."""
+    buf = io.BytesIO()
+    nx.write_graphml(lineage_graph(specs), buf)
+    return buf.getvalue()
 
 
 def write_checkpoints(out: Path, res: JobResult) -> list[FileRecord]:

@@ -1,0 +1,116 @@
+"""Chains and trees of generations: a condition ``taught_by`` an earlier one has the earlier
+condition's student of the same seed, as it ended training, as its robot teacher; jobs run
+after the jobs that teach them, on every backend; the lineage graph says who taught whom;
+resuming after a lost job redoes only that job."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from socialpoint.population import load_run, loads_experiment, run_experiment
+from socialpoint.population.experiment import ExperimentError
+from socialpoint.population.jobs import job_specs, waves
+from socialpoint.population.store import FILENAME, Store
+
+LINEAGE = """
+name = "lineage"
+seeds = [0, 1]
+steps = 30
+eval_trials = 1
+world = "ideal"
+
+[teachers.human]
+p_help = 1.0
+
+[[conditions]]
+name = "gen-0"
+teacher = "human"
+[[conditions]]
+name = "gen-1"
+taught_by = "gen-0"
+[[conditions]]
+name = "gen-2"
+taught_by = "gen-1"
+[[conditions]]
+name = "sibling"
+taught_by = "gen-0"
+"""
+
+
+def test_a_taught_condition_is_a_generation_of_robot_teachers():
+    specs = {s.job_id: s for s in job_specs(loads_experiment(LINEAGE))}
+    g0, g1, g2, sib = (specs[f"{c}/seed-1"] for c in ("gen-0", "gen-1", "gen-2", "sibling"))
+    assert [s.generation for s in (g0, g1, g2, sib)] == [0, 1, 2, 1]
+    assert (g0.teacher_job, g1.teacher_job, g2.teacher_job) == (None, "gen-0/seed-1", "gen-1/seed-1")
+    assert (g1.teacher, g1.teacher_kind, g1.develop.robots, g1.develop.p_help) == ("gen-0", "robot", 2, 0.0)
+    order = [[s.job_id for s in w] for w in waves(list(specs.values()))]
+    assert order == [["gen-0/seed-0", "gen-0/seed-1"],
+                     ["gen-1/seed-0", "gen-1/seed-1", "sibling/seed-0", "sibling/seed-1"],
+                     ["gen-2/seed-0", "gen-2/seed-1"]]
+
+
+@pytest.mark.parametrize("change, fragment", [
+    (('name = "gen-2"\ntaught_by = "gen-1"', 'name = "gen-2"\ntaught_by = "gen-9"'),
+     "conditions[2].taught_by: 'gen-9' is not an earlier condition"),
+    (('name = "gen-1"\ntaught_by = "gen-0"', 'name = "gen-1"\ntaught_by = "gen-2"'),
+     "conditions[1].taught_by: 'gen-2' is not an earlier condition (earlier: gen-0)"),
+    (('name = "gen-1"\ntaught_by', 'name = "gen-1"\nteacher = "human"\ntaught_by'),
+     "conditions[1].teacher: give a teacher profile or taught_by, not both"),
+    (('name = "gen-0"\nteacher = "human"', 'name = "gen-0"'),
+     "conditions[0]: needs a teacher (a profile) or taught_by"),
+])
+def test_bad_lineages_are_refused_by_name(change, fragment):
+    with pytest.raises(ExperimentError, match=re.escape(fragment)):
+        loads_experiment(LINEAGE.replace(*change))
+
+
+def _teacher_file_of(run, job):
+    meta = json.loads(run.agent_path(job).read_text())["meta"]["develop"]
+    return meta["policies"][-1][1]["agent_file"]
+
+
+def test_a_lineage_runs_each_generation_after_its_teacher_and_records_who_taught_whom(tmp_path):
+    out = tmp_path / "run"
+    summary = run_experiment(loads_experiment(LINEAGE), out, progress=False)
+    assert summary.ran == 8
+    run = load_run(out)
+    # gen-1's teacher is gen-0's student of the same seed, as it ended training
+    assert _teacher_file_of(run, "gen-1/seed-1") == str(run.agent_path("gen-0/seed-1"))
+    assert _teacher_file_of(run, "gen-2/seed-0") == str(run.agent_path("gen-1/seed-0"))
+    agents = run.agents()
+    assert dict(zip(agents.job, agents.generation, strict=True)) == {
+        f"{c}/seed-{k}": g for c, g in (("gen-0", 0), ("gen-1", 1), ("gen-2", 2), ("sibling", 1))
+        for k in (0, 1)}
+    assert dict(zip(agents.job, agents.teacher, strict=True))["gen-2/seed-0"] == "gen-1"
+    g = run.lineage()
+    assert set(g.successors("gen-0/seed-0")) == {"gen-1/seed-0", "sibling/seed-0"}
+    assert list(g.successors("gen-1/seed-1")) == ["gen-2/seed-1"]
+    assert list(g.predecessors("gen-0/seed-1")) == ["teacher:human"]
+    assert g.nodes["gen-2/seed-1"]["generation"] == 2
+
+
+def test_resuming_a_lineage_redoes_only_the_lost_generation(tmp_path):
+    out = tmp_path / "run"
+    exp = loads_experiment(LINEAGE)
+    run_experiment(exp, out, progress=False)
+    before = load_run(out).final().sort_values("job").reset_index(drop=True)
+    with Store(out / FILENAME) as store:               # as if killed before gen-2 finished
+        store.forget_job("gen-2/seed-0")
+    again = run_experiment(exp, out, resume=True, progress=False)
+    assert (again.ran, again.skipped) == (1, 7)
+    after = load_run(out).final().sort_values("job").reset_index(drop=True)
+    assert after.equals(before)
+
+
+def test_a_lineage_gives_the_same_results_on_the_process_backend(tmp_path):
+    exp = loads_experiment(LINEAGE)
+    run_experiment(exp, tmp_path / "serial", progress=False)
+    run_experiment(exp, tmp_path / "process", backend="process", workers=2, progress=False)
+    a = load_run(tmp_path / "serial").final().sort_values("job").reset_index(drop=True)
+    b = load_run(tmp_path / "process").final().sort_values("job").reset_index(drop=True)
+    assert a.equals(b)
+    assert (tmp_path / "serial" / "lineage.graphml").read_bytes() == (
+        tmp_path / "process" / "lineage.graphml").read_bytes()
