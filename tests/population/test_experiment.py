@@ -122,6 +122,14 @@ def test_giving_pairs_others_lifted_with_others_never_lifted():
     assert replace(lifted.develop, stages=3) == never.develop          # paired otherwise
 
 
+def test_the_lineage_chains_three_generations():
+    exp = load_experiment(ROOT / "populations" / "lineage.toml")
+    specs = {(s.condition, s.seed): s for s in job_specs(exp)}
+    assert [specs[(c, 0)].generation for c in ("gen-0", "gen-1", "gen-2")] == [0, 1, 2]
+    assert specs[("gen-2", 1)].teacher_job == "gen-1/seed-1"
+    assert specs[("gen-0", 0)].develop.robots == 1 and specs[("gen-1", 0)].develop.robots == 2
+
+
 def test_a_condition_cannot_develop_past_the_experiment():
     bad = GOOD.replace('name = "b"', 'name = "b"\nstages = 4')
     with pytest.raises(ExperimentError, match=r"conditions\[1\]\.stages"):
