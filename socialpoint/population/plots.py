@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import matplotlib.pyplot as plt
+import networkx as nx
 import numpy as np
 
 from socialpoint.agents.staging import CONSTRAINT_OF_STAGE
@@ -114,3 +115,66 @@ def series_figure(run: Any, metric: str, *, agent: str = "arm_0") -> plt.Figure:
     ax.set_title(f"{run.experiment.name}: {metric} by condition, one line per seed", fontsize=10)
     ax.legend(fontsize=8)
     return fig
+
+
+#: The metrics drawn by generation in :func:`lineages_figure` (those a run has).
+LINEAGE_METRICS = ("pointing_rate_far", "giving_success", "touch_success_in_reach")
+
+
+def lineages(run: Any) -> dict[str, list[list[str]]]:
+    """Each lineage of a run, by its first condition (taught by a scripted profile): the
+    conditions of each generation, in order (several in one generation: a tree)."""
+    g = run.lineage()
+    cond_of = {n: d.get("condition") for n, d in g.nodes(data=True) if d.get("kind") == "job"}
+    gen_of = {n: int(d.get("generation", 0)) for n, d in g.nodes(data=True) if d.get("kind") == "job"}
+    out: dict[str, list[list[str]]] = {}
+    for root in sorted({c for n, c in cond_of.items()
+                        if not any(p in cond_of for p in g.predecessors(n))}, key=run.conditions.index):
+        members = {n for n in cond_of if cond_of[n] == root}
+        for n in list(members):
+            members |= {d for d in nx.descendants(g, n) if d in cond_of}
+        by_gen: dict[int, list[str]] = {}
+        for n in sorted(members, key=lambda n: (gen_of[n], run.conditions.index(cond_of[n]))):
+            conds = by_gen.setdefault(gen_of[n], [])
+            if cond_of[n] not in conds:
+                conds.append(cond_of[n])
+        out[root] = [by_gen[k] for k in sorted(by_gen)]
+    return out
+
+
+def has_lineage(run: Any) -> bool:
+    """Whether a run has a generation taught by an earlier one."""
+    return any(len(gens) > 1 for gens in lineages(run).values())
+
+
+def lineages_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
+    """Final metrics by generation for each lineage of a run: mean over seeds (line) and
+    one dot per seed."""
+    final = run.final(agent=agent)
+    metrics = [m for m in LINEAGE_METRICS if m in final]
+    fig, axes = plt.subplots(1, max(1, len(metrics)), figsize=(3.6 * max(1, len(metrics)), 3.4),
+                             squeeze=False)
+    colours = _colours(list(lineages(run)))
+    for ax, m in zip(axes[0], metrics, strict=False):
+        for root, gens in lineages(run).items():
+            xs, means = [], []
+            for k, conds in enumerate(gens):
+                vals = final.loc[final["condition"].isin(conds), m].dropna().to_numpy()
+                if len(vals):
+                    ax.scatter(np.full(len(vals), k), vals, s=14, color=colours[root], alpha=0.6)
+                    xs.append(k)
+                    means.append(float(np.mean(vals)))
+            ax.plot(xs, means, color=colours[root], lw=1.6, marker="o", label=f"from {root}")
+        ax.set_title(m, fontsize=9)
+        ax.set_xlabel("generation")
+        ax.set_xticks(range(max((len(g) for g in lineages(run).values()), default=1)))
+        ax.set_ylim(-0.05, 1.05)
+    axes[0][0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(f"{run.experiment.name}: final metrics by generation (dots: seeds)", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def lineages_png(run: Any, *, agent: str = "arm_0") -> bytes:
+    """:func:`lineages_figure` as PNG bytes."""
+    return _png(lineages_figure(run, agent=agent))

@@ -251,11 +251,18 @@ def _remove_stale_temporaries(out: Path) -> None:
 def write_outputs(out: str | Path) -> None:
     """(Re)write the plots and ``summary.json`` of a run directory from its store."""
     from socialpoint.population.api import load_run
-    from socialpoint.population.plots import conditions_png, final_metrics_png
+    from socialpoint.population.plots import (
+        conditions_png,
+        final_metrics_png,
+        has_lineage,
+        lineages_png,
+    )
 
     out = Path(out)
     run = load_run(out)
     (out / "plots").mkdir(exist_ok=True)
     write_bytes_atomic(out / "plots" / "conditions.png", conditions_png(run))
     write_bytes_atomic(out / "plots" / "final_metrics.png", final_metrics_png(run))
+    if (out / LINEAGE_FILE).is_file() and has_lineage(run):
+        write_bytes_atomic(out / "plots" / "lineages.png", lineages_png(run))
     write_json_atomic(out / "summary.json", run.summary())

@@ -8,6 +8,8 @@ from __future__ import annotations
 import json
 import re
 
+import cv2
+import numpy as np
 import pytest
 
 from socialpoint.population import load_run, loads_experiment, run_experiment
@@ -90,6 +92,20 @@ def test_a_lineage_runs_each_generation_after_its_teacher_and_records_who_taught
     assert list(g.successors("gen-1/seed-1")) == ["gen-2/seed-1"]
     assert list(g.predecessors("gen-0/seed-1")) == ["teacher:human"]
     assert g.nodes["gen-2/seed-1"]["generation"] == 2
+    # the metrics by generation, drawn
+    from socialpoint.population.plots import lineages
+
+    assert lineages(run) == {"gen-0": [["gen-0"], ["gen-1", "sibling"], ["gen-2"]]}
+    png = (out / "plots" / "lineages.png").read_bytes()
+    assert cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR).shape[0] > 100
+
+
+def test_a_run_without_generations_draws_no_lineage(tmp_path):
+    text = LINEAGE.split("[[conditions]]\nname = \"gen-1\"")[0]
+    out = tmp_path / "run"
+    run_experiment(loads_experiment(text), out, progress=False)
+    assert (out / "lineage.graphml").is_file() and (out / "plots" / "conditions.png").is_file()
+    assert not (out / "plots" / "lineages.png").exists()
 
 
 def test_resuming_a_lineage_redoes_only_the_lost_generation(tmp_path):
