@@ -115,3 +115,44 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(backend, reference, tmp_
                 assert wall == before[job]
     assert dump(out) == reference
     assert not list(out.rglob("*.tmp"))                          # no temporary file left
+
+
+def _lineage_text(steps: int) -> str:
+    from .test_lineage import LINEAGE
+
+    return LINEAGE.replace("steps = 30", f"steps = {steps}")
+
+
+def _final(out: Path):
+    return load_run(out).final().sort_values("job").reset_index(drop=True)
+
+
+@pytest.mark.slow
+def test_a_lineage_on_ray_and_after_kill_9_equals_a_serial_run(tmp_path):
+    """Generations on Ray give the serial run's figures; a lineage killed with SIGKILL once
+    generation 0 has finished resumes without redoing it and ends as the serial run did."""
+    text = _lineage_text(STEPS)
+    run_experiment(loads_experiment(text), tmp_path / "serial", progress=False)
+    reference = _final(tmp_path / "serial")
+    run_experiment(loads_experiment(text), tmp_path / "ray", backend="ray", workers=2,
+                   progress=False)
+    assert _final(tmp_path / "ray").equals(reference)
+    path = tmp_path / "lineage.toml"
+    path.write_text(text)
+    out = tmp_path / "killed"
+    proc = _start(path, out)
+    deadline = time.monotonic() + 120
+    while _done(out) < 2 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    _kill(proc)
+    with Store(out / FILENAME) as store:
+        before = dict(store.rows("SELECT job, wall_seconds FROM jobs"))
+    assert {"gen-0/seed-0", "gen-0/seed-1"} <= set(before)
+    proc = _start(path, out, "--resume")
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert f"{len(before)} already done" in stdout
+    with Store(out / FILENAME) as store:
+        after = dict(store.rows("SELECT job, wall_seconds FROM jobs"))
+    assert all(after[j] == w for j, w in before.items())        # finished jobs never redone
+    assert _final(out).equals(reference)
