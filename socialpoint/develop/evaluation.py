@@ -24,7 +24,7 @@ Ground truth comes from ``infos``, read here and never by a policy:
 * ``giving_wrong_object`` (stage 4) — in the same trials, the other object came
   ``TAKE_DISTANCE`` nearer to her instead (and what she asked for did not);
 * ``giving_success_robot_requester`` (stage 4) — a saved stage-3 robot (the *requester*,
-  frozen) is seated beside the robot, on the free seat nearest to it; one object lies beyond
+  frozen) is seated on a free seat beside the robot (none free: None); one object lies beyond
   the requester's reach, in its pointing band, where the robot can push it into the
   requester's reach. The requester acts first, in task mode, while the robot's finger goes
   to a random motor field; a trial is a request when a human observer judges the requester
@@ -51,7 +51,14 @@ from socialpoint.agents.agent_file import restore_agent
 from socialpoint.agents.policy import PolicyContext, has_reach_map, memory_of, object_value_of
 from socialpoint.agents.saved import check_seat
 from socialpoint.curriculum import up_to
-from socialpoint.develop.training import IDLE, DevelopConfig, make_env, object_names, seeds
+from socialpoint.develop.training import (
+    IDLE,
+    DevelopConfig,
+    make_env,
+    object_names,
+    seat_beside,
+    seeds,
+)
 from socialpoint.env import SocialPointEnv
 from socialpoint.world.config import HumanConfig, Placement
 from socialpoint.world.humans import TAKE_DISTANCE
@@ -248,13 +255,8 @@ def requester_seating(env: SocialPointEnv, index: int) -> tuple[int, ...] | None
     robots, humans = env.cfg.seat_assignment()
     if len(robots) + 1 > MAX_REQUESTER_TABLE:
         return None
-    n = env.cfg.table.seats
-    taken = set(robots) | set(humans)
-    mine = robots[index]
-    for seat in ((mine + 1) % n, (mine - 1) % n):
-        if seat not in taken:
-            return (*robots, seat, *humans)
-    return None
+    seat = seat_beside(robots, humans, env.cfg.table.seats, index)
+    return None if seat is None else (*robots, seat, *humans)
 
 
 #: Most robots a table may hold with the requester (the env's limit).
@@ -382,8 +384,8 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
         agent: The robot's agent id at that table (default: the run's student).
         stages: Measure stages 1..``stages`` instead (a control that never reached the
             run's last stage is measured on it too).
-        requester: The agent document of the saved stage-3 robot of
-            ``giving_success_robot_requester`` (restored afresh, frozen), or None.
+        requester: The saved stage-3 robot of ``giving_success_robot_requester``: its agent
+            document (restored afresh, frozen) or a policy (used as it is), or None.
 
     Returns:
         Measure key -> value, plus ``eval_trials``.

@@ -239,6 +239,16 @@ def table_seats(*, robots: int, humans: int, seats: int, seating: tuple[int, ...
                        seating=seating).seat_assignment()
 
 
+def seat_beside(robots: tuple[int, ...], humans: tuple[int, ...], seats: int, index: int = 0
+                ) -> int | None:
+    """A free seat beside robot ``index`` of a table whose robots and humans sit at
+    ``robots`` and ``humans`` (of ``seats`` seats): the next seat round the table, else the
+    one before; None if both are taken. Where a requester or a robot teacher sits."""
+    mine = robots[index]
+    taken = set(robots) | set(humans)
+    return next((s for s in ((mine + 1) % seats, (mine - 1) % seats) if s not in taken), None)
+
+
 def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int | None = None,
              seating: tuple[int, ...] | None = None, human: HumanConfig | None = None
              ) -> SocialPointEnv:

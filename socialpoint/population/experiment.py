@@ -132,7 +132,8 @@ class Condition:
             whose "others" never lift; None: the experiment's.
         taught_by: An earlier condition whose student of the same seed, as it ended its
             training (its last agent file), is this condition's teacher: a robot teacher
-            beside the student (``teacher`` then names that robot's generation's condition);
+            beside the student (``teacher`` is then ``"robot:<taught_by>"``, a profile made
+            for it);
             chains and trees of generations are conditions taught by conditions. None: the
             ``teacher`` profile teaches.
     """
@@ -481,13 +482,11 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
 
 def _teacher_seat(ck: _Checker, path: str, table: Table) -> int:
     """The seat beside the student (the next round the table, else the one before)."""
-    from socialpoint.develop.training import table_seats
+    from socialpoint.develop.training import seat_beside, table_seats
 
     robots, humans = table_seats(robots=len(table.robots), humans=table.humans,
                                  seats=table.seats, seating=table.seating)
-    taken = set(robots) | set(humans)
-    seat = next((s for s in ((robots[0] + 1) % table.seats, (robots[0] - 1) % table.seats)
-                 if s not in taken), None)
+    seat = seat_beside(robots, humans, table.seats)
     if seat is None:
         raise ck.fail(path, f"no free seat beside the student (seat {robots[0]}) for a robot teacher")
     return seat
