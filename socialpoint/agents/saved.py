@@ -15,12 +15,21 @@ Params (``DevelopConfig.policies``, experiment files' ``[[table.robots]]``)::
 * ``agent_file`` — the agent file (required);
 * ``learn`` — whether it goes on learning at this table (default False: frozen);
 * ``mode`` — ``"task"`` (seek reward, the default), ``"play"`` (explore as in training), or
-  ``"asked"`` (whatever the caller asks: play in training, task in evaluation).
+  ``"asked"`` (whatever the caller asks: play in training, task in evaluation);
+* ``answer_p`` — the probability that it acts at a step at all (default 1.0); otherwise it
+  keeps still and says nothing that step (a teacher who sometimes does not answer);
+* ``overlook`` — the probability that at a step it overlooks one of the objects it sees,
+  drawn at random (default 0.0): that detection is taken out of its observation, so it
+  acts on what is left — another object, or nothing (a teacher who gives the wrong object).
+
+The two noises are perceptual and motor slips, blind to what the robot is doing: they know
+nothing of pointing or giving. Their draws come from the seat's generator (the job's seed
+tree), and only when a noise is on, so a noise-free seat makes no draw.
 
 The agent file must have been trained with the seat's sizes (motor fields, image size,
 utterance slots); a mismatch is refused, naming both. The robot keeps the generator state
-saved with it (the seat's generator is not used), so the same robot makes the same random
-choices at every table and seed it sits at. Saved again (a checkpoint, an agent file), it
+saved with it (the seat's generator drives only the noises), so the same robot makes the
+same random choices at every table and seed it sits at. Saved again (a checkpoint, an agent file), it
 is saved as the robot itself, not as a reference to its file.
 """
 
@@ -33,10 +42,13 @@ from typing import Any
 import numpy as np
 
 from socialpoint.agents.policy import PolicyContext
-from socialpoint.validation import flag, one_of
+from socialpoint.contract import OWNERS
+from socialpoint.validation import flag, one_of, probability
 
 #: The params of a saved robot's seat.
-PARAMS = frozenset({"agent_file", "learn", "mode"})
+PARAMS = frozenset({"agent_file", "learn", "mode", "answer_p", "overlook"})
+#: ``det_owner`` of an object's detection.
+_OBJECT_OWNER = 1 + OWNERS.index("object")
 #: How a saved robot acts.
 MODES = ("task", "play", "asked")
 
@@ -54,16 +66,28 @@ class SavedRobot:
         agent_file: Where it came from.
         learn: Whether it learns at this table.
         mode: ``"task"``, ``"play"`` or ``"asked"``.
+        answer_p: Probability of acting at a step (else it keeps still).
+        overlook: Probability of overlooking one object it sees at a step.
+        rng: The seat's generator (drawn from only when a noise is on).
+        stay: The action value of keeping still (the seat's motor fields).
     """
 
     def __init__(self, *, policy: Any, name: str, params: Mapping[str, Any], agent_file: str,
-                 learn: bool = False, mode: str = "task") -> None:
+                 learn: bool = False, mode: str = "task", answer_p: float = 1.0,
+                 overlook: float = 0.0, rng: np.random.Generator | None = None,
+                 stay: int | None = None) -> None:
+        if (answer_p < 1.0 or overlook > 0.0) and (rng is None or stay is None):
+            raise ValueError("a noisy saved robot needs the seat's generator and stay action")
         self.policy = policy
         self.name = name
         self.params = dict(params)
         self.agent_file = agent_file
         self.learn = bool(learn)
         self.mode = mode
+        self.answer_p = float(answer_p)
+        self.overlook = float(overlook)
+        self.rng = rng
+        self.stay = stay
 
     def initial_state(self) -> Any:
         """The restored robot's episode state."""
@@ -72,9 +96,15 @@ class SavedRobot:
     def step(self, observation: Mapping[str, np.ndarray], reward: float, state: Any, *,
              learn: bool = True, mode: str = "play") -> tuple[np.ndarray, Any]:
         """Its action: learning only if both its seat and the caller allow it; in its own
-        mode unless that is ``"asked"``."""
-        return self.policy.step(observation, reward, state, learn=learn and self.learn,
-                                mode=mode if self.mode == "asked" else self.mode)
+        mode unless that is ``"asked"``; with the seat's noises."""
+        if self.overlook > 0.0 and self.rng.random() < self.overlook:
+            observation = _without_one_object(observation, self.rng)
+        action, state = self.policy.step(observation, reward, state, learn=learn and self.learn,
+                                         mode=mode if self.mode == "asked" else self.mode)
+        if self.answer_p < 1.0 and self.rng.random() >= self.answer_p:
+            action = np.zeros_like(np.asarray(action))
+            action[0] = self.stay
+        return action, state
 
     def observe_outcome(self, observation: Mapping[str, np.ndarray], reward: float,
                         state: Any) -> None:
@@ -86,6 +116,24 @@ class SavedRobot:
         if name in ("policy", "name", "params"):   # not set yet (e.g. while unpickling)
             raise AttributeError(name)
         return getattr(self.policy, name)
+
+
+def _without_one_object(observation: Mapping[str, np.ndarray], rng: np.random.Generator
+                        ) -> Mapping[str, np.ndarray]:
+    """The observation with one of its object detections (drawn at random) emptied; as it
+    is if it holds none."""
+    mask = np.asarray(observation["det_mask"])
+    owners = np.asarray(observation["det_owner"])
+    objects = np.flatnonzero((mask != 0) & (owners == _OBJECT_OWNER))
+    if not len(objects):
+        return observation
+    i = int(objects[int(rng.integers(len(objects)))])
+    out = dict(observation)
+    for key in ("det_mask", "det_kind", "det_owner", "det_uv"):
+        a = np.array(observation[key], copy=True)
+        a[i] = 0
+        out[key] = a
+    return out
 
 
 #: The sizes a saved robot and its seat must share.
@@ -107,8 +155,9 @@ def check_seat(trained: PolicyContext, seat: PolicyContext, *, where: str) -> No
 
 def make_saved(*, context: PolicyContext, rng: np.random.Generator,
                params: Mapping[str, Any]) -> SavedRobot:
-    """The ``"saved"`` policy factory. ``rng`` is unused: the robot keeps the generator
-    state saved with it, so it acts bit for bit as it would have.
+    """The ``"saved"`` policy factory. ``rng`` drives only the seat's noises (``answer_p``,
+    ``overlook``): the robot keeps the generator state saved with it, so without noise it
+    acts bit for bit as it would have.
 
     Raises:
         ValueError / TypeError: Unknown or bad params, an agent file that cannot be loaded
@@ -126,10 +175,13 @@ def make_saved(*, context: PolicyContext, rng: np.random.Generator,
     learn = flag("saved parameter 'learn'", params.get("learn", False))
     mode = params.get("mode", "task")
     one_of("saved parameter 'mode'", mode, MODES)
+    answer_p = probability("saved parameter 'answer_p'", params.get("answer_p", 1.0))
+    overlook = probability("saved parameter 'overlook'", params.get("overlook", 0.0))
     saved = load_agent(path)                  # AgentFileError is a ValueError naming the file
     check_seat(saved.context, context, where=str(path))
     return SavedRobot(policy=saved.policy, name=saved.name, params=saved.params,
-                      agent_file=str(path), learn=learn, mode=mode)
+                      agent_file=str(path), learn=learn, mode=mode, answer_p=answer_p,
+                      overlook=overlook, rng=rng, stay=context.n_motor_fields)
 
 
 __all__ = ["MODES", "PARAMS", "SEAT_SIZES", "SavedRobot", "check_seat", "make_saved"]

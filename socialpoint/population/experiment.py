@@ -68,9 +68,13 @@ class Teacher:
         present_every: Steps between two presentations of an object.
         generation: The teacher's generation (-1: a scripted human; a robot's from its agent
             file, 0 if it names none; students are one more).
-        agent_file: A robot teacher's agent file.
+        agent_file: A robot teacher's agent file (None: a robot profile that only gives the
+            noise of conditions ``taught_by`` an earlier condition).
         seat: A robot teacher's seat (beside the student: the next seat round the table,
             else the one before).
+        answer_p: A robot teacher's probability of acting at a step (else it keeps still).
+        overlook: A robot teacher's probability of overlooking one object it sees at a
+            step (so it may give the wrong one). See :mod:`socialpoint.agents.saved`.
     """
 
     name: str
@@ -82,6 +86,19 @@ class Teacher:
     generation: int = -1
     agent_file: str | None = None
     seat: int | None = None
+    answer_p: float = 1.0
+    overlook: float = 0.0
+
+    @property
+    def noise(self) -> dict[str, float]:
+        """A robot teacher's seat noises that are on (``answer_p`` < 1, ``overlook`` > 0),
+        as params of its ``"saved"`` seat."""
+        out = {}
+        if self.answer_p < 1.0:
+            out["answer_p"] = self.answer_p
+        if self.overlook > 0.0:
+            out["overlook"] = self.overlook
+        return out
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -136,6 +153,8 @@ class Condition:
             for it);
             chains and trees of generations are conditions taught by conditions. None: the
             ``teacher`` profile teaches.
+        noise: With ``taught_by``: the robot profile (no agent file) whose ``answer_p`` and
+            ``overlook`` that teacher gets (the file's ``teacher`` key); None: noise-free.
     """
 
     name: str
@@ -144,6 +163,7 @@ class Condition:
     params: Mapping[str, Any] = field(default_factory=dict)
     stages: int | None = None
     taught_by: str | None = None
+    noise: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -276,9 +296,12 @@ _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "visio
         "episode_length", "record_every", "window", "table", "teachers", "conditions"}
 _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls"}
 _ROBOT = {"policy", "params", "seat"}
-_TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file"}
+_TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
+            "answer_p", "overlook"}
 #: What only a scripted human teacher has.
 _HUMAN_ONLY = ("p_help", "help_delay")
+#: What only a robot teacher has (the noises of its seat).
+_ROBOT_ONLY = ("agent_file", "answer_p", "overlook")
 _CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
 
 
@@ -403,9 +426,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             "present_every": ck.int_(t.get("present_every", 6), f"{p}.present_every", lo=1,
                                      hi=MAX_EPISODE_LENGTH)}
         if kind == "human":
-            if "agent_file" in t:
-                raise ck.fail(f"{p}.agent_file", "only a robot teacher has an agent file "
-                                                 "(kind = \"robot\")")
+            for key in _ROBOT_ONLY:
+                if key in t:
+                    raise ck.fail(f"{p}.{key}", f"only a robot teacher has {key} (kind = \"robot\")")
             teachers[tname] = Teacher(
                 name=tname, kind=kind, **common,
                 p_help=ck.num(t.get("p_help", 1.0), f"{p}.p_help", lo=0, hi=1),
@@ -422,17 +445,19 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         cname = ck.str_(c["name"], f"{p}.name", name=True)
         if any(x.name == cname for x in conditions):
             raise ck.fail(f"{p}.name", f"condition {cname!r} is defined twice")
-        taught_by = None
+        taught_by = noise = None
         if "taught_by" in c:
-            if "teacher" in c:
-                raise ck.fail(f"{p}.teacher", "give a teacher profile or taught_by, not both")
             taught_by = ck.str_(c["taught_by"], f"{p}.taught_by")
             if not any(x.name == taught_by for x in conditions):
                 earlier = ", ".join(x.name for x in conditions) or "none"
                 raise ck.fail(f"{p}.taught_by", f"{taught_by!r} is not an earlier condition "
                                                 f"(earlier: {earlier})")
-            teachers.setdefault(f"robot:{taught_by}", _lineage_teacher(ck, p, taught_by, table))
-            teacher = f"robot:{taught_by}"
+            if "teacher" in c:
+                noise = _noise_profile(ck, f"{p}.teacher", c["teacher"], teachers)
+            teacher = f"robot:{taught_by}" + ("" if noise is None else f"+{noise}")
+            if teacher not in teachers:
+                teachers[teacher] = _lineage_teacher(ck, p, teacher, table,
+                                                     None if noise is None else teachers[noise])
         elif "teacher" not in c:
             raise ck.fail(p, "needs a teacher (a profile) or taught_by (an earlier condition)")
         else:
@@ -440,6 +465,10 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             if teacher not in teachers:
                 raise ck.fail(f"{p}.teacher", f"unknown teacher {teacher!r} (teachers: "
                                               f"{', '.join(sorted(teachers))})")
+            if teachers[teacher].kind == "robot" and teachers[teacher].agent_file is None:
+                raise ck.fail(f"{p}.teacher", f"the robot profile {teacher!r} has no agent_file: "
+                                              "give it one, or use it with taught_by (as the "
+                                              "noise of an earlier condition's robot)")
         pol, params = None, {}
         if "policy" in c or "params" in c:
             pol, params = _policy(ck, c.get("policy", robots[0].policy), f"{p}.policy",
@@ -447,7 +476,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         cstages = (None if "stages" not in c
                    else ck.int_(c["stages"], f"{p}.stages", lo=1, hi=stages))
         conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,
-                                    stages=cstages, taught_by=taught_by))
+                                    stages=cstages, taught_by=taught_by, noise=noise))
 
     return Experiment(name=name, description=description, seeds=seeds, steps=steps, stages=stages,
                       eval_trials=eval_trials, vision=vision, world=world, camera=camera,
@@ -466,8 +495,11 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
         if key in t:
             raise ck.fail(f"{p}.{key}", "a robot teacher answers with what it learnt; "
                                         f"{key} is a scripted human's")
-    if "agent_file" not in t:
-        raise ck.fail(p, "a robot teacher needs agent_file")
+    noise = {"answer_p": ck.num(t.get("answer_p", 1.0), f"{p}.answer_p", lo=0, hi=1),
+             "overlook": ck.num(t.get("overlook", 0.0), f"{p}.overlook", lo=0, hi=1)}
+    if "agent_file" not in t:                 # a noise for conditions taught_by another
+        return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=0,
+                       seat=_teacher_seat(ck, p, table), **common, **noise)
     path = ck.str_(t["agent_file"], f"{p}.agent_file")
     _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path}, f"{p}.agent_file", stages,
             camera)
@@ -477,7 +509,19 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
         raise ck.fail(f"{p}.agent_file", f"{path}: meta.generation must be an integer >= 0, "
                                          f"got {generation!r}")
     return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=generation,
-                   agent_file=path, seat=_teacher_seat(ck, p, table), **common)
+                   agent_file=path, seat=_teacher_seat(ck, p, table), **common, **noise)
+
+
+def _noise_profile(ck: _Checker, path: str, value: Any, teachers: Mapping[str, Teacher]) -> str:
+    """The robot profile giving a ``taught_by`` condition's teacher its noise: a robot
+    profile without an agent file (the teacher itself is the earlier condition's robot)."""
+    name = ck.str_(value, path)
+    t = teachers.get(name)
+    if t is None or t.kind != "robot" or t.agent_file is not None:
+        raise ck.fail(path, f"with taught_by the teacher is the earlier condition's robot; "
+                            f"teacher may only name a robot profile without agent_file that "
+                            f"gives its noise (answer_p, overlook), got {name!r}")
+    return name
 
 
 def _teacher_seat(ck: _Checker, path: str, table: Table) -> int:
@@ -492,11 +536,16 @@ def _teacher_seat(ck: _Checker, path: str, table: Table) -> int:
     return seat
 
 
-def _lineage_teacher(ck: _Checker, path: str, taught_by: str, table: Table) -> Teacher:
-    """The robot teacher of a condition taught by an earlier condition's students: its agent
-    file is known only when that job has run (``JobSpec.teacher_job``)."""
-    return Teacher(name=f"robot:{taught_by}", kind="robot", p_help=0.0, help_delay=0.2,
-                   seat=_teacher_seat(ck, path, table))
+def _lineage_teacher(ck: _Checker, path: str, name: str, table: Table,
+                     noise: Teacher | None) -> Teacher:
+    """The robot teacher of a condition taught by an earlier condition's students (with the
+    noise of the robot profile ``noise``, if any): its agent file is known only when that
+    job has run (``JobSpec.teacher_job``)."""
+    extra = {} if noise is None else {
+        "answer_p": noise.answer_p, "overlook": noise.overlook,
+        "placement_noise": noise.placement_noise, "present_every": noise.present_every}
+    return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2,
+                   seat=_teacher_seat(ck, path, table), **extra)
 
 
 def loads_experiment(text: str, *, where: str = "<experiment>") -> Experiment:

@@ -121,7 +121,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
         agent_cfg = developmental_config(params if student == "developmental" else {})
         robots, seating, helper = len(seats), exp.table.seating, None
         if t.kind == "robot":                 # the teacher robot beside the student, frozen
-            policies.append(("saved", {"agent_file": t.agent_file or TEACHER_TO_COME}))
+            policies.append(("saved", {"agent_file": t.agent_file or TEACHER_TO_COME, **t.noise}))
             robot_seats, human_seats = _seat_assignment(exp)
             robots, seating = robots + 1, (*robot_seats, t.seat, *human_seats)
             helper = robots - 1               # far objects lie where the teacher can push them
@@ -150,12 +150,13 @@ TEACHER_TO_COME = "<the teacher job's agent file>"
 
 
 def with_teacher_file(spec: JobSpec, path: str) -> JobSpec:
-    """The job with its teacher's agent file (``path``) in the teacher's seat (the last)."""
+    """The job with its teacher's agent file (``path``) in the teacher's seat (the last; its
+    noises kept)."""
     from dataclasses import replace
 
     if spec.teacher_job is None:
         return spec
-    seat = ("saved", {"agent_file": str(path)})
+    seat = ("saved", {**spec.develop.policies[-1][1], "agent_file": str(path)})
     cfg = replace(spec.develop, policies=(*spec.develop.policies[:-1], seat))
     return replace(spec, develop=cfg, policies=cfg.seat_policies())
 

@@ -172,3 +172,65 @@ def test_an_experiment_checks_a_saved_robot_against_its_own_camera(agent_file):
     assert parse_experiment(experiment([780, 580])).table.robots[1].policy == "saved"
     with pytest.raises(ExperimentError, match="image_width = 780, the seat arm_0 has 390"):
         parse_experiment(experiment([390, 290]))
+
+
+class _Recorder:
+    """A policy that records the observations it is given and always moves to field 7."""
+
+    def __init__(self):
+        self.seen = []
+
+    def initial_state(self):
+        return None
+
+    def step(self, obs, reward, state, *, learn=True, mode="play"):
+        self.seen.append(obs)
+        return np.array([7, 0, 0]), state
+
+
+def _noisy(**noise):
+    inner = _Recorder()
+    return inner, SavedRobot(policy=inner, name="x", params={}, agent_file="-", rng=np.random.default_rng(4),
+                             stay=342, **noise)
+
+
+def _two_objects_and_a_hand():
+    obs = {"det_mask": np.array([1, 1, 1, 0]), "det_kind": np.array([3, 4, 2, 0]),
+           "det_owner": np.array([4, 4, 3, 0]),
+           "det_uv": np.array([[100.0, 200.0], [300.0, 210.0], [500.0, 90.0], [0.0, 0.0]])}
+    return obs
+
+
+def test_a_teacher_that_does_not_always_answer_keeps_still_about_that_often():
+    _, seat = _noisy(answer_p=0.7)
+    acts = [seat.step(_two_objects_and_a_hand(), 0.0, None)[0] for _ in range(2000)]
+    moved = np.mean([int(a[0]) == 7 for a in acts])
+    assert 0.66 < moved < 0.74
+    assert all(int(a[0]) in (7, 342) and not a[1:].any() for a in acts)
+
+
+def test_a_teacher_that_overlooks_loses_one_object_at_a_time_never_a_hand():
+    inner, seat = _noisy(overlook=0.5)
+    obs = _two_objects_and_a_hand()
+    for _ in range(1000):
+        seat.step(obs, 0.0, None)
+    kept = [int(o["det_mask"].sum()) for o in inner.seen]
+    assert 0.45 < np.mean([k == 2 for k in kept]) < 0.55 and set(kept) == {2, 3}
+    lost = [tuple(np.flatnonzero(o["det_mask"] == 0)) for o in inner.seen if o["det_mask"].sum() == 2]
+    assert {lo for lo in lost} == {(0, 3), (1, 3)}                   # either object, never the hand
+    assert all(o["det_owner"][2] == 3 and o["det_uv"][2][0] == 500.0 for o in inner.seen)
+    assert obs["det_mask"].tolist() == [1, 1, 1, 0]                   # the caller's arrays untouched
+
+
+def test_a_noise_free_seat_never_draws_and_noises_are_checked(agent_file):
+    inner = _Recorder()
+    rng = np.random.default_rng(4)
+    seat = SavedRobot(policy=inner, name="x", params={}, agent_file="-", rng=rng, stay=342)
+    state = rng.bit_generator.state
+    for _ in range(20):
+        seat.step(_two_objects_and_a_hand(), 0.0, None)
+    assert rng.bit_generator.state == state
+    with pytest.raises(ValueError, match=r"answer_p' must be a number in \[0, 1\], got 1.5"):
+        _seat(agent_file, answer_p=1.5)
+    with pytest.raises(ValueError, match=r"overlook' must be a number in \[0, 1\], got -0.1"):
+        _seat(agent_file, overlook=-0.1)

@@ -60,7 +60,7 @@ def test_a_taught_condition_is_a_generation_of_robot_teachers():
     (('name = "gen-1"\ntaught_by = "gen-0"', 'name = "gen-1"\ntaught_by = "gen-2"'),
      "conditions[1].taught_by: 'gen-2' is not an earlier condition (earlier: gen-0)"),
     (('name = "gen-1"\ntaught_by', 'name = "gen-1"\nteacher = "human"\ntaught_by'),
-     "conditions[1].teacher: give a teacher profile or taught_by, not both"),
+     "conditions[1].teacher: with taught_by the teacher is the earlier condition's robot"),
     (('name = "gen-0"\nteacher = "human"', 'name = "gen-0"'),
      "conditions[0]: needs a teacher (a profile) or taught_by"),
 ])

@@ -5,6 +5,7 @@ the teacher's + 1; bad teacher profiles are refused by name."""
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -69,15 +70,18 @@ def test_a_job_with_a_robot_teacher_records_only_the_student(teacher_file):
 
 
 @pytest.mark.parametrize("teacher, fragment", [
-    ('kind = "robot"', "teachers.robot: a robot teacher needs agent_file"),
+    ('kind = "robot"', "conditions[1].teacher: the robot profile 'robot' has no agent_file"),
+    ('kind = "robot"\nagent_file = "AGENT"\nanswer_p = 1.2', "teachers.robot.answer_p: must be <= 1"),
+    ('kind = "robot"\nagent_file = "AGENT"\noverlook = -0.5', "teachers.robot.overlook: must be >= 0"),
     ('kind = "robot"\nagent_file = "AGENT"\np_help = 0.5',
      "teachers.robot.p_help: a robot teacher answers with what it learnt"),
     ('kind = "robot"\nagent_file = "nowhere.json"', "nowhere.json: no such agent file"),
-    ('agent_file = "AGENT"', "teachers.robot.agent_file: only a robot teacher has an agent file"),
+    ('agent_file = "AGENT"', "teachers.robot.agent_file: only a robot teacher has agent_file"),
+    ('answer_p = 0.5', "teachers.robot.answer_p: only a robot teacher has answer_p"),
     ('kind = "dog"', "teachers.robot.kind"),
 ])
 def test_bad_robot_teachers_are_refused_by_name(teacher_file, teacher, fragment):
-    with pytest.raises(ExperimentError, match=fragment.replace(".", r"\.")):
+    with pytest.raises(ExperimentError, match=re.escape(fragment)):
         loads_experiment(_experiment(teacher.replace("AGENT", str(teacher_file))))
 
 
@@ -87,3 +91,56 @@ def test_a_robot_teacher_needs_a_free_seat_beside_the_student(teacher_file):
         "[teachers.human]")
     with pytest.raises(ExperimentError, match="no free seat beside the student"):
         loads_experiment(text)
+
+
+def test_a_noisy_robot_teacher_gets_its_noises_in_its_seat(teacher_file):
+    exp = loads_experiment(_experiment(
+        f'kind = "robot"\nagent_file = "{teacher_file}"\nanswer_p = 0.75\noverlook = 0.2'))
+    assert job_specs(exp)[1].policies[-1] == ("saved", {"agent_file": str(teacher_file),
+                                                        "answer_p": 0.75, "overlook": 0.2})
+
+
+LINEAGE = """
+name = "noisy-lineage"
+seeds = [0]
+steps = 30
+[teachers.human]
+[teachers.noisy]
+kind = "robot"
+answer_p = 0.5
+[[conditions]]
+name = "g0"
+teacher = "human"
+[[conditions]]
+name = "clean"
+taught_by = "g0"
+[[conditions]]
+name = "noisy"
+taught_by = "g0"
+teacher = "noisy"
+"""
+
+
+def test_a_condition_taught_by_another_takes_its_noise_from_a_robot_profile():
+    from socialpoint.population.jobs import with_teacher_file
+
+    exp = loads_experiment(LINEAGE)
+    g0, clean, noisy = job_specs(exp)
+    assert (clean.teacher_job, noisy.teacher_job) == ("g0/seed-0", "g0/seed-0")
+    assert exp.condition("noisy").noise == "noisy" and exp.condition("clean").noise is None
+    assert clean.policies[-1][1] == {"agent_file": "<the teacher job's agent file>"}
+    assert noisy.policies[-1][1] == {"agent_file": "<the teacher job's agent file>", "answer_p": 0.5}
+    assert with_teacher_file(noisy, "/x/agent.json").policies[-1][1] == {
+        "agent_file": "/x/agent.json", "answer_p": 0.5}
+    assert with_teacher_file(clean, "/x/agent.json").policies[-1][1] == {"agent_file": "/x/agent.json"}
+
+
+@pytest.mark.parametrize("change, fragment", [
+    (('teacher = "noisy"', 'teacher = "human"'), "conditions[2].teacher: with taught_by the teacher is"),
+    (('teacher = "noisy"', 'teacher = "nobody"'), "conditions[2].teacher: with taught_by the teacher is"),
+    (('name = "g0"\nteacher = "human"', 'name = "g0"\nteacher = "noisy"'),
+     "conditions[0].teacher: the robot profile 'noisy' has no agent_file"),
+])
+def test_bad_noise_profiles_are_refused_by_name(change, fragment):
+    with pytest.raises(ExperimentError, match=fragment.replace(".", r"\.").replace("[", r"\[")):
+        loads_experiment(LINEAGE.replace(*change))
