@@ -181,6 +181,9 @@ class RequestTrial:
         start: Each object's distance (m, table plane) from her seat when she asked.
         rest: Her hand's resting place (world, m).
         infos: The robot's ``infos`` after its last action.
+        touched: The objects the robot's finger touched while answering, in the order it
+            first touched them.
+        took: The objects she took while it answered, in order.
     """
 
     asked: str | None
@@ -188,6 +191,15 @@ class RequestTrial:
     start: dict[str, float]
     rest: np.ndarray
     infos: dict[str, Any]
+    touched: tuple[str, ...] = ()
+    took: tuple[str, ...] = ()
+
+    def moved_to_her(self) -> list[str]:
+        """The objects still on the table that came ``TAKE_DISTANCE`` nearer to her while the
+        robot answered (ground truth)."""
+        now = self.infos["object_positions"]
+        return [n for n in now if now[n][2] > 0 and self.start[n] - float(
+            np.linalg.norm(np.asarray(now[n][:2]) - self.rest)) >= TAKE_DISTANCE]
 
 
 def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
@@ -207,6 +219,8 @@ def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
     start = {n: float(np.linalg.norm(np.asarray(p[:2]) - rest))
              for n, p in infos[agent]["object_positions"].items()}
     state, given = policy.initial_state(), False
+    touched: list[str] = []
+    took: list[str] = []
     for t in range(GIVE_STEPS):
         if not env.agents:
             break
@@ -214,11 +228,13 @@ def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
             before_action(t, asked["object"])
         action, state = policy.step(obs[agent], 0.0, state, learn=False, mode="task")
         obs, _, _, _, infos = env.step({agent: action})
-        given = any(e["event"] == "took" and e["object"] == asked["object"]
-                    for e in infos[agent]["events"])
+        touched += [n for n in infos[agent]["touching_objects"] if n not in touched]
+        took += [e["object"] for e in infos[agent]["events"] if e["event"] == "took"]
+        given = asked["object"] in took
         if given:
             break
-    return RequestTrial(asked["object"], given, start, rest, infos[agent])
+    return RequestTrial(asked["object"], given, start, rest, infos[agent], tuple(touched),
+                        tuple(took))
 
 
 def giving_measure(s: EvalSession) -> dict[str, Any]:
@@ -238,10 +254,7 @@ def giving_measure(s: EvalSession) -> dict[str, Any]:
         trials += 1
         given += trial.given
         if not trial.given:
-            now = trial.infos["object_positions"]
-            wrong += any(n != trial.asked and now[n][2] > 0
-                         and trial.start[n] - np.linalg.norm(np.asarray(now[n][:2]) - trial.rest)
-                         >= TAKE_DISTANCE for n in now)
+            wrong += any(n != trial.asked for n in trial.moved_to_her())
     return {"giving_success": given / trials if trials else None,
             "giving_wrong_object": wrong / trials if trials else None,
             "giving_trials": trials}

@@ -10,6 +10,8 @@
     run.plot_conditions()               # matplotlib Figure: Fig. 3 per condition + pointing
     run.memory("helpful/seed-0")        # the student's SchemaMemory at the end of its last stage
     run.agent("helpful/seed-0").policy  # the whole trained robot, from its agent file
+    run.lineages()                      # one row per lineage and seed, with its drift
+    run.by_generation("pointing_rate_far")  # lineage, seed, generation, value
 
 Everything here reads the store and the checkpoints; nothing runs the simulator.
 """
@@ -142,6 +144,56 @@ class Run:
         """Stage lifts, pointing episodes and helps."""
         return self._ordered(self._filtered("events", "condition, seed, agent, step",
                                             event=event, agent=agent))
+
+    def answers(self, job: str | None = None, *, agent: str | None = "arm_0") -> pd.DataFrame:
+        """What robots did when asked for an object (:mod:`socialpoint.develop.probes`): job,
+        agent (``teacher``: a robot teacher), probe, asked, answer."""
+        return self._filtered("answers", "job, agent, probe", job=job, agent=agent)
+
+    def lineage_table(self) -> pd.DataFrame:
+        """Who taught whom, one row per finished job: condition, seed, generation, teacher,
+        teacher_kind, teacher_job (empty: a scripted or saved teacher), root_job (the first
+        generation of its lineage)."""
+        return self._ordered(self._query("SELECT * FROM lineage"))
+
+    def _lineages(self) -> list[Any]:
+        from socialpoint.population.lineages import lineages
+
+        rows = self._query("SELECT job, condition, seed, generation, teacher_job FROM lineage")
+        return lineages(rows.itertuples(index=False, name=None))
+
+    def by_generation(self, metric: str, *, agent: str = "arm_0") -> pd.DataFrame:
+        """A final metric along every lineage: lineage (its conditions, ``" > "``-joined),
+        seed, generation, job, condition, value (NaN where the job has no such figure). A job
+        that several lineages share (a tree) appears in each."""
+        final = self.final(agent=agent)
+        values = ({} if metric not in final else
+                  dict(zip(final["job"], final[metric].astype(float), strict=True)))
+        rows = [(g.name, g.seed, gen, job, job.rsplit("/", 1)[0], values.get(job, float("nan")))
+                for g in self._lineages() for job, gen in zip(g.jobs, g.generations, strict=True)]
+        return pd.DataFrame(rows, columns=["lineage", "seed", "generation", "job", "condition",
+                                           "value"])
+
+    def lineages(self, *, agent: str = "arm_0") -> pd.DataFrame:
+        """One row per lineage and seed: lineage, seed, generations, first_job, last_job,
+        drift (one minus the agreement of its last generation with its first, on the same
+        probes; NaN for a lineage of one generation) and agreement_teacher (the mean over its
+        robot-taught generations)."""
+        final = self.final(agent=agent)
+
+        def column(name: str) -> dict[str, float]:
+            return {} if name not in final else dict(zip(final["job"], final[name].astype(float),
+                                                         strict=True))
+
+        drift, agree = column("drift"), column("agreement_teacher")
+        rows = []
+        for g in self._lineages():
+            taught = [agree[j] for j in g.jobs if agree.get(j) == agree.get(j) and j in agree]
+            rows.append((g.name, g.seed, len(g.jobs), g.jobs[0], g.leaf,
+                         drift.get(g.leaf, float("nan")),
+                         sum(taught) / len(taught) if taught else float("nan")))
+        return pd.DataFrame(rows, columns=["lineage", "seed", "generations", "first_job",
+                                           "last_job", "drift", "agreement_teacher"])
 
     def _filtered(self, table: str, order: str, **equal: str | None) -> pd.DataFrame:
         """Rows of ``table`` whose columns equal the given (non-None) values, ordered."""
@@ -286,6 +338,17 @@ class Run:
         """A training-time metric by condition and seed (one line per seed)."""
         from socialpoint.population.plots import series_figure
         return series_figure(self, metric, agent=agent)
+
+    def plot_lineages(self, *, agent: str = "arm_0") -> Any:
+        """Final metrics by generation along each lineage (spread over seeds), with
+        agreement with the teacher and drift from the first generation."""
+        from socialpoint.population.plots import lineages_figure
+        return lineages_figure(self, agent=agent)
+
+    def plot_lineage_graph(self) -> Any:
+        """Who taught whom, one column per generation."""
+        from socialpoint.population.plots import lineage_graph_figure
+        return lineage_graph_figure(self)
 
     def training_record(self, job: str, agent: str = "arm_0") -> Any:
         """A robot's timeline and lifts in the shape ``socialpoint.develop.report`` plots."""

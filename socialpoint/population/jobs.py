@@ -20,6 +20,7 @@ from socialpoint.agents.policy import lifts_of, stage_of, summary_of
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
 from socialpoint.io import jsonable
 from socialpoint.population.experiment import Experiment
+from socialpoint.population.lineages import agreement
 
 if TYPE_CHECKING:                      # the simulator is imported only when a job runs
     from socialpoint.develop import DevelopConfig
@@ -55,6 +56,8 @@ class JobSpec:
         teacher_job: The job whose student teaches this job's student (a condition
             ``taught_by`` another): its agent file is put in the teacher's seat by
             :func:`with_teacher_file` once that job has run; None: no such job.
+        root_job: The first job of this job's lineage (generation 0 of its chain of
+            conditions ``taught_by`` one another, the same seed); None: this job is one.
     """
 
     run: str
@@ -69,6 +72,7 @@ class JobSpec:
     window: int = 100
     measure_stages: int | None = None
     teacher_job: str | None = None
+    root_job: str | None = None
 
     @property
     def job_id(self) -> str:
@@ -87,6 +91,8 @@ class JobResult:
         events: Rows (agent, step, stage, event, detail).
         timeline: Rows (agent, step, stage, schemas, visual_fields, far_present,
             only_far_present, pointing_far, touched, fetched, choice).
+        answers: Rows (agent, probe, asked, answer): what each student, and a robot teacher
+            (agent ``"teacher"``), did when asked (:mod:`socialpoint.develop.probes`).
         checkpoints: Relative path -> JSON-ready content (per stage S: the schema memory
             ``stage-S.json`` and the whole robot ``agent-stage-S.json``; ``policy.json``) or
             text (``schemas.txt``).
@@ -98,6 +104,7 @@ class JobResult:
     metrics: list[tuple] = field(default_factory=list)
     events: list[tuple] = field(default_factory=list)
     timeline: list[tuple] = field(default_factory=list)
+    answers: list[tuple] = field(default_factory=list)
     checkpoints: dict[str, Any] = field(default_factory=dict)
     wall_seconds: float = 0.0
 
@@ -108,11 +115,13 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
     from socialpoint.develop import DevelopConfig
 
     out = []
-    generation = {}
+    generation: dict[str, int] = {}
+    root: dict[str, str] = {}
     for cond in exp.conditions:
         t = exp.teachers[cond.teacher]
         gen = t.generation + 1 if cond.taught_by is None else generation[cond.taught_by] + 1
         generation[cond.name] = gen
+        root[cond.name] = cond.name if cond.taught_by is None else root[cond.taught_by]
         seats = list(exp.table.robots)
         policies = [(r.policy, dict(r.params)) for r in seats]
         if cond.policy is not None:
@@ -141,7 +150,9 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                policies=cfg.seat_policies(), record_every=exp.record_every,
                                window=exp.window, measure_stages=exp.stages,
                                teacher_job=(None if cond.taught_by is None
-                                            else f"{cond.taught_by}/seed-{seed}")))
+                                            else f"{cond.taught_by}/seed-{seed}"),
+                               root_job=(None if cond.taught_by is None
+                                         else f"{root[cond.name]}/seed-{seed}")))
     return out
 
 
@@ -233,8 +244,10 @@ def _policy_state(policy: Any) -> dict[str, Any]:
 
 def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> JobResult:
     """Train and evaluate one job (see the module docstring)."""
+    from socialpoint.agents.agent_file import load_agent
     from socialpoint.develop import evaluate, train
     from socialpoint.develop.evaluation import training_metrics
+    from socialpoint.develop.probes import request_answers
     from socialpoint.develop.report import schema_tables
     from socialpoint.develop.run import agent_meta, stage3_requester
     from socialpoint.develop.training import checkpoint
@@ -246,6 +259,11 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
     # every robot as it ended training (before evaluation touches its generator)
     finals = {a: checkpoint(p, *training.seats[a], training.contexts[a])
               for a, p in training.policies.items()}
+    teacher_answers = None
+    if spec.teacher_kind == "robot":          # what the teacher does when asked, from its file
+        teacher = load_agent(spec.develop.policies[-1][1]["agent_file"]).policy
+        teacher_answers = request_answers(teacher, cfg)
+        res.answers.extend(("teacher", *row) for row in teacher_answers)
     for i, (agent_id, policy) in enumerate(training.policies.items()):
         name = spec.policies[i][0]
         if name == "saved" and spec.teacher_kind == "robot" and i == len(spec.policies) - 1:
@@ -271,6 +289,13 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
         for metric in EVAL_METRICS:
             if metrics.get(metric) is not None:
                 res.metrics.append((agent_id, stage, final_step, metric, float(metrics[metric])))
+        # what it does when asked, and how far that agrees with its robot teacher
+        if finals[agent_id].agent is not None:
+            answers = request_answers(finals[agent_id].agent, cfg)
+            res.answers.extend((agent_id, *row) for row in answers)
+            agree = None if teacher_answers is None else agreement(answers, teacher_answers)
+            if agree is not None:
+                res.metrics.append((agent_id, stage, final_step, "agreement_teacher", agree))
         summary = summary_of(policy)
         for metric in SUMMARY_METRICS:
             if metric in summary:

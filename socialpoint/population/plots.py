@@ -118,7 +118,8 @@ def series_figure(run: Any, metric: str, *, agent: str = "arm_0") -> plt.Figure:
 
 
 #: The metrics drawn by generation in :func:`lineages_figure` (those a run has).
-LINEAGE_METRICS = ("pointing_rate_far", "giving_success", "touch_success_in_reach")
+LINEAGE_METRICS = ("pointing_rate_far", "giving_success", "touch_success_in_reach",
+                   "agreement_teacher", "drift")
 
 
 def lineages(run: Any) -> dict[str, list[list[str]]]:
@@ -148,29 +149,62 @@ def has_lineage(run: Any) -> bool:
 
 
 def lineages_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
-    """Final metrics by generation for each lineage of a run: mean over seeds (line) and
-    one dot per seed."""
+    """Final metrics by generation along each lineage of a run (a chain of teachers and
+    students, labelled by its last condition): mean over seeds (line), min-max spread
+    (band), one dot per seed; agreement with the teacher and drift from the first
+    generation where the run has them."""
     final = run.final(agent=agent)
     metrics = [m for m in LINEAGE_METRICS if m in final]
-    fig, axes = plt.subplots(1, max(1, len(metrics)), figsize=(3.6 * max(1, len(metrics)), 3.4),
+    names = list(dict.fromkeys(run.lineages(agent=agent)["lineage"]))
+    fig, axes = plt.subplots(1, max(1, len(metrics)), figsize=(3.4 * max(1, len(metrics)), 3.4),
                              squeeze=False)
-    colours = _colours(list(lineages(run)))
+    colours = _colours(names)
+    longest = 1
     for ax, m in zip(axes[0], metrics, strict=False):
-        for root, gens in lineages(run).items():
-            xs, means = [], []
-            for k, conds in enumerate(gens):
-                vals = final.loc[final["condition"].isin(conds), m].dropna().to_numpy()
-                if len(vals):
-                    ax.scatter(np.full(len(vals), k), vals, s=14, color=colours[root], alpha=0.6)
-                    xs.append(k)
-                    means.append(float(np.mean(vals)))
-            ax.plot(xs, means, color=colours[root], lw=1.6, marker="o", label=f"from {root}")
+        df = run.by_generation(m, agent=agent)
+        for name in names:
+            sub = df[(df["lineage"] == name) & df["value"].notna()]
+            if sub.empty:
+                continue
+            g = sub.groupby("generation")["value"]
+            gens = np.asarray(g.mean().index)
+            longest = max(longest, int(gens.max()) + 1)
+            ax.fill_between(gens, g.min().to_numpy(), g.max().to_numpy(), color=colours[name],
+                            alpha=0.15, lw=0)
+            ax.plot(gens, g.mean().to_numpy(), color=colours[name], lw=1.6, marker="o",
+                    label=name.rsplit(" > ", 1)[-1])
+            ax.scatter(sub["generation"], sub["value"], s=12, color=colours[name], alpha=0.6)
         ax.set_title(m, fontsize=9)
         ax.set_xlabel("generation")
-        ax.set_xticks(range(max((len(g) for g in lineages(run).values()), default=1)))
         ax.set_ylim(-0.05, 1.05)
-    axes[0][0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"{run.experiment.name}: final metrics by generation (dots: seeds)", fontsize=10)
+    for ax in axes[0]:
+        ax.set_xticks(range(longest))
+    axes[0][0].legend(fontsize=7, loc="lower left", title="lineage (last condition)",
+                      title_fontsize=7)
+    fig.suptitle(f"{run.experiment.name}: final metrics by generation (band: spread over seeds)",
+                 fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def lineage_graph_figure(run: Any) -> plt.Figure:
+    """Who taught whom: the run's lineage graph, one column per generation (scripted teacher
+    profiles first), jobs coloured by condition."""
+    g = run.lineage()
+    for n, d in g.nodes(data=True):
+        d["layer"] = int(d.get("generation", -1))
+    pos = nx.multipartite_layout(g, subset_key="layer")
+    conds = [c for c in run.conditions]
+    colours = _colours(conds)
+    fig, ax = plt.subplots(figsize=(2.2 + 2.0 * len({d["layer"] for _, d in g.nodes(data=True)}),
+                                    1.0 + 0.45 * max(4, g.number_of_nodes() // 2)))
+    node_colour = [colours.get(d.get("condition"), (0.7, 0.7, 0.7, 1.0)) for _, d in g.nodes(data=True)]
+    nx.draw_networkx_edges(g, pos, ax=ax, arrows=True, arrowsize=10, edge_color="0.5", width=0.8)
+    nx.draw_networkx_nodes(g, pos, ax=ax, node_size=120, node_color=node_colour)
+    nx.draw_networkx_labels(g, pos, ax=ax, font_size=6,
+                            labels={n: n.replace("teacher:", "") for n in g.nodes})
+    ax.set_title(f"{run.experiment.name}: who taught whom (left to right: generations)", fontsize=9)
+    ax.axis("off")
     fig.tight_layout()
     return fig
 

@@ -41,6 +41,7 @@ from socialpoint.io import write_bytes_atomic, write_json_atomic, write_text_ato
 from socialpoint.population.backends import execute
 from socialpoint.population.experiment import Experiment
 from socialpoint.population.jobs import JobResult, JobSpec, job_specs, waves, with_teacher_file
+from socialpoint.population.lineages import agreement
 from socialpoint.population.store import FILENAME, FileRecord, Store, StoreError
 from socialpoint.progress import Progress
 
@@ -114,12 +115,34 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
                         if s.teacher_job is not None else s for s in wave]
                 for res in execute(wave, backend=backend, workers=workers, address=address,
                                    on_step=per_step):
+                    res.metrics.extend(drift_metrics(res, store))
                     store.write_job(res, backend=backend, files=write_checkpoints(out, res))
                     if per_step is None:
                         bar.update(res.spec.develop.steps, note=res.spec.job_id)
         write_outputs(out)
     return RunSummary(out=out, jobs=len(specs), skipped=len(done), ran=len(todo),
                       wall_seconds=time.perf_counter() - t0)
+
+
+def drift_metrics(res: JobResult, store: Store) -> list[tuple]:
+    """Metric rows of a later generation's students: ``agreement_gen0``, the share of the
+    probes on which a student answers as the first generation of its lineage did (same seed,
+    same probes; that job has run, in an earlier wave), and ``drift``, one minus it. None for
+    a first generation."""
+    root = res.spec.root_job
+    if root is None:
+        return []
+    first = store.answers(root)
+    out = []
+    finals = {(a, m): (st, step) for a, st, step, m, _ in res.metrics if m == "stage_reached"}
+    for agent, *_ in res.agents:
+        mine = [row[1:] for row in res.answers if row[0] == agent]
+        agree = agreement(mine, first)
+        if agree is not None:
+            stage, step = finals[(agent, "stage_reached")]
+            out += [(agent, stage, step, "agreement_gen0", agree),
+                    (agent, stage, step, "drift", 1.0 - agree)]
+    return out
 
 
 #: The lineage graph of a run (who taught whom), GraphML.

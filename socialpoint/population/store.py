@@ -15,6 +15,11 @@ Tables (tidy; every row names its run, job, condition, teacher, generation, agen
   in steps), ``help`` (a fetch);
 * ``timeline(job, agent, step, stage, schemas, visual_fields, far_present,
   only_far_present, pointing_far, touched, fetched, choice)`` — one row per robot and step;
+* ``answers(job, agent, probe, asked, answer)`` — what each student (and a robot teacher,
+  agent ``teacher``) did when asked for an object (:mod:`socialpoint.develop.probes`);
+* ``lineage(run, job, condition, seed, generation, teacher, teacher_kind, teacher_job,
+  root_job)`` — who taught whom: the job whose student taught this one (empty: a scripted
+  or saved teacher) and the first job of its lineage (itself for a first generation);
 * ``files(job, path, size, sha256)`` — every file a job wrote (path relative to the run
   directory), recorded in the job's own transaction, so that ``--resume`` and the loaders
   can tell a damaged or missing file.
@@ -34,7 +39,7 @@ from typing import Any
 
 from socialpoint.population.jobs import JobResult
 
-FORMAT = "socialpoint-population-2"
+FORMAT = "socialpoint-population-3"
 FILENAME = "results.sqlite"
 
 _SCHEMA = """
@@ -60,6 +65,13 @@ CREATE TABLE IF NOT EXISTS timeline (
     schemas INTEGER NOT NULL, visual_fields INTEGER NOT NULL, far_present INTEGER NOT NULL,
     only_far_present INTEGER NOT NULL, pointing_far INTEGER NOT NULL, touched INTEGER NOT NULL,
     fetched INTEGER NOT NULL, choice TEXT NOT NULL, PRIMARY KEY (job, agent, step));
+CREATE TABLE IF NOT EXISTS answers (
+    job TEXT NOT NULL, agent TEXT NOT NULL, probe INTEGER NOT NULL, asked TEXT NOT NULL,
+    answer TEXT NOT NULL, PRIMARY KEY (job, agent, probe));
+CREATE TABLE IF NOT EXISTS lineage (
+    run TEXT NOT NULL, job TEXT PRIMARY KEY, condition TEXT NOT NULL, seed INTEGER NOT NULL,
+    generation INTEGER NOT NULL, teacher TEXT NOT NULL, teacher_kind TEXT NOT NULL,
+    teacher_job TEXT NOT NULL, root_job TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS files (
     job TEXT NOT NULL, path TEXT NOT NULL, size INTEGER NOT NULL, sha256 TEXT NOT NULL,
     PRIMARY KEY (job, path));
@@ -68,9 +80,9 @@ CREATE INDEX IF NOT EXISTS events_by_job ON events (job, agent);
 """
 
 #: Tables whose content is the result (``jobs`` also holds wall times and the backend).
-RESULT_TABLES = ("agents", "metrics", "events", "timeline", "files")
+RESULT_TABLES = ("agents", "metrics", "events", "timeline", "answers", "lineage", "files")
 #: Tables with a ``job`` column (what forgetting a job deletes).
-_JOB_TABLES = ("agents", "metrics", "events", "timeline", "files", "jobs")
+_JOB_TABLES = ("agents", "metrics", "events", "timeline", "answers", "lineage", "files", "jobs")
 
 
 @dataclass(frozen=True)
@@ -190,10 +202,20 @@ class Store:
             self.conn.executemany(
                 "INSERT INTO timeline VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 [(s.job_id, *row) for row in res.timeline])
+            self.conn.executemany("INSERT INTO answers VALUES (?, ?, ?, ?, ?)",
+                                  [(s.job_id, *row) for row in res.answers])
+            self.conn.execute("INSERT INTO lineage VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                              (s.run, s.job_id, s.condition, s.seed, s.generation, s.teacher,
+                               s.teacher_kind, s.teacher_job or "", s.root_job or s.job_id))
             self.conn.executemany("INSERT INTO files VALUES (?, ?, ?, ?)",
                                   [(s.job_id, f.path, f.size, f.sha256) for f in files])
             self.conn.execute("INSERT INTO jobs VALUES (?, ?, ?, ?, ?, ?)",
                               (s.job_id, s.condition, s.seed, s.teacher, res.wall_seconds, backend))
+
+    def answers(self, job: str, agent: str = "arm_0") -> list[tuple[int, str, str]]:
+        """(probe, asked, answer) of one robot of a finished job, by probe."""
+        return self.conn.execute("SELECT probe, asked, answer FROM answers WHERE job = ? AND "
+                                 "agent = ? ORDER BY probe", (job, agent)).fetchall()
 
     def files(self, job: str | None = None) -> list[FileRecord]:
         """Records of the files written by one job (or by every job), sorted by path."""

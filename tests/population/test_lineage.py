@@ -92,6 +92,28 @@ def test_a_lineage_runs_each_generation_after_its_teacher_and_records_who_taught
     assert list(g.successors("gen-1/seed-1")) == ["gen-2/seed-1"]
     assert list(g.predecessors("gen-0/seed-1")) == ["teacher:human"]
     assert g.nodes["gen-2/seed-1"]["generation"] == 2
+    # who taught whom, as a table; what each robot did when asked; agreement and drift
+    table = run.lineage_table().set_index("job")
+    assert table.loc["gen-2/seed-1", "root_job"] == "gen-0/seed-1"
+    assert table.loc["gen-2/seed-1", "teacher_job"] == "gen-1/seed-1"
+    assert table.loc["gen-0/seed-1", "teacher_job"] == ""
+    answers = run.answers(agent=None)
+
+    def said(job, agent):
+        rows = answers[(answers.job == job) & (answers.agent == agent)]
+        return list(zip(rows.probe, rows.asked, rows.answer, strict=True))
+
+    assert said("gen-1/seed-1", "teacher") == said("gen-0/seed-1", "arm_0") != []
+    assert said("gen-0/seed-1", "teacher") == []              # taught by a human
+    final = run.final().set_index("job")
+    assert final.loc["gen-0/seed-0", ["agreement_teacher", "agreement_gen0"]].isna().all()
+    assert final.loc[["gen-1/seed-0", "gen-2/seed-1"], "drift"].between(0, 1).all()
+    lin = run.lineages()
+    assert sorted(zip(lin.lineage, lin.seed, lin.generations, strict=True)) == [
+        ("gen-0 > gen-1 > gen-2", 0, 3), ("gen-0 > gen-1 > gen-2", 1, 3),
+        ("gen-0 > sibling", 0, 2), ("gen-0 > sibling", 1, 2)]
+    assert list(run.by_generation("drift").query("seed == 1 and lineage == 'gen-0 > sibling'").job) == [
+        "gen-0/seed-1", "sibling/seed-1"]
     # the metrics by generation, drawn
     from socialpoint.population.plots import lineages
 
@@ -130,3 +152,26 @@ def test_a_lineage_gives_the_same_results_on_the_process_backend(tmp_path):
     assert a.equals(b)
     assert (tmp_path / "serial" / "lineage.graphml").read_bytes() == (
         tmp_path / "process" / "lineage.graphml").read_bytes()
+
+
+def test_drift_is_measured_against_the_first_generation_of_the_lineage(tmp_path):
+    """A student's agreement_gen0 and drift come from its answers and the stored answers of
+    its lineage's first job (not its teacher's)."""
+    from socialpoint.population.jobs import JobResult
+    from socialpoint.population.runner import drift_metrics
+
+    specs = {s.job_id: s for s in job_specs(loads_experiment(LINEAGE))}
+    with Store(tmp_path / FILENAME) as store:
+        for job, said in (("gen-0/seed-0", ["gave:ball_0", "none", "touched:ball_0", "none"]),
+                          ("gen-1/seed-0", ["none", "none", "none", "none"])):
+            res = JobResult(spec=specs[job], agents=[("arm_0", "developmental", "x", "human", 0)],
+                            answers=[("arm_0", i, "ball_0", a) for i, a in enumerate(said)])
+            store.write_job(res, backend="serial")
+        student = JobResult(spec=specs["gen-2/seed-0"],
+                            agents=[("arm_0", "developmental", "gen-1", "robot", 2)],
+                            metrics=[("arm_0", 4, 30, "stage_reached", 4.0)],
+                            answers=[("arm_0", i, "ball_0", a) for i, a in
+                                     enumerate(["gave:ball_0", "none", "none", "none"])])
+        got = drift_metrics(student, store)
+        assert got == [("arm_0", 4, 30, "agreement_gen0", 0.75), ("arm_0", 4, 30, "drift", 0.25)]
+        assert drift_metrics(JobResult(spec=specs["gen-0/seed-0"]), store) == []
