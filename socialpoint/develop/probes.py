@@ -14,8 +14,8 @@ A probe's *answer* is what the robot did with the objects, read from ground trut
 (evaluation code), never by a policy: ``gave:<object>`` (she took it), else
 ``moved:<object>`` (it came ``TAKE_DISTANCE`` nearer to her, the asked one first), else
 ``touched:<object>`` (the first one its finger touched), else :data:`NO_ANSWER`. Two
-robots *agree* on a probe when they give the same answer (:func:`socialpoint.population.lineages.agreement`: the
-share of probes they agree on).
+robots *agree* on a probe when they give the same answer
+(:func:`socialpoint.population.lineages.agreement`: the share of probes they agree on).
 
 Probes run on a robot restored from its agent file (its generator as it was saved), so a
 robot's answers are a function of its file and the run's seed: a teacher probed in its

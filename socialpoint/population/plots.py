@@ -191,11 +191,10 @@ def lineage_graph_figure(run: Any) -> plt.Figure:
     """Who taught whom: the run's lineage graph, one column per generation (scripted teacher
     profiles first), jobs coloured by condition."""
     g = run.lineage()
-    for n, d in g.nodes(data=True):
+    for _, d in g.nodes(data=True):
         d["layer"] = int(d.get("generation", -1))
     pos = nx.multipartite_layout(g, subset_key="layer")
-    conds = [c for c in run.conditions]
-    colours = _colours(conds)
+    colours = _colours(run.conditions)
     fig, ax = plt.subplots(figsize=(2.2 + 2.0 * len({d["layer"] for _, d in g.nodes(data=True)}),
                                     1.0 + 0.45 * max(4, g.number_of_nodes() // 2)))
     node_colour = [colours.get(d.get("condition"), (0.7, 0.7, 0.7, 1.0)) for _, d in g.nodes(data=True)]
