@@ -75,3 +75,43 @@ def small_run(tmp_path_factory) -> Path:
 def small(small_run):
     """The small run, loaded."""
     return load_run(small_run)
+
+
+#: A small lineage with a noisy branch (for the lineage notebook): a few hundred steps, so
+#: its robots barely act, but every table and figure of a lineage run is there.
+SMALL_LINEAGE = """
+name = "small-lineage"
+seeds = [0, 1]
+steps = 200
+eval_trials = 3
+world = "ideal"
+
+[teachers.helpful]
+p_help = 1.0
+[teachers.noisy]
+kind = "robot"
+answer_p = 0.5
+
+[[conditions]]
+name = "gen-0"
+teacher = "helpful"
+[[conditions]]
+name = "clean-1"
+taught_by = "gen-0"
+[[conditions]]
+name = "noisy-1"
+taught_by = "gen-0"
+teacher = "noisy"
+[[conditions]]
+name = "noisy-2"
+taught_by = "noisy-1"
+teacher = "noisy"
+"""
+
+
+@pytest.fixture(scope="session")
+def small_lineage_run(tmp_path_factory) -> Path:
+    """A serial run of the small lineage."""
+    out = tmp_path_factory.mktemp("small_lineage_run")
+    run_experiment(loads_experiment(SMALL_LINEAGE, where="small-lineage.toml"), out, progress=False)
+    return out

@@ -13,9 +13,10 @@ NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["compare_conditions", "development"])
-def test_notebook_executes(name, small_run, monkeypatch):
-    monkeypatch.setenv("SOCIALPOINT_RUN", str(small_run))
+@pytest.mark.parametrize("name", ["compare_conditions", "development", "compare_lineages"])
+def test_notebook_executes(name, request, monkeypatch):
+    run = request.getfixturevalue("small_lineage_run" if name == "compare_lineages" else "small_run")
+    monkeypatch.setenv("SOCIALPOINT_RUN", str(run))
     nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
     NotebookClient(nb, timeout=300, kernel_name="python3",
                    resources={"metadata": {"path": str(NOTEBOOKS)}}).execute()
@@ -26,9 +27,12 @@ def test_notebook_executes(name, small_run, monkeypatch):
     text = "".join(o.get("text", "") for o in outputs)
     if name == "development":
         assert "## A. Motor babbling" in text
+    if name == "compare_lineages":
+        html = "".join(o.get("data", {}).get("text/html", "") for o in outputs)
+        assert "gen-0 &gt; noisy-1 &gt; noisy-2" in html and "agreement_teacher" in html
 
 
-@pytest.mark.parametrize("name", ["compare_conditions", "development"])
+@pytest.mark.parametrize("name", ["compare_conditions", "development", "compare_lineages"])
 def test_notebooks_only_call_the_public_api(name):
     nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
     for cell in nb.cells:
