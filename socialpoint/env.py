@@ -252,7 +252,8 @@ class SocialPointEnv(ParallelEnv):
         Args:
             seed: Reseed the environment's generator tree (only when given).
             options: Optional episode settings: ``"human"`` — a ``HumanConfig`` for
-                this episode (e.g. idle caregivers while the objects constraint holds);
+                this episode (e.g. idle caregivers while the objects constraint holds),
+                or a tuple of one per human (each with its own profile);
                 ``"layout"`` — object name -> ``"in_reach"`` / ``"far"`` (of arm_0) /
                 ``"off"`` (absent this episode) / a
                 :class:`~socialpoint.world.config.Placement` (in reach of, or far for,
@@ -269,7 +270,12 @@ class SocialPointEnv(ParallelEnv):
         (episode,) = self._root.spawn(1)
         options = dict(options or {})
         human = options.pop("human", None)
-        if human is not None and not isinstance(human, HumanConfig):
+        if isinstance(human, tuple | list):
+            if len(human) != self.world.cfg.humans or not all(isinstance(h, HumanConfig)
+                                                               for h in human):
+                raise TypeError(f"options['human'] must be a HumanConfig or a tuple of one per "
+                                f"human ({self.world.cfg.humans}), got {human!r}")
+        elif human is not None and not isinstance(human, HumanConfig):
             raise TypeError(f"options['human'] must be a HumanConfig, got {human!r}")
         layout = options.pop("layout", None)
         if layout is not None and not isinstance(layout, Mapping):

@@ -56,6 +56,28 @@ SeatPolicy = tuple[str, Mapping[str, Any]]
 
 
 @dataclass(frozen=True, kw_only=True)
+class HumanProfile:
+    """A scripted human's own profile (see :attr:`DevelopConfig.other_humans`).
+
+    Attributes:
+        p_help: Probability of fetching what a robot points at.
+        help_delay: Seconds of pointing before they react.
+        present_every: Steps between two presentations of an object.
+        placement_noise: Standard deviation (m) of where they put objects.
+    """
+
+    p_help: float = 1.0
+    help_delay: float = 0.2
+    present_every: int = 6
+    placement_noise: float = 0.01
+
+    def __post_init__(self) -> None:
+        HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
+                    present_every=self.present_every,
+                    placement_noise=self.placement_noise)          # validates them
+
+
+@dataclass(frozen=True, kw_only=True)
 class DevelopConfig:
     """A development run.
 
@@ -73,7 +95,9 @@ class DevelopConfig:
         eval_trials: Trials per evaluation measure.
         agent: The developmental controller's parameters (the seats' default policy).
         robots: Robots at the table.
-        humans: Scripted humans at the table; every one follows the caregiver profile.
+        humans: Scripted humans at the table: the first is the caregiver (``p_help``,
+            ``help_delay``, ``present_every``, ``placement_noise``); the others follow
+            ``other_humans`` or, if it is empty, the caregiver's profile too.
         seats: Seats around the table.
         seating: Seat indices, robots then humans (None: the env's default).
         placement_noise: Standard deviation (m) of where the caregiver puts objects.
@@ -95,6 +119,9 @@ class DevelopConfig:
         far_reachable_by: A robot whose reach holds every spot drawn beyond another robot's
             reach (``ObjectsConfig.far_reachable_by``: a robot teacher beside the student);
             None: a far spot lies in no robot's reach.
+        other_humans: A profile of its own for each human after the caregiver (none, or
+            ``humans - 1``); each does what the stage switches on, with its own help
+            probability, delay, presentation interval and placement noise.
     """
 
     seed: int = 0
@@ -122,6 +149,7 @@ class DevelopConfig:
     p_request: float = 0.3
     joint_sync: bool = False
     far_reachable_by: int | None = None
+    other_humans: tuple[HumanProfile, ...] = ()
 
     def __post_init__(self) -> None:
         integer("seed", self.seed, lo=0, hi=MAX_SEED)
@@ -159,6 +187,12 @@ class DevelopConfig:
         HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
                     present_every=self.present_every, p_request=self.p_request,
                     placement_noise=self.placement_noise)          # validates them
+        if not isinstance(self.other_humans, tuple) or not all(
+                isinstance(h, HumanProfile) for h in self.other_humans):
+            raise TypeError(f"other_humans must be a tuple of HumanProfile, got {self.other_humans!r}")
+        if self.other_humans and len(self.other_humans) != self.humans - 1:
+            raise ValueError(f"other_humans must give a profile to each of the {self.humans - 1} "
+                             f"humans after the caregiver, got {len(self.other_humans)}")
 
     @property
     def student_id(self) -> str:
@@ -168,11 +202,24 @@ class DevelopConfig:
     def caregiver(self, setup: Setup | None = None) -> HumanConfig:
         """The caregiver profile with the behaviours of ``setup`` switched on (default:
         presenting and fetching, stage 3's)."""
+        return self._profile(HumanProfile(p_help=self.p_help, help_delay=self.help_delay,
+                                          present_every=self.present_every,
+                                          placement_noise=self.placement_noise), setup)
+
+    def _profile(self, profile: HumanProfile, setup: Setup | None) -> HumanConfig:
         on = setup.caregiver if setup is not None else stage(3).setup.caregiver
-        return HumanConfig(present="present" in on, present_every=self.present_every,
-                           fetch="fetch" in on, p_help=self.p_help, help_delay=self.help_delay,
-                           request="request" in on, p_request=self.p_request,
-                           speak="speak" in on, placement_noise=self.placement_noise)
+        return HumanConfig(present="present" in on, present_every=profile.present_every,
+                           fetch="fetch" in on, p_help=profile.p_help,
+                           help_delay=profile.help_delay, request="request" in on,
+                           p_request=self.p_request, speak="speak" in on,
+                           placement_noise=profile.placement_noise)
+
+    def human_configs(self, setup: Setup | None = None) -> HumanConfig | tuple[HumanConfig, ...]:
+        """What the humans do under ``setup``: the caregiver's profile for all, or with
+        ``other_humans`` one config per human (the caregiver first)."""
+        if not self.other_humans:
+            return self.caregiver(setup)
+        return (self.caregiver(setup), *(self._profile(h, setup) for h in self.other_humans))
 
     def seat_policies(self) -> tuple[SeatPolicy, ...]:
         """(policy name, params) of every robot seat, the experiment's ``stages`` applied to
@@ -199,6 +246,7 @@ class DevelopConfig:
         d["seating"] = None if self.seating is None else list(self.seating)
         d["policies"] = (None if self.policies is None
                          else [[n, dict(p)] for n, p in self.policies])
+        d["other_humans"] = [asdict(h) for h in self.other_humans]
         return d
 
     @classmethod
@@ -224,6 +272,11 @@ class DevelopConfig:
                 d[key] = tuple(d[key])
         if d.get("policies") is not None:
             d["policies"] = tuple((n, dict(p)) for n, p in d["policies"])
+        if "other_humans" in d:
+            if not isinstance(d["other_humans"], list | tuple) or not all(
+                    isinstance(h, Mapping) for h in d["other_humans"]):
+                raise TypeError(f"other_humans must be a list of profiles, got {d['other_humans']!r}")
+            d["other_humans"] = tuple(HumanProfile(**h) for h in d["other_humans"])
         return cls(**d)
 
 
@@ -271,7 +324,7 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
 
 def episode_options(cfg: DevelopConfig, setup: Setup) -> dict[str, Any]:
     """Reset options that arrange the table as ``setup`` says."""
-    options: dict[str, Any] = {"human": cfg.caregiver(setup)}
+    options: dict[str, Any] = {"human": cfg.human_configs(setup)}
     if not setup.objects:
         options["layout"] = dict.fromkeys(object_names(cfg), "off")
     return options

@@ -118,7 +118,10 @@ class RobotSeat:
 
 @dataclass(frozen=True, kw_only=True)
 class Table:
-    """The table: seats, robots (``arm_0`` first: the student), humans, objects."""
+    """The table: seats, robots (``arm_0`` first: the student), humans, objects.
+
+    ``human_profiles`` names a scripted-human teacher profile for each human after the first
+    (the first is the condition's teacher); empty: every human follows the teacher's."""
 
     seats: int = 8
     humans: int = 1
@@ -126,6 +129,7 @@ class Table:
     robots: tuple[RobotSeat, ...] = (RobotSeat(),)
     blocks: int = 1
     balls: int = 1
+    human_profiles: tuple[str, ...] = ()
 
     @property
     def seating(self) -> tuple[int, ...] | None:
@@ -294,7 +298,7 @@ def _join(path: str, key: str) -> str:
 
 _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "vision", "world", "camera",
         "episode_length", "record_every", "window", "table", "teachers", "conditions"}
-_TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls"}
+_TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "human_profiles"}
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
             "answer_p", "overlook"}
@@ -406,8 +410,15 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         dup = next((s for s in taken if taken.count(s) > 1), None)
         if dup is not None:
             raise ck.fail("table", f"impossible seating: seat {dup} is taken twice")
+    raw_profiles = ck.list_(tb.get("human_profiles", []), "table.human_profiles")
+    if raw_profiles and len(raw_profiles) != humans - 1:
+        raise ck.fail("table.human_profiles", f"names {len(raw_profiles)} profiles for the "
+                                              f"{humans - 1} humans after the first (the first is "
+                                              "the condition's teacher)")
     table = Table(seats=seats, humans=humans, human_seats=human_seats, robots=tuple(robots),
-                  blocks=blocks, balls=balls)
+                  blocks=blocks, balls=balls,
+                  human_profiles=tuple(ck.str_(x, f"table.human_profiles[{i}]")
+                                       for i, x in enumerate(raw_profiles)))
 
     # teachers
     raw_teachers = ck.table(top["teachers"], "teachers", known=set(top["teachers"])
@@ -435,6 +446,13 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                 help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=10))
         else:
             teachers[tname] = _robot_teacher(ck, tname, t, common, table, stages, camera)
+
+    for i, pname in enumerate(table.human_profiles):
+        if pname not in teachers or teachers[pname].kind != "human":
+            raise ck.fail(f"table.human_profiles[{i}]", f"{pname!r} is not a scripted human's "
+                                                        "profile (human teachers: " + ", ".join(
+                                                            sorted(k for k, t in teachers.items()
+                                                                   if t.kind == "human")) + ")")
 
     # conditions
     raw_conds = ck.list_(top["conditions"], "conditions", min_len=1)

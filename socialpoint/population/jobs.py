@@ -113,7 +113,11 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
     """Every job of an experiment, conditions in file order, then seeds."""
     from socialpoint.agents.policy import developmental_config
     from socialpoint.develop import DevelopConfig
+    from socialpoint.develop.training import HumanProfile
 
+    others = tuple(HumanProfile(p_help=h.p_help, help_delay=h.help_delay,
+                                present_every=h.present_every, placement_noise=h.placement_noise)
+                   for h in (exp.teachers[n] for n in exp.table.human_profiles))
     out = []
     generation: dict[str, int] = {}
     root: dict[str, str] = {}
@@ -143,7 +147,8 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 balls=exp.table.balls, eval_trials=exp.eval_trials, agent=agent_cfg,
                                 robots=robots, humans=exp.table.humans, seats=exp.table.seats,
                                 seating=seating, stages=cond.stages or exp.stages,
-                                policies=tuple(policies), far_reachable_by=helper)
+                                policies=tuple(policies), far_reachable_by=helper,
+                                other_humans=others)
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed,
                                teacher=t.name if cond.taught_by is None else cond.taught_by,
                                teacher_kind=t.kind, generation=gen, develop=cfg,

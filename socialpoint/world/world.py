@@ -17,7 +17,7 @@ ideal profile nothing is drawn from it.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -94,19 +94,29 @@ class World:
 
     # -- episode ------------------------------------------------------------------
 
-    def reset(self, seed_sequence: np.random.SeedSequence, *, human: HumanConfig | None = None,
+    def reset(self, seed_sequence: np.random.SeedSequence, *,
+              human: HumanConfig | Sequence[HumanConfig] | None = None,
               layout: Mapping[str, str | Placement] | None = None) -> None:
         """Rebuild the scene from scratch and place the objects for a new episode.
 
         Args:
             seed_sequence: The episode's seed.
-            human: Behaviour of the humans for this episode (default: the config's).
+            human: Behaviour of the humans for this episode: one profile for all, or one
+                per human (default: the config's).
             layout: Where to put named objects: ``"in_reach"`` (of robot 0),
                 ``"far"`` (beyond robot 0's reach, in its pointing band), ``"off"``
                 (not on the table this episode) or a :class:`Placement` (in reach of /
                 far for any robot, optionally where another robot can push it);
                 unnamed objects are placed at random.
         """
+        if human is None or isinstance(human, HumanConfig):
+            profiles = [human or self.cfg.human] * self.cfg.humans
+        else:
+            profiles = list(human)
+            if len(profiles) != self.cfg.humans or not all(isinstance(h, HumanConfig)
+                                                           for h in profiles):
+                raise ValueError(f"human must be a HumanConfig or one per human "
+                                 f"({self.cfg.humans}), got {human!r}")
         layout = dict(layout or {})
         names = {o for o in self._object_names()}
         for name, where in layout.items():
@@ -141,7 +151,7 @@ class World:
             if noise.detections else None
             for seq in camera_s.spawn(len(self.arms))]
         caregiver_seqs = caregiver_s.spawn(self.cfg.humans)
-        self.humans = [ScriptedHuman(index=i, seat=seat, cfg=human or self.cfg.human,
+        self.humans = [ScriptedHuman(index=i, seat=seat, cfg=profiles[i],
                                      rng=np.random.Generator(np.random.PCG64(human_seqs[i])),
                                      noise=noise,
                                      noise_rng=(_generator(caregiver_seqs[i]) if noise.caregiver
@@ -401,7 +411,7 @@ class World:
         if not objects:
             return []
         reach = self.cfg.arm.tip_radius + 0.5 * math.sqrt(3.0) * self.cfg.objects.size + 0.02
-        hand = self.cfg.human.hand_speed
+        hand = max((h.cfg.hand_speed for h in self.humans), default=self.cfg.human.hand_speed)
         near = []
         for o in objects:
             v = hand if o.body in self._carried else 2.0 * sim.speed(o.body) + 0.05
