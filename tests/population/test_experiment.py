@@ -94,7 +94,7 @@ BROKEN = {
 }
 
 
-@pytest.mark.parametrize("name", ["default", "study"])
+@pytest.mark.parametrize("name", ["caregivers", "study"])
 def test_shipped_experiments_load(name):
     exp = load_experiment(ROOT / "populations" / f"{name}.toml")
     assert exp.name == name
@@ -137,7 +137,7 @@ def test_a_condition_cannot_develop_past_the_experiment():
 
 
 def test_study_is_larger_and_seats_baselines():
-    default = load_experiment(ROOT / "populations" / "default.toml")
+    default = load_experiment(ROOT / "populations" / "caregivers.toml")
     study = load_experiment(ROOT / "populations" / "study.toml")
     assert len(job_specs(study)) > 4 * len(job_specs(default))
     policies = {c.policy for c in study.conditions}
@@ -221,3 +221,29 @@ def test_policies_are_checked_against_the_seat_an_experiment_makes():
     env.close()
     assert (ctx.n_motor_fields, ctx.utterance_slots) == (N_MOTOR_FIELDS, UTTERANCE_SLOTS)
     assert (ctx.image_width, ctx.image_height) == (390, 290)
+
+
+def test_the_shipped_lineage_and_mixed_population_experiments():
+    from socialpoint.population.lineages import lineages
+
+    drift = load_experiment(ROOT / "populations" / "lineage_drift.toml")
+    specs = job_specs(drift)
+    rows = [(s.job_id, s.condition, s.seed, s.generation, s.teacher_job or "") for s in specs]
+    chains = {g.name: len(g.jobs) for g in lineages(rows) if g.seed == drift.seeds[0]}
+    assert chains["gen-0 > clean-1 > clean-2 > clean-3"] >= 4
+    assert chains["gen-0 > noisy-1 > noisy-2 > noisy-3"] >= 4
+    assert len(drift.seeds) >= 3
+    noisy = {s.condition: s.policies[-1][1] for s in specs if s.teacher_kind == "robot"}
+    assert noisy["noisy-2"].get("answer_p", 1.0) < 1.0 and "answer_p" not in noisy["clean-2"]
+    assert noisy["silent-1"]["answer_p"] == 0.0                  # the no-teaching control
+    mixed = load_experiment(ROOT / "populations" / "mixed_population.toml")
+    learners = [r for r in mixed.table.robots if r.policy == "developmental"]
+    assert len(learners) >= 2 and mixed.table.humans >= 2 and mixed.table.human_profiles
+    default = load_experiment(ROOT / "populations" / "default.toml")
+    assert any(c.taught_by for c in default.conditions) and any(c.noise for c in default.conditions)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "populations").glob("*.toml")), ids=lambda p: p.stem)
+def test_every_shipped_experiment_file_loads_and_names_itself(path):
+    exp = load_experiment(path)
+    assert exp.name == path.stem and job_specs(exp)
