@@ -1,8 +1,12 @@
 """Where jobs run: in this process (serial), a local process pool, or Ray.
 
 Every backend yields each :class:`~socialpoint.population.jobs.JobResult` as soon as
-its job finishes, for the runner to store; jobs are independent and each is
-deterministic in its spec, so the results do not depend on the backend.
+its job finishes, for the runner to store; each job is deterministic in its spec, so the
+results do not depend on the backend. Jobs that depend on others (a generation taught by
+the robot of an earlier job) are released by ``more``: after the runner has taken a
+result (stored it, written its files), the backend asks ``more(result)`` for the jobs that
+result has made ready and starts them at once, while the others run on — the backend runs
+the dependency graph, not waves.
 """
 
 from __future__ import annotations
@@ -10,12 +14,19 @@ from __future__ import annotations
 import multiprocessing
 import os
 import socket
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from socialpoint.population.jobs import JobResult, JobSpec, run_job
 
 BACKENDS = ("serial", "process", "ray")
+#: ``more(result)``: the jobs a finished job has made ready.
+Release = Callable[[JobResult], Sequence[JobSpec]]
+
+
+def _nothing(_res: JobResult) -> Sequence[JobSpec]:
+    return ()
 
 
 class BackendError(Exception):
@@ -34,14 +45,18 @@ def _quiet_job(spec: JobSpec) -> JobResult:
     return run_job(spec)
 
 
-def run_serial(specs: Sequence[JobSpec], *, on_step: Callable[[int], None] | None = None
-               ) -> Iterator[JobResult]:
-    """Run the jobs one after the other in this process."""
-    for spec in specs:
-        yield run_job(spec, on_step=on_step)
+def run_serial(specs: Sequence[JobSpec], *, on_step: Callable[[int], None] | None = None,
+               more: Release = _nothing) -> Iterator[JobResult]:
+    """Run the jobs one after the other in this process (released jobs after the rest)."""
+    queue = deque(specs)
+    while queue:
+        res = run_job(queue.popleft(), on_step=on_step)
+        yield res
+        queue.extend(more(res))
 
 
-def run_process(specs: Sequence[JobSpec], *, workers: int) -> Iterator[JobResult]:
+def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _nothing
+                ) -> Iterator[JobResult]:
     """Run the jobs in a pool of ``workers`` fresh (spawned) processes."""
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
@@ -50,14 +65,16 @@ def run_process(specs: Sequence[JobSpec], *, workers: int) -> Iterator[JobResult
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
-                    yield fut.result()
+                    res = fut.result()
+                    yield res
+                    pending |= {pool.submit(_quiet_job, s) for s in more(res)}
         finally:
             for fut in pending:
                 fut.cancel()
 
 
-def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = None
-            ) -> Iterator[JobResult]:
+def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = None,
+            more: Release = _nothing) -> Iterator[JobResult]:
     """Run the jobs as Ray tasks: a local Ray with ``workers`` CPUs, or the cluster at ``address``."""
     try:
         import ray
@@ -82,7 +99,9 @@ def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = Non
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
-                yield ray.get(ref)
+                res = ray.get(ref)
+                yield res
+                pending += [task.remote(s) for s in more(res)]
     finally:
         if started:
             ray.shutdown()
@@ -114,12 +133,14 @@ def check_reachable(address: str, *, timeout: float = CONNECT_TIMEOUT) -> None:
 
 
 def execute(specs: Sequence[JobSpec], *, backend: str = "serial", workers: int | None = None,
-            address: str | None = None, on_step: Callable[[int], None] | None = None
-            ) -> Iterator[JobResult]:
+            address: str | None = None, on_step: Callable[[int], None] | None = None,
+            more: Release = _nothing) -> Iterator[JobResult]:
     """Run ``specs`` on ``backend``; yields results as they finish (in any order).
 
     Args:
-        specs: The jobs.
+        specs: The jobs ready to run.
+        more: Called with each result once the caller has taken it: the jobs it made
+            ready, started at once.
         backend: ``"serial"``, ``"process"`` or ``"ray"``.
         workers: Parallel workers (process, local Ray); default: the usable CPUs.
         address: A Ray cluster's address (``--address``); None starts a local Ray.
@@ -133,7 +154,7 @@ def execute(specs: Sequence[JobSpec], *, backend: str = "serial", workers: int |
         return iter(())
     n = workers or default_workers()
     if backend == "serial":
-        return run_serial(specs, on_step=on_step)
+        return run_serial(specs, on_step=on_step, more=more)
     if backend == "process":
-        return run_process(specs, workers=min(n, len(specs)))
-    return run_ray(specs, workers=n, address=address)
+        return run_process(specs, workers=n, more=more)
+    return run_ray(specs, workers=n, address=address, more=more)

@@ -178,8 +178,9 @@ def with_teacher_file(spec: JobSpec, path: str) -> JobSpec:
 
 
 def waves(specs: list[JobSpec]) -> list[list[JobSpec]]:
-    """The jobs in waves: each job after the job that teaches it (chains and trees of
-    generations; the rest in the first wave), file order kept within a wave."""
+    """The jobs by depth in the teaching graph: each job after the job that teaches it
+    (chains and trees of generations; the rest in the first), file order kept within one.
+    The backends do not wait for a whole level: a job starts once its teacher's has run."""
     depth: dict[str, int] = {}
     by_id = {s.job_id: s for s in specs}
 

@@ -40,7 +40,7 @@ import networkx as nx
 from socialpoint.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from socialpoint.population.backends import execute
 from socialpoint.population.experiment import Experiment
-from socialpoint.population.jobs import JobResult, JobSpec, job_specs, waves, with_teacher_file
+from socialpoint.population.jobs import JobResult, JobSpec, job_specs, with_teacher_file
 from socialpoint.population.lineages import agreement
 from socialpoint.population.store import FILENAME, FileRecord, Store, StoreError
 from socialpoint.progress import Progress
@@ -110,15 +110,23 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
         steps = sum(s.develop.steps for s in todo)
         with Progress(total=max(1, steps), label=f"run {exp.name}", enabled=progress and bool(todo)) as bar:
             per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
-            for wave in waves(todo):          # a job after the job whose student teaches it
-                wave = [with_teacher_file(s, str(teacher_file(out, s.teacher_job)))
-                        if s.teacher_job is not None else s for s in wave]
-                for res in execute(wave, backend=backend, workers=workers, address=address,
-                                   on_step=per_step):
-                    res.metrics.extend(drift_metrics(res, store))
-                    store.write_job(res, backend=backend, files=write_checkpoints(out, res))
-                    if per_step is None:
-                        bar.update(res.spec.develop.steps, note=res.spec.job_id)
+            # a job starts as soon as the job whose student teaches it has been stored
+            waiting = [s for s in todo if s.teacher_job is not None and s.teacher_job not in done]
+            ready = [with_teacher_file(s, str(teacher_file(out, s.teacher_job)))
+                     if s.teacher_job is not None else s for s in todo if s not in waiting]
+
+            def released(res: JobResult) -> list[JobSpec]:
+                now = [s for s in waiting if s.teacher_job == res.spec.job_id]
+                for s in now:
+                    waiting.remove(s)
+                return [with_teacher_file(s, str(teacher_file(out, s.teacher_job))) for s in now]
+
+            for res in execute(ready, backend=backend, workers=workers, address=address,
+                               on_step=per_step, more=released):
+                res.metrics.extend(drift_metrics(res, store))
+                store.write_job(res, backend=backend, files=write_checkpoints(out, res))
+                if per_step is None:
+                    bar.update(res.spec.develop.steps, note=res.spec.job_id)
         write_outputs(out)
     return RunSummary(out=out, jobs=len(specs), skipped=len(done), ran=len(todo),
                       wall_seconds=time.perf_counter() - t0)

@@ -175,3 +175,30 @@ def test_drift_is_measured_against_the_first_generation_of_the_lineage(tmp_path)
         got = drift_metrics(student, store)
         assert got == [("arm_0", 4, 30, "agreement_gen0", 0.75), ("arm_0", 4, 30, "drift", 0.25)]
         assert drift_metrics(JobResult(spec=specs["gen-0/seed-0"]), store) == []
+
+
+@pytest.mark.parametrize("backend", ["serial", "process"])
+def test_a_backend_starts_a_released_job_once_the_caller_has_taken_its_teachers(backend):
+    """The backends run the dependency graph: ``more(result)`` is asked only after the
+    caller has taken that result (stored it), and what it returns runs in the same call."""
+    from dataclasses import replace
+
+    from socialpoint.population.backends import execute
+
+    specs = {s.job_id: s for s in job_specs(loads_experiment(LINEAGE.replace("steps = 30", "steps = 3")))}
+    first = [specs["gen-0/seed-0"], specs["gen-0/seed-1"]]
+    later = {"gen-0/seed-0": [replace(specs["sibling/seed-0"], teacher_job=None, teacher_kind="human",
+                                      develop=replace(specs["gen-0/seed-0"].develop))]}
+    log = []
+
+    def more(res):
+        log.append(("more", res.spec.job_id))
+        return later.get(res.spec.job_id, [])
+
+    for res in execute(first, backend=backend, workers=2, more=more):
+        log.append(("took", res.spec.job_id))
+    took = [j for what, j in log if what == "took"]
+    assert sorted(took) == ["gen-0/seed-0", "gen-0/seed-1", "sibling/seed-0"]
+    for job in took:
+        assert log.index(("took", job)) < log.index(("more", job))
+    assert took.index("sibling/seed-0") > took.index("gen-0/seed-0")
