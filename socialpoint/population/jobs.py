@@ -58,6 +58,10 @@ class JobSpec:
             :func:`with_teacher_file` once that job has run; None: no such job.
         root_job: The first job of this job's lineage (generation 0 of its chain of
             conditions ``taught_by`` one another, the same seed); None: this job is one.
+        teacher_file: The teacher job's agent file relative to the run directory (what the
+            job's own agent files record of their teacher, so that their bytes do not
+            depend on where the run directory is); set with the seat's file by
+            :func:`with_teacher_file`.
     """
 
     run: str
@@ -73,6 +77,7 @@ class JobSpec:
     measure_stages: int | None = None
     teacher_job: str | None = None
     root_job: str | None = None
+    teacher_file: str | None = None
 
     @property
     def job_id(self) -> str:
@@ -165,16 +170,18 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
 TEACHER_TO_COME = "<the teacher job's agent file>"
 
 
-def with_teacher_file(spec: JobSpec, path: str) -> JobSpec:
+def with_teacher_file(spec: JobSpec, path: str, relative: str | None = None) -> JobSpec:
     """The job with its teacher's agent file (``path``) in the teacher's seat (the last; its
-    noises kept)."""
+    noises kept), and ``relative`` (the same file relative to the run directory) as what
+    its agent files record."""
     from dataclasses import replace
 
     if spec.teacher_job is None:
         return spec
     seat = ("saved", {**spec.develop.policies[-1][1], "agent_file": str(path)})
     cfg = replace(spec.develop, policies=(*spec.develop.policies[:-1], seat))
-    return replace(spec, develop=cfg, policies=cfg.seat_policies())
+    return replace(spec, develop=cfg, policies=cfg.seat_policies(),
+                   teacher_file=relative if relative is not None else str(path))
 
 
 def waves(specs: list[JobSpec]) -> list[list[JobSpec]]:
@@ -320,6 +327,8 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
         base = f"{spec.job_id}/{agent_id}"
         meta = {**agent_meta(cfg, training, agent_id), "job": spec.job_id, "condition": spec.condition,
                 "teacher": spec.teacher, "generation": spec.generation}
+        if spec.teacher_file is not None:     # the teacher's file as the run directory names it
+            meta["develop"]["policies"][-1][1]["agent_file"] = spec.teacher_file
         for st_end, ck in sorted(ends.items()):
             if ck.memory is not None:
                 res.checkpoints[f"{base}/stage-{st_end}.json"] = ck.memory

@@ -112,14 +112,19 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
             per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
             # a job starts as soon as the job whose student teaches it has been stored
             waiting = [s for s in todo if s.teacher_job is not None and s.teacher_job not in done]
-            ready = [with_teacher_file(s, str(teacher_file(out, s.teacher_job)))
-                     if s.teacher_job is not None else s for s in todo if s not in waiting]
+            def seated(s: JobSpec) -> JobSpec:
+                if s.teacher_job is None:
+                    return s
+                path = teacher_file(out, s.teacher_job)
+                return with_teacher_file(s, str(path.resolve()), str(path.relative_to(out)))
+
+            ready = [seated(s) for s in todo if s not in waiting]
 
             def released(res: JobResult) -> list[JobSpec]:
                 now = [s for s in waiting if s.teacher_job == res.spec.job_id]
                 for s in now:
                     waiting.remove(s)
-                return [with_teacher_file(s, str(teacher_file(out, s.teacher_job))) for s in now]
+                return [seated(s) for s in now]
 
             for res in execute(ready, backend=backend, workers=workers, address=address,
                                on_step=per_step, more=released):

@@ -137,6 +137,7 @@ def test_a_lineage_on_ray_and_after_kill_9_equals_a_serial_run(tmp_path):
     run_experiment(loads_experiment(text), tmp_path / "ray", backend="ray", workers=2,
                    progress=False)
     assert _final(tmp_path / "ray").equals(reference)
+    assert dump(tmp_path / "ray") == dump(tmp_path / "serial")     # every table, files' bytes too
     path = tmp_path / "lineage.toml"
     path.write_text(text)
     out = tmp_path / "killed"
@@ -156,3 +157,4 @@ def test_a_lineage_on_ray_and_after_kill_9_equals_a_serial_run(tmp_path):
         after = dict(store.rows("SELECT job, wall_seconds FROM jobs"))
     assert all(after[j] == w for j, w in before.items())        # finished jobs never redone
     assert _final(out).equals(reference)
+    assert dump(out) == dump(tmp_path / "serial")

@@ -15,7 +15,7 @@ import pytest
 from socialpoint.population import load_run, loads_experiment, run_experiment
 from socialpoint.population.experiment import ExperimentError
 from socialpoint.population.jobs import job_specs, waves
-from socialpoint.population.store import FILENAME, Store
+from socialpoint.population.store import FILENAME, RESULT_TABLES, Store
 
 LINEAGE = """
 name = "lineage"
@@ -80,8 +80,9 @@ def test_a_lineage_runs_each_generation_after_its_teacher_and_records_who_taught
     assert summary.ran == 8
     run = load_run(out)
     # gen-1's teacher is gen-0's student of the same seed, as it ended training
-    assert _teacher_file_of(run, "gen-1/seed-1") == str(run.agent_path("gen-0/seed-1"))
-    assert _teacher_file_of(run, "gen-2/seed-0") == str(run.agent_path("gen-1/seed-0"))
+    # (named relative to the run directory, so the files' bytes do not depend on where it is)
+    assert _teacher_file_of(run, "gen-1/seed-1") == str(run.agent_path("gen-0/seed-1").relative_to(out))
+    assert _teacher_file_of(run, "gen-2/seed-0") == str(run.agent_path("gen-1/seed-0").relative_to(out))
     agents = run.agents()
     assert dict(zip(agents.job, agents.generation, strict=True)) == {
         f"{c}/seed-{k}": g for c, g in (("gen-0", 0), ("gen-1", 1), ("gen-2", 2), ("sibling", 1))
@@ -150,6 +151,9 @@ def test_a_lineage_gives_the_same_results_on_the_process_backend(tmp_path):
     a = load_run(tmp_path / "serial").final().sort_values("job").reset_index(drop=True)
     b = load_run(tmp_path / "process").final().sort_values("job").reset_index(drop=True)
     assert a.equals(b)
+    with Store(tmp_path / "serial" / FILENAME) as x, Store(tmp_path / "process" / FILENAME) as y:
+        for table in RESULT_TABLES:                  # every row, the files' bytes included
+            assert x.dump(table) == y.dump(table), table
     assert (tmp_path / "serial" / "lineage.graphml").read_bytes() == (
         tmp_path / "process" / "lineage.graphml").read_bytes()
 
