@@ -133,6 +133,11 @@ class DevelopmentalConfig:
             and the other's hand, each relative to the object in the image, lie within this
             many pixels (at 780 px width) of each other's ...
         approach_weber: ... plus this fraction of their distance from the object.
+        approach_anywhere: Reaches look alike by that geometry relative to the object
+            wherever the object lay (what a push does is learnt once for every place: the
+            finger's approach and the other's hand, relative to the object, are what
+            decide where it goes); False: also only for objects within
+            ``neighbour_radius`` of each other.
         approach_shrinkage: Pseudo-activations with which the value of reaches alike is
             pulled towards that of every reach for objects near there.
         caution: In task mode a move beside an object counts for the value of the reach it
@@ -183,6 +188,7 @@ class DevelopmentalConfig:
     approach_fields: int = 16
     approach_similarity: float = 20.0
     approach_weber: float = 0.3
+    approach_anywhere: bool = True
     approach_shrinkage: float = 3.0
     caution: float = 0.25
     landing_surprise: float = 3.0
@@ -216,20 +222,22 @@ class DevelopmentalConfig:
         number("landing_surprise", self.landing_surprise, lo=0.0, hi=100.0)
         number("landing_resolution_deg", self.landing_resolution_deg, lo=0.0, hi=90.0)
         one_of("neighbour_weighting", self.neighbour_weighting, ("uniform", "activations"))
-        if not isinstance(self.same_motor_plane, bool):
-            raise TypeError(f"same_motor_plane must be true or false, got {self.same_motor_plane!r}")
+        for name in ("same_motor_plane", "approach_anywhere"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
 
     @classmethod
     def noise_free(cls, **changes: Any) -> DevelopmentalConfig:
         """The controller as it was for the noise-free world: one look at each motor field
         after the vision lift, a motor-vision map that never forgets, a plain mean of the 3
         nearest places as a field's prior (not pulled towards the plane's places, weighed
-        as one activation), landings that never surprise and saturation on novelty alone.
+        as one activation), landings that never surprise, saturation on novelty alone and
+        reaches alike only for objects near each other.
         In the ideal world it reproduces the earlier figures exactly (tested)."""
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
                     neighbour_evidence=0.0, kind_weight=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
-                    staging=StagingConfig(probability_change=None))
+                    approach_anywhere=False, staging=StagingConfig(probability_change=None))
         return cls(**{**base, **changes})
 
     @property
@@ -991,15 +999,15 @@ class DevelopmentalAgent:
         if arrays is None:
             return self.target_value(kind, f), False, k
         a_c, e_c, o_c = arrays
-        near, with_other = self._object_distances(kind, f, other)
+        near, with_other, hand = self._object_distances(kind, f, other)
         own = (f, -1 if eff is None else eff, other)
         # the baseline: reaches for objects near here with the other where it is, from
         # anywhere; failing that, every reach for objects near here
         wide = 4 * self.cfg.neighbours
         base = (self._pool(kind, with_other, own, wide) or self._pool(kind, near, own, wide))
         baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
-        alike = self._pool(kind, np.maximum(with_other, self._offset_distance(
-            a_c, e_c, f, eff)), own)
+        alike = self._pool(kind, np.maximum(hand if self.cfg.approach_anywhere else with_other,
+                                            self._offset_distance(a_c, e_c, f, eff)), own)
         if alike is None:
             return baseline, False, k
         # a few lucky reaches say little: they are pulled towards the baseline
@@ -1021,11 +1029,11 @@ class DevelopmentalAgent:
         return np.where(np.isnan(d), np.inf, d) / tolerance
 
     def _object_distances(self, kind: str, f: int, other: Condition | None
-                          ) -> tuple[np.ndarray, np.ndarray]:
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For every remembered reach for ``kind``: how far its object was from field ``f``
-        (units of ``neighbour_radius``), and the larger of that and how unlike its other's
-        place was (memoised until the memory next changes: the candidates of one object
-        share them)."""
+        (units of ``neighbour_radius``), the larger of that and how unlike its other's
+        place was, and that unlikeness alone (memoised until the memory next changes: the
+        candidates of one object share them)."""
         memo = self._fresh_values()
         key = ("geometry", kind, f, other)
         got = memo.get(key)
@@ -1035,7 +1043,7 @@ class DevelopmentalAgent:
             near = np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
                                                                  * self.scale)
             hand = self._offset_distance(a_c, o_c, f, None if other is None else int(other.args[0]))
-            got = memo[key] = (near, np.maximum(near, hand))
+            got = memo[key] = (near, np.maximum(near, hand), hand)
         return got
 
     def _pool(self, kind: str, dist: np.ndarray, own: tuple[int, int, Condition | None],

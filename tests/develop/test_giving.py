@@ -281,3 +281,26 @@ def test_a_stage_4_robots_reaches_survive_saving():
     # a similar reach is familiar, an unlike one is not
     assert clone.approach_familiar("block", a, e2, hand(h))
     assert not clone.approach_familiar("block", a, elsewhere, hand(h))
+
+
+@pytest.mark.parametrize("anywhere", [True, False])
+def test_a_push_learnt_at_one_place_is_known_at_another_with_the_same_geometry(anywhere):
+    """With ``approach_anywhere`` a reach alike in the finger's and the hand's places
+    relative to the object counts wherever the object lay; without it only near there."""
+    from dataclasses import replace as dc_replace
+
+    agent = _robot_in_stage_4()
+    agent.cfg = dc_replace(agent.cfg, approach_anywhere=anywhere)
+    vf = agent.memory.visual_fields
+    here = [vf.observe(u, v) for u, v in ((300, 200), (330, 260), (320, 120))]
+    there = [vf.observe(u, v) for u, v in ((560, 330), (590, 390), (580, 250))]  # 290 px away
+    a, e, h = here
+    pre = agent.social_context("block", a, e, hand(h))
+    act = TargetAction(frozenset({effector(a)}))
+    for _ in range(3):
+        agent.memory.record(pre, act, {effector(a)}, reward=2.0)
+    agent._note_approach(pre, act)
+    b, e2, h2 = there
+    assert agent.approach_familiar("block", b, e2, hand(h2)) == anywhere
+    # and one unlike it in where the finger starts is not alike anywhere
+    assert not agent.approach_familiar("block", b, vf.observe(560, 250), hand(h2))
