@@ -135,9 +135,11 @@ class DevelopmentalConfig:
         approach_weber: ... plus this fraction of their distance from the object.
         approach_anywhere: Reaches look alike by that geometry relative to the object
             wherever the object lay (what a push does is learnt once for every place: the
-            finger's approach and the other's hand, relative to the object, are what
-            decide where it goes); False: also only for objects within
-            ``neighbour_radius`` of each other.
+            finger's approach and the other's hand, relative to the object, decide where
+            it goes); False (the default): also only for objects within
+            ``neighbour_radius`` of each other. On, giving rises (seeds 501-505: 0.335
+            against 0.205) but the robot goes round objects nobody asked for, so pointing
+            and touching fall (0.795 and 0.835 against 0.945 and 0.885; docs/stages.md).
         approach_shrinkage: Pseudo-activations with which the value of reaches alike is
             pulled towards that of every reach for objects near there.
         caution: In task mode a move beside an object counts for the value of the reach it
@@ -188,7 +190,7 @@ class DevelopmentalConfig:
     approach_fields: int = 16
     approach_similarity: float = 20.0
     approach_weber: float = 0.3
-    approach_anywhere: bool = True
+    approach_anywhere: bool = False
     approach_shrinkage: float = 3.0
     caution: float = 0.25
     landing_surprise: float = 3.0
@@ -231,13 +233,12 @@ class DevelopmentalConfig:
         """The controller as it was for the noise-free world: one look at each motor field
         after the vision lift, a motor-vision map that never forgets, a plain mean of the 3
         nearest places as a field's prior (not pulled towards the plane's places, weighed
-        as one activation), landings that never surprise, saturation on novelty alone and
-        reaches alike only for objects near each other.
+        as one activation), landings that never surprise and saturation on novelty alone.
         In the ideal world it reproduces the earlier figures exactly (tested)."""
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
                     neighbour_evidence=0.0, kind_weight=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
-                    approach_anywhere=False, staging=StagingConfig(probability_change=None))
+                    staging=StagingConfig(probability_change=None))
         return cls(**{**base, **changes})
 
     @property
