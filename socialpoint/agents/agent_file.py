@@ -7,7 +7,7 @@ name, its parameters and the seat's sizes) and free-form metadata from whoever s
 (e.g. the development run that trained it)::
 
     {
-      "format_version": 2,
+      "format_version": 3,
       "kind": "socialpoint.agent",
       "policy": "developmental",
       "params": {...},                       # the factory's params
@@ -26,10 +26,10 @@ A damaged, truncated or wrong-version file raises :class:`AgentFileError` naming
 file and the problem.
 
 Version history: 2 added the developmental robot's ``kind_weight``, ``landing_surprise``
-and ``landing_resolution_deg`` (and its state's ``landings``). A version-1 file still
-loads: a developmental parameter it does not name, among those added since, takes the
-value that switches its feature off (:data:`ADDED_SINCE_VERSION_1`), so the robot acts
-as it did when it was saved.
+and ``landing_resolution_deg`` (and its state's ``landings``); 3 its ``approach_anywhere``
+(on by default since). An older file still loads: a developmental parameter it does not
+name, among those added since its version, takes the value that switches its feature off
+(:data:`ADDED_SINCE`), so the robot acts as it did when it was saved.
 """
 
 from __future__ import annotations
@@ -50,11 +50,16 @@ __all__ = ["AGENT_FORMAT_VERSION", "AgentFileError", "SavedAgent", "agent_docume
            "restore_agent", "save_agent"]
 
 #: Version of the agent-file format written by :func:`save_agent`.
-AGENT_FORMAT_VERSION = 2
+AGENT_FORMAT_VERSION = 3
 #: Developmental parameters added since format version 1, each with the value that switches
 #: its feature off (what a robot saved without it did).
 ADDED_SINCE_VERSION_1: dict[str, Any] = {"plane_weight": 0.0, "neighbour_evidence": 0.0,
                                          "kind_weight": 0.0, "landing_surprise": 0.0}
+#: Developmental parameters added since format version 2, likewise.
+ADDED_SINCE_VERSION_2: dict[str, Any] = {"approach_anywhere": False}
+#: Format version -> the developmental parameters a file of it may lack, with their "off".
+ADDED_SINCE: dict[int, dict[str, Any]] = {1: {**ADDED_SINCE_VERSION_1, **ADDED_SINCE_VERSION_2},
+                                          2: ADDED_SINCE_VERSION_2}
 _KIND = "socialpoint.agent"
 _KEYS = ("format_version", "kind", "policy", "params", "context", "state", "meta")
 
@@ -145,7 +150,7 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     if doc.get("kind") != _KIND:
         raise fail(f"not an agent file ('kind' is {doc.get('kind')!r}, expected {_KIND!r})")
     version = doc.get("format_version")
-    if version not in (1, AGENT_FORMAT_VERSION) or isinstance(version, bool):
+    if version not in (1, 2, AGENT_FORMAT_VERSION) or isinstance(version, bool):
         raise fail(f"unsupported agent format_version {version!r} (this version reads 1 to "
                    f"{AGENT_FORMAT_VERSION})")
     missing = [k for k in _KEYS if k not in doc]
@@ -154,8 +159,8 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     name, params, ctx, meta = doc["policy"], doc["params"], doc["context"], doc["meta"]
     if not isinstance(name, str) or not isinstance(params, dict) or not isinstance(meta, dict):
         raise fail("'policy' must be a string, 'params' and 'meta' objects")
-    if version == 1 and name == "developmental":
-        params = {**ADDED_SINCE_VERSION_1, **params}
+    if name == "developmental" and version in ADDED_SINCE:
+        params = {**ADDED_SINCE[version], **params}
     try:
         context = PolicyContext(**ctx)
     except TypeError as exc:

@@ -134,12 +134,11 @@ class DevelopmentalConfig:
             many pixels (at 780 px width) of each other's ...
         approach_weber: ... plus this fraction of their distance from the object.
         approach_anywhere: Reaches look alike by that geometry relative to the object
-            wherever the object lay (what a push does is learnt once for every place: the
+            wherever the object lay, among reaches into the same plane of the robot's
+            motor space (what a push on the table does is learnt once for every place: the
             finger's approach and the other's hand, relative to the object, decide where
-            it goes); False (the default): also only for objects within
-            ``neighbour_radius`` of each other. On, giving rises (seeds 501-505: 0.335
-            against 0.205) but the robot goes round objects nobody asked for, so pointing
-            and touching fall (0.795 and 0.835 against 0.945 and 0.885; docs/stages.md).
+            it goes); False: also only for objects within ``neighbour_radius`` of each
+            other (giving about half as often; docs/stages.md).
         approach_shrinkage: Pseudo-activations with which the value of reaches alike is
             pulled towards that of every reach for objects near there.
         caution: In task mode a move beside an object counts for the value of the reach it
@@ -190,7 +189,7 @@ class DevelopmentalConfig:
     approach_fields: int = 16
     approach_similarity: float = 20.0
     approach_weber: float = 0.3
-    approach_anywhere: bool = False
+    approach_anywhere: bool = True
     approach_shrinkage: float = 3.0
     caution: float = 0.25
     landing_surprise: float = 3.0
@@ -233,12 +232,13 @@ class DevelopmentalConfig:
         """The controller as it was for the noise-free world: one look at each motor field
         after the vision lift, a motor-vision map that never forgets, a plain mean of the 3
         nearest places as a field's prior (not pulled towards the plane's places, weighed
-        as one activation), landings that never surprise and saturation on novelty alone.
+        as one activation), landings that never surprise, saturation on novelty alone and
+        reaches alike only for objects near each other.
         In the ideal world it reproduces the earlier figures exactly (tested)."""
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
                     neighbour_evidence=0.0, kind_weight=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
-                    staging=StagingConfig(probability_change=None))
+                    approach_anywhere=False, staging=StagingConfig(probability_change=None))
         return cls(**{**base, **changes})
 
     @property
@@ -361,6 +361,7 @@ class DevelopmentalAgent:
         self._map_version = 0                  # counts changes of the motor-vision map
         self._plane_values = _Memo()           # while learning, per plane_every epoch
         self._planes = _Memo()                 # field -> its reach plane, per map version
+        self._planes_of_rows = _Memo()         # kind -> its reaches' planes, per map version
         self._learning = False                 # inside a learning step (see _plane_value)
         self._approach_arrays: dict[str, tuple[np.ndarray, ...]] = {}
         self._approach_keys: dict[str, list[tuple[frozenset[Condition], TargetAction]]] = {}
@@ -1007,12 +1008,27 @@ class DevelopmentalAgent:
         wide = 4 * self.cfg.neighbours
         base = (self._pool(kind, with_other, own, wide) or self._pool(kind, near, own, wide))
         baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
-        alike = self._pool(kind, np.maximum(hand if self.cfg.approach_anywhere else with_other,
-                                            self._offset_distance(a_c, e_c, f, eff)), own)
+        if self.cfg.approach_anywhere:          # alike wherever, in the same plane of reach
+            where = np.where(self._row_planes(kind) == _plane_code(self._reach_plane(f)), hand,
+                             np.inf)
+        else:
+            where = with_other
+        alike = self._pool(kind, np.maximum(where, self._offset_distance(a_c, e_c, f, eff)), own)
         if alike is None:
             return baseline, False, k
         # a few lucky reaches say little: they are pulled towards the baseline
         return (alike[0] + k * baseline) / (alike[1] + k), True, alike[1] + k
+
+    def _row_planes(self, kind: str) -> np.ndarray:
+        """For every remembered reach for ``kind``: the plane of the robot's motor space its
+        object's field is reached in (:func:`_plane_code`; kept until the motor-vision map
+        changes or a reach joins)."""
+        rows = self._approaches[kind]
+        memo = self._planes_of_rows.fresh(self._map_version)
+        got = memo.get(kind)
+        if got is None or len(got) != len(rows):
+            got = memo[kind] = np.array([_plane_code(self._reach_plane(r[0])) for r in rows])
+        return got
 
     def _offset_distance(self, a_c: np.ndarray, col: np.ndarray, f: int, g: int | None
                          ) -> np.ndarray:
@@ -1437,6 +1453,11 @@ def _landings_from(landings: Any) -> tuple[int, np.ndarray]:
         raise ValueError(f"landings sq must be 3 numbers, got {sq!r}")
     n = integer("landings n", landings["n"], lo=0)
     return n, np.array([number(f"landings sq[{i}]", x, lo=0.0) for i, x in enumerate(sq)])
+
+
+def _plane_code(plane: bool | None) -> float:
+    """A reach plane as a number: 1 the raised plane, 0 the table plane, -1 not reachable."""
+    return -1.0 if plane is None else float(plane)
 
 
 def _is_social(pre: frozenset[Condition]) -> bool:

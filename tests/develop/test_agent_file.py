@@ -199,13 +199,20 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     from socialpoint.agents.agent_file import ADDED_SINCE_VERSION_1
 
     doc = outcome.training.agent_document()
-    assert doc["format_version"] == 2
+    assert doc["format_version"] == 3
     params = {k: v for k, v in doc["params"].items()
-              if k not in ("kind_weight", "landing_surprise", "landing_resolution_deg")}
+              if k not in ("kind_weight", "landing_surprise", "landing_resolution_deg",
+                           "approach_anywhere")}
     state = {k: v for k, v in doc["state"].items() if k != "landings"}
     old = restore_agent(dict(doc, format_version=1, params=params, state=state)).policy
     assert old.cfg.kind_weight == 0.0 and old.cfg.landing_surprise == 0.0
+    assert old.cfg.approach_anywhere is False
     assert old.cfg.plane_weight == doc["params"]["plane_weight"]       # named: kept
     assert set(ADDED_SINCE_VERSION_1) >= {"kind_weight", "landing_surprise"}
     now = restore_agent(doc).policy
     assert now.cfg.kind_weight == doc["params"]["kind_weight"] > 0
+    assert now.cfg.approach_anywhere is True
+    # a version-2 file (before approach_anywhere) keeps its robot as it was
+    v2 = {k: v for k, v in doc["params"].items() if k != "approach_anywhere"}
+    assert restore_agent(dict(doc, format_version=2, params=v2)).policy.cfg.approach_anywhere is False
+    assert restore_agent(dict(doc, format_version=2)).policy.cfg.approach_anywhere is True
