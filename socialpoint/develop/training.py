@@ -38,6 +38,7 @@ from socialpoint.agents.policy import (
 from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE, SUCCESS, Setup, Stage, stage
 from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
+from socialpoint.seating import seat_beside, table_seats  # noqa: F401 (re-exported)
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
     MAX_EVAL_TRIALS,
@@ -47,7 +48,7 @@ from socialpoint.validation import (
     integer,
     one_of,
 )
-from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig, TableConfig, WorldConfig
+from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig
 
 IDLE = HumanConfig(present=False, fetch=False, request=False, speak=False)
 
@@ -278,28 +279,6 @@ class DevelopConfig:
                 raise TypeError(f"other_humans must be a list of profiles, got {d['other_humans']!r}")
             d["other_humans"] = tuple(HumanProfile(**h) for h in d["other_humans"])
         return cls(**d)
-
-
-def table_seats(*, robots: int, humans: int, seats: int, seating: tuple[int, ...] | None = None
-                ) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """(robot seats, human seats) of a table of ``seats`` seats (``seating``: robots then
-    humans; None: the env's default).
-
-    Raises:
-        ValueError: A seating that does not fit.
-    """
-    return WorldConfig(robots=robots, humans=humans, table=TableConfig(seats=seats),
-                       seating=seating).seat_assignment()
-
-
-def seat_beside(robots: tuple[int, ...], humans: tuple[int, ...], seats: int, index: int = 0
-                ) -> int | None:
-    """A free seat beside robot ``index`` of a table whose robots and humans sit at
-    ``robots`` and ``humans`` (of ``seats`` seats): the next seat round the table, else the
-    one before; None if both are taken. Where a requester or a robot teacher sits."""
-    mine = robots[index]
-    taken = set(robots) | set(humans)
-    return next((s for s in ((mine + 1) % seats, (mine - 1) % seats) if s not in taken), None)
 
 
 def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int | None = None,

@@ -544,7 +544,7 @@ def _noise_profile(ck: _Checker, path: str, value: Any, teachers: Mapping[str, T
 
 def _teacher_seat(ck: _Checker, path: str, table: Table) -> int:
     """The seat beside the student (the next round the table, else the one before)."""
-    from socialpoint.develop.training import seat_beside, table_seats
+    from socialpoint.seating import seat_beside, table_seats
 
     robots, humans = table_seats(robots=len(table.robots), humans=table.humans,
                                  seats=table.seats, seating=table.seating)

@@ -208,7 +208,7 @@ def waves(specs: list[JobSpec]) -> list[list[JobSpec]]:
 
 def _seat_assignment(exp: Experiment) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """(robot seats, human seats) of the experiment's table."""
-    from socialpoint.develop.training import table_seats
+    from socialpoint.seating import table_seats
 
     t = exp.table
     return table_seats(robots=len(t.robots), humans=t.humans, seats=t.seats, seating=t.seating)
