@@ -154,9 +154,12 @@ def test_the_paper_tables_read_a_stage_4_memory(outcome):
 def test_episodes_show_a_request_from_stage_4_on(outcome):
     from dataclasses import replace
 
+    from socialpoint.agents.agent_file import restore_agent
     from socialpoint.develop.run import record_episodes
 
-    with_request = record_episodes(outcome.agent, CFG)
-    without = record_episodes(outcome.agent, replace(CFG, stages=3))
+    # the same robot each time (its generator breaks ties between equal values in task mode)
+    doc = outcome.training.agent_document()
+    with_request = record_episodes(restore_agent(doc).policy, CFG)
+    without = record_episodes(restore_agent(doc).policy, replace(CFG, stages=3))
     assert len(with_request) > len(without) > 0
     assert all(np.array_equal(a, b) for a, b in zip(without, with_request, strict=False))
