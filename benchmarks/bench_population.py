@@ -8,7 +8,7 @@ generations.
 Targets: ``populations/default.toml`` <= 5 minutes on 2 cores (with ``--backend process``,
 as the README runs it); process and Ray with 2 workers >= 1.7x over serial on 8 seeds (issue
 5) and on 4 lineages x 3 generations (issue 11: a generation's job waits for its teacher's,
-so the backends run the jobs in waves). Figures, not a test: timings depend on the machine.
+so the backends run the teaching graph). Figures, not a test: timings depend on the machine.
 """
 
 from __future__ import annotations

@@ -1025,9 +1025,10 @@ class DevelopmentalAgent:
         changes or a reach joins)."""
         rows = self._approaches[kind]
         memo = self._planes_of_rows.fresh(self._map_version)
-        got = memo.get(kind)
-        if got is None or len(got) != len(rows):
-            got = memo[kind] = np.array([_plane_code(self._reach_plane(r[0])) for r in rows])
+        got = memo.get(kind, np.empty(0))
+        if len(got) < len(rows):                   # reaches only join: code the new ones
+            got = memo[kind] = np.concatenate(
+                [got, [_plane_code(self._reach_plane(r[0])) for r in rows[len(got):]]])
         return got
 
     def _offset_distance(self, a_c: np.ndarray, col: np.ndarray, f: int, g: int | None

@@ -166,9 +166,7 @@ class Run:
         """A final metric along every lineage: lineage (its conditions, ``" > "``-joined),
         seed, generation, job, condition, value (NaN where the job has no such figure). A job
         that several lineages share (a tree) appears in each."""
-        final = self.final(agent=agent)
-        values = ({} if metric not in final else
-                  dict(zip(final["job"], final[metric].astype(float), strict=True)))
+        values = _by_job(self.final(agent=agent), metric)
         rows = [(g.name, g.seed, gen, job, job.rsplit("/", 1)[0], values.get(job, float("nan")))
                 for g in self._lineages() for job, gen in zip(g.jobs, g.generations, strict=True)]
         return pd.DataFrame(rows, columns=["lineage", "seed", "generation", "job", "condition",
@@ -180,15 +178,10 @@ class Run:
         probes; NaN for a lineage of one generation) and agreement_teacher (the mean over its
         robot-taught generations)."""
         final = self.final(agent=agent)
-
-        def column(name: str) -> dict[str, float]:
-            return {} if name not in final else dict(zip(final["job"], final[name].astype(float),
-                                                         strict=True))
-
-        drift, agree = column("drift"), column("agreement_teacher")
+        drift, agree = _by_job(final, "drift"), _by_job(final, "agreement_teacher")
         rows = []
         for g in self._lineages():
-            taught = [agree[j] for j in g.jobs if agree.get(j) == agree.get(j) and j in agree]
+            taught = [agree[j] for j in g.jobs if j in agree]
             rows.append((g.name, g.seed, len(g.jobs), g.jobs[0], g.leaf,
                          drift.get(g.leaf, float("nan")),
                          sum(taught) / len(taught) if taught else float("nan")))
@@ -383,6 +376,14 @@ class Run:
                 memory=self._json(self._agent_dir(job, agent) / "stage-2.json"),
                 agent=self._json(self.agent_path(job, agent, 2)))
         return visual_fields_png(fields_panels(shim, snapshots), None, self.experiment.camera)
+
+
+def _by_job(final: pd.DataFrame, metric: str) -> dict[str, float]:
+    """Job -> a final metric, for the jobs that have it (none if no job has)."""
+    if metric not in final:
+        return {}
+    col = final[["job", metric]].dropna()
+    return dict(zip(col["job"], col[metric].astype(float), strict=True))
 
 
 def load_run(path: str | Path) -> Run:

@@ -6,7 +6,7 @@ results do not depend on the backend. Jobs that depend on others (a generation t
 the robot of an earlier job) are released by ``more``: after the runner has taken a
 result (stored it, written its files), the backend asks ``more(result)`` for the jobs that
 result has made ready and starts them at once, while the others run on — the backend runs
-the dependency graph, not waves.
+the dependency graph: nothing waits for a whole generation.
 """
 
 from __future__ import annotations

@@ -184,28 +184,6 @@ def with_teacher_file(spec: JobSpec, path: str, relative: str | None = None) -> 
                    teacher_file=relative if relative is not None else str(path))
 
 
-def waves(specs: list[JobSpec]) -> list[list[JobSpec]]:
-    """The jobs by depth in the teaching graph: each job after the job that teaches it
-    (chains and trees of generations; the rest in the first), file order kept within one.
-    The backends do not wait for a whole level: a job starts once its teacher's has run."""
-    depth: dict[str, int] = {}
-    by_id = {s.job_id: s for s in specs}
-
-    def level(s: JobSpec) -> int:
-        if s.job_id not in depth:
-            t = s.teacher_job
-            depth[s.job_id] = 0 if t is None or t not in by_id else level(by_id[t]) + 1
-        return depth[s.job_id]
-
-    out: list[list[JobSpec]] = []
-    for s in specs:
-        d = level(s)
-        while len(out) <= d:
-            out.append([])
-        out[d].append(s)
-    return out
-
-
 def _seat_assignment(exp: Experiment) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """(robot seats, human seats) of the experiment's table."""
     from socialpoint.seating import table_seats

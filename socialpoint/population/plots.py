@@ -122,30 +122,9 @@ LINEAGE_METRICS = ("pointing_rate_far", "giving_success", "touch_success_in_reac
                    "agreement_teacher", "drift")
 
 
-def lineages(run: Any) -> dict[str, list[list[str]]]:
-    """Each lineage of a run, by its first condition (taught by a scripted profile): the
-    conditions of each generation, in order (several in one generation: a tree)."""
-    g = run.lineage()
-    cond_of = {n: d.get("condition") for n, d in g.nodes(data=True) if d.get("kind") == "job"}
-    gen_of = {n: int(d.get("generation", 0)) for n, d in g.nodes(data=True) if d.get("kind") == "job"}
-    out: dict[str, list[list[str]]] = {}
-    for root in sorted({c for n, c in cond_of.items()
-                        if not any(p in cond_of for p in g.predecessors(n))}, key=run.conditions.index):
-        members = {n for n in cond_of if cond_of[n] == root}
-        for n in list(members):
-            members |= {d for d in nx.descendants(g, n) if d in cond_of}
-        by_gen: dict[int, list[str]] = {}
-        for n in sorted(members, key=lambda n: (gen_of[n], run.conditions.index(cond_of[n]))):
-            conds = by_gen.setdefault(gen_of[n], [])
-            if cond_of[n] not in conds:
-                conds.append(cond_of[n])
-        out[root] = [by_gen[k] for k in sorted(by_gen)]
-    return out
-
-
 def has_lineage(run: Any) -> bool:
     """Whether a run has a generation taught by an earlier one."""
-    return any(len(gens) > 1 for gens in lineages(run).values())
+    return bool((run.lineages()["generations"] > 1).any())
 
 
 def lineages_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:

@@ -14,7 +14,7 @@ import pytest
 
 from socialpoint.population import load_run, loads_experiment, run_experiment
 from socialpoint.population.experiment import ExperimentError
-from socialpoint.population.jobs import job_specs, waves
+from socialpoint.population.jobs import job_specs
 from socialpoint.population.store import FILENAME, RESULT_TABLES, Store
 
 LINEAGE = """
@@ -48,10 +48,8 @@ def test_a_taught_condition_is_a_generation_of_robot_teachers():
     assert [s.generation for s in (g0, g1, g2, sib)] == [0, 1, 2, 1]
     assert (g0.teacher_job, g1.teacher_job, g2.teacher_job) == (None, "gen-0/seed-1", "gen-1/seed-1")
     assert (g1.teacher, g1.teacher_kind, g1.develop.robots, g1.develop.p_help) == ("gen-0", "robot", 2, 0.0)
-    order = [[s.job_id for s in w] for w in waves(list(specs.values()))]
-    assert order == [["gen-0/seed-0", "gen-0/seed-1"],
-                     ["gen-1/seed-0", "gen-1/seed-1", "sibling/seed-0", "sibling/seed-1"],
-                     ["gen-2/seed-0", "gen-2/seed-1"]]
+    assert (sib.teacher_job, sib.root_job, g2.root_job) == ("gen-0/seed-1", "gen-0/seed-1",
+                                                           "gen-0/seed-1")
 
 
 @pytest.mark.parametrize("change, fragment", [
@@ -116,9 +114,9 @@ def test_a_lineage_runs_each_generation_after_its_teacher_and_records_who_taught
     assert list(run.by_generation("drift").query("seed == 1 and lineage == 'gen-0 > sibling'").job) == [
         "gen-0/seed-1", "sibling/seed-1"]
     # the metrics by generation, drawn
-    from socialpoint.population.plots import lineages
+    from socialpoint.population.plots import has_lineage
 
-    assert lineages(run) == {"gen-0": [["gen-0"], ["gen-1", "sibling"], ["gen-2"]]}
+    assert has_lineage(run)
     png = (out / "plots" / "lineages.png").read_bytes()
     assert cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR).shape[0] > 100
 
