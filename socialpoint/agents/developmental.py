@@ -29,7 +29,7 @@ representing the pointing space"), done by locality in the image.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -364,7 +364,10 @@ class DevelopmentalAgent:
         self._planes_of_rows = _Memo()         # kind -> its reaches' planes, per map version
         self._learning = False                 # inside a learning step (see _plane_value)
         self._approach_arrays: dict[str, tuple[np.ndarray, ...]] = {}
-        self._approach_keys: dict[str, list[tuple[frozenset[Condition], TargetAction]]] = {}
+        #: per reach: its schema's context, replaced by the schema's id once it exists
+        self._approach_keys: dict[str, list[tuple[frozenset[Condition], TargetAction] | int]] = {}
+        self._near_rows: dict[tuple, list] = {}    # (kind, field) -> nearest reaches, as they join
+        self._pool_rows = _Memo()                  # candidate -> nearest reaches, per map version
         self._gotos: dict[int, TargetAction] = {}
         self._near_fields: dict[int, tuple[int, ...]] = {}
 
@@ -891,22 +894,33 @@ class DevelopmentalAgent:
         if (kind, row) not in self._approach_seen:
             self._approach_seen.add((kind, row))
             self._approaches.setdefault(kind, []).append(row)
-            self._approach_arrays.pop(kind, None)
 
-    def _approach_arrays_of(self, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    def _approach_arrays_of(self, kind: str) -> tuple[np.ndarray, ...] | None:
+        """For every remembered reach for ``kind``, in the order they joined: the image
+        centre of its object's field, its finger's and its other's centre relative to that
+        (NaN where absent) and whether each is absent; extended as reaches join (a field's
+        centre never moves)."""
+        rows = self._approaches.get(kind)
+        if not rows:
+            return None
         got = self._approach_arrays.get(kind)
-        if got is None:
-            rows = self._approaches.get(kind)
-            if not rows:
-                return None
+        if got is None or len(got[0]) < len(rows):
             vf = self.memory.visual_fields
 
             def centre(g: int | None) -> tuple[float, float]:
                 return (np.nan, np.nan) if g is None or g < 0 else vf.centre(g)
 
+            done = 0 if got is None else len(got[0])
+            new = rows[done:]
+            a_c = np.array([centre(r[0]) for r in new]).reshape(-1, 2)
+            e_c = np.array([centre(r[1]) for r in new]).reshape(-1, 2)
+            o_c = np.array([centre(None if r[2] is None else int(r[2].args[0]))
+                            for r in new]).reshape(-1, 2)
+            # with the finger's and the other's place relative to the object, and whether
+            # each is missing
+            add = (a_c, e_c - a_c, o_c - a_c, np.isnan(e_c[:, 0]), np.isnan(o_c[:, 0]))
             got = self._approach_arrays[kind] = (
-                np.array([centre(r[0]) for r in rows]), np.array([centre(r[1]) for r in rows]),
-                np.array([centre(None if r[2] is None else int(r[2].args[0])) for r in rows]))
+                add if got is None else tuple(np.concatenate([a, b]) for a, b in zip(got, add, strict=True)))
         return got
 
     def approach_value(self, kind: str, f: int, eff: int | None, other: Condition | None) -> float:
@@ -963,17 +977,12 @@ class DevelopmentalAgent:
         hit = memo.get(key)
         if hit is not None:
             return hit
-        arrays = self._approach_arrays_of(kind)
         value = None
-        if arrays is not None:
-            here = np.asarray(self.memory.visual_fields.centre(f))
-            d = np.sqrt(np.sum((arrays[0] - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
-                                                                     * self.scale)
+        if self._approaches.get(kind):
             total = acts = 0.0
-            for i in np.argsort(d, kind="stable")[: self.cfg.neighbours]:
-                if d[i] > 1.0:
-                    break
-                n = self._row_schema(kind, int(i))
+            for i in self._nearest(self._near_rows, (kind, f), kind, self.cfg.neighbours,
+                                   lambda start: self._distance_near(kind, f, start)):
+                n = self._row_schema(kind, i)
                 if n is not None:
                     total += n.total_reward
                     acts += n.activations
@@ -995,29 +1004,106 @@ class DevelopmentalAgent:
         reaches for objects near there with the other where it is now (from anywhere),
         else all its reaches for objects near there, else what it knew of reaching for the
         object there before others were seen. Returned with whether there were reaches alike and the
-        activations behind the estimate (with ``approach_shrinkage`` pseudo-activations)."""
-        arrays = self._approach_arrays_of(kind)
+        activations behind the estimate (with ``approach_shrinkage`` pseudo-activations).
+
+        Which reaches are nearest is geometry alone: it is kept per candidate as reaches join
+        (and redone when the motor-vision map changes), only the values are taken afresh."""
         k = self.cfg.approach_shrinkage
-        if arrays is None:
+        if not self._approaches.get(kind):
             return self.target_value(kind, f), False, k
-        a_c, e_c, o_c = arrays
-        near, with_other, hand = self._object_distances(kind, f, other)
         own = (f, -1 if eff is None else eff, other)
+        g = None if other is None else int(other.args[0])
+        rows = self._pool_rows.fresh(self._map_version)
+        wide = 4 * self.cfg.neighbours
         # the baseline: reaches for objects near here with the other where it is, from
         # anywhere; failing that, every reach for objects near here
-        wide = 4 * self.cfg.neighbours
-        base = (self._pool(kind, with_other, own, wide) or self._pool(kind, near, own, wide))
+        base = (self._pool(kind, self._nearest(
+                    rows, ("with", kind, f, g), kind, wide + 1,
+                    lambda start: np.maximum(self._distance_near(kind, f, start),
+                                             self._distance_offset(kind, 2, f, g, start))),
+                    own, wide)
+                or self._pool(kind, self._nearest(
+                    rows, ("near", kind, f), kind, wide + 1,
+                    lambda start: self._distance_near(kind, f, start)), own, wide))
         baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
-        if self.cfg.approach_anywhere:          # alike wherever, in the same plane of reach
-            where = np.where(self._row_planes(kind) == _plane_code(self._reach_plane(f)), hand,
-                             np.inf)
-        else:
-            where = with_other
-        alike = self._pool(kind, np.maximum(where, self._offset_distance(a_c, e_c, f, eff)), own)
+
+        memo = self._fresh_values()
+        key = ("alike", kind, f, eff, g)
+        if key not in memo:
+            self._alike_rows(memo, kind, f, g, [eff, *(e for e in self._beside(f) if e != eff)])
+        alike = self._pool(kind, memo[key], own)
         if alike is None:
             return baseline, False, k
         # a few lucky reaches say little: they are pulled towards the baseline
         return (alike[0] + k * baseline) / (alike[1] + k), True, alike[1] + k
+
+    def _alike_rows(self, memo: dict, kind: str, f: int, g: int | None,
+                    effs: list[int | None]) -> None:
+        """The (at most ``neighbours`` + 1) reaches for ``kind`` most alike a reach for field
+        ``f`` with the other in ``g``, for each finger field in ``effs`` at once (the moves
+        beside an object are valued together): put in ``memo`` under ``("alike", kind, f,
+        eff, g)`` for this memory version (the finger's and the other's places are rarely
+        alike twice)."""
+        if self.cfg.approach_anywhere:          # alike wherever, in the same plane of reach
+            where = np.where(self._row_planes(kind) == _plane_code(self._reach_plane(f)),
+                             self._distance_offset(kind, 2, f, g, 0), np.inf)
+        else:
+            where = np.maximum(self._distance_near(kind, f, 0),
+                               self._distance_offset(kind, 2, f, g, 0))
+        dist = np.maximum(where[:, None], self._distance_offsets(kind, 1, f, effs))
+        rows, cols = np.nonzero(dist <= 1.0)
+        order = np.lexsort((rows, dist[rows, cols], cols))   # by column, distance, row
+        rows, cols = rows[order], cols[order]
+        starts = np.searchsorted(cols, np.arange(len(effs) + 1))
+        cap = self.cfg.neighbours + 1
+        for j, eff in enumerate(effs):
+            memo[("alike", kind, f, eff, g)] = rows[starts[j]:min(starts[j + 1],
+                                                                 starts[j] + cap)].tolist()
+
+    def _distance_offsets(self, kind: str, column: int, f: int, gs: list[int | None]
+                          ) -> np.ndarray:
+        """:meth:`_distance_offset` of every remembered reach (rows) for each field in ``gs``
+        (columns)."""
+        arrays = self._approach_arrays_of(kind)
+        out = np.empty((len(arrays[0]), len(gs)))
+        known = [j for j, g in enumerate(gs) if g is not None]
+        for j, g in enumerate(gs):
+            if g is None:
+                out[:, j] = np.where(arrays[column + 2], 0.0, np.inf)
+        if known:
+            vf = self.memory.visual_fields
+            here = np.asarray(vf.centre(f))
+            offsets = np.array([np.asarray(vf.centre(gs[j])) - here for j in known])
+            tolerance = np.array([self.cfg.approach_similarity * self.scale
+                                  + self.cfg.approach_weber * float(np.hypot(*o))
+                                  for o in offsets])
+            with np.errstate(invalid="ignore"):
+                d = np.sqrt(np.sum((arrays[column][:, None, :] - offsets[None, :, :]) ** 2,
+                                   axis=2))
+            out[:, known] = np.where(np.isnan(d), np.inf, d) / tolerance
+        return out
+
+    def _nearest(self, store: dict, key: tuple, kind: str, cap: int,
+                 distance: Callable[[int], np.ndarray]) -> list[int]:
+        """The (at most ``cap``) remembered reaches for ``kind`` nearest by ``distance`` (ties
+        by the order they joined) among those within distance 1, as indices. ``distance(start)``
+        gives the distances of the reaches from the ``start``-th on; the selection is kept
+        under ``key`` in ``store`` and only the reaches that joined since are measured."""
+        n = len(self._approaches[kind])
+        got = store.get(key)
+        if got is None:
+            got = store[key] = [0, []]
+        if got[0] < n:
+            start = got[0]
+            d = distance(start)
+            idx = np.flatnonzero(d <= 1.0)
+            if len(idx):
+                idx = idx[np.argsort(d[idx], kind="stable")][:cap]
+                items = got[1] + [(float(d[j]), start + int(j)) for j in idx]
+                items.sort()
+                got[1] = items[:cap]
+            got[0] = n
+        return [i for _, i in got[1]]
 
     def _row_planes(self, kind: str) -> np.ndarray:
         """For every remembered reach for ``kind``: the plane of the robot's motor space its
@@ -1031,52 +1117,43 @@ class DevelopmentalAgent:
                 [got, [_plane_code(self._reach_plane(r[0])) for r in rows[len(got):]]])
         return got
 
-    def _offset_distance(self, a_c: np.ndarray, col: np.ndarray, f: int, g: int | None
+    def _distance_near(self, kind: str, f: int, start: int) -> np.ndarray:
+        """How far the object of each remembered reach for ``kind`` (from the ``start``-th on)
+        was from field ``f``, in units of ``neighbour_radius``."""
+        a_c = self._approach_arrays_of(kind)[0][start:]
+        here = np.asarray(self.memory.visual_fields.centre(f))
+        return np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
+                                                             * self.scale)
+
+    def _distance_offset(self, kind: str, column: int, f: int, g: int | None, start: int
                          ) -> np.ndarray:
-        """How unlike each remembered reach is in where ``g`` (a finger or hand field) lay
-        relative to its object, against ``g`` relative to field ``f`` now: in units of the
-        tolerance (1 = just alike); a missing one matches only a missing one."""
+        """How unlike each remembered reach for ``kind`` (from the ``start``-th on) is in where
+        its finger (``column`` 1) or its other (2) lay relative to its object, against field
+        ``g`` relative to field ``f`` now: in units of the tolerance (1 = just alike); a
+        missing one matches only a missing one."""
+        arrays = self._approach_arrays_of(kind)
         if g is None:
-            return np.where(np.isnan(col[:, 0]), 0.0, np.inf)
+            return np.where(arrays[column + 2][start:], 0.0, np.inf)
         vf = self.memory.visual_fields
         offset = np.asarray(vf.centre(g)) - np.asarray(vf.centre(f))
         tolerance = (self.cfg.approach_similarity * self.scale
                      + self.cfg.approach_weber * float(np.hypot(*offset)))
         with np.errstate(invalid="ignore"):
-            d = np.sqrt(np.sum(((col - a_c) - offset) ** 2, axis=1))
+            d = np.sqrt(np.sum((arrays[column][start:] - offset) ** 2, axis=1))
         return np.where(np.isnan(d), np.inf, d) / tolerance
 
-    def _object_distances(self, kind: str, f: int, other: Condition | None
-                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """For every remembered reach for ``kind``: how far its object was from field ``f``
-        (units of ``neighbour_radius``), the larger of that and how unlike its other's
-        place was, and that unlikeness alone (memoised until the memory next changes: the
-        candidates of one object share them)."""
-        memo = self._fresh_values()
-        key = ("geometry", kind, f, other)
-        got = memo.get(key)
-        if got is None:
-            a_c, _, o_c = self._approach_arrays_of(kind)
-            here = np.asarray(self.memory.visual_fields.centre(f))
-            near = np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
-                                                                 * self.scale)
-            hand = self._offset_distance(a_c, o_c, f, None if other is None else int(other.args[0]))
-            got = memo[key] = (near, np.maximum(near, hand), hand)
-        return got
-
-    def _pool(self, kind: str, dist: np.ndarray, own: tuple[int, int, Condition | None],
+    def _pool(self, kind: str, nearest: list[int], own: tuple[int, int, Condition | None],
               limit: int | None = None) -> tuple[float, float] | None:
         """(sum of value x activations, activations) over the ``limit`` (default
-        ``neighbours``) nearest reaches with ``dist <= 1`` (not ``own``), or None if there
-        are none."""
+        ``neighbours``) first of the ``nearest`` reaches (not ``own``, not those whose
+        schema is gone), or None if there are none."""
         rows = self._approaches[kind]
         limit = self.cfg.neighbours if limit is None else limit
         total = acts = 0.0
         found = 0
-        for i in np.argsort(dist, kind="stable")[: limit + 1]:
-            if dist[i] > 1.0 or found >= limit:
+        for i in nearest:
+            if found >= limit:
                 break
-            i = int(i)
             if rows[i] == own:
                 continue
             stats = self._row_stats(kind, i)
@@ -1098,13 +1175,20 @@ class DevelopmentalAgent:
         return got
 
     def _row_schema(self, kind: str, i: int) -> Schema | None:
-        """The schema of the ``i``-th reach remembered for ``kind`` (as the memory has it now)."""
+        """The schema of the ``i``-th reach remembered for ``kind`` (as the memory has it now;
+        once found, by its id: a schema keeps its id and is never removed)."""
         keys = self._approach_keys.setdefault(kind, [])
         rows = self._approaches[kind]
         while len(keys) < len(rows):                     # the schema keys of new reaches
             a, e, o = rows[len(keys)]
             keys.append((self.social_context(kind, a, None if e < 0 else e, o), self._goto(a)))
-        return self.memory.find(*keys[i])
+        key = keys[i]
+        if isinstance(key, int):
+            return self.memory[key]
+        s = self.memory.find(*key)
+        if s is not None:
+            keys[i] = s.id
+        return s
 
     def _beside(self, f: int) -> tuple[int, ...]:
         """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest

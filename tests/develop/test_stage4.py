@@ -163,3 +163,75 @@ def test_episodes_show_a_request_from_stage_4_on(outcome):
     without = record_episodes(restore_agent(doc).policy, replace(CFG, stages=3))
     assert len(with_request) > len(without) > 0
     assert all(np.array_equal(a, b) for a, b in zip(without, with_request, strict=False))
+
+
+def _approach_prior_by_sorting_all(agent, kind, f, eff, other):
+    """The pooled prior of a reach as first written: every remembered reach measured afresh
+    and sorted, per candidate (the reference the kept selections must equal)."""
+    cfg, vf, rows = agent.cfg, agent.memory.visual_fields, agent._approaches[kind]
+
+    def centres(col):
+        return np.array([(np.nan, np.nan) if g is None or g < 0 else vf.centre(g) for g in col])
+
+    a_c = centres([r[0] for r in rows])
+    e_c = centres([r[1] for r in rows])
+    o_c = centres([None if r[2] is None else int(r[2].args[0]) for r in rows])
+
+    def offset_distance(col, g):
+        if g is None:
+            return np.where(np.isnan(col[:, 0]), 0.0, np.inf)
+        offset = np.asarray(vf.centre(g)) - np.asarray(vf.centre(f))
+        tol = cfg.approach_similarity * agent.scale + cfg.approach_weber * float(np.hypot(*offset))
+        with np.errstate(invalid="ignore"):
+            d = np.sqrt(np.sum(((col - a_c) - offset) ** 2, axis=1))
+        return np.where(np.isnan(d), np.inf, d) / tol
+
+    def pool(dist, own, limit):
+        total = acts = 0.0
+        found = 0
+        for i in np.argsort(dist, kind="stable")[: limit + 1]:
+            if dist[i] > 1.0 or found >= limit:
+                break
+            if rows[int(i)] == own:
+                continue
+            stats = agent._row_stats(kind, int(i))
+            if stats is not None:
+                total, acts, found = total + stats[0] * stats[1], acts + stats[1], found + 1
+        return (total, acts) if found else None
+
+    k = cfg.approach_shrinkage
+    near = np.sqrt(np.sum((a_c - np.asarray(vf.centre(f))) ** 2, axis=1)) / (
+        cfg.neighbour_radius * agent.scale)
+    hand = offset_distance(o_c, None if other is None else int(other.args[0]))
+    own = (f, -1 if eff is None else eff, other)
+    wide = 4 * cfg.neighbours
+    base = pool(np.maximum(near, hand), own, wide) or pool(near, own, wide)
+    baseline = agent.target_value(kind, f) if base is None else base[0] / base[1]
+    plane = -1.0 if agent._reach_plane(f) is None else float(agent._reach_plane(f))
+    planes = np.array([-1.0 if agent._reach_plane(r[0]) is None else float(agent._reach_plane(r[0]))
+                       for r in rows])
+    where = (np.where(planes == plane, hand, np.inf) if cfg.approach_anywhere
+             else np.maximum(near, hand))
+    alike = pool(np.maximum(where, offset_distance(e_c, eff)), own, cfg.neighbours)
+    if alike is None:
+        return baseline, False, k
+    return (alike[0] + k * baseline) / (alike[1] + k), True, alike[1] + k
+
+
+def test_the_pooled_reaches_are_those_a_full_sort_finds(outcome):
+    """The reaches pooled into a candidate's prior are kept as reaches join, not found by
+    sorting every reach at every decision: after the whole development (its selections kept
+    all along) each candidate's prior equals the one sorting all reaches afresh gives."""
+    agent = outcome.agent
+    rng = np.random.default_rng(3)
+    checked = familiar = 0
+    for kind, rows in sorted(agent._approaches.items()):
+        assert len(rows) > 50
+        for r in rng.choice(len(rows), size=40, replace=False):
+            f, _, other = rows[int(r)]
+            for eff in [None, *agent._beside(f)][:6]:
+                got = agent._approach_prior(kind, f, eff, other)
+                assert got == _approach_prior_by_sorting_all(agent, kind, f, eff, other)
+                checked += 1
+                familiar += got[1]
+    assert checked > 200 and 0 < familiar < checked
