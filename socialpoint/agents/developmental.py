@@ -355,6 +355,7 @@ class DevelopmentalAgent:
         self._field_members: dict[int, set[int]] = {}      # field -> motors placed there
         self._kind_arrays: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._contexts: dict[tuple[str, int], tuple[frozenset[Condition], TargetAction]] = {}
+        self._reach_ids: dict[tuple[str, int], int] = {}   # (kind, field) -> its reach's schema id
         self._near: dict[tuple[str, int], tuple[int, ...]] = {}
         self._values = _Memo()                 # stage-4 values, per memory version
         self._target_values = _Memo()          # per (non-motor version, map version, learning)
@@ -653,6 +654,19 @@ class DevelopmentalAgent:
             got = self._contexts[key] = (frozenset({obj(kind, f)}), TargetAction(frozenset({effector(f)})))
         return got
 
+    def _reach_schema(self, kind: str, f: int) -> Schema | None:
+        """The specific schema of reaching for an object of ``kind`` in field ``f``
+        (:meth:`reach_context`), as the memory has it now; once found, looked up by its id
+        (a schema keeps its id and is never removed)."""
+        key = (kind, f)
+        sid = self._reach_ids.get(key)
+        if sid is not None:
+            return self.memory[sid]
+        s = self.memory.find(*self.reach_context(kind, f))
+        if s is not None:
+            self._reach_ids[key] = s.id
+        return s
+
     def _fresh_values(self) -> dict[tuple[str, int, int], float]:
         """The memo of target values, emptied whenever the memory has changed."""
         return self._values.fresh(self.memory.version)
@@ -737,8 +751,7 @@ class DevelopmentalAgent:
         their number); None if there are none."""
         vals, weights = [], []
         for g in self._neighbours(kind, f):
-            gp, ga = self.reach_context(kind, g)
-            gs = self.memory.find(gp, ga)
+            gs = self._reach_schema(kind, g)
             if gs is not None:
                 vals.append(self._specific_value(gs, depth))
                 weights.append(gs.activations)
@@ -790,8 +803,7 @@ class DevelopmentalAgent:
         for g in sorted(self._target_fields.get(kind, ())):
             if self.cfg.same_motor_plane and self._reach_plane(g) != plane:
                 continue
-            gp, ga = self.reach_context(kind, g)
-            gs = self.memory.find(gp, ga)
+            gs = self._reach_schema(kind, g)
             if gs is not None:
                 total += gs.activations * self._specific_value(gs, depth)
                 weight += gs.activations
@@ -840,8 +852,7 @@ class DevelopmentalAgent:
                                           else None, depth)
                 if plane is not None:
                     prior = (evidence * v + w * plane) / (evidence + w)
-        pre, act = self.reach_context(kind, f)
-        s = self.memory.find(pre, act)
+        s = self._reach_schema(kind, f)
         if s is None:
             value = prior
         else:
