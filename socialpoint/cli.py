@@ -168,13 +168,19 @@ def cmd_develop(args: argparse.Namespace) -> int:
     """One robot through stages 1-3 (or ``--stages``) with a helpful caregiver, and the
     control of its last stage (stage 3: a caregiver who never fetches)."""
     from socialpoint.develop import DevelopConfig, run_develop
+    from socialpoint.vocabulary import VocabularyError, load_vocabulary
 
+    try:
+        vocabulary = None if args.vocabulary is None else load_vocabulary(args.vocabulary)
+    except VocabularyError as exc:
+        raise UsageError(f"--vocabulary: {exc}") from None
     try:
         cfg = DevelopConfig(seed=args.seed, steps=args.steps, vision=args.vision,
                             camera=(args.width, args.height), eval_trials=args.eval_trials,
                             world=args.world, p_help=args.p_help, help_delay=args.help_delay,
                             present_every=args.present_every, placement_noise=args.placement_noise,
-                            stages=args.stages, joint_sync=args.joint_sync)
+                            stages=args.stages, joint_sync=args.joint_sync,
+                            vocabulary=vocabulary)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
@@ -325,6 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--joint-sync", action="store_true",
                     help="the arm's joints move in synchrony, arriving together (a straighter "
                          "push; default: each joint at its speed limit)")
+    de.add_argument("--vocabulary", default=None, metavar="FILE",
+                    help="the words the humans speak, a TOML file like "
+                         "socialpoint/data/vocabulary.toml (default: that file)")
     de.set_defaults(func=cmd_develop)
 
     ev = command("evaluate", "a saved robot (an agent file) on fresh episodes, frozen, no training",

@@ -6,6 +6,9 @@ observations without importing pybullet.
 
 from __future__ import annotations
 
+import tomllib
+from importlib import resources
+
 #: Detection kinds (``det_kind`` holds 1 + index; 0 = empty slot).
 KINDS: tuple[str, ...] = ("effector", "hand", "block", "ball")
 #: Detection owners (``det_owner`` holds 1 + index; 0 = empty slot).
@@ -14,8 +17,17 @@ OWNERS: tuple[str, ...] = ("self", "robot", "human", "object")
 OBJECT_KINDS: tuple[str, ...] = ("block", "ball")
 #: Touch sensors in the order of the ``touch`` observation.
 TOUCH_SENSORS: tuple[str, ...] = ("front", "back", "left", "right")
-#: Word tokens; id 0 is the pad ("nothing said in this slot").
-VOCABULARY: tuple[str, ...] = ("<pad>", "ball", "block", "give")
+#: Token id 0: nothing said in this slot (the words are data: :mod:`socialpoint.vocabulary`).
 PAD = 0
+
+
+def _default_words() -> tuple[str, ...]:
+    text = resources.files("socialpoint").joinpath("data/vocabulary.toml").read_text("utf-8")
+    return ("<pad>", *(str(w) for w in tomllib.loads(text)["words"].values()))
+
+
+#: The words of the default vocabulary by token id (``socialpoint/data/vocabulary.toml``),
+#: without their meanings: what a robot made for the default table hears and may say.
+DEFAULT_WORDS: tuple[str, ...] = _default_words()
 #: Nominal camera width (px) of the paper's camera; visual-field radii scale from it.
 NOMINAL_WIDTH = 780

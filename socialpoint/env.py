@@ -19,7 +19,7 @@ This environment is part of the socialpoint library.
 | Agents             | ``agents = ["arm_0", ..., "arm_{robots-1}"]``                |
 | Agents count       | 1-4                                                          |
 | Action shape       | ``(1 + max_utterance,)``                                     |
-| Action values      | ``[0, n_motor_fields] x [0, len(VOCABULARY) - 1]^max_utterance`` |
+| Action values      | ``[0, n_motor_fields] x [0, len(vocabulary.tokens) - 1]^max_utterance`` |
 | Observation space  | Dict (see below)                                             |
 
 Agents
@@ -30,14 +30,15 @@ environment (they are part of the world, not agents); their behaviour is set by
 
 Action space
 ------------
-``MultiDiscrete([n_motor_fields + 1] + [len(VOCABULARY)] * max_utterance)``:
+``MultiDiscrete([n_motor_fields + 1] + [len(vocabulary.tokens)] * max_utterance)``:
 
 * ``action[0]`` — the motor field to move to, ``0 ... n_motor_fields - 1``
   (the planar grid first, then the lifted poses; see
   :func:`socialpoint.world.arm.motor_fields`), or ``n_motor_fields``
   (:attr:`SocialPointEnv.stay`) to stay;
-* ``action[1:]`` — the utterance, token ids of
-  :data:`socialpoint.world.words.VOCABULARY`, 0 = pad (silence).
+* ``action[1:]`` — the utterance, token ids of the table's vocabulary
+  (:attr:`SocialPointEnv.vocabulary`; ``tokens[i]`` is token ``i``'s word), 0 = pad
+  (silence).
 
 A ``dict(motor=int, say=[ids])`` or a plain ``int`` (motor only) is accepted
 too. Anything else, or any value out of range, raises ``ValueError`` /
@@ -59,7 +60,7 @@ A ``Dict`` with, for ``D`` detection slots and ``K`` heard-token slots:
   :data:`socialpoint.world.vision.OWNERS` (self, robot, human, object);
 * ``det_uv`` — ``Box((D, 2), float32)``: pixel centroid (u right, v down) in
   this robot's own camera image; 0 in empty slots;
-* ``heard`` — ``MultiDiscrete([len(VOCABULARY)] * K)``: tokens said by others
+* ``heard`` — ``MultiDiscrete([len(vocabulary.tokens)] * K)``: tokens said by others
   during the step, 0 = pad;
 * ``heard_from`` — ``MultiDiscrete([seats + 1] * K)``: the speaker's seat + 1
   for each heard token, 0 = none;
@@ -88,7 +89,8 @@ Arguments
 ``parallel_env(robots=1, humans=1, vision="project", render_mode=None,
 max_cycles=200, camera_width=780, camera_height=580, seats=8, seating=None,
 blocks=2, balls=2, p_in_reach=0.5, far_reachable_by=None, max_utterance=2,
-human=HumanConfig(), arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic")``
+human=HumanConfig(), arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic",
+vocabulary=None)``
 
 * ``robots`` — 1-4 arms; ``humans`` — 0-3 scripted humans; together they must
   fit ``seats`` (1-8; the default 8 seats every combination; a smaller table
@@ -110,7 +112,11 @@ human=HumanConfig(), arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic"
   or a :class:`~socialpoint.world.config.NoiseConfig`. All noise is
   seeded from the episode's seed; magnitudes and their reasons in docs/architecture.md.
   With caregiver noise, ``judged_pointing`` events also carry ``reaction_delay``,
-  ``misjudged`` and ``fetches``.
+  ``misjudged`` and ``fetches``;
+* ``vocabulary`` — the words the humans speak and understand, a
+  :class:`~socialpoint.vocabulary.Vocabulary` (default: ``socialpoint/data/vocabulary.toml``:
+  ball, block, give). Its meanings stay in the world; a robot hears token ids, and
+  :class:`~socialpoint.agents.policy.PolicyContext` gives it the words only.
 
 Version history
 ---------------
@@ -118,7 +124,8 @@ Version history
   as before, byte for byte; the default became ``"realistic"``); eight seats by default; a
   requesting human (``HumanConfig(request=True)``) takes the object within the env step in
   which it comes 4 cm nearer to her and keeps it in her lap, out of view, until she
-  presents it again (before: at the next step's start, onto the table at her edge).
+  presents it again (before: at the next step's start, onto the table at her edge);
+  the ``vocabulary`` argument (the default keeps every token id of before).
 """
 
 from __future__ import annotations
@@ -134,6 +141,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from socialpoint.curriculum import touch_success
+from socialpoint.vocabulary import DEFAULT_VOCABULARY, Vocabulary
 from socialpoint.world.config import (
     ArmConfig,
     CameraConfig,
@@ -145,7 +153,7 @@ from socialpoint.world.config import (
     WorldConfig,
 )
 from socialpoint.world.vision import KINDS, OWNERS, Detection
-from socialpoint.world.words import PAD, VOCABULARY, words_of
+from socialpoint.world.words import PAD
 from socialpoint.world.world import World
 
 RENDER_MODES = ("rgb_array",)
@@ -180,7 +188,8 @@ class SocialPointEnv(ParallelEnv):
                  max_utterance: int = 2,
                  human: HumanConfig | None = None, arm: ArmConfig | None = None,
                  physics: PhysicsConfig | None = None, camera: CameraConfig | None = None,
-                 noise: str | NoiseConfig = "realistic") -> None:
+                 noise: str | NoiseConfig = "realistic",
+                 vocabulary: Vocabulary | None = None) -> None:
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(f"unknown render_mode {render_mode!r}; choose None or one of "
                              f"{RENDER_MODES}")
@@ -196,7 +205,9 @@ class SocialPointEnv(ParallelEnv):
             objects=ObjectsConfig(blocks=blocks, balls=balls, p_in_reach=p_in_reach,
                                   far_reachable_by=far_reachable_by),
             human=human or HumanConfig(), physics=physics or PhysicsConfig(),
-            noise=NoiseConfig.named(noise))
+            noise=NoiseConfig.named(noise), vocabulary=vocabulary or DEFAULT_VOCABULARY)
+        #: The words spoken at this table and their token ids (``tokens``: what a robot hears).
+        self.vocabulary = self.cfg.vocabulary
         self.render_mode = render_mode
         self.max_cycles = max_cycles
         self.world = World(cfg=self.cfg)
@@ -230,7 +241,7 @@ class SocialPointEnv(ParallelEnv):
             "det_kind": spaces.MultiDiscrete([len(KINDS) + 1] * d),
             "det_owner": spaces.MultiDiscrete([len(OWNERS) + 1] * d),
             "det_uv": spaces.Box(np.zeros((d, 2), np.float32), uv_high, dtype=np.float32),
-            "heard": spaces.MultiDiscrete([len(VOCABULARY)] * k),
+            "heard": spaces.MultiDiscrete([len(self.vocabulary.tokens)] * k),
             "heard_from": spaces.MultiDiscrete([self.cfg.table.seats + 1] * k),
         }
         if self.cfg.vision == "render":
@@ -241,7 +252,7 @@ class SocialPointEnv(ParallelEnv):
     def action_space(self, agent: str) -> spaces.MultiDiscrete:
         self._check_agent_id(agent, self.possible_agents)
         return spaces.MultiDiscrete([self.n_motor_fields + 1]
-                                    + [len(VOCABULARY)] * self.cfg.max_utterance)
+                                    + [len(self.vocabulary.tokens)] * self.cfg.max_utterance)
 
     # -- episode --------------------------------------------------------------------
 
@@ -310,7 +321,7 @@ class SocialPointEnv(ParallelEnv):
             commands[i] = None if motor == self.stay else motor
             said[i] = tokens
         self._said = said
-        heard = [(i, words_of(t)) for i, t in enumerate(said) if t]
+        heard = [(i, self.vocabulary.words_of(t)) for i, t in enumerate(said) if t]
         report = self.world.step(commands, heard, self._cycle)
         self._cycle += 1
         obs, infos = self._observe_all(report)
@@ -358,9 +369,9 @@ class SocialPointEnv(ParallelEnv):
                              f"[0, {self.stay}] ({self.stay} = stay)")
         tokens = [int(t) for t in values[1:]]
         for t in tokens:
-            if not 0 <= t < len(VOCABULARY):
+            if not 0 <= t < len(self.vocabulary.tokens):
                 raise ValueError(f"token id {t} for {agent} is out of range "
-                                 f"[0, {len(VOCABULARY) - 1}]")
+                                 f"[0, {len(self.vocabulary.tokens) - 1}]")
         return motor, [t for t in tokens if t != PAD]
 
     # -- observations -----------------------------------------------------------------
@@ -370,7 +381,7 @@ class SocialPointEnv(ParallelEnv):
         out: list[tuple[int, int]] = []
         for h, human in enumerate(self.world.humans):
             seat = self._seat_of_human[h]
-            out += [(VOCABULARY.index(w), seat + 1) for w in human.said]
+            out += [(self.vocabulary.token_id(w), seat + 1) for w in human.said]
         for r, tokens in enumerate(self._said):
             if r != robot:
                 out += [(t, self._seat_of_robot[r] + 1) for t in tokens]

@@ -119,7 +119,8 @@ def agent_document(policy: Any, *, name: str, params: Mapping[str, Any], context
         "kind": _KIND,
         "policy": name,
         "params": jsonable(dict(params)),
-        "context": asdict(context),
+        "context": {k: (list(v) if isinstance(v, tuple) else v)
+                    for k, v in asdict(context).items() if v is not None or k != "words"},
         "state": policy.state_dict(),
         "meta": jsonable(dict(meta or {})),
     }

@@ -297,10 +297,13 @@ class DevelopmentalAgent:
         utterance_slots: Token slots of the action after the motor field.
         rng: The agent's own random generator.
         config: Controller parameters.
+        words: The word of each token id it hears (id 0: silence), without their meanings
+            (None: the default vocabulary's words).
     """
 
     def __init__(self, *, n_motor_fields: int, image_width: int, utterance_slots: int,
-                 rng: np.random.Generator, config: DevelopmentalConfig | None = None) -> None:
+                 rng: np.random.Generator, config: DevelopmentalConfig | None = None,
+                 words: tuple[str, ...] | None = None) -> None:
         if not isinstance(n_motor_fields, int) or n_motor_fields < 1:
             raise ValueError(f"n_motor_fields must be a positive integer, got {n_motor_fields!r}")
         if not isinstance(rng, np.random.Generator):
@@ -314,7 +317,8 @@ class DevelopmentalAgent:
         self.memory = SchemaMemory(
             visual_fields=VisualFields(field_radius_for(image_width, self.cfg.field_radius)),
             retain_experience=True)
-        self.perception = Perception(fields=self.memory.visual_fields)
+        self.words = words
+        self.perception = Perception(fields=self.memory.visual_fields, words=words)
         self.staging = Staging(cfg=self.cfg.staging)
         self.steps = 0
         self.excitation = self.cfg.novelty_weight          # starts eager
@@ -390,8 +394,10 @@ class DevelopmentalAgent:
         """An agent sized from an env's spaces (reads the spaces only)."""
         nvec = env.action_space(agent).nvec
         width = int(env.observation_space(agent)["det_uv"].high[0, 0])
+        vocabulary = getattr(env, "vocabulary", None)
         return cls(n_motor_fields=int(nvec[0]) - 1, image_width=width,
-                   utterance_slots=len(nvec) - 1, rng=rng, config=config)
+                   utterance_slots=len(nvec) - 1, rng=rng, config=config,
+                   words=None if vocabulary is None else tuple(vocabulary.tokens))
 
     def initial_state(self) -> EpisodeState:
         """State at the start of an episode."""
@@ -1457,7 +1463,7 @@ class DevelopmentalAgent:
             raise ValueError(f"excitation must be a number, got {excitation!r}")
         rng = generator_from_state(state["rng"])
         self.memory = memory
-        self.perception = Perception(fields=memory.visual_fields)
+        self.perception = Perception(fields=memory.visual_fields, words=self.words)
         self.staging = staging
         self.steps = steps
         self.excitation = float(excitation)

@@ -25,7 +25,7 @@ from socialpoint.agents.conditions import (
     touching,
 )
 from socialpoint.agents.visual_fields import VisualFields
-from socialpoint.contract import KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS, VOCABULARY
+from socialpoint.contract import DEFAULT_WORDS, KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS
 
 #: The input constraints, in the order LCAS lifts them.
 CONSTRAINTS: tuple[str, ...] = ("vision", "objects", "others", "words")
@@ -64,10 +64,13 @@ class Perception:
 
     Args:
         fields: The robot's visual fields (shared with its schema memory).
+        words: The word of each token id it can hear (id 0: silence); what the words mean
+            is not given (default: the default vocabulary's words).
     """
 
-    def __init__(self, *, fields: VisualFields) -> None:
+    def __init__(self, *, fields: VisualFields, words: tuple[str, ...] | None = None) -> None:
         self.fields = fields
+        self.words = DEFAULT_WORDS if words is None else tuple(words)
 
     def _field(self, u: float, v: float, learn: bool) -> int | None:
         if learn:
@@ -121,5 +124,5 @@ class Perception:
         if "words" not in constrained:
             for t in observation["heard"]:
                 if t:
-                    conds.add(heard(VOCABULARY[int(t)]))
+                    conds.add(heard(self.words[int(t)]))
         return Percept(frozenset(conds), eff_field, tuple(sorted(set(objects))), touch, eff_uv)

@@ -65,6 +65,7 @@ import numpy as np
 
 from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalConfig
 from socialpoint.agents.staging import StagingConfig
+from socialpoint.contract import DEFAULT_WORDS
 from socialpoint.curriculum import LAST_STAGE
 
 ENTRY_POINT_GROUP = "socialpoint.policies"
@@ -96,6 +97,8 @@ class PolicyContext:
         image_height: Height of the robot's camera image (px).
         utterance_slots: Token slots of the action after the motor field.
         agent_id: The env's agent id (``"arm_0"`` ...).
+        words: The word of each token id it hears and may say (id 0: silence): the table's
+            vocabulary without the meanings (None: the default vocabulary's).
     """
 
     n_motor_fields: int
@@ -103,14 +106,28 @@ class PolicyContext:
     image_height: int
     utterance_slots: int
     agent_id: str = "arm_0"
+    words: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.words is not None:
+            words = tuple(self.words)
+            if not words or not all(isinstance(w, str) and w for w in words):
+                raise ValueError(f"words must be a sequence of non-empty strings, got "
+                                 f"{self.words!r}")
+            object.__setattr__(self, "words", words)
 
     @classmethod
     def from_env(cls, env: Any, agent: str) -> PolicyContext:
         """Sizes of ``agent``'s seat, from the env's spaces only."""
         nvec = env.action_space(agent).nvec
         high = env.observation_space(agent)["det_uv"].high[0]
+        vocabulary = getattr(env, "vocabulary", None)
+        words = None if vocabulary is None else tuple(vocabulary.tokens)
+        if words is not None and words == DEFAULT_WORDS:
+            words = None                              # the default, as files before it say
         return cls(n_motor_fields=int(nvec[0]) - 1, image_width=int(high[0]),
-                   image_height=int(high[1]), utterance_slots=len(nvec) - 1, agent_id=agent)
+                   image_height=int(high[1]), utterance_slots=len(nvec) - 1, agent_id=agent,
+                   words=words)
 
 
 PolicyFactory = Callable[..., Any]
@@ -257,7 +274,7 @@ def make_developmental(*, context: PolicyContext, rng: np.random.Generator,
     """The developmental agent (paper §IV.F) with optional :class:`DevelopmentalConfig` params."""
     return DevelopmentalAgent(n_motor_fields=context.n_motor_fields, image_width=context.image_width,
                               utterance_slots=context.utterance_slots, rng=rng,
-                              config=developmental_config(params))
+                              config=developmental_config(params), words=context.words)
 
 
 def _builtins() -> None:

@@ -48,6 +48,7 @@ from socialpoint.validation import (
     integer,
     one_of,
 )
+from socialpoint.vocabulary import Vocabulary
 from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig
 
 IDLE = HumanConfig(present=False, fetch=False, request=False, speak=False)
@@ -123,6 +124,9 @@ class DevelopConfig:
         other_humans: A profile of its own for each human after the caregiver (none, or
             ``humans - 1``); each does what the stage switches on, with its own help
             probability, delay, presentation interval and placement noise.
+        vocabulary: The words the humans speak (a
+            :class:`~socialpoint.vocabulary.Vocabulary`, e.g. from ``load_vocabulary``);
+            None: the default vocabulary (``socialpoint/data/vocabulary.toml``).
     """
 
     seed: int = 0
@@ -151,8 +155,11 @@ class DevelopConfig:
     joint_sync: bool = False
     far_reachable_by: int | None = None
     other_humans: tuple[HumanProfile, ...] = ()
+    vocabulary: Vocabulary | None = None
 
     def __post_init__(self) -> None:
+        if self.vocabulary is not None and not isinstance(self.vocabulary, Vocabulary):
+            raise TypeError(f"vocabulary must be a Vocabulary or None, got {self.vocabulary!r}")
         integer("seed", self.seed, lo=0, hi=MAX_SEED)
         integer("steps", self.steps, lo=1, hi=MAX_STEPS)
         one_of("vision", self.vision, ("project", "render"))
@@ -248,6 +255,10 @@ class DevelopConfig:
         d["policies"] = (None if self.policies is None
                          else [[n, dict(p)] for n, p in self.policies])
         d["other_humans"] = [asdict(h) for h in self.other_humans]
+        if self.vocabulary is None:
+            del d["vocabulary"]                 # the default (files before it say nothing)
+        else:
+            d["vocabulary"] = self.vocabulary.to_dict()
         return d
 
     @classmethod
@@ -278,6 +289,8 @@ class DevelopConfig:
                     isinstance(h, Mapping) for h in d["other_humans"]):
                 raise TypeError(f"other_humans must be a list of profiles, got {d['other_humans']!r}")
             d["other_humans"] = tuple(HumanProfile(**h) for h in d["other_humans"])
+        if d.get("vocabulary") is not None:
+            d["vocabulary"] = Vocabulary.from_dict(d["vocabulary"])
         return cls(**d)
 
 
@@ -298,7 +311,8 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
                         blocks=cfg.blocks, balls=cfg.balls, far_reachable_by=cfg.far_reachable_by,
                         max_cycles=max_cycles or cfg.episode_length,
                         human=cfg.caregiver() if human is None else human,
-                        noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync))
+                        noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync),
+                        vocabulary=cfg.vocabulary)
 
 
 def episode_options(cfg: DevelopConfig, setup: Setup) -> dict[str, Any]:

@@ -30,6 +30,7 @@ from socialpoint.validation import (
     MAX_SEEDS,
     MAX_STEPS,
 )
+from socialpoint.vocabulary import Vocabulary, vocabulary_problem
 
 MAX_ROBOTS = 4
 MAX_HUMANS = 3
@@ -191,6 +192,9 @@ class Experiment:
         teachers: Teacher profiles by name.
         conditions: The conditions, in file order.
         source: The file's text (kept in the run directory).
+        vocabulary: The words the humans speak, from the file's ``[vocabulary]`` table
+            (meaning = "word", as in ``socialpoint/data/vocabulary.toml``'s ``[words]``);
+            None: the default vocabulary.
     """
 
     name: str
@@ -209,6 +213,7 @@ class Experiment:
     teachers: Mapping[str, Teacher] = field(default_factory=dict)
     conditions: tuple[Condition, ...] = ()
     source: str = ""
+    vocabulary: Vocabulary | None = None
 
     @property
     def digest(self) -> str:
@@ -297,7 +302,8 @@ def _join(path: str, key: str) -> str:
 # -- the schema ---------------------------------------------------------------------------------
 
 _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "vision", "world", "camera",
-        "episode_length", "record_every", "window", "table", "teachers", "conditions"}
+        "episode_length", "record_every", "window", "table", "teachers", "conditions",
+        "vocabulary"}
 _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "human_profiles"}
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
@@ -369,6 +375,16 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     episode_length = ck.int_(top.get("episode_length", 60), "episode_length", lo=1, hi=MAX_EPISODE_LENGTH)
     record_every = ck.int_(top.get("record_every", 10), "record_every", lo=1, hi=MAX_STEPS)
     window = ck.int_(top.get("window", 100), "window", lo=1, hi=MAX_STEPS)
+    vocabulary = None
+    if "vocabulary" in top:
+        words = top["vocabulary"]
+        if not isinstance(words, dict):
+            raise ck.fail("vocabulary", f"expected a table of meaning = \"word\", got "
+                                        f"{_kind(words)} {words!r}")
+        problem = vocabulary_problem(words)
+        if problem:
+            raise ck.fail(f"vocabulary.{problem[0]}", problem[1])
+        vocabulary = Vocabulary(entries=tuple(words.items()))
 
     # the table
     tb = ck.table(top.get("table", {}), "table", known=_TABLE)
@@ -499,7 +515,8 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     return Experiment(name=name, description=description, seeds=seeds, steps=steps, stages=stages,
                       eval_trials=eval_trials, vision=vision, world=world, camera=camera,
                       episode_length=episode_length, record_every=record_every, window=window,
-                      table=table, teachers=teachers, conditions=tuple(conditions), source=source)
+                      table=table, teachers=teachers, conditions=tuple(conditions), source=source,
+                      vocabulary=vocabulary)
 
 
 def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mapping[str, Any],

@@ -153,7 +153,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 robots=robots, humans=exp.table.humans, seats=exp.table.seats,
                                 seating=seating, stages=cond.stages or exp.stages,
                                 policies=tuple(policies), far_reachable_by=helper,
-                                other_humans=others)
+                                other_humans=others, vocabulary=exp.vocabulary)
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed,
                                teacher=t.name if cond.taught_by is None else cond.taught_by,
                                teacher_kind=t.kind, generation=gen, develop=cfg,

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 from socialpoint.validation import MAX_EPISODE_LENGTH, flag, integer, number, probability
+from socialpoint.vocabulary import DEFAULT_VOCABULARY, Vocabulary
 
 VISION_BACKENDS = ("project", "render")
 
@@ -264,8 +265,9 @@ class HumanConfig:
             it is pushed towards them.
         p_request: Probability per env step of starting a request when idle.
         request_timeout: Env steps a request waits for the object before giving up.
-        speak: Say word tokens: the object's name while fetching or requesting,
-            "give" with a request, and fetch X when a robot says "give X".
+        speak: Say word tokens (the table's vocabulary): the object's word while fetching
+            or requesting, the request word with a request, and fetch X when a robot says
+            the request word and X's word.
         hand_speed: Speed of the kinematic hand (m/s).
         placement_noise: Standard deviation of the noise on where objects are put (m).
     """
@@ -473,6 +475,8 @@ class WorldConfig:
             profile in :data:`NOISE_PROFILES` (default: :meth:`NoiseConfig.realistic`, the
             paper's robot; ``"ideal"`` / :meth:`NoiseConfig.ideal` for the deterministic
             world).
+        vocabulary: The words the humans speak and understand, and their token ids
+            (default: ``socialpoint/data/vocabulary.toml``).
     """
 
     robots: int = 1
@@ -487,8 +491,11 @@ class WorldConfig:
     human: HumanConfig = field(default_factory=HumanConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     noise: NoiseConfig = field(default_factory=lambda: NoiseConfig.realistic())
+    vocabulary: Vocabulary = DEFAULT_VOCABULARY
 
     def __post_init__(self) -> None:
+        if not isinstance(self.vocabulary, Vocabulary):
+            raise TypeError(f"vocabulary must be a Vocabulary, got {self.vocabulary!r}")
         integer("robots", self.robots, lo=1, hi=4)
         integer("humans", self.humans, lo=0, hi=3)
         helper = self.objects.far_reachable_by

@@ -7,12 +7,14 @@ Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
   finger is lifted at the reach limit and its eye-fingertip ray passes near an
   out-of-reach object, then (with probability ``p_help``, after ``help_delay``)
   carry that object into the robot's reach;
-* **request** — point at an object near a robot (and say "give <kind>" when
-  speaking) and take it as soon as it is pushed towards the human (within the same env
-  step: she watches continuously), putting it away in her lap, out of every camera's
-  view, until she presents it again;
-* **speak** — say the object's name while fetching it; fetch X when a robot
-  says "give X".
+* **request** — point at an object near a robot (and say the request word and the
+  object's word, "<request> <kind>", when speaking) and take it as soon as it is pushed
+  towards the human (within the same env step: she watches continuously), putting it
+  away in her lap, out of every camera's view, until she presents it again;
+* **speak** — say the object's word while fetching it; fetch X when a robot says
+  "<request> X". Words come from the table's vocabulary (``WorldConfig.vocabulary``,
+  :mod:`socialpoint.vocabulary`): she means object kinds and the request, and says
+  whatever words the vocabulary gives them.
 
 With caregiver noise (``NoiseConfig.reaction_sd_log``, ``p_misjudge``) the delay before
 the human reacts to a gesture is drawn per gesture (log-normal, median ``help_delay``)
@@ -31,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from socialpoint.vocabulary import REQUEST
 from socialpoint.world.config import HumanConfig, NoiseConfig
 from socialpoint.world.scene import BODY_RGBA, HAND_RGBA, TableObject, seat_pose
 from socialpoint.world.sim import GROUP_GHOST
@@ -178,9 +181,11 @@ class ScriptedHuman:
             if any(m.blocking for m in st.motions) or st.request is not None:
                 return
         if cfg.speak and cfg.fetch:
+            vocabulary = world.cfg.vocabulary
             for robot, words in heard:
-                if "give" in words:
-                    kinds = [w for w in words if w in ("block", "ball")]
+                meant = [vocabulary.meaning(w) for w in words]
+                if REQUEST in meant:
+                    kinds = [m for m in meant if m is not None and m != REQUEST]
                     if kinds and self.rng.random() < cfg.p_help:
                         obj = self._far_object_of_kind(world, robot, kinds[0])
                         if obj is not None:
@@ -258,10 +263,13 @@ class ScriptedHuman:
 
     # -- behaviours -------------------------------------------------------------------
 
-    def _say(self, world: World, *words: str) -> None:
+    def _say(self, world: World, *meanings: str) -> None:
+        """Say the words of ``meanings`` (object kinds, :data:`REQUEST`) in the table's
+        vocabulary."""
         if self.cfg.speak:
+            words = [world.cfg.vocabulary.word(m) for m in meanings]
             self.said.extend(words)
-            world.log_event("said", human=self.index, words=list(words))
+            world.log_event("said", human=self.index, words=words)
 
     def _drop_point(self, world: World, robot: int) -> np.ndarray:
         """Where to put a fetched object: ``drop_at`` in front of robot ``robot``, or the
@@ -335,7 +343,7 @@ class ScriptedHuman:
         stop = self.rest[:2] + d * max(0.0, (dist - 0.12) / dist)
         self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
         self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout)
-        self._say(world, "give", obj.kind)
+        self._say(world, REQUEST, obj.kind)
         world.log_event("request", human=self.index, robot=robot, object=obj.name)
 
     def _take_if_given(self, world: World) -> bool:

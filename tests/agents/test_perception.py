@@ -7,7 +7,8 @@ import numpy as np
 from socialpoint.agents.conditions import effector, hand, heard, obj, touching
 from socialpoint.agents.perception import CONSTRAINTS, Perception, field_radius_for
 from socialpoint.agents.visual_fields import VisualFields
-from socialpoint.contract import KINDS, OWNERS, VOCABULARY
+from socialpoint.contract import KINDS, OWNERS
+from socialpoint.vocabulary import DEFAULT_VOCABULARY
 
 
 def observation(dets, *, touch=(0, 0, 0, 0), words=(), slots=8):
@@ -19,7 +20,7 @@ def observation(dets, *, touch=(0, 0, 0, 0), words=(), slots=8):
         mask[i], kind[i], owner[i], uv[i] = 1, KINDS.index(k) + 1, OWNERS.index(o) + 1, (u, v)
     heard_ids = np.zeros(4, np.int64)
     for i, w in enumerate(words):
-        heard_ids[i] = VOCABULARY.index(w)
+        heard_ids[i] = DEFAULT_VOCABULARY.token_id(w)
     return {"touch": np.array(touch, np.int8), "joints": np.zeros(3, np.float32),
             "det_mask": mask, "det_kind": kind, "det_owner": owner, "det_uv": uv,
             "heard": heard_ids, "heard_from": np.zeros(4, np.int64)}

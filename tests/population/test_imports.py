@@ -11,7 +11,7 @@ from conftest import assert_imports_only
 ROOT = pathlib.Path(__file__).resolve().parents[2] / "socialpoint" / "population"
 ALLOWED = ("socialpoint.develop", "socialpoint.agents", "socialpoint.io", "socialpoint.progress",
            "socialpoint.figures", "socialpoint.curriculum", "socialpoint.validation",
-           "socialpoint.population", "socialpoint.seating")
+           "socialpoint.population", "socialpoint.seating", "socialpoint.vocabulary")
 
 
 def test_population_modules_import_only_the_allowed_parts():
