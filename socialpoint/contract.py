@@ -10,11 +10,11 @@ import tomllib
 from importlib import resources
 
 #: Detection kinds (``det_kind`` holds 1 + index; 0 = empty slot).
-KINDS: tuple[str, ...] = ("effector", "hand", "block", "ball")
+KINDS: tuple[str, ...] = ("effector", "hand", "block", "ball", "cylinder", "disc")
 #: Detection owners (``det_owner`` holds 1 + index; 0 = empty slot).
 OWNERS: tuple[str, ...] = ("self", "robot", "human", "object")
 #: Object kinds among :data:`KINDS`.
-OBJECT_KINDS: tuple[str, ...] = ("block", "ball")
+OBJECT_KINDS: tuple[str, ...] = ("block", "ball", "cylinder", "disc")
 #: Touch sensors in the order of the ``touch`` observation.
 TOUCH_SENSORS: tuple[str, ...] = ("front", "back", "left", "right")
 #: Token id 0: nothing said in this slot (the words are data: :mod:`socialpoint.vocabulary`).

@@ -54,8 +54,8 @@ A ``Dict`` with, for ``D`` detection slots and ``K`` heard-token slots:
 * ``joints`` — ``Box(-pi, pi, (3,), float32)``: measured joint1 (shoulder yaw),
   joint2 (elbow), joint3 (lift), rad;
 * ``det_mask`` — ``MultiBinary(D)``: which detection slots are filled;
-* ``det_kind`` — ``MultiDiscrete([5] * D)``: 0 = empty, else 1 + index in
-  :data:`socialpoint.world.vision.KINDS` (effector, hand, block, ball);
+* ``det_kind`` — ``MultiDiscrete([7] * D)``: 0 = empty, else 1 + index in
+  :data:`socialpoint.world.vision.KINDS` (effector, hand, block, ball, cylinder, disc);
 * ``det_owner`` — ``MultiDiscrete([5] * D)``: 0 = empty, else 1 + index in
   :data:`socialpoint.world.vision.OWNERS` (self, robot, human, object);
 * ``det_uv`` — ``Box((D, 2), float32)``: pixel centroid (u right, v down) in
@@ -88,7 +88,8 @@ Arguments
 ---------
 ``parallel_env(robots=1, humans=1, vision="project", render_mode=None,
 max_cycles=200, camera_width=780, camera_height=580, seats=8, seating=None,
-blocks=2, balls=2, p_in_reach=0.5, far_reachable_by=None, max_utterance=2,
+blocks=2, balls=2, cylinders=0, discs=0, p_in_reach=0.5, far_reachable_by=None,
+max_utterance=2,
 human=HumanConfig(), arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic",
 vocabulary=None)``
 
@@ -184,6 +185,7 @@ class SocialPointEnv(ParallelEnv):
                  render_mode: str | None = None, max_cycles: int = 200,
                  camera_width: int = 780, camera_height: int = 580, seats: int = 8,
                  seating: tuple[int, ...] | None = None, blocks: int = 2, balls: int = 2,
+                 cylinders: int = 0, discs: int = 0,
                  p_in_reach: float = 0.5, far_reachable_by: int | None = None,
                  max_utterance: int = 2,
                  human: HumanConfig | None = None, arm: ArmConfig | None = None,
@@ -202,7 +204,8 @@ class SocialPointEnv(ParallelEnv):
             seating=None if seating is None else tuple(seating),
             max_utterance=max_utterance, arm=arm or ArmConfig(), camera=camera,
             table=TableConfig(seats=seats),
-            objects=ObjectsConfig(blocks=blocks, balls=balls, p_in_reach=p_in_reach,
+            objects=ObjectsConfig(blocks=blocks, balls=balls, cylinders=cylinders, discs=discs,
+                                  p_in_reach=p_in_reach,
                                   far_reachable_by=far_reachable_by),
             human=human or HumanConfig(), physics=physics or PhysicsConfig(),
             noise=NoiseConfig.named(noise), vocabulary=vocabulary or DEFAULT_VOCABULARY)

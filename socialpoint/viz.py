@@ -9,7 +9,7 @@ from socialpoint.world.vision import Detection
 
 #: Drawing colours (RGB) per detection kind.
 KIND_COLOURS = {"effector": (255, 230, 0), "hand": (0, 200, 0), "block": (255, 40, 40),
-                "ball": (40, 90, 255)}
+                "ball": (40, 90, 255), "cylinder": (140, 215, 25), "disc": (130, 40, 240)}
 
 
 def draw_detections(image: np.ndarray, detections: list[Detection]) -> np.ndarray:

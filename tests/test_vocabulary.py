@@ -30,23 +30,26 @@ from socialpoint.vocabulary import (
 from socialpoint.world.config import HumanConfig, ObjectsConfig, WorldConfig
 from socialpoint.world.world import World
 
-NONSENSE = Vocabulary(entries=(("block", "wug"), ("request", "toma"), ("ball", "dax")))
+NONSENSE = Vocabulary(entries=(("block", "wug"), ("request", "toma"), ("ball", "dax"),
+                                ("cylinder", "blick"), ("disc", "fep")))
 
 
 def test_the_default_file_keeps_every_token_id_of_before():
     """Token ids are the order of the default file: silence, then ball, block, give — the
-    ids the env used before vocabularies were data (so earlier runs keep their bytes)."""
+    ids the env used before vocabularies were data (so earlier runs keep their bytes) — and
+    the words of the kinds that came later after them."""
     assert DEFAULT_VOCABULARY.tokens == DEFAULT_WORDS
-    assert [DEFAULT_VOCABULARY.meaning(w) for w in DEFAULT_WORDS[1:]] == ["ball", "block", REQUEST]
+    assert [DEFAULT_VOCABULARY.meaning(w) for w in DEFAULT_WORDS[1:4]] == ["ball", "block", REQUEST]
     assert set(DEFAULT_VOCABULARY.meanings) == {*OBJECT_KINDS, REQUEST}
 
 
 def test_a_vocabulary_file_is_read_in_its_order(tmp_path):
     path = tmp_path / "v.toml"
-    path.write_text('[words]\nblock = "wug"\nrequest = "toma"\nball = "dax"\n')
+    path.write_text('[words]\nblock = "wug"\nrequest = "toma"\nball = "dax"\ncylinder = "blick"\n'
+                    'disc = "fep"\n')
     v = load_vocabulary(path)
     assert v == NONSENSE
-    assert v.tokens == ("<pad>", "wug", "toma", "dax")
+    assert v.tokens == ("<pad>", "wug", "toma", "dax", "blick", "fep")
     assert v.word("ball") == "dax" and v.meaning("toma") == REQUEST and v.meaning("ball") is None
     assert v.words_of([3, 0, 2]) == ["dax", "toma"]
     assert Vocabulary.from_dict(json.loads(json.dumps(v.to_dict()))) == v
@@ -54,13 +57,21 @@ def test_a_vocabulary_file_is_read_in_its_order(tmp_path):
         v.token_id("ball")
 
 
+#: The kinds that came after ball and block, with their words (a file needs them all).
+LATER = 'cylinder = "blick"\ndisc = "fep"\n'
+
+
 @pytest.mark.parametrize(("text", "named"), [
-    ('[words]\nball = "dax"\nblock = "wug"\n', "words.request: missing"),
-    ('[words]\nball = "dax"\nblock = "dax"\nrequest = "toma"\n', "words.block: 'dax' already means 'ball'"),
-    ('[words]\nball = "dax"\nblock = "wug"\nrequest = "to ma"\n', "words.request: a word must be one token"),
-    ('[words]\nball = "dax"\nblock = "wug"\nrequest = "toma"\ncup = "kiki"\n', "words.cup: unknown meaning"),
-    ('[words]\nball = 3\nblock = "wug"\nrequest = "toma"\n', "words.ball: a word must be"),
-    ('[words]\nball = "<pad>"\nblock = "wug"\nrequest = "toma"\n', "words.ball: a word must be"),
+    ('[words]\nball = "dax"\nblock = "wug"\n' + LATER, "words.request: missing"),
+    ('[words]\nball = "dax"\nblock = "dax"\nrequest = "toma"\n' + LATER,
+     "words.block: 'dax' already means 'ball'"),
+    ('[words]\nball = "dax"\nblock = "wug"\nrequest = "to ma"\n' + LATER,
+     "words.request: a word must be one token"),
+    ('[words]\nball = "dax"\nblock = "wug"\nrequest = "toma"\ncup = "kiki"\n' + LATER,
+     "words.cup: unknown meaning"),
+    ('[words]\nball = 3\nblock = "wug"\nrequest = "toma"\n' + LATER, "words.ball: a word must be"),
+    ('[words]\nball = "<pad>"\nblock = "wug"\nrequest = "toma"\n' + LATER, "words.ball: a word must be"),
+    ('[words]\nball = "dax"\nblock = "wug"\nrequest = "toma"\n', "words.cylinder: missing"),
     ('ball = "dax"\n', "needs exactly one table, [words]"),
     ('[words\n', "not a TOML file"),
 ])
@@ -125,7 +136,7 @@ def test_a_human_fetches_what_is_asked_for_in_the_vocabularys_words():
 def test_the_env_codes_the_vocabulary_and_a_robot_is_given_its_words_only():
     cfg = DevelopConfig(seed=3, vocabulary=NONSENSE)
     env = make_env(cfg, max_cycles=2)
-    assert env.observation_space("arm_0")["heard"].nvec[0] == 4
+    assert env.observation_space("arm_0")["heard"].nvec[0] == 6
     ctx = PolicyContext.from_env(env, "arm_0")
     assert ctx.words == NONSENSE.tokens
     assert PolicyContext.from_env(make_env(DevelopConfig(seed=3), max_cycles=2), "arm_0").words is None
@@ -168,7 +179,8 @@ teacher = "helpful"
 
 def test_an_experiment_file_names_its_vocabulary():
     exp = loads_experiment(EXPERIMENT.format(
-        vocabulary='[vocabulary]\nblock = "wug"\nrequest = "toma"\nball = "dax"\n'))
+        vocabulary='[vocabulary]\nblock = "wug"\nrequest = "toma"\nball = "dax"\n'
+                   'cylinder = "blick"\ndisc = "fep"\n'))
     assert exp.vocabulary == NONSENSE
     (job,) = job_specs(exp)
     assert job.develop.vocabulary == NONSENSE
@@ -176,4 +188,4 @@ def test_an_experiment_file_names_its_vocabulary():
     assert loads_experiment(EXPERIMENT.format(vocabulary="")).vocabulary is None
     with pytest.raises(ExperimentError, match=r"vocabulary\.ball: 'wug' already means 'block'"):
         loads_experiment(EXPERIMENT.format(
-            vocabulary='[vocabulary]\nblock = "wug"\nrequest = "toma"\nball = "wug"\n'))
+            vocabulary='[vocabulary]\nblock = "wug"\nrequest = "toma"\nball = "wug"\n' + LATER))

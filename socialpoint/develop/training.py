@@ -49,7 +49,7 @@ from socialpoint.validation import (
     one_of,
 )
 from socialpoint.vocabulary import Vocabulary
-from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig
+from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig, ObjectsConfig
 
 IDLE = HumanConfig(present=False, fetch=False, request=False, speak=False)
 
@@ -94,6 +94,8 @@ class DevelopConfig:
         present_every: Steps between two presentations of an object.
         blocks: Blocks on the table once objects are introduced.
         balls: Balls on the table once objects are introduced.
+        cylinders: Cylinders on the table once objects are introduced.
+        discs: Discs on the table once objects are introduced.
         eval_trials: Trials per evaluation measure.
         agent: The developmental controller's parameters (the seats' default policy).
         robots: Robots at the table.
@@ -139,6 +141,8 @@ class DevelopConfig:
     present_every: int = 6
     blocks: int = 1
     balls: int = 1
+    cylinders: int = 0
+    discs: int = 0
     eval_trials: int = 40
     agent: DevelopmentalConfig = field(default_factory=DevelopmentalConfig)
     robots: int = 1
@@ -177,6 +181,8 @@ class DevelopConfig:
             integer("reach_trials", self.reach_trials, lo=1, hi=MAX_EVAL_TRIALS)
         integer("blocks", self.blocks, lo=0, hi=12)
         integer("balls", self.balls, lo=0, hi=12)
+        integer("cylinders", self.cylinders, lo=0, hi=12)
+        integer("discs", self.discs, lo=0, hi=12)
         integer("robots", self.robots, lo=1, hi=4)
         integer("humans", self.humans, lo=0, hi=3)
         integer("seats", self.seats, lo=1, hi=8)
@@ -308,7 +314,8 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
     return parallel_env(robots=cfg.robots if robots is None else robots, humans=cfg.humans,
                         seats=cfg.seats, seating=cfg.seating if seating is None else seating,
                         vision=cfg.vision, camera_width=cfg.camera[0], camera_height=cfg.camera[1],
-                        blocks=cfg.blocks, balls=cfg.balls, far_reachable_by=cfg.far_reachable_by,
+                        blocks=cfg.blocks, balls=cfg.balls, cylinders=cfg.cylinders,
+                        discs=cfg.discs, far_reachable_by=cfg.far_reachable_by,
                         max_cycles=max_cycles or cfg.episode_length,
                         human=cfg.caregiver() if human is None else human,
                         noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync),
@@ -533,4 +540,6 @@ def _event_for(info: dict[str, Any], kind: str, robot: int) -> bool:
 
 
 def object_names(cfg: DevelopConfig) -> list[str]:
-    return [f"block_{i}" for i in range(cfg.blocks)] + [f"ball_{i}" for i in range(cfg.balls)]
+    """The names of the run's objects, in the order the world makes them."""
+    return ObjectsConfig(blocks=cfg.blocks, balls=cfg.balls, cylinders=cfg.cylinders,
+                         discs=cfg.discs).names()

@@ -130,6 +130,8 @@ class Table:
     robots: tuple[RobotSeat, ...] = (RobotSeat(),)
     blocks: int = 1
     balls: int = 1
+    cylinders: int = 0
+    discs: int = 0
     human_profiles: tuple[str, ...] = ()
 
     @property
@@ -304,7 +306,8 @@ def _join(path: str, key: str) -> str:
 _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "vision", "world", "camera",
         "episode_length", "record_every", "window", "table", "teachers", "conditions",
         "vocabulary"}
-_TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "human_profiles"}
+_TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylinders", "discs",
+          "human_profiles"}
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
             "answer_p", "overlook"}
@@ -394,10 +397,13 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         raise ck.fail("table.humans", "must be >= 1: the teacher occupies a caregiver's seat")
     blocks = ck.int_(tb.get("blocks", 1), "table.blocks", lo=0, hi=6)
     balls = ck.int_(tb.get("balls", 1), "table.balls", lo=0, hi=6)
-    if blocks + balls < 1:
-        raise ck.fail("table", "needs at least one object (blocks + balls >= 1)")
-    if blocks + balls > 6:
-        raise ck.fail("table", f"at most 6 objects fit the table, got {blocks + balls}")
+    cylinders = ck.int_(tb.get("cylinders", 0), "table.cylinders", lo=0, hi=6)
+    discs = ck.int_(tb.get("discs", 0), "table.discs", lo=0, hi=6)
+    n_objects = blocks + balls + cylinders + discs
+    if n_objects < 1:
+        raise ck.fail("table", "needs at least one object (blocks + balls + cylinders + discs >= 1)")
+    if n_objects > 6:
+        raise ck.fail("table", f"at most 6 objects fit the table, got {n_objects}")
     raw_robots = ck.list_(tb.get("robots", [{}]), "table.robots", min_len=1)
     if len(raw_robots) > MAX_ROBOTS:
         raise ck.fail("table.robots", f"at most {MAX_ROBOTS} robots, got {len(raw_robots)}")
@@ -432,7 +438,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                                               f"{humans - 1} humans after the first (the first is "
                                               "the condition's teacher)")
     table = Table(seats=seats, humans=humans, human_seats=human_seats, robots=tuple(robots),
-                  blocks=blocks, balls=balls,
+                  blocks=blocks, balls=balls, cylinders=cylinders, discs=discs,
                   human_profiles=tuple(ck.str_(x, f"table.human_profiles[{i}]")
                                        for i, x in enumerate(raw_profiles)))
 

@@ -168,9 +168,11 @@ class ObjectsConfig:
     """Objects on the table and how the seeded scenario places them.
 
     Attributes:
-        blocks: Number of cubes.
-        balls: Number of spheres.
-        size: Cube edge / ball diameter (m).
+        blocks: Number of cubes (red).
+        balls: Number of spheres (blue).
+        cylinders: Number of upright cylinders (lime green).
+        discs: Number of flat discs (violet), wider than the others and half as high.
+        size: Cube edge, ball diameter, cylinder diameter and height (m).
         mass: Mass of each object (kg).
         p_in_reach: Probability that the scenario places an object in the reach of
             a robot (otherwise beyond its reach, in its pointing band).
@@ -182,6 +184,8 @@ class ObjectsConfig:
 
     blocks: int = 2
     balls: int = 2
+    cylinders: int = 0
+    discs: int = 0
     size: float = 0.05
     mass: float = 0.1
     p_in_reach: float = 0.5
@@ -190,10 +194,11 @@ class ObjectsConfig:
     def __post_init__(self) -> None:
         if self.far_reachable_by is not None:
             _non_negative_int("far_reachable_by", self.far_reachable_by)
-        _non_negative_int("blocks", self.blocks)
-        _non_negative_int("balls", self.balls)
-        if self.blocks + self.balls > 12:
-            raise ValueError(f"at most 12 objects fit the table, got {self.blocks + self.balls}")
+        for kind, n in (("blocks", self.blocks), ("balls", self.balls),
+                        ("cylinders", self.cylinders), ("discs", self.discs)):
+            _non_negative_int(kind, n)
+        if self.count > 12:
+            raise ValueError(f"at most 12 objects fit the table, got {self.count}")
         _positive("object size", self.size)
         _positive("object mass", self.mass)
         _probability("p_in_reach", self.p_in_reach)
@@ -201,7 +206,16 @@ class ObjectsConfig:
     @property
     def count(self) -> int:
         """Total number of objects."""
-        return self.blocks + self.balls
+        return self.blocks + self.balls + self.cylinders + self.discs
+
+    def counts(self) -> tuple[tuple[str, int], ...]:
+        """(object kind, how many) in the order the objects are made and named."""
+        return (("block", self.blocks), ("ball", self.balls), ("cylinder", self.cylinders),
+                ("disc", self.discs))
+
+    def names(self) -> list[str]:
+        """The objects' names, ``<kind>_<i>``, in the order they are made."""
+        return [f"{kind}_{i}" for kind, n in self.counts() for i in range(n)]
 
 
 PLACES = ("in_reach", "far")

@@ -18,14 +18,30 @@ from socialpoint.world.sim import GROUP_FINGER, GROUP_OBJECT, GROUP_STATIC, Sim
 TABLE_RGBA = (0.62, 0.62, 0.60, 1.0)
 FLOOR_RGBA = (0.22, 0.22, 0.25, 1.0)
 BODY_RGBA = (0.40, 0.38, 0.42, 1.0)
-KIND_RGBA = {"block": (0.85, 0.12, 0.10, 1.0), "ball": (0.12, 0.25, 0.85, 1.0)}
+KIND_RGBA = {"block": (0.85, 0.12, 0.10, 1.0), "ball": (0.12, 0.25, 0.85, 1.0),
+             "cylinder": (0.55, 0.85, 0.10, 1.0), "disc": (0.50, 0.15, 0.95, 1.0)}
 HAND_RGBA = (0.15, 0.70, 0.20, 1.0)
 FINGER_RGBA = ((0.95, 0.85, 0.10, 1.0), (0.85, 0.15, 0.80, 1.0),
                (0.10, 0.80, 0.85, 1.0), (1.00, 0.55, 0.05, 1.0))
-OBJECT_KINDS = ("block", "ball")
+OBJECT_KINDS = ("block", "ball", "cylinder", "disc")
+#: A disc's diameter and height, in object sizes.
+DISC_DIAMETER, DISC_HEIGHT = 1.3, 0.5
 #: Nominal friction coefficients of an object: lateral, rolling, spinning (object
 #: dynamics noise scales all three by one factor per object and episode).
 OBJECT_FRICTION = (0.6, 0.01, 0.002)
+
+
+def _shape(kind: str, size: float) -> tuple[str, tuple[float, ...]]:
+    """The pybullet shape and its size of an object of ``kind`` (``Sim.add_body``'s)."""
+    if kind == "block":
+        return "box", (size, size, size)
+    if kind == "ball":
+        return "sphere", (size / 2,)
+    if kind == "cylinder":
+        return "cylinder", (size / 2, size)
+    if kind == "disc":
+        return "cylinder", (DISC_DIAMETER * size / 2, DISC_HEIGHT * size)
+    raise ValueError(f"unknown object kind {kind!r}; choose from {OBJECT_KINDS}")
 
 
 def seat_pose(table: TableConfig, seat: int, outset: float) -> tuple[np.ndarray, float]:
@@ -50,7 +66,7 @@ class TableObject:
 
     Attributes:
         name: Stable name, e.g. ``"block_0"``.
-        kind: ``"block"`` or ``"ball"``.
+        kind: ``"block"``, ``"ball"``, ``"cylinder"`` or ``"disc"``.
         body: pybullet body id.
         mass: Its mass this episode (kg) (ground truth; varies with object-dynamics noise).
         friction: Its lateral friction coefficient this episode (ground truth; its rolling
@@ -90,9 +106,9 @@ class Scene:
             group=GROUP_STATIC, mask=GROUP_OBJECT | GROUP_FINGER, friction=0.5)
         self.objects = []
         size = self.objects_cfg.size
-        for kind, count in (("block", self.objects_cfg.blocks), ("ball", self.objects_cfg.balls)):
+        for kind, count in self.objects_cfg.counts():
             for i in range(count):
-                shape = ("box", (size, size, size)) if kind == "block" else ("sphere", (size / 2,))
+                shape = _shape(kind, size)
                 body = sim.add_body(shape[0], shape[1],
                                     position=(0.0, 0.0, -0.5 - 0.1 * len(self.objects)),
                                     rgba=KIND_RGBA[kind], mass=self.objects_cfg.mass,
@@ -128,7 +144,8 @@ class Scene:
 
     def rest_height(self, obj: TableObject) -> float:
         """Height of an object's centre when it rests on the table (m)."""
-        return self.objects_cfg.size / 2.0
+        size = self.objects_cfg.size
+        return (DISC_HEIGHT * size if obj.kind == "disc" else size) / 2.0
 
     def place(self, obj: TableObject, xy: np.ndarray, yaw: float = 0.0) -> None:
         """Put an object at rest on the table at ``xy`` (m) with heading ``yaw`` (rad)."""

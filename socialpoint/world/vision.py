@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from socialpoint.contract import KINDS, OWNERS  # noqa: E402  (re-exported)
+from socialpoint.contract import KINDS, OBJECT_KINDS, OWNERS  # noqa: E402  (re-exported)
 from socialpoint.world.camera import Camera
 from socialpoint.world.config import REFERENCE_WIDTH, NoiseConfig
 from socialpoint.world.scene import FINGER_RGBA, HAND_RGBA, KIND_RGBA
@@ -124,8 +124,7 @@ class RenderVision:
         self.min_saturation = min_saturation
         self.min_value = min_value
         bands: list[tuple[str, int | None, float]] = [
-            ("block", None, _hue(KIND_RGBA["block"])),
-            ("ball", None, _hue(KIND_RGBA["ball"])),
+            *((kind, None, _hue(KIND_RGBA[kind])) for kind in OBJECT_KINDS),
             ("hand", None, _hue(HAND_RGBA)),
         ]
         bands += [("effector", r, _hue(FINGER_RGBA[r])) for r in range(robots)]

@@ -167,8 +167,7 @@ class World:
         self.built = True
 
     def _object_names(self) -> list[str]:
-        cfg = self.cfg.objects
-        return [f"block_{i}" for i in range(cfg.blocks)] + [f"ball_{i}" for i in range(cfg.balls)]
+        return self.cfg.objects.names()
 
     @staticmethod
     def _home_field(arm: Arm) -> int:

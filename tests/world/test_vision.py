@@ -5,14 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from socialpoint.world.config import CameraConfig, WorldConfig
+from socialpoint.world.config import CameraConfig, ObjectsConfig, WorldConfig
 from socialpoint.world.vision import ProjectVision, RenderVision
 from socialpoint.world.world import World
 
 
-def _world(seed: int, width: int, height: int, robots: int = 2, humans: int = 1) -> World:
+def _world(seed: int, width: int, height: int, robots: int = 2, humans: int = 1,
+           objects: ObjectsConfig | None = None) -> World:
     w = World(cfg=WorldConfig(robots=robots, humans=humans, noise="ideal",
-                              camera=CameraConfig(width=width, height=height)))
+                              camera=CameraConfig(width=width, height=height),
+                              objects=objects or ObjectsConfig()))
     w.reset(np.random.SeedSequence(seed))
     return w
 
@@ -61,36 +63,59 @@ def _unoccluded(w: World, robot: int, entities) -> list[bool]:
     return ok
 
 
+def _agreeing(w: World, seed: int) -> list[str]:
+    """The kinds of the entities that render (OpenCV on the image) finds within 3 px of
+    where project puts them, with the same owner, over every robot's camera (entities
+    hidden, outside the image or near its border skipped); fails on a disagreement."""
+    width, height = w.cfg.camera.width, w.cfg.camera.height
+    matched = []
+    for robot in range(len(w.arms)):
+        ents = w.entities()
+        proj = ProjectVision().detect(w.cameras[robot], ents, robot)
+        _, visible = w.cameras[robot].project(np.array([e.position for e in ents]))
+        clear = _unoccluded(w, robot, ents)
+        rend = RenderVision(robots=len(w.arms)).detect(w.cameras[robot], [], robot,
+                                                        w.camera_image(robot))
+        for i, e in enumerate(ents):
+            if not (visible[i] and clear[i]):
+                continue
+            uv = w.cameras[robot].project(e.position[None])[0][0]
+            # Far from the image border, so that the blob is whole.
+            if not (10 < uv[0] < width - 10 and 10 < uv[1] < height - 10):
+                continue
+            same = [d for d in rend if d.kind == e.kind]
+            assert same, f"render found no {e.kind} (seed {seed}, robot {robot})"
+            best = min(same, key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
+            err = float(np.hypot(best.u - uv[0], best.v - uv[1]))
+            assert err <= 3.0, f"{e.kind} off by {err:.2f} px (seed {seed}, robot {robot})"
+            pd = min((d for d in proj if d.kind == e.kind),
+                     key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
+            assert pd.owner == best.owner
+            matched.append(e.kind)
+    return matched
+
+
 @pytest.mark.parametrize(("width", "height"), [(390, 290), (780, 580)])
 def test_render_and_project_agree_within_3px(width, height):
     matched = 0
     for seed in range(3):
         w = _world(seed, width, height)
-        for robot in range(len(w.arms)):
-            ents = w.entities()
-            proj = ProjectVision().detect(w.cameras[robot], ents, robot)
-            _, visible = w.cameras[robot].project(np.array([e.position for e in ents]))
-            clear = _unoccluded(w, robot, ents)
-            rend = RenderVision(robots=len(w.arms)).detect(w.cameras[robot], [], robot,
-                                                            w.camera_image(robot))
-            for i, e in enumerate(ents):
-                if not (visible[i] and clear[i]):
-                    continue
-                uv = w.cameras[robot].project(e.position[None])[0][0]
-                # Far from the image border, so that the blob is whole.
-                if not (10 < uv[0] < width - 10 and 10 < uv[1] < height - 10):
-                    continue
-                same = [d for d in rend if d.kind == e.kind]
-                assert same, f"render found no {e.kind} (seed {seed}, robot {robot})"
-                best = min(same, key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
-                err = float(np.hypot(best.u - uv[0], best.v - uv[1]))
-                assert err <= 3.0, f"{e.kind} off by {err:.2f} px (seed {seed}, robot {robot})"
-                pd = min((d for d in proj if d.kind == e.kind),
-                         key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
-                assert pd.owner == best.owner
-                matched += 1
+        matched += len(_agreeing(w, seed))
         w.close()
     assert matched >= 12   # the comparison covered objects, effectors and hands
+
+
+def test_the_camera_tells_four_kinds_of_object_apart():
+    """A block, a ball, a cylinder and a disc on the table: OpenCV on the rendered image
+    finds each as its own kind where the analytic projection puts it."""
+    kinds: list[str] = []
+    for seed in range(4):
+        w = _world(seed, 390, 290, robots=1,
+                   objects=ObjectsConfig(blocks=1, balls=1, cylinders=1, discs=1))
+        assert sorted(o.kind for o in w.scene.objects) == ["ball", "block", "cylinder", "disc"]
+        kinds += _agreeing(w, seed)
+        w.close()
+    assert {"block", "ball", "cylinder", "disc"} <= set(kinds), kinds
 
 
 def test_own_effector_and_other_effector_are_told_apart():
@@ -103,3 +128,22 @@ def test_own_effector_and_other_effector_are_told_apart():
                       ("block", "object"), ("ball", "object")}
     assert ("effector", "self") in owners
     w.close()
+
+
+def test_a_robot_perceives_the_four_kinds_as_objects():
+    """What the env reports of a table with every kind reaches a robot's perception as
+    object conditions of that kind (once the objects constraint has lifted)."""
+    from socialpoint.agents.perception import Perception
+    from socialpoint.agents.visual_fields import VisualFields
+    from socialpoint.env import parallel_env
+
+    env = parallel_env(robots=1, humans=1, blocks=1, balls=1, cylinders=1, discs=1, noise="ideal")
+    seen: set[str] = set()
+    for seed in range(3):
+        obs, infos = env.reset(seed=seed)
+        percept = Perception(fields=VisualFields(10.0)).perceive(obs["arm_0"],
+                                                                  constrained=frozenset())
+        seen |= {kind for kind, _ in percept.objects}
+        assert set(infos["arm_0"]["object_kinds"].values()) == {"block", "ball", "cylinder", "disc"}
+    assert seen == {"block", "ball", "cylinder", "disc"}
+    env.close()
