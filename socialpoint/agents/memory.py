@@ -55,6 +55,7 @@ from socialpoint.agents.schema import (
 )
 from socialpoint.agents.specific_index import SpecificIndex
 from socialpoint.agents.visual_fields import VisualFields
+from socialpoint.validation import probability
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -76,12 +77,6 @@ def _check_action(action: object, *, perceptual: bool) -> Action:
         return action  # type: ignore[return-value]
     expected = "MotorAction, TargetAction or None" if perceptual else "MotorAction or TargetAction"
     raise TypeError(f"action must be {expected}, got {action!r} ({type(action).__name__})")
-
-
-def _check_prob(name: str, x: float) -> float:
-    if isinstance(x, bool) or not isinstance(x, (int, float)) or not (0.0 <= x <= 1.0):
-        raise ValueError(f"{name} must be a probability in [0, 1], got {x!r}")
-    return float(x)
 
 
 class SchemaMemory:
@@ -128,10 +123,10 @@ class SchemaMemory:
             raise TypeError(f"visual_fields must be VisualFields, got {visual_fields!r}")
         self.visual_fields: VisualFields = visual_fields if visual_fields is not None else VisualFields()
         self.min_examples = min_examples
-        self.predict_threshold = _check_prob("predict_threshold", predict_threshold)
-        self.general_threshold = _check_prob("general_threshold", general_threshold)
-        self.lift_threshold = _check_prob("lift_threshold", lift_threshold)
-        self.link_threshold = _check_prob("link_threshold", link_threshold)
+        self.predict_threshold = probability("predict_threshold", predict_threshold)
+        self.general_threshold = probability("general_threshold", general_threshold)
+        self.lift_threshold = probability("lift_threshold", lift_threshold)
+        self.link_threshold = probability("link_threshold", link_threshold)
         if not isinstance(retain_experience, bool):
             raise TypeError(f"retain_experience must be a bool, got {retain_experience!r}")
         self.retain_experience = retain_experience
