@@ -116,8 +116,9 @@ vocabulary=None)``
   ``misjudged`` and ``fetches``;
 * ``vocabulary`` — the words the humans speak and understand, a
   :class:`~socialpoint.vocabulary.Vocabulary` (default: ``socialpoint/data/vocabulary.toml``:
-  ball, block, give). Its meanings stay in the world; a robot hears token ids, and
-  :class:`~socialpoint.agents.policy.PolicyContext` gives it the words only.
+  ball, block, give, cylinder, disc). Its meanings stay in the world; a robot hears token
+  ids, and :attr:`SocialPointEnv.words` (read by
+  :class:`~socialpoint.agents.policy.PolicyContext`) gives it the words only.
 
 Version history
 ---------------
@@ -126,7 +127,9 @@ Version history
   requesting human (``HumanConfig(request=True)``) takes the object within the env step in
   which it comes 4 cm nearer to her and keeps it in her lap, out of view, until she
   presents it again (before: at the next step's start, onto the table at her edge);
-  the ``vocabulary`` argument (the default keeps every token id of before).
+  the ``vocabulary`` argument (the default keeps every token id of before, and adds
+  cylinder and disc: ``heard`` and the action's token slots grew from 4 to 6 values);
+  the ``cylinders`` and ``discs`` arguments (``det_kind`` grew from 5 to 7 values).
 """
 
 from __future__ import annotations
@@ -208,9 +211,12 @@ class SocialPointEnv(ParallelEnv):
                                   p_in_reach=p_in_reach,
                                   far_reachable_by=far_reachable_by),
             human=human or HumanConfig(), physics=physics or PhysicsConfig(),
-            noise=NoiseConfig.named(noise), vocabulary=vocabulary or DEFAULT_VOCABULARY)
-        #: The words spoken at this table and their token ids (``tokens``: what a robot hears).
+            noise=NoiseConfig.named(noise),
+            vocabulary=DEFAULT_VOCABULARY if vocabulary is None else vocabulary)
+        #: The words spoken at this table, their meanings and token ids (the world's).
         self.vocabulary = self.cfg.vocabulary
+        #: The words by token id, without their meanings: all a robot is told of them.
+        self.words: tuple[str, ...] = self.vocabulary.tokens
         self.render_mode = render_mode
         self.max_cycles = max_cycles
         self.world = World(cfg=self.cfg)

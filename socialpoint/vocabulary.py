@@ -52,7 +52,10 @@ class Vocabulary:
     entries: tuple[tuple[str, str], ...]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "entries", tuple((str(m), str(w)) for m, w in self.entries))
+        entries = tuple(tuple(e) for e in self.entries)
+        if not all(len(e) == 2 and isinstance(e[0], str) for e in entries):
+            raise VocabularyError(f"entries must be (meaning, word) pairs, got {self.entries!r}")
+        object.__setattr__(self, "entries", entries)
         problem = vocabulary_problem(dict(self.entries), [m for m, _ in self.entries])
         if problem:
             raise VocabularyError(f"words.{problem[0]}: {problem[1]}")

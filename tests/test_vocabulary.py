@@ -152,6 +152,18 @@ def test_the_env_codes_the_vocabulary_and_a_robot_is_given_its_words_only():
     doc = agent_document(robot, name="developmental", params={}, context=ctx)
     assert doc["context"]["words"] == list(NONSENSE.tokens)
     assert restore_agent(json.loads(json.dumps(doc))).policy.perception.words == NONSENSE.tokens
+    default_ctx = PolicyContext.from_env(make_env(DevelopConfig(seed=3), max_cycles=2), "arm_0")
+    assert "words" not in agent_document(robot, name="developmental", params={},
+                                         context=default_ctx)["context"]
+    # a robot that learnt other words is refused a seat that speaks these
+    from socialpoint.agents.saved import check_seat
+    check_seat(ctx, ctx, where="here")
+    with pytest.raises(ValueError, match=r"trained hearing the words \['wug'"):
+        check_seat(ctx, default_ctx, where="here")
+    for bad in ("abc", ("ball", "block"), ("<pad>", "dax", "dax"), ("<pad>", "")):
+        with pytest.raises(ValueError, match="words must be"):
+            PolicyContext(n_motor_fields=3, image_width=8, image_height=8, utterance_slots=1,
+                          words=bad)
     env.close()
 
 

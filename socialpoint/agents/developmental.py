@@ -391,13 +391,14 @@ class DevelopmentalAgent:
     @classmethod
     def for_env(cls, env: Any, agent: str, *, rng: np.random.Generator,
                 config: DevelopmentalConfig | None = None) -> DevelopmentalAgent:
-        """An agent sized from an env's spaces (reads the spaces only)."""
+        """An agent sized from an env's spaces, hearing its words (``env.words``: by token
+        id, without their meanings)."""
         nvec = env.action_space(agent).nvec
         width = int(env.observation_space(agent)["det_uv"].high[0, 0])
-        vocabulary = getattr(env, "vocabulary", None)
+        words = getattr(env, "words", None)
         return cls(n_motor_fields=int(nvec[0]) - 1, image_width=width,
                    utterance_slots=len(nvec) - 1, rng=rng, config=config,
-                   words=None if vocabulary is None else tuple(vocabulary.tokens))
+                   words=None if words is None else tuple(words))
 
     def initial_state(self) -> EpisodeState:
         """State at the start of an episode."""

@@ -110,20 +110,29 @@ class PolicyContext:
 
     def __post_init__(self) -> None:
         if self.words is not None:
+            if isinstance(self.words, str | bytes):
+                raise ValueError(f"words must be a sequence of words, got the string {self.words!r}")
             words = tuple(self.words)
-            if not words or not all(isinstance(w, str) and w for w in words):
-                raise ValueError(f"words must be a sequence of non-empty strings, got "
-                                 f"{self.words!r}")
+            if (len(words) < 2 or words[0] != DEFAULT_WORDS[0]
+                    or not all(isinstance(w, str) and w for w in words)
+                    or len(set(words)) != len(words)):
+                raise ValueError(f"words must be {DEFAULT_WORDS[0]!r} followed by distinct "
+                                 f"non-empty words, got {self.words!r}")
             object.__setattr__(self, "words", words)
+
+    @property
+    def heard_words(self) -> tuple[str, ...]:
+        """The word of each token id (``words``, or the default vocabulary's)."""
+        return DEFAULT_WORDS if self.words is None else self.words
 
     @classmethod
     def from_env(cls, env: Any, agent: str) -> PolicyContext:
-        """Sizes of ``agent``'s seat, from the env's spaces only."""
+        """Sizes of ``agent``'s seat, from the env's spaces, and the words it hears
+        (``env.words``: the table's words by token id, without their meanings)."""
         nvec = env.action_space(agent).nvec
         high = env.observation_space(agent)["det_uv"].high[0]
-        vocabulary = getattr(env, "vocabulary", None)
-        words = None if vocabulary is None else tuple(vocabulary.tokens)
-        if words is not None and words == DEFAULT_WORDS:
+        words = getattr(env, "words", None)
+        if words is not None and tuple(words) == DEFAULT_WORDS:
             words = None                              # the default, as files before it say
         return cls(n_motor_fields=int(nvec[0]) - 1, image_width=int(high[0]),
                    image_height=int(high[1]), utterance_slots=len(nvec) - 1, agent_id=agent,

@@ -151,6 +151,10 @@ def check_seat(trained: PolicyContext, seat: PolicyContext, *, where: str) -> No
             raise ValueError(f"{where}: the robot was trained with {what} = "
                              f"{getattr(trained, what)}, the seat {seat.agent_id} has "
                              f"{getattr(seat, what)}")
+    if trained.heard_words != seat.heard_words:           # it would mishear every token
+        raise ValueError(f"{where}: the robot was trained hearing the words "
+                         f"{list(trained.heard_words[1:])}, the seat {seat.agent_id} hears "
+                         f"{list(seat.heard_words[1:])}")
 
 
 def make_saved(*, context: PolicyContext, rng: np.random.Generator,

@@ -171,7 +171,7 @@ class ObjectsConfig:
         blocks: Number of cubes (red).
         balls: Number of spheres (blue).
         cylinders: Number of upright cylinders (lime green).
-        discs: Number of flat discs (violet), wider than the others and half as high.
+        discs: Number of flat discs (violet), as wide as the others and half as high.
         size: Cube edge, ball diameter, cylinder diameter and height (m).
         mass: Mass of each object (kg).
         p_in_reach: Probability that the scenario places an object in the reach of

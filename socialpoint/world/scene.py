@@ -24,8 +24,9 @@ HAND_RGBA = (0.15, 0.70, 0.20, 1.0)
 FINGER_RGBA = ((0.95, 0.85, 0.10, 1.0), (0.85, 0.15, 0.80, 1.0),
                (0.10, 0.80, 0.85, 1.0), (1.00, 0.55, 0.05, 1.0))
 OBJECT_KINDS = ("block", "ball", "cylinder", "disc")
-#: A disc's diameter and height, in object sizes.
-DISC_DIAMETER, DISC_HEIGHT = 1.3, 0.5
+#: A disc's diameter and height, in object sizes: as wide as the others (the world's reach
+#: margins assume so), half as high.
+DISC_DIAMETER, DISC_HEIGHT = 1.0, 0.5
 #: Nominal friction coefficients of an object: lateral, rolling, spinning (object
 #: dynamics noise scales all three by one factor per object and episode).
 OBJECT_FRICTION = (0.6, 0.01, 0.002)

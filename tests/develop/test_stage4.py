@@ -235,3 +235,27 @@ def test_the_pooled_reaches_are_those_a_full_sort_finds(outcome):
                 checked += 1
                 familiar += got[1]
     assert checked > 200 and 0 < familiar < checked
+
+
+def test_the_reward_near_a_place_pools_the_nearest_reaches_a_full_sort_finds(outcome):
+    """The reaches whose rewards make "what reaching near there brought" are kept as reaches
+    join; after the whole development they are the ones sorting every reach finds."""
+    agent = outcome.agent
+    cfg, vf = agent.cfg, agent.memory.visual_fields
+    checked = 0
+    for kind, rows in sorted(agent._approaches.items()):
+        a_c = np.array([vf.centre(r[0]) for r in rows])
+        for f in sorted({r[0] for r in rows})[::3]:
+            d = np.sqrt(np.sum((a_c - np.asarray(vf.centre(f))) ** 2, axis=1)) / (
+                cfg.neighbour_radius * agent.scale)
+            total = acts = 0.0
+            for i in np.argsort(d, kind="stable")[: cfg.neighbours]:
+                if d[i] > 1.0:
+                    break
+                n = agent._row_schema(kind, int(i))
+                if n is not None:
+                    total, acts = total + n.total_reward, acts + n.activations
+            want = total / acts if acts else agent.target_value(kind, f, 0)
+            assert agent._reward_near(kind, f) == want
+            checked += 1
+    assert checked > 30
