@@ -105,25 +105,32 @@ class Vocabulary:
         return [self.tokens[t] for t in tokens if t != 0]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready (``from_dict`` reads it back)."""
-        return {"words": dict(self.entries)}
+        """JSON-ready, as ``[meaning, word]`` pairs in token order (a JSON writer that sorts
+        keys must not reorder the token ids); ``from_dict`` reads it back."""
+        return {"words": [[m, w] for m, w in self.entries]}
 
     @classmethod
     def from_dict(cls, data: Any, *, where: str = "vocabulary") -> Vocabulary:
-        """A vocabulary from ``{"words": {meaning: word, ...}}``.
+        """A vocabulary from ``{"words": {meaning: word, ...}}`` (a file's table, in its
+        order) or ``{"words": [[meaning, word], ...]}`` (:meth:`to_dict`'s).
 
         Raises:
             VocabularyError: naming ``where`` and the bad entry.
         """
-        if not isinstance(data, dict) or set(data) != {"words"} or not isinstance(
-                data["words"], dict):
+        words = data.get("words") if isinstance(data, dict) and set(data) == {"words"} else None
+        if isinstance(words, list) and all(isinstance(p, list | tuple) and len(p) == 2
+                                           and isinstance(p[0], str) for p in words):
+            order = [m for m, _ in words]
+            words = dict(words)
+        elif isinstance(words, dict):
+            order = list(words)
+        else:
             raise VocabularyError(f"{where}: needs exactly one table, [words], mapping each "
                                   "meaning to its word")
-        words = data["words"]
-        problem = vocabulary_problem(words, list(words))
+        problem = vocabulary_problem(words, order)
         if problem:
             raise VocabularyError(f"{where}: words.{problem[0]}: {problem[1]}")
-        return cls(entries=tuple(words.items()))
+        return cls(entries=tuple((m, words[m]) for m in order))
 
 
 def vocabulary_problem(words: dict[str, Any], order: list[str] | None = None

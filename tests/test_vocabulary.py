@@ -52,7 +52,10 @@ def test_a_vocabulary_file_is_read_in_its_order(tmp_path):
     assert v.tokens == ("<pad>", "wug", "toma", "dax", "blick", "fep")
     assert v.word("ball") == "dax" and v.meaning("toma") == REQUEST and v.meaning("ball") is None
     assert v.words_of([3, 0, 2]) == ["dax", "toma"]
-    assert Vocabulary.from_dict(json.loads(json.dumps(v.to_dict()))) == v
+    assert Vocabulary.from_dict(json.loads(json.dumps(v.to_dict(), sort_keys=True))) == v
+    # the token order survives a config written with sorted keys (reports, run stores)
+    cfg = DevelopConfig(vocabulary=v)
+    assert DevelopConfig.from_dict(json.loads(json.dumps(cfg.to_dict(), sort_keys=True))) == cfg
     with pytest.raises(ValueError, match="unknown word 'ball'"):
         v.token_id("ball")
 
