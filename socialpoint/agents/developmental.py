@@ -24,46 +24,33 @@ no specific schema of its own takes the value of the nearest fields that have
 one (within ``neighbour_radius``), falling back to the general ``$x`` schema.
 This is the paper's suggested next step (§V.D, "a second generalised schema
 representing the pointing space"), done by locality in the image.
+
+From stage 4 on, reaches and moves beside objects near others are valued by
+:class:`~socialpoint.agents.social_values.SocialValues` (a part of this agent);
+:class:`~socialpoint.agents.choice.Choice` is what the controller considers.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from socialpoint.agents.actions import Action, MotorAction, TargetAction
+from socialpoint.agents.actions import MotorAction, TargetAction
+from socialpoint.agents.choice import _NO_PRE, Choice, _Memo
 from socialpoint.agents.conditions import Condition, effector, obj, touching
 from socialpoint.agents.memory import SchemaMemory
 from socialpoint.agents.perception import Percept, Perception, field_radius_for
 from socialpoint.agents.rng_state import generator_from_state, generator_state
 from socialpoint.agents.schema import Schema
+from socialpoint.agents.social_values import _OTHERS, SocialValues, _is_social
 from socialpoint.agents.staging import Staging, StagingConfig
 from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.validation import MAX_STEPS, integer, number, one_of
 
-_NO_PRE: frozenset[Condition] = frozenset()
-
-
-class _Memo(dict):
-    """A memo that holds for one version of what it was computed from: :meth:`fresh`
-    empties it when the version has moved on."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.version: Any = None
-
-    def fresh(self, version: Any) -> _Memo:
-        if self.version != version:
-            self.clear()
-            self.version = version
-        return self
-
-#: Condition kinds of others (their hands and effectors), seen once "others" lifts.
-_OTHERS = frozenset({"hand", "other_effector"})
 #: What a perceptual schema records of a scene: the objects and the others in it.
 _WATCHED = _OTHERS | {"object"}
 #: Lift-joint angle (rad) above which the robot feels its arm raised out of the table plane.
@@ -247,38 +234,6 @@ class DevelopmentalConfig:
         return self.max_motor_samples > 1
 
 
-@dataclass(frozen=True)
-class Choice:
-    """An action the controller considered.
-
-    Attributes:
-        kind: ``"motor"``, ``"target"`` or ``"stay"``.
-        motor: The motor field sent to the arm (None to stay).
-        pre: Pre-conditions of the schema context.
-        action: The schema action (MotorAction or TargetAction), None to stay.
-        novel: Would recording it create a schema?
-        value: Predicted (chained) reward.
-        activations: Activations of the schema (0 if novel).
-        excitement: novelty and reward, weighted.
-        say: Token ids uttered with the action (the env's utterance slots); words are
-            behind the "words" constraint, so nothing is said before that lifts.
-        expected: For a chosen target action once objects are seen: the reward the robot
-            expects from this very step (its schema's reward probability, or the prior of
-            nearby places; unchained) — what a stage with objects saturates on.
-    """
-
-    kind: str
-    motor: int | None
-    pre: frozenset[Condition] = _NO_PRE
-    action: Action = None
-    novel: bool = False
-    value: float = 0.0
-    activations: int = 0
-    excitement: float = 0.0
-    say: tuple[int, ...] = ()
-    expected: float | None = None
-
-
 @dataclass
 class EpisodeState:
     """What the agent carries from one step of an episode to the next."""
@@ -287,7 +242,7 @@ class EpisodeState:
     choice: Choice | None = None
 
 
-class DevelopmentalAgent:
+class DevelopmentalAgent(SocialValues):
     """A robot that develops through LCAS stages with its own schema memory.
 
     Args:
@@ -868,410 +823,6 @@ class DevelopmentalAgent:
         memo[key] = value
         return value
 
-    # -- stage 4: objects near others -----------------------------------------------------
-
-    def social_context(self, kind: str, f: int, eff: int | None, other: Condition | None
-                       ) -> frozenset[Condition]:
-        """Pre-conditions of acting on an object once others are seen: {Object kind in field
-        f, End effector in field eff, the other's hand (or effector) nearest the object}, each
-        where it is seen."""
-        conds = {obj(kind, f)}
-        if eff is not None:
-            conds.add(effector(eff))
-        if other is not None:
-            conds.add(other)
-        return frozenset(conds)
-
-    def _goto(self, f: int) -> TargetAction:
-        """The target action "End effector in field f" (made once per field)."""
-        got = self._gotos.get(f)
-        if got is None:
-            got = self._gotos[f] = TargetAction(frozenset({effector(f)}))
-        return got
-
-    def _nearest_other(self, percept: Percept, f: int) -> Condition | None:
-        """The hand or other robot's effector seen nearest to visual field ``f``."""
-        vf = self.memory.visual_fields
-        cu, cv = vf.centre(f)
-        best, best_key = None, None
-        for c in percept.conditions:
-            if c.kind in _OTHERS:
-                hu, hv = vf.centre(int(c.args[0]))
-                key = ((hu - cu) ** 2 + (hv - cv) ** 2, c.kind, int(c.args[0]))
-                if best_key is None or key < best_key:
-                    best, best_key = c, key
-        return best
-
-    def _note_approach(self, pre: frozenset[Condition], action: TargetAction) -> None:
-        """Remember a context the robot reached for an object from (its pooled prior)."""
-        kind, f, eff, other = _social_parts(pre)
-        (target,) = action.conditions
-        if int(target.args[0]) != f:
-            return                                  # a move beside the object, not a reach
-        row = (f, -1 if eff is None else eff, other)
-        if (kind, row) not in self._approach_seen:
-            self._approach_seen.add((kind, row))
-            self._approaches.setdefault(kind, []).append(row)
-
-    def _approach_arrays_of(self, kind: str) -> tuple[np.ndarray, ...] | None:
-        """For every remembered reach for ``kind``, in the order they joined: the image
-        centre of its object's field, its finger's and its other's centre relative to that
-        (NaN where absent) and whether each is absent; extended as reaches join (a field's
-        centre never moves)."""
-        rows = self._approaches.get(kind)
-        if not rows:
-            return None
-        got = self._approach_arrays.get(kind)
-        if got is None or len(got[0]) < len(rows):
-            vf = self.memory.visual_fields
-
-            def centre(g: int | None) -> tuple[float, float]:
-                return (np.nan, np.nan) if g is None or g < 0 else vf.centre(g)
-
-            done = 0 if got is None else len(got[0])
-            new = rows[done:]
-            a_c = np.array([centre(r[0]) for r in new]).reshape(-1, 2)
-            e_c = np.array([centre(r[1]) for r in new]).reshape(-1, 2)
-            o_c = np.array([centre(None if r[2] is None else int(r[2].args[0]))
-                            for r in new]).reshape(-1, 2)
-            # with the finger's and the other's place relative to the object, and whether
-            # each is missing
-            add = (a_c, e_c - a_c, o_c - a_c, np.isnan(e_c[:, 0]), np.isnan(o_c[:, 0]))
-            got = self._approach_arrays[kind] = (
-                add if got is None else tuple(np.concatenate([a, b]) for a, b in zip(got, add, strict=True)))
-        return got
-
-    def approach_value(self, kind: str, f: int, eff: int | None, other: Condition | None) -> float:
-        """Predicted (chained) reward of reaching for an object of ``kind`` in field ``f`` with
-        the finger in ``eff`` and ``other`` (hand or effector) nearest: that context's own
-        schema, pulled towards the prior of the most similar reaches the robot made (see
-        :meth:`_approach_prior`)."""
-        return self._approach(kind, f, eff, other)[0]
-
-    def approach_familiar(self, kind: str, f: int, eff: int | None, other: Condition | None) -> bool:
-        """Whether the robot has made a reach like this one (see :meth:`_approach_prior`):
-        a reach unlike any it made is novel."""
-        return self._approach(kind, f, eff, other)[1]
-
-    def _approach(self, kind: str, f: int, eff: int | None, other: Condition | None
-                  ) -> tuple[float, bool, float]:
-        """(value, familiar, evidence): the estimate, whether any reach alike was made, and
-        how many activations (real and pseudo) stand behind the estimate."""
-        memo = self._fresh_values()
-        key = ("approach", kind, f, eff, other)
-        hit = memo.get(key)
-        if hit is not None:
-            return hit
-        prior, familiar, evidence = self._approach_prior(kind, f, eff, other)
-        s = self.memory.find(self.social_context(kind, f, eff, other), self._goto(f))
-        if s is None:
-            value = prior
-        else:
-            n, n0 = s.activations, self.cfg.prior_weight
-            value = (n * self._social_value(s) + n0 * prior) / (n + n0)
-            familiar = True
-            evidence += n
-        memo[key] = got = (value, familiar, evidence)
-        return got
-
-    def _social_value(self, s: Schema) -> float:
-        """A stage-4 schema's value: its mean reward, or the discounted value of reaching
-        again for the objects it moved, where they went (from what the robot's reaches for
-        objects near there have brought since others were seen)."""
-        r = s.mean_reward
-        chain = 0.0
-        for st in s.post:
-            c = st.condition
-            if c.kind == "object" and c not in s.pre:
-                chain += st.probability * self._reward_near(str(c.args[0]), int(c.args[1]))
-        return max(r, self.cfg.discount * min(1.0, chain))
-
-    def _reward_near(self, kind: str, f: int) -> float:
-        """Mean reward of the robot's reaches (since others were seen) for objects of ``kind``
-        within ``neighbour_radius`` of field ``f``, activation-weighted over the nearest
-        ``neighbours``; with none, what it knew of reaching there before (unchained)."""
-        memo = self._fresh_values()
-        key = ("near", kind, f)
-        hit = memo.get(key)
-        if hit is not None:
-            return hit
-        value = None
-        if self._approaches.get(kind):
-            total = acts = 0.0
-            for i in self._nearest(self._near_rows, (kind, f), kind, self.cfg.neighbours,
-                                   lambda start: self._distance_near(kind, f, start)):
-                n = self._row_schema(kind, i)
-                if n is not None:
-                    total += n.total_reward
-                    acts += n.activations
-            if acts:
-                value = total / acts
-        if value is None:
-            value = self.target_value(kind, f, 0)
-        memo[key] = value
-        return value
-
-    def _approach_prior(self, kind: str, f: int, eff: int | None, other: Condition | None
-                        ) -> tuple[float, bool, float]:
-        """The pooled value of the most similar reaches the robot made, and whether there were
-        any: similar in how they looked from the object — where the finger started and where
-        the other's hand was, relative to the object in the image, each within
-        ``approach_similarity`` px plus ``approach_weber`` of its distance from the object (a
-        far hand need not be placed as precisely as a near one), the object itself within
-        ``neighbour_radius`` — weighted by activations, and pulled towards a baseline: its
-        reaches for objects near there with the other where it is now (from anywhere),
-        else all its reaches for objects near there, else what it knew of reaching for the
-        object there before others were seen. Returned with whether there were reaches alike and the
-        activations behind the estimate (with ``approach_shrinkage`` pseudo-activations).
-
-        Which reaches are nearest is geometry alone: it is kept per candidate as reaches join
-        (and redone when the motor-vision map changes), only the values are taken afresh."""
-        k = self.cfg.approach_shrinkage
-        if not self._approaches.get(kind):
-            return self.target_value(kind, f), False, k
-        own = (f, -1 if eff is None else eff, other)
-        g = None if other is None else int(other.args[0])
-        rows = self._pool_rows.fresh(self._map_version)
-        wide = 4 * self.cfg.neighbours
-        # the baseline: reaches for objects near here with the other where it is, from
-        # anywhere; failing that, every reach for objects near here
-        base = (self._pool(kind, self._nearest(
-                    rows, ("with", kind, f, g), kind, wide + 1,
-                    lambda start: np.maximum(self._distance_near(kind, f, start),
-                                             self._distance_offset(kind, 2, f, g, start))),
-                    own, wide)
-                or self._pool(kind, self._nearest(
-                    rows, ("near", kind, f), kind, wide + 1,
-                    lambda start: self._distance_near(kind, f, start)), own, wide))
-        baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
-
-        memo = self._fresh_values()
-        key = ("alike", kind, f, eff, g)
-        if key not in memo:
-            self._alike_rows(memo, kind, f, g, [eff, *(e for e in self._beside(f) if e != eff)])
-        alike = self._pool(kind, memo[key], own)
-        if alike is None:
-            return baseline, False, k
-        # a few lucky reaches say little: they are pulled towards the baseline
-        return (alike[0] + k * baseline) / (alike[1] + k), True, alike[1] + k
-
-    def _alike_rows(self, memo: dict, kind: str, f: int, g: int | None,
-                    effs: list[int | None]) -> None:
-        """The (at most ``neighbours`` + 1) reaches for ``kind`` most alike a reach for field
-        ``f`` with the other in ``g``, for each finger field in ``effs`` at once (the moves
-        beside an object are valued together): put in ``memo`` under ``("alike", kind, f,
-        eff, g)`` for this memory version (the finger's and the other's places are rarely
-        alike twice)."""
-        if self.cfg.approach_anywhere:          # alike wherever, in the same plane of reach
-            where = np.where(self._row_planes(kind) == _plane_code(self._reach_plane(f)),
-                             self._distance_offset(kind, 2, f, g, 0), np.inf)
-        else:
-            where = np.maximum(self._distance_near(kind, f, 0),
-                               self._distance_offset(kind, 2, f, g, 0))
-        dist = np.maximum(where[:, None], self._distance_offsets(kind, 1, f, effs))
-        rows, cols = np.nonzero(dist <= 1.0)
-        order = np.lexsort((rows, dist[rows, cols], cols))   # by column, distance, row
-        rows, cols = rows[order], cols[order]
-        starts = np.searchsorted(cols, np.arange(len(effs) + 1))
-        cap = self.cfg.neighbours + 1
-        for j, eff in enumerate(effs):
-            memo[("alike", kind, f, eff, g)] = rows[starts[j]:min(starts[j + 1],
-                                                                 starts[j] + cap)].tolist()
-
-    def _distance_offsets(self, kind: str, column: int, f: int, gs: list[int | None]
-                          ) -> np.ndarray:
-        """:meth:`_distance_offset` of every remembered reach (rows) for each field in ``gs``
-        (columns)."""
-        arrays = self._approach_arrays_of(kind)
-        out = np.empty((len(arrays[0]), len(gs)))
-        known = [j for j, g in enumerate(gs) if g is not None]
-        for j, g in enumerate(gs):
-            if g is None:
-                out[:, j] = np.where(arrays[column + 2], 0.0, np.inf)
-        if known:
-            vf = self.memory.visual_fields
-            here = np.asarray(vf.centre(f))
-            offsets = np.array([np.asarray(vf.centre(gs[j])) - here for j in known])
-            tolerance = np.array([self.cfg.approach_similarity * self.scale
-                                  + self.cfg.approach_weber * float(np.hypot(*o))
-                                  for o in offsets])
-            with np.errstate(invalid="ignore"):
-                d = np.sqrt(np.sum((arrays[column][:, None, :] - offsets[None, :, :]) ** 2,
-                                   axis=2))
-            out[:, known] = np.where(np.isnan(d), np.inf, d) / tolerance
-        return out
-
-    def _nearest(self, store: dict, key: tuple, kind: str, cap: int,
-                 distance: Callable[[int], np.ndarray]) -> list[int]:
-        """The (at most ``cap``) remembered reaches for ``kind`` nearest by ``distance`` (ties
-        by the order they joined) among those within distance 1, as indices. ``distance(start)``
-        gives the distances of the reaches from the ``start``-th on; the selection is kept
-        under ``key`` in ``store`` and only the reaches that joined since are measured."""
-        n = len(self._approaches[kind])
-        got = store.get(key)
-        if got is None:
-            got = store[key] = [0, []]
-        if got[0] < n:
-            start = got[0]
-            d = distance(start)
-            idx = np.flatnonzero(d <= 1.0)
-            if len(idx):
-                idx = idx[np.argsort(d[idx], kind="stable")][:cap]
-                items = got[1] + [(float(d[j]), start + int(j)) for j in idx]
-                items.sort()
-                got[1] = items[:cap]
-            got[0] = n
-        return [i for _, i in got[1]]
-
-    def _row_planes(self, kind: str) -> np.ndarray:
-        """For every remembered reach for ``kind``: the plane of the robot's motor space its
-        object's field is reached in (:func:`_plane_code`; kept until the motor-vision map
-        changes or a reach joins)."""
-        rows = self._approaches[kind]
-        memo = self._planes_of_rows.fresh(self._map_version)
-        got = memo.get(kind, np.empty(0))
-        if len(got) < len(rows):                   # reaches only join: code the new ones
-            got = memo[kind] = np.concatenate(
-                [got, [_plane_code(self._reach_plane(r[0])) for r in rows[len(got):]]])
-        return got
-
-    def _distance_near(self, kind: str, f: int, start: int) -> np.ndarray:
-        """How far the object of each remembered reach for ``kind`` (from the ``start``-th on)
-        was from field ``f``, in units of ``neighbour_radius``."""
-        a_c = self._approach_arrays_of(kind)[0][start:]
-        here = np.asarray(self.memory.visual_fields.centre(f))
-        return np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
-                                                             * self.scale)
-
-    def _distance_offset(self, kind: str, column: int, f: int, g: int | None, start: int
-                         ) -> np.ndarray:
-        """How unlike each remembered reach for ``kind`` (from the ``start``-th on) is in where
-        its finger (``column`` 1) or its other (2) lay relative to its object, against field
-        ``g`` relative to field ``f`` now: in units of the tolerance (1 = just alike); a
-        missing one matches only a missing one."""
-        arrays = self._approach_arrays_of(kind)
-        if g is None:
-            return np.where(arrays[column + 2][start:], 0.0, np.inf)
-        vf = self.memory.visual_fields
-        offset = np.asarray(vf.centre(g)) - np.asarray(vf.centre(f))
-        tolerance = (self.cfg.approach_similarity * self.scale
-                     + self.cfg.approach_weber * float(np.hypot(*offset)))
-        with np.errstate(invalid="ignore"):
-            d = np.sqrt(np.sum((arrays[column][start:] - offset) ** 2, axis=1))
-        return np.where(np.isnan(d), np.inf, d) / tolerance
-
-    def _pool(self, kind: str, nearest: list[int], own: tuple[int, int, Condition | None],
-              limit: int | None = None) -> tuple[float, float] | None:
-        """(sum of value x activations, activations) over the ``limit`` (default
-        ``neighbours``) first of the ``nearest`` reaches (not ``own``, not those whose
-        schema is gone), or None if there are none."""
-        rows = self._approaches[kind]
-        limit = self.cfg.neighbours if limit is None else limit
-        total = acts = 0.0
-        found = 0
-        for i in nearest:
-            if found >= limit:
-                break
-            if rows[i] == own:
-                continue
-            stats = self._row_stats(kind, i)
-            if stats is not None:
-                total += stats[0] * stats[1]
-                acts += stats[1]
-                found += 1
-        return (total, acts) if found else None
-
-    def _row_stats(self, kind: str, i: int) -> tuple[float, int] | None:
-        """(value, activations) of the ``i``-th reach remembered for ``kind`` (memoised until
-        the memory next changes), or None if its schema is gone."""
-        memo = self._fresh_values()
-        key = ("row", kind, i)
-        if key in memo:
-            return memo[key]
-        n = self._row_schema(kind, i)
-        memo[key] = got = None if n is None else (self._social_value(n), n.activations)
-        return got
-
-    def _row_schema(self, kind: str, i: int) -> Schema | None:
-        """The schema of the ``i``-th reach remembered for ``kind`` (as the memory has it now;
-        once found, by its id: a schema keeps its id and is never removed)."""
-        keys = self._approach_keys.setdefault(kind, [])
-        rows = self._approaches[kind]
-        while len(keys) < len(rows):                     # the schema keys of new reaches
-            a, e, o = rows[len(keys)]
-            keys.append((self.social_context(kind, a, None if e < 0 else e, o), self._goto(a)))
-        key = keys[i]
-        if isinstance(key, int):
-            return self.memory[key]
-        s = self.memory.find(*key)
-        if s is not None:
-            keys[i] = s.id
-        return s
-
-    def _beside(self, f: int) -> tuple[int, ...]:
-        """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest
-        first, at most ``approach_fields``): where the finger may go before a reach."""
-        got = self._near_fields.get(f)
-        if got is not None:
-            return got
-        out: list[int] = []
-        if len(self._eff_fields):
-            c = np.asarray(self.memory.visual_fields.centre(f))
-            d = np.sqrt(np.sum((self._eff_centres - c) ** 2, axis=1))
-            radius = self.cfg.approach_radius * self.scale
-            for i in np.argsort(d, kind="stable"):
-                if d[i] > radius or len(out) >= self.cfg.approach_fields:
-                    break
-                g = int(self._eff_fields[i])
-                if g != f and self._reach_plane(g) is False:
-                    out.append(g)
-        self._near_fields[f] = got = tuple(out)
-        return got
-
-    def _social_targets(self, percept: Percept, *, learn: bool, current: int | None,
-                        task: bool = False) -> list[Choice]:
-        """Once others are seen: for each object, reaching for it from where the finger is, or
-        first moving the finger beside it (valued by the reach it leads to, discounted). In
-        task mode a detour counts for the lower confidence bound of the reach it leads to
-        (``caution`` standard errors below it, the spread bounded by the largest reward the
-        robot has had): it goes round only when it knows that is better, not on a few lucky
-        reaches."""
-        cfg = self.cfg
-        eff = percept.effector_field
-        out = []
-
-        top = max(self.max_reward, 1.0)
-
-        def sure(v: float, evidence: float) -> float:
-            # the Bhatia-Davis bound on the spread of rewards in [0, top] with mean v
-            if not task:
-                return v
-            return v - cfg.caution * math.sqrt(max(v * (top - v), 0.0) / max(evidence, 1.0))
-
-        for kind, f in percept.objects:
-            h = self._nearest_other(percept, f)
-            pre = self.social_context(kind, f, eff, h)
-            v, familiar, evidence = self._approach(kind, f, eff, h)
-            moves = [(f, v, learn and not familiar, 1.0)]
-            for g in self._beside(f):
-                v, familiar, evidence = self._approach(kind, f, g, h)
-                moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
-            for g, v, novel, discount in moves:
-                k = self.resolve(g)
-                if k is None or k == current:
-                    continue
-                act = self._goto(g)
-                s = self.memory.find(pre, act)
-                value = discount * v
-                if s is not None and g != f:
-                    value = max(value, self._social_value(s))
-                # a move beside the object is as exciting as the reach it leads to, one step
-                # later: its novelty is that reach's
-                out.append(Choice("target", k, pre, act, novel, value,
-                                  0 if s is None else s.activations,
-                                  discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)))
-        return out
-
     # -- choosing -----------------------------------------------------------------------
 
     def _targets(self, percept: Percept, *, learn: bool, current: int | None,
@@ -1556,31 +1107,6 @@ def _landings_from(landings: Any) -> tuple[int, np.ndarray]:
         raise ValueError(f"landings sq must be 3 numbers, got {sq!r}")
     n = integer("landings n", landings["n"], lo=0)
     return n, np.array([number(f"landings sq[{i}]", x, lo=0.0) for i, x in enumerate(sq)])
-
-
-def _plane_code(plane: bool | None) -> float:
-    """A reach plane as a number: 1 the raised plane, 0 the table plane, -1 not reachable."""
-    return -1.0 if plane is None else float(plane)
-
-
-def _is_social(pre: frozenset[Condition]) -> bool:
-    """Whether a target context is a stage-4 one (it names the finger or a hand)."""
-    return any(c.kind in _OTHERS or c.kind == "effector" for c in pre)
-
-
-def _social_parts(pre: frozenset[Condition]) -> tuple[str, int, int | None, Condition | None]:
-    """(object kind, object field, effector field, the other's condition) of a stage-4
-    context."""
-    kind = f = eff = other = None
-    for c in pre:
-        if c.kind == "object":
-            kind, f = str(c.args[0]), int(c.args[1])
-        elif c.kind == "effector":
-            eff = int(c.args[0])
-        else:
-            other = c
-    assert kind is not None and f is not None
-    return kind, f, eff, other
 
 
 def _surprised(choice: Choice, reward: float) -> bool:
