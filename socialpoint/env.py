@@ -144,6 +144,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from socialpoint.contract import PAD
 from socialpoint.curriculum import touch_success
 from socialpoint.vocabulary import DEFAULT_VOCABULARY, Vocabulary
 from socialpoint.world.config import (
@@ -157,7 +158,6 @@ from socialpoint.world.config import (
     WorldConfig,
 )
 from socialpoint.world.vision import KINDS, OWNERS, Detection
-from socialpoint.world.words import PAD
 from socialpoint.world.world import World
 
 RENDER_MODES = ("rgb_array",)

@@ -247,11 +247,11 @@ class SocialValues:
             memo[("alike", kind, f, eff, g)] = rows[starts[j]:min(starts[j + 1],
                                                                  starts[j] + cap)].tolist()
 
-    def _distance_offsets(self, kind: str, column: int, f: int, gs: list[int | None]
-                          ) -> np.ndarray:
-        """:meth:`_distance_offset` of every remembered reach (rows) for each field in ``gs``
-        (columns)."""
-        arrays = self._approach_arrays_of(kind)
+    def _distance_offsets(self, kind: str, column: int, f: int, gs: list[int | None],
+                          start: int = 0) -> np.ndarray:
+        """:meth:`_distance_offset` of every remembered reach from the ``start``-th on (rows)
+        for each field in ``gs`` (columns)."""
+        arrays = [a[start:] for a in self._approach_arrays_of(kind)]
         out = np.empty((len(arrays[0]), len(gs)))
         known = [j for j, g in enumerate(gs) if g is not None]
         for j, g in enumerate(gs):
@@ -318,16 +318,7 @@ class SocialValues:
         its finger (``column`` 1) or its other (2) lay relative to its object, against field
         ``g`` relative to field ``f`` now: in units of the tolerance (1 = just alike); a
         missing one matches only a missing one."""
-        arrays = self._approach_arrays_of(kind)
-        if g is None:
-            return np.where(arrays[column + 2][start:], 0.0, np.inf)
-        vf = self.memory.visual_fields
-        offset = np.asarray(vf.centre(g)) - np.asarray(vf.centre(f))
-        tolerance = (self.cfg.approach_similarity * self.scale
-                     + self.cfg.approach_weber * float(np.hypot(*offset)))
-        with np.errstate(invalid="ignore"):
-            d = np.sqrt(np.sum((arrays[column][start:] - offset) ** 2, axis=1))
-        return np.where(np.isnan(d), np.inf, d) / tolerance
+        return self._distance_offsets(kind, column, f, [g], start)[:, 0]
 
     def _pool(self, kind: str, nearest: list[int], own: tuple[int, int, Condition | None],
               limit: int | None = None) -> tuple[float, float] | None:
