@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import pathlib
 from importlib import metadata
 
 import numpy as np
@@ -73,21 +74,108 @@ def _digest(trace: list) -> str:
 
 # -- the ideal profile is today's world ------------------------------------------------------
 
-#: sha256 of ``_digest(_rollout())`` (60 steps, 1 robot + 1 human, seed 3, 156 x 116 camera,
-#: project vision) recorded by running these two helpers on the code before noise existed
-#: (commit 7726e1b, ``git archive`` of its ``socialpoint/`` on PYTHONPATH; pybullet 3.2.7,
-#: numpy 2.4). A new pybullet or numpy may change the floats; then re-record it on that
-#: commit, not on this code.
-MAIN_DIGEST = "bfba56ea624aa46a59837c91422f07c001f316843e07be099a6700627ea4fe7b"
+#: The commit before noise existed: its world is what the ideal profile must reproduce.
+PRE_NOISE_COMMIT = "7726e1b"
+#: sha256 of ``_digest(_rollout())`` on the code of :data:`PRE_NOISE_COMMIT` (60 steps,
+#: 1 robot + 1 human, seed 3, 156 x 116 camera, project vision), by the machine it was
+#: recorded on: the floats of a physics rollout depend on the CPU (libm and pybullet pick
+#: their code paths by its features), so this is the fallback for a checkout without git
+#: history; with history, the reference is computed from that commit, here and now.
+RECORDED_DIGESTS = {
+    "bfba56ea624aa46a59837c91422f07c001f316843e07be099a6700627ea4fe7b",   # 2026-12-15
+    "448e77d723a154c0b30eec712ddebd560103d95bfc7e494af15eb122ca62f1f9",   # AMD EPYC, AVX-512
+}
+
+_REFERENCE_SCRIPT = """
+import hashlib, sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+import socialpoint
+assert socialpoint.__file__.startswith(sys.argv[1]), socialpoint.__file__
+sys.path.insert(0, sys.argv[2])
+from test_noise_digest import digest_of_rollout
+print(digest_of_rollout(socialpoint))
+"""
 
 
-def test_ideal_profile_reproduces_the_noise_free_world_to_the_byte():
+def _pre_noise_digest(tmp_path) -> set[str]:
+    """The digest of :data:`PRE_NOISE_COMMIT`'s world on this machine (its ``socialpoint/``
+    from git, run in a fresh interpreter with the installed packages), or the recorded
+    ones if this checkout has no git history."""
+    import shutil
+    import subprocess
+    import sys
+    import tarfile
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    git = shutil.which("git")
+    if git is None:
+        return RECORDED_DIGESTS
+    archive = subprocess.run([git, "-C", str(root), "archive", PRE_NOISE_COMMIT, "socialpoint/"],
+                             capture_output=True, check=False)
+    if archive.returncode != 0:
+        return RECORDED_DIGESTS                  # a shallow clone or an exported tree
+    old = tmp_path / "pre_noise"
+    old.mkdir()
+    (old / "code.tar").write_bytes(archive.stdout)
+    with tarfile.open(old / "code.tar") as tar:
+        tar.extractall(old, filter="data")
+    here = pathlib.Path(__file__).resolve().parent
+    (old / "test_noise_digest.py").write_text(_DIGEST_MODULE)
+    out = subprocess.run([sys.executable, "-c", _REFERENCE_SCRIPT, str(old), str(old)],
+                         capture_output=True, text=True, check=True, cwd=str(here))
+    return {out.stdout.strip().splitlines()[-1]}
+
+
+#: The rollout and its digest as a module the old code's interpreter imports (the same
+#: functions as :func:`_rollout` and :func:`_digest`, without the new keyword ``noise``).
+_DIGEST_MODULE = """
+import hashlib
+import numpy as np
+
+
+def _feed(h, x):
+    if isinstance(x, dict):
+        h.update(b"{")
+        for k in sorted(x, key=str):
+            h.update(repr(k).encode())
+            _feed(h, x[k])
+        h.update(b"}")
+    elif isinstance(x, list | tuple):
+        h.update(b"[")
+        for y in x:
+            _feed(h, y)
+        h.update(b"]")
+    elif isinstance(x, np.ndarray):
+        h.update(str(x.dtype).encode() + str(x.shape).encode() + x.tobytes())
+    else:
+        h.update((type(x).__name__ + repr(x)).encode())
+
+
+def digest_of_rollout(socialpoint, steps=60, seed=3):
+    env = socialpoint.parallel_env(robots=1, humans=1, camera_width=156, camera_height=116,
+                                   max_cycles=steps + 5)
+    trace = [env.reset(seed=seed)]
+    rng = np.random.default_rng(1234)
+    for _ in range(steps):
+        trace.append(env.step({a: np.array([int(rng.integers(env.stay + 1)), 0, 0])
+                               for a in env.agents}))
+    env.close()
+    h = hashlib.sha256()
+    for step in trace:
+        _feed(h, step)
+    return h.hexdigest()
+"""
+
+
+def test_ideal_profile_reproduces_the_noise_free_world_to_the_byte(tmp_path):
+    reference = _pre_noise_digest(tmp_path)
     default = _rollout(noise="ideal")
-    assert _digest(default) == MAIN_DIGEST, (
-        f"the ideal world no longer reproduces the noise-free bytes (pybullet "
-        f"{metadata.version('pybullet')}, numpy {np.__version__})")
-    assert _digest(_rollout(noise=NoiseConfig.ideal())) == MAIN_DIGEST
-    assert _digest(_rollout()) != MAIN_DIGEST                      # the default world is noisy
+    assert _digest(default) in reference, (
+        f"the ideal world no longer reproduces the noise-free bytes of {PRE_NOISE_COMMIT} "
+        f"(pybullet {metadata.version('pybullet')}, numpy {np.__version__})")
+    assert _digest(_rollout(noise=NoiseConfig.ideal())) in reference
+    assert _digest(_rollout()) not in reference                    # the default world is noisy
     events = {e["event"] for step in default[1:] for e in step[4]["arm_0"]["events"]}
     assert {"present", "fetch", "judged_pointing"} <= events   # the rollout compared something
     judged = [e for step in default[1:] for e in step[4]["arm_0"]["events"]
