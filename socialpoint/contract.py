@@ -9,8 +9,12 @@ from __future__ import annotations
 import tomllib
 from importlib import resources
 
-#: Detection kinds (``det_kind`` holds 1 + index; 0 = empty slot).
-KINDS: tuple[str, ...] = ("effector", "hand", "block", "ball", "cylinder", "disc")
+#: Detection kinds (``det_kind`` holds 1 + index; 0 = empty slot). ``body`` and ``face`` are a
+#: human's body at its seat and her face turned towards the table (seen only on tables that
+#: show presence, ``WorldConfig.presence_cues``).
+KINDS: tuple[str, ...] = ("effector", "hand", "block", "ball", "cylinder", "disc", "body", "face")
+#: Kinds that show a human is there (``body``) and attends to the table (``face``).
+PRESENCE_KINDS: tuple[str, ...] = ("body", "face")
 #: Detection owners (``det_owner`` holds 1 + index; 0 = empty slot).
 OWNERS: tuple[str, ...] = ("self", "robot", "human", "object")
 #: Object kinds among :data:`KINDS`.

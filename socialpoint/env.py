@@ -54,8 +54,10 @@ A ``Dict`` with, for ``D`` detection slots and ``K`` heard-token slots:
 * ``joints`` — ``Box(-pi, pi, (3,), float32)``: measured joint1 (shoulder yaw),
   joint2 (elbow), joint3 (lift), rad;
 * ``det_mask`` — ``MultiBinary(D)``: which detection slots are filled;
-* ``det_kind`` — ``MultiDiscrete([7] * D)``: 0 = empty, else 1 + index in
-  :data:`socialpoint.world.vision.KINDS` (effector, hand, block, ball, cylinder, disc);
+* ``det_kind`` — ``MultiDiscrete([9] * D)``: 0 = empty, else 1 + index in
+  :data:`socialpoint.world.vision.KINDS` (effector, hand, block, ball, cylinder, disc,
+  body, face: a human at her seat and her face while she is turned towards the table, seen
+  only with ``presence_cues``);
 * ``det_owner`` — ``MultiDiscrete([5] * D)``: 0 = empty, else 1 + index in
   :data:`socialpoint.world.vision.OWNERS` (self, robot, human, object);
 * ``det_uv`` — ``Box((D, 2), float32)``: pixel centroid (u right, v down) in
@@ -82,7 +84,9 @@ Ground truth for evaluation only (policies must not read it), per agent:
 ``in_reach`` (object name -> bool), ``pointing_at`` (what a human observer
 judges the robot to be pointing at, or None), ``touching_objects``, ``events``
 (present / judged_pointing / fetch / request / took / said, shared by all
-agents), ``sim_steps``, ``detections_dropped``.
+agents; with humans who come and go also ``presence``), ``sim_steps``,
+``detections_dropped``; with ``presence_cues``, ``humans_present`` and ``humans_attending``
+(one bool per human: at her seat; at her seat and attending).
 
 Arguments
 ---------
@@ -91,7 +95,7 @@ max_cycles=200, camera_width=780, camera_height=580, seats=8, seating=None,
 blocks=2, balls=2, cylinders=0, discs=0, p_in_reach=0.5, far_reachable_by=None,
 max_utterance=2,
 human=HumanConfig(), arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic",
-vocabulary=None)``
+vocabulary=None, presence_cues=False)``
 
 * ``robots`` — 1-4 arms; ``humans`` — 0-3 scripted humans; together they must
   fit ``seats`` (1-8; the default 8 seats every combination; a smaller table
@@ -118,7 +122,14 @@ vocabulary=None)``
   :class:`~socialpoint.vocabulary.Vocabulary` (default: ``socialpoint/data/vocabulary.toml``:
   ball, block, give, cylinder, disc). Its meanings stay in the world; a robot hears token
   ids, and :attr:`SocialPointEnv.words` (read by
-  :class:`~socialpoint.agents.policy.PolicyContext`) gives it the words only.
+  :class:`~socialpoint.agents.policy.PolicyContext`) gives it the words only;
+* ``presence_cues`` — the humans' bodies are coloured and each wears a face on a head that
+  turns, so that a robot's camera sees who is at a seat (``body``) and who attends to the
+  table (``face``); with ``HumanConfig(p_present=..., p_attending=..., presence_every=...)``
+  a human comes and goes and looks at the table or away on a seeded schedule, and acts
+  (presents, fetches, requests, answers words) only while she is there and attending.
+  Off (default): grey bodies that no camera detects, as before. The detection slots grow
+  by two per human when on.
 
 Version history
 ---------------
@@ -129,7 +140,9 @@ Version history
   presents it again (before: at the next step's start, onto the table at her edge);
   the ``vocabulary`` argument (the default keeps every token id of before, and adds
   cylinder and disc: ``heard`` and the action's token slots grew from 4 to 6 values);
-  the ``cylinders`` and ``discs`` arguments (``det_kind`` grew from 5 to 7 values).
+  the ``cylinders`` and ``discs`` arguments (``det_kind`` grew from 5 to 7 values);
+  the ``presence_cues`` argument and humans who come and go (``det_kind`` grew from 7 to 9
+  values; without presence cues and with the default profile the bytes are as before).
 """
 
 from __future__ import annotations
@@ -194,7 +207,7 @@ class SocialPointEnv(ParallelEnv):
                  human: HumanConfig | None = None, arm: ArmConfig | None = None,
                  physics: PhysicsConfig | None = None, camera: CameraConfig | None = None,
                  noise: str | NoiseConfig = "realistic",
-                 vocabulary: Vocabulary | None = None) -> None:
+                 vocabulary: Vocabulary | None = None, presence_cues: bool = False) -> None:
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(f"unknown render_mode {render_mode!r}; choose None or one of "
                              f"{RENDER_MODES}")
@@ -212,7 +225,8 @@ class SocialPointEnv(ParallelEnv):
                                   far_reachable_by=far_reachable_by),
             human=human or HumanConfig(), physics=physics or PhysicsConfig(),
             noise=NoiseConfig.named(noise),
-            vocabulary=DEFAULT_VOCABULARY if vocabulary is None else vocabulary)
+            vocabulary=DEFAULT_VOCABULARY if vocabulary is None else vocabulary,
+            presence_cues=presence_cues)
         #: The words spoken at this table, their meanings and token ids (the world's).
         self.vocabulary = self.cfg.vocabulary
         #: The words by token id, without their meanings: all a robot is told of them.
@@ -227,7 +241,9 @@ class SocialPointEnv(ParallelEnv):
         #: Motor action value meaning "stay where you are".
         self.stay = self.n_motor_fields
         n_participants = robots + humans
-        self.detection_slots = 2 * (self.cfg.objects.count + n_participants)
+        # a human showing presence adds her body (in up to two pieces) and her face
+        self.detection_slots = 2 * (self.cfg.objects.count + n_participants
+                                    + (humans if presence_cues else 0))
         # A human says at most two words a step ("give block"); a robot max_utterance.
         self.heard_slots = max(max_utterance, 2) * n_participants
         self._seat_of_robot = self.world.robot_seats
@@ -424,6 +440,9 @@ class SocialPointEnv(ParallelEnv):
                 "sim_steps": int(report.sim_steps),
                 "detections_dropped": dropped,
             }
+            if self.cfg.presence_cues:
+                infos[agent]["humans_present"] = [h.present for h in world.humans]
+                infos[agent]["humans_attending"] = [h.attends for h in world.humans]
         return obs, infos
 
     def _encode(self, joints: np.ndarray, touch: np.ndarray, dets: list[Detection],

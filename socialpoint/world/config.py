@@ -284,6 +284,14 @@ class HumanConfig:
             the request word and X's word.
         hand_speed: Speed of the kinematic hand (m/s).
         placement_noise: Standard deviation of the noise on where objects are put (m).
+        p_present: Probability that she is at her seat, drawn afresh (from her own presence
+            generator) every ``presence_every`` env steps while she is idle; away, she is
+            out of every camera's view and does nothing.
+        p_attending: Probability that, when at her seat, she attends to the table (turned
+            towards it, her face in the robots' view); otherwise she is turned away, busy
+            with something else, and neither fetches, presents, requests nor answers words.
+            Only an attending human acts.
+        presence_every: Env steps between two draws of her presence and attention.
     """
 
     present: bool = True
@@ -300,6 +308,15 @@ class HumanConfig:
     speak: bool = False
     hand_speed: float = 2.0
     placement_noise: float = 0.01
+    p_present: float = 1.0
+    p_attending: float = 1.0
+    presence_every: int = 10
+
+    @property
+    def comes_and_goes(self) -> bool:
+        """Whether her presence or attention is ever drawn (else she is always there and
+        attending, and no presence generator is used)."""
+        return self.p_present < 1.0 or self.p_attending < 1.0
 
     def __post_init__(self) -> None:
         for name in ("present", "fetch", "request", "speak"):
@@ -322,6 +339,9 @@ class HumanConfig:
         integer("request_timeout", self.request_timeout, lo=1, hi=MAX_EPISODE_LENGTH)
         number("hand_speed", self.hand_speed, positive=True)
         number("placement_noise (m)", self.placement_noise, lo=0.0, hi=1.0)
+        _probability("p_present", self.p_present)
+        _probability("p_attending", self.p_attending)
+        integer("presence_every", self.presence_every, lo=1, hi=MAX_EPISODE_LENGTH)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -491,6 +511,10 @@ class WorldConfig:
             world).
         vocabulary: The words the humans speak and understand, and their token ids
             (default: ``socialpoint/data/vocabulary.toml``).
+        presence_cues: The humans' bodies are coloured, and each wears a face on a head
+            that turns, so that the robots' cameras see who is at a seat (``body``) and
+            who attends to the table (``face``, seen only while she is turned towards it);
+            off: grey bodies that no camera detects (the tables before presence existed).
     """
 
     robots: int = 1
@@ -506,6 +530,7 @@ class WorldConfig:
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     noise: NoiseConfig = field(default_factory=lambda: NoiseConfig.realistic())
     vocabulary: Vocabulary = DEFAULT_VOCABULARY
+    presence_cues: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.vocabulary, Vocabulary):
@@ -533,6 +558,7 @@ class WorldConfig:
             if len(set(seats)) != len(seats):
                 raise ValueError(f"seating puts two participants on one seat: {seats!r}")
         integer("max_utterance", self.max_utterance, lo=1, hi=8)
+        flag("presence_cues", self.presence_cues)
         # A profile name is taken for its NoiseConfig (an unknown one raises ValueError).
         object.__setattr__(self, "noise", NoiseConfig.named(self.noise))
 

@@ -16,6 +16,14 @@ Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
   :mod:`socialpoint.vocabulary`): she means object kinds and the request, and says
   whatever words the vocabulary gives them.
 
+Presence (``HumanConfig.p_present``, ``p_attending``, ``presence_every``): she comes and
+goes, and looks at the table or away, on a schedule drawn from her own presence generator
+while she is idle; away she is out of every camera's view, and only while she is at her
+seat *and* attending does she do anything above. On a table that shows presence
+(``WorldConfig.presence_cues``) her body is coloured and her head wears a face, turned
+towards the table while she attends and away from it otherwise, so that what the robots'
+cameras see of her (``body``, ``face``) is all they can know of it.
+
 With caregiver noise (``NoiseConfig.reaction_sd_log``, ``p_misjudge``) the delay before
 the human reacts to a gesture is drawn per gesture (log-normal, median ``help_delay``)
 and now and then she misreads what is pointed at; ``judged_pointing`` events then say
@@ -35,7 +43,14 @@ import numpy as np
 
 from socialpoint.vocabulary import REQUEST
 from socialpoint.world.config import HumanConfig, NoiseConfig
-from socialpoint.world.scene import BODY_RGBA, HAND_RGBA, TableObject, seat_pose
+from socialpoint.world.scene import (
+    BODY_CUE_RGBA,
+    BODY_RGBA,
+    FACE_RGBA,
+    HAND_RGBA,
+    TableObject,
+    seat_pose,
+)
 from socialpoint.world.sim import GROUP_GHOST
 
 if TYPE_CHECKING:
@@ -48,6 +63,15 @@ TAKE_DISTANCE = 0.04
 #: Height (m) of a taken object in the requester's lap: below the table top, where no
 #: camera sees it (``World.entities`` skips objects below -0.2 m).
 LAP_HEIGHT = -0.3
+#: Where the body, head and hand of a human who is away are kept (m, world): beyond every
+#: camera's far plane.
+AWAY = np.array([0.0, 0.0, -20.0])
+#: A presence-showing body (``WorldConfig.presence_cues``): torso (depth, width, height, m;
+#: its top 0.2 m above the table), head radius and height of its centre (m), and the face
+#: (thickness, width, height, m) on the head's front.
+TORSO_SIZE = (0.18, 0.36, 0.40)
+HEAD_RADIUS, HEAD_HEIGHT = 0.08, 0.27
+FACE_SIZE = (0.01, 0.08, 0.05)
 
 
 def judge_pointing(world: World, robot: int, *, tolerance_deg: float) -> TableObject | None:
@@ -115,39 +139,134 @@ class ScriptedHuman:
         rng: This human's own random generator (a child of the env's seed tree).
         noise: The world's noise (its caregiver part applies here).
         noise_rng: This human's caregiver-noise generator (None: no caregiver noise).
+        presence_rng: This human's presence generator (None: always there, attending;
+            required when ``cfg.comes_and_goes``).
+
+    Attributes:
+        present: She is at her seat.
+        attending: She is at her seat and turned towards the table.
     """
 
     def __init__(self, *, index: int, seat: int, cfg: HumanConfig,
                  rng: np.random.Generator, noise: NoiseConfig | None = None,
-                 noise_rng: np.random.Generator | None = None) -> None:
+                 noise_rng: np.random.Generator | None = None,
+                 presence_rng: np.random.Generator | None = None) -> None:
+        if cfg.comes_and_goes and presence_rng is None:
+            raise ValueError(f"human {index}: a human who comes and goes (p_present "
+                             f"{cfg.p_present}, p_attending {cfg.p_attending}) needs a "
+                             "presence generator")
         self.index = index
         self.seat = seat
         self.cfg = cfg
         self.rng = rng
         self.noise = noise or NoiseConfig()
         self.noise_rng = noise_rng
+        self.presence_rng = presence_rng if cfg.comes_and_goes else None
         self.hand = -1
         self.state = HumanState()
         self.rest = np.zeros(3)
         self.hand_pos = np.zeros(3)
         self.said: list[str] = []
+        self.present = True
+        self.attending = True
+        self._torso = self._head = self._face = -1
+        self._seat_xy = np.zeros(2)
+        self._heading = 0.0
 
     # -- building -----------------------------------------------------------------
 
     def build(self, world: World) -> None:
-        """Create the body (torso, head: visual only) and the kinematic hand."""
+        """Create the body (torso, head: visual only) and the kinematic hand; draw whether
+        she is there and attending at the episode's start."""
         sim = world.sim
         xy, heading = seat_pose(world.cfg.table, self.seat, 0.25)
-        sim.add_body("box", (0.18, 0.36, 0.5), position=(xy[0], xy[1], 0.05), rgba=BODY_RGBA,
-                     collide=False, orientation=tuple(sim.quaternion_from_euler((0, 0, heading))))
-        sim.add_body("sphere", (0.09,), position=(xy[0], xy[1], 0.42), rgba=BODY_RGBA,
-                     collide=False)
+        self._seat_xy, self._heading = xy, heading
+        turn = tuple(sim.quaternion_from_euler((0, 0, heading)))
+        if world.cfg.presence_cues:
+            self._torso = sim.add_body("box", TORSO_SIZE, position=(xy[0], xy[1], 0.0),
+                                       rgba=BODY_CUE_RGBA, collide=False, orientation=turn)
+            self._head = sim.add_body("sphere", (HEAD_RADIUS,), position=(xy[0], xy[1], HEAD_HEIGHT),
+                                      rgba=BODY_RGBA, collide=False)
+            self._face = sim.add_body("box", FACE_SIZE, position=tuple(self.face_position()),
+                                      rgba=FACE_RGBA, collide=False, orientation=turn)
+        else:
+            self._torso = sim.add_body("box", (0.18, 0.36, 0.5), position=(xy[0], xy[1], 0.05),
+                                       rgba=BODY_RGBA, collide=False, orientation=turn)
+            self._head = sim.add_body("sphere", (0.09,), position=(xy[0], xy[1], 0.42),
+                                      rgba=BODY_RGBA, collide=False)
         edge, _ = seat_pose(world.cfg.table, self.seat, -0.05)
         self.rest = np.array([edge[0], edge[1], 0.14])
         self.hand_pos = self.rest.copy()
         self.hand = sim.add_body("sphere", (HAND_RADIUS,), position=tuple(self.rest),
                                  rgba=HAND_RGBA, collide=False, group=GROUP_GHOST, mask=GROUP_GHOST)
         self.state = HumanState()
+        self.present = self.attending = True
+        if self.presence_rng is not None:
+            self._draw_presence(world, start=True)
+
+    # -- presence -------------------------------------------------------------------
+
+    def face_position(self) -> np.ndarray:
+        """Centre of her face (world, m): on the front of her head, towards the table while
+        she attends, on the back of it (hidden by the head) while she looks away."""
+        turned = 0.0 if self.attending else math.pi
+        d = np.array([math.cos(self._heading + turned), math.sin(self._heading + turned)])
+        xy = self._seat_xy + d * (HEAD_RADIUS + FACE_SIZE[0] / 2)
+        return np.array([xy[0], xy[1], HEAD_HEIGHT])
+
+    def body_position(self) -> np.ndarray:
+        """Centre of the part of her torso above the table (world, m)."""
+        return np.array([self._seat_xy[0], self._seat_xy[1], TORSO_SIZE[2] / 4])
+
+    @property
+    def attends(self) -> bool:
+        """She is at her seat and attending to the table (only then does she act)."""
+        return self.present and self.attending
+
+    def _draw_presence(self, world: World, *, start: bool = False) -> None:
+        """Draw whether she is at her seat and attending (two draws, always both), and put
+        her body, head, face and hand where that says (``start``: the episode's first
+        draw, at her build)."""
+        assert self.presence_rng is not None
+        u = self.presence_rng.random(2)
+        present = bool(u[0] < self.cfg.p_present)
+        attending = present and bool(u[1] < self.cfg.p_attending)
+        if (present, attending) == (self.present, self.attending) and not start:
+            return
+        was_present = self.present
+        self.present, self.attending = present, attending
+        if not start:
+            world.log_event("presence", human=self.index, present=present, attending=attending)
+        sim = world.sim
+        if not present:
+            self.state.motions.clear()
+            self.hand_pos = self.rest.copy()
+            for body in (self._torso, self._head, self._face, self.hand):
+                if body >= 0:
+                    sim.move_body(body, AWAY)
+            return
+        if not was_present:
+            sim.move_body(self.hand, self.hand_pos)
+        turn = tuple(sim.quaternion_from_euler((0, 0, self._heading)))
+        x, y = self._seat_xy
+        if world.cfg.presence_cues:
+            sim.move_body(self._torso, (x, y, 0.0), turn)
+            sim.move_body(self._head, (x, y, HEAD_HEIGHT))
+            sim.move_body(self._face, self.face_position(), turn)
+        else:
+            sim.move_body(self._torso, (x, y, 0.05), turn)
+            sim.move_body(self._head, (x, y, 0.42))
+
+    def end_step(self, world: World, step: int) -> None:
+        """At the end of env step ``step``: every ``presence_every`` steps, while she is idle
+        (no blocking movement, no request waiting), draw her presence and attention for the
+        steps that follow (so what a robot sees after a step is what holds while it acts)."""
+        if self.presence_rng is None or (step + 1) % self.cfg.presence_every:
+            return
+        st = self.state
+        if st.request is not None or any(m.blocking for m in st.motions):
+            return
+        self._draw_presence(world)
 
     @property
     def busy(self) -> bool:
@@ -174,6 +293,8 @@ class ScriptedHuman:
         st.pointing_delay.clear()
         self.said = []
         cfg = self.cfg
+        if not self.attends:
+            return                              # away, or busy with something else
         if any(m.blocking for m in st.motions):
             return
         if st.request is not None:
@@ -202,7 +323,12 @@ class ScriptedHuman:
         """Advance by ``dt`` seconds of simulated time: watch robots, move the hand."""
         st = self.state
         cfg = self.cfg
+        if not self.present:
+            return
         moving = any(m.blocking for m in st.motions)
+        if not self.attending:
+            self._move(world, dt)
+            return
         if st.request is not None and not moving:
             self._take_if_given(world)
             moving = any(m.blocking for m in st.motions)

@@ -21,6 +21,10 @@ BODY_RGBA = (0.40, 0.38, 0.42, 1.0)
 KIND_RGBA = {"block": (0.85, 0.12, 0.10, 1.0), "ball": (0.12, 0.25, 0.85, 1.0),
              "cylinder": (0.55, 0.85, 0.10, 1.0), "disc": (0.50, 0.15, 0.95, 1.0)}
 HAND_RGBA = (0.15, 0.70, 0.20, 1.0)
+#: A human's body and face on a table that shows presence (``WorldConfig.presence_cues``):
+#: hues the other colours leave free (OpenCV hue 166 and 77 of 180).
+BODY_CUE_RGBA = (0.85, 0.10, 0.45, 1.0)
+FACE_RGBA = (0.10, 0.85, 0.525, 1.0)
 FINGER_RGBA = ((0.95, 0.85, 0.10, 1.0), (0.85, 0.15, 0.80, 1.0),
                (0.10, 0.80, 0.85, 1.0), (1.00, 0.55, 0.05, 1.0))
 OBJECT_KINDS = ("block", "ball", "cylinder", "disc")

@@ -2,10 +2,12 @@
 
 A :class:`Detection` is (kind, owner, pixel centroid) in the robot's own image:
 
-* kind  — ``effector`` (a robot fingertip), ``hand`` (a human hand), or an
-  object kind (``block``, ``ball``);
+* kind  — ``effector`` (a robot fingertip), ``hand`` (a human hand), an object kind
+  (``block``, ``ball``, ``cylinder``, ``disc``), or, on a table that shows presence
+  (``WorldConfig.presence_cues``), ``body`` (a human at her seat) and ``face`` (her face,
+  seen only while she is turned towards the table);
 * owner — ``self`` (this robot's own effector), ``robot`` (another robot's
-  effector), ``human`` (a human hand) or ``object``.
+  effector), ``human`` (a human's hand, body or face) or ``object``.
 
 Backends:
 
@@ -32,7 +34,7 @@ import numpy as np
 from socialpoint.contract import KINDS, OBJECT_KINDS, OWNERS  # noqa: E402  (re-exported)
 from socialpoint.world.camera import Camera
 from socialpoint.world.config import REFERENCE_WIDTH, NoiseConfig
-from socialpoint.world.scene import FINGER_RGBA, HAND_RGBA, KIND_RGBA
+from socialpoint.world.scene import BODY_CUE_RGBA, FACE_RGBA, FINGER_RGBA, HAND_RGBA, KIND_RGBA
 
 
 @dataclass(frozen=True)
@@ -72,7 +74,7 @@ class Entity:
 def _owner(entity_kind: str, entity_robot: int | None, viewer: int) -> str:
     if entity_kind == "effector":
         return "self" if entity_robot == viewer else "robot"
-    if entity_kind == "hand":
+    if entity_kind in ("hand", "body", "face"):
         return "human"
     return "object"
 
@@ -114,12 +116,14 @@ class RenderVision:
         min_saturation: Pixels less saturated than this (0-255) are background.
         min_value: Pixels darker than this (0-255) are background.
         min_area: Components smaller than this (px) are ignored as noise.
+        presence: Also look for the humans' bodies and faces (a table that shows presence,
+            ``WorldConfig.presence_cues``).
     """
 
     name = "render"
 
     def __init__(self, *, robots: int, hue_tolerance: float = 7.0, min_saturation: int = 110,
-                 min_value: int = 60, min_area: int = 3) -> None:
+                 min_value: int = 60, min_area: int = 3, presence: bool = False) -> None:
         self.min_area = min_area
         self.min_saturation = min_saturation
         self.min_value = min_value
@@ -128,6 +132,8 @@ class RenderVision:
             ("hand", None, _hue(HAND_RGBA)),
         ]
         bands += [("effector", r, _hue(FINGER_RGBA[r])) for r in range(robots)]
+        if presence:
+            bands += [("body", None, _hue(BODY_CUE_RGBA)), ("face", None, _hue(FACE_RGBA))]
         self._bands = bands
         # A lookup table from hue to band index (255 = none), hue wraps at 180.
         lut = np.full(256, 255, dtype=np.uint8)

@@ -76,7 +76,7 @@ class World:
             self.cameras.append(Camera(cfg=cfg.camera, base_xy=(xy[0], xy[1]), base_yaw=heading))
         self.humans: list[ScriptedHuman] = []
         self.vision = (ProjectVision() if cfg.vision == "project"
-                       else RenderVision(robots=cfg.robots))
+                       else RenderVision(robots=cfg.robots, presence=cfg.presence_cues))
         #: Margin (m) beyond the planar reach within which an object still counts as in reach.
         self.reach_margin = cfg.arm.tip_radius + cfg.objects.size / 2
         self._carried: set[int] = set()
@@ -151,11 +151,16 @@ class World:
             if noise.detections else None
             for seq in camera_s.spawn(len(self.arms))]
         caregiver_seqs = caregiver_s.spawn(self.cfg.humans)
+        # after the noise: every stream above stays as it was before presence existed
+        (presence_seq,) = seed_sequence.spawn(1)
+        presence_seqs = presence_seq.spawn(self.cfg.humans)
         self.humans = [ScriptedHuman(index=i, seat=seat, cfg=profiles[i],
                                      rng=np.random.Generator(np.random.PCG64(human_seqs[i])),
                                      noise=noise,
                                      noise_rng=(_generator(caregiver_seqs[i]) if noise.caregiver
-                                                else None))
+                                                else None),
+                                     presence_rng=(_generator(presence_seqs[i])
+                                                   if profiles[i].comes_and_goes else None))
                        for i, seat in enumerate(self.human_seats)]
         for h in self.humans:
             h.build(self)
@@ -387,6 +392,8 @@ class World:
             if t >= phys.max_step_time:
                 self.log_event("step_timeout", sim_time=t)
                 break
+        for h in self.humans:
+            h.end_step(self, step_index)
         self._report.sim_steps = n
         self._report.sim_time = t
         return self._report
@@ -440,7 +447,9 @@ class World:
     # -- perception and ground truth ------------------------------------------------
 
     def entities(self) -> list[Entity]:
-        """Everything cameras can see: objects on the table, fingertips, hands."""
+        """Everything cameras can see: objects on the table, fingertips, the hands of the
+        humans at their seats and, on a table that shows presence, their bodies and the faces
+        of those turned towards the table."""
         ents = []
         for obj in self.scene.objects:
             pos = self.scene.position(obj)
@@ -448,8 +457,15 @@ class World:
                 ents.append(Entity(obj.kind, pos))
         for i, arm in enumerate(self.arms):
             ents.append(Entity("effector", arm.fingertip_world(), robot=i))
+        cues = self.cfg.presence_cues
         for h in self.humans:
+            if not h.present:
+                continue
             ents.append(Entity("hand", h.hand_pos.copy()))
+            if cues:
+                ents.append(Entity("body", h.body_position()))
+                if h.attending:
+                    ents.append(Entity("face", h.face_position()))
         return ents
 
     def camera_image(self, robot: int) -> np.ndarray:
