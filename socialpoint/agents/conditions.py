@@ -16,6 +16,8 @@ touching       () or (sensor,)       ``Touching`` / ``Touching front``
 heard          (word: str,)          ``Heard "ball"``
 other_effector (field,)              ``Other effector in field 4``
 hand           (field,)              ``Hand in field 4``
+present        ()                    ``Someone present``
+attending      ()                    ``Someone attending``
 ============== ===================== =========================================
 
 ``field`` is a non-negative ``int`` (a visual-field id); ``sensor`` is one of
@@ -53,6 +55,7 @@ __all__ = [
     "condition_sort_key",
     "effector",
     "ground_all",
+    "attending",
     "hand",
     "heard",
     "is_ground",
@@ -60,6 +63,7 @@ __all__ = [
     "normalise_state",
     "obj",
     "other_effector",
+    "present",
     "substitute_all",
     "touching",
     "unify",
@@ -122,6 +126,8 @@ _SPECS: dict[str, tuple[tuple[str, str], ...]] = {
     "heard": (("word", "label"),),
     "other_effector": (("field", "field"),),
     "hand": (("field", "field"),),
+    "present": (),
+    "attending": (),
 }
 
 #: Every condition kind the memory understands.
@@ -134,6 +140,8 @@ _KIND_ORDER = {
     "other_effector": 3,
     "hand": 4,
     "heard": 5,
+    "present": 6,
+    "attending": 7,
 }
 
 
@@ -170,7 +178,8 @@ class Condition:
     """One discrete sensorimotor item, possibly holding variables.
 
     Prefer the factory functions (:func:`obj`, :func:`effector`,
-    :func:`touching`, :func:`heard`, :func:`other_effector`, :func:`hand`).
+    :func:`touching`, :func:`heard`, :func:`other_effector`, :func:`hand`, :func:`present`,
+    :func:`attending`).
 
     Args:
         kind: One of :data:`CONDITION_KINDS`.
@@ -250,6 +259,10 @@ class Condition:
             return f'Heard "{a[0]}"' if not isinstance(a[0], Var) else f"Heard {a[0]}"
         if self.kind == "other_effector":
             return f"Other effector in field {a[0]}"
+        if self.kind == "present":
+            return "Someone present"
+        if self.kind == "attending":
+            return "Someone attending"
         return f"Hand in field {a[0]}"
 
     @property
@@ -388,6 +401,16 @@ def other_effector(field: Arg) -> Condition:
 def hand(field: Arg) -> Condition:
     """A human hand seen in visual ``field``."""
     return Condition("hand", (field,))
+
+
+def present() -> Condition:
+    """Someone (a human's body) is seen at a seat."""
+    return Condition("present", ())
+
+
+def attending() -> Condition:
+    """Someone is seen turned towards the table (a face)."""
+    return Condition("attending", ())
 
 
 _ANY_TOUCH = Condition("touching", ())

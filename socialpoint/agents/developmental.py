@@ -33,7 +33,7 @@ From stage 4 on, reaches and moves beside objects near others are valued by
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -55,6 +55,34 @@ from socialpoint.validation import MAX_STEPS, integer, number, one_of
 _WATCHED = _OTHERS | {"object"}
 #: Lift-joint angle (rad) above which the robot feels its arm raised out of the table plane.
 _LIFT_FELT = 0.05
+#: Condition kinds that say who is at the table (the "presence" constraint).
+_PRESENCE_KINDS = ("present", "attending")
+
+
+def subject_key(kind: str, presence: frozenset[Condition] = frozenset()) -> str:
+    """The key a reach's values are kept under: the object's kind, and, for a robot that sees
+    who is there, who is (``"block@attending+present"``): a reach for a block with someone
+    attending is another place to learn about than the same reach with nobody there."""
+    if not presence:
+        return kind
+    return kind + "@" + "+".join(sorted(c.kind for c in presence))
+
+
+def split_key(key: str) -> tuple[str, frozenset[Condition]]:
+    """Inverse of :func:`subject_key`: (object kind, presence conditions)."""
+    kind, _, tag = key.partition("@")
+    return kind, frozenset(Condition(t, ()) for t in tag.split("+")) if tag else frozenset()
+
+
+def _presence_of(conditions: Iterable[Condition]) -> frozenset[Condition]:
+    return frozenset(c for c in conditions if c.kind in _PRESENCE_KINDS)
+
+
+def _key_of(pre: Iterable[Condition]) -> tuple[str, int]:
+    """(subject key, field) of a non-social reach context."""
+    pre = tuple(pre)
+    (kind, f), = ((str(c.args[0]), int(c.args[1])) for c in pre if c.kind == "object")
+    return subject_key(kind, _presence_of(pre)), f
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -93,6 +121,10 @@ class DevelopmentalConfig:
             borrows from the others (0: each kind alone).
         plane_every: While learning, the plane's pooled value is refreshed every this many
             steps (frozen, it is always exact).
+        presence_z: For a robot that sees who is there (``staging.see_presence``): who is
+            there counts for a plane of its motor space once its reaches there with these
+            people differ from those with others by more than this many standard errors
+            (:meth:`DevelopmentalAgent._presence_prior`).
         neighbour_evidence: How much an activation at a nearby place counts, against one at
             the place itself, in the weight of that prior: ``prior_weight`` plus this times
             the nearby places' activations (0: ``prior_weight`` alone, the noise-free
@@ -167,6 +199,7 @@ class DevelopmentalConfig:
     kind_weight: float = 8.0
     neighbour_evidence: float = 0.5
     plane_every: int = 100
+    presence_z: float = 2.0
     min_motor_samples: int = 2
     max_motor_samples: int = 5
     map_tolerance: float = 0.6
@@ -193,7 +226,7 @@ class DevelopmentalConfig:
                 raise ValueError(f"{name} must be in (0, 1], got 0")
         for name in ("novelty_weight", "reward_weight", "activation_bonus", "excitation_threshold",
                      "min_task_value", "prior_weight", "plane_weight", "kind_weight",
-                     "neighbour_evidence"):
+                     "neighbour_evidence", "presence_z"):
             number(name, getattr(self, name), lo=0.0)
         integer("neighbours", self.neighbours, lo=1, hi=1000)
         number("approach_radius", self.approach_radius, positive=True)
@@ -458,14 +491,12 @@ class DevelopmentalAgent(SocialValues):
             if _is_social(choice.pre):
                 self._note_approach(choice.pre, choice.action)
                 return novel
-            for c in choice.pre:
-                if c.kind == "object":
-                    kind, f = str(c.args[0]), int(c.args[1])
-                    fields = self._target_fields.setdefault(kind, set())
-                    if f not in fields:
-                        fields.add(f)
-                        self._kind_arrays.pop(kind, None)
-                        self._near = {k: v for k, v in self._near.items() if k[0] != kind}
+            kind, f = _key_of(choice.pre)
+            fields = self._target_fields.setdefault(kind, set())
+            if f not in fields:
+                fields.add(f)
+                self._kind_arrays.pop(kind, None)
+                self._near = {k: v for k, v in self._near.items() if k[0] != kind}
         return novel
 
     def _landed(self, k: int, joints: np.ndarray) -> bool:
@@ -608,12 +639,15 @@ class DevelopmentalAgent(SocialValues):
 
     def reach_context(self, kind: str, f: int) -> tuple[frozenset[Condition], TargetAction]:
         """The schema context of reaching for an object of ``kind`` seen in visual field
-        ``f``: pre-conditions {Object kind in field f}, action "End effector in field f"
-        (immutable values, made once per place)."""
+        ``f``: pre-conditions {Object kind in field f} (and, for a robot that sees who is
+        there, who is: ``kind`` is then a :func:`subject_key`), action "End effector in
+        field f" (immutable values, made once per place)."""
         key = (kind, f)
         got = self._contexts.get(key)
         if got is None:
-            got = self._contexts[key] = (frozenset({obj(kind, f)}), TargetAction(frozenset({effector(f)})))
+            name, presence = split_key(kind)
+            got = self._contexts[key] = (frozenset({obj(name, f)}) | presence,
+                                         TargetAction(frozenset({effector(f)})))
         return got
 
     def _reach_schema(self, kind: str, f: int) -> Schema | None:
@@ -639,11 +673,12 @@ class DevelopmentalAgent(SocialValues):
             return r
         chain = 0.0
         pre = s.pre
+        presence = _presence_of(pre)
         for st in s.post:
             c = st.condition
             if c.kind == "object" and c not in pre:
-                chain += st.probability * self.target_value(str(c.args[0]), int(c.args[1]),
-                                                            depth - 1)
+                chain += st.probability * self.target_value(
+                    subject_key(str(c.args[0]), presence), int(c.args[1]), depth - 1)
         return max(r, self.cfg.discount * min(1.0, chain))
 
     def _kind_fields(self, kind: str) -> tuple[np.ndarray, np.ndarray] | None:
@@ -660,11 +695,11 @@ class DevelopmentalAgent(SocialValues):
             self._kind_arrays[kind] = got
         return got
 
-    def _neighbours(self, kind: str, f: int) -> tuple[int, ...]:
+    def _neighbours(self, kind: str, f: int, *, anywhere: bool = False) -> tuple[int, ...]:
         """The nearest other fields (at most ``neighbours``, within ``neighbour_radius``, nearest
         first) that hold a specific schema for reaching an object of ``kind``. Geometry only:
         kept until a field joins the kind's places."""
-        key = (kind, f)
+        key = (kind, f) if not anywhere else (kind, f, True)
         got = self._near.get(key)
         if got is not None:
             return got
@@ -677,7 +712,7 @@ class DevelopmentalAgent(SocialValues):
                 fields, centres = fields[others], centres[others]
                 c = np.asarray(self.memory.visual_fields.centre(f))
                 d = np.sqrt(np.sum((centres - c) ** 2, axis=1))
-                radius = self.cfg.neighbour_radius * self.scale
+                radius = math.inf if anywhere else self.cfg.neighbour_radius * self.scale
                 if self.cfg.same_motor_plane:
                     plane = self._reach_plane(f)
                     for i in np.argsort(d, kind="stable"):
@@ -705,14 +740,15 @@ class DevelopmentalAgent(SocialValues):
         planes[f] = got
         return got
 
-    def _neighbour_value(self, kind: str, f: int, depth: int) -> tuple[float, float] | None:
+    def _neighbour_value(self, kind: str, f: int, depth: int, *, anywhere: bool = False
+                         ) -> tuple[float, float] | None:
         """Value of the nearest other fields (within ``neighbour_radius``) that hold a
         specific schema for reaching an object of ``kind`` — their mean, each weighted by its
         activations (``neighbour_weighting = "activations"``: what was tried often says more)
         or plainly (``"uniform"``) — and the weight of that evidence (their activations, or
         their number); None if there are none."""
         vals, weights = [], []
-        for g in self._neighbours(kind, f):
+        for g in self._neighbours(kind, f, anywhere=anywhere):
             gs = self._reach_schema(kind, g)
             if gs is not None:
                 vals.append(self._specific_value(gs, depth))
@@ -747,7 +783,9 @@ class DevelopmentalAgent(SocialValues):
             return memo[key]
         kw = self.cfg.kind_weight
         if kw > 0:
-            every = {k: self._plane_pool(k, plane, depth) for k in sorted(self._target_fields)}
+            tag = kind.partition("@")[2]          # pooled with who is there kept apart
+            every = {k: self._plane_pool(k, plane, depth) for k in sorted(self._target_fields)
+                     if k.partition("@")[2] == tag}
             total, weight = every.get(kind, (0.0, 0.0))
             t_all = sum(t for t, _ in every.values())
             w_all = sum(w for _, w in every.values())
@@ -779,7 +817,51 @@ class DevelopmentalAgent(SocialValues):
                 best = max(best, m.schema.mean_reward)
         return best
 
-    def target_value(self, kind: str, f: int, depth: int = 1) -> float:
+    def _presence_prior(self, kind: str, f: int, depth: int) -> float | None:
+        """For a robot that sees who is there, the prior of a place no nearby place informs
+        (instead of the general schema's value, which is mostly its touches).
+
+        Whether who is there matters is itself learnt, from the robot's own reaches into the
+        place's plane of its motor space (every kind of object): with these people there
+        (``kind``'s presence) against with others there. When the two differ by more than
+        ``presence_z`` standard errors, the situation counts: the prior is what reaches into
+        that plane brought in it, pulled towards nothing (``plane_weight``
+        pseudo-activations: little seen of a situation that matters says little comes of
+        it). Otherwise — or never seen with these people there — the place is worth what
+        it is worth with others there (weighted by what the robot knows of each); None if
+        it knows neither.
+        """
+        plane = self._reach_plane(f) if self.cfg.same_motor_plane else None
+        tag = kind.partition("@")[2]
+        own_t = own_w = other_t = other_w = 0.0
+        for k in sorted(self._target_fields):
+            t, w = self._plane_pool(k, plane, depth)
+            if k.partition("@")[2] == tag:
+                own_t, own_w = own_t + t, own_w + w
+            else:
+                other_t, other_w = other_t + t, other_w + w
+        if own_w and other_w:
+            own, other = own_t / own_w, other_t / other_w
+            p = min(max(other_t + own_t, 0.0) / (own_w + other_w), 1.0)
+            se = math.sqrt(max(p * (1.0 - p), 1e-6) * (1.0 / own_w + 1.0 / other_w))
+            if abs(own - other) > self.cfg.presence_z * se:
+                return own_t / (own_w + self.cfg.plane_weight)
+        name = kind.partition("@")[0]
+        total = weight = 0.0
+        for other_key in sorted(self._target_fields):
+            if other_key == kind or other_key.partition("@")[0] != name:
+                continue
+            near = self._neighbour_value(other_key, f, depth)
+            s = self._reach_schema(other_key, f)
+            w = (near[1] if near is not None else 0.0) + (s.activations if s is not None else 0)
+            if w > 0:
+                total += w * self.target_value(other_key, f, depth, across=False)
+                weight += w
+        if weight:
+            return total / weight
+        return own_t / (own_w + self.cfg.plane_weight) if own_w else None
+
+    def target_value(self, kind: str, f: int, depth: int = 1, *, across: bool = True) -> float:
         """Predicted (chained) reward of reaching for an object of ``kind`` in field ``f``.
 
         The prior is what the robot knows of nearby places: the mean value of the nearest
@@ -792,12 +874,16 @@ class DevelopmentalAgent(SocialValues):
         activations), so one unlucky failure (the caregiver took the object away mid-reach)
         does not condemn a place for ever, while repeated ones do.
 
+        For a robot that sees who is there (``kind`` a :func:`subject_key`), a place with no
+        nearby place tried takes :meth:`_presence_prior` when it has one (``across``: may
+        it look at the place with others there; False inside that look).
+
         Values are memoised until a schema other than a motor schema or the motor-vision
         map next changes (a value is made of target and general schemas, and of which plane
         of its motor space the robot reaches a place in).
         """
         memo = self._target_memo()
-        key = (kind, f, depth)
+        key = (kind, f, depth) if across else (kind, f, depth, False)
         hit = memo.get(key)
         if hit is not None:
             return hit
@@ -805,7 +891,11 @@ class DevelopmentalAgent(SocialValues):
         w = self.cfg.plane_weight
         evidence = 0.0
         if near is None:
-            prior = self._general_value(kind, f)
+            prior = None
+            if self.staging.cfg.see_presence and across:
+                prior = self._presence_prior(kind, f, depth)
+            if prior is None:
+                prior = self._general_value(kind, f)
         else:
             v, evidence = near
             prior = v
@@ -834,7 +924,9 @@ class DevelopmentalAgent(SocialValues):
             return self._social_targets(percept, learn=learn, current=current, task=task)
         cfg = self.cfg
         out = []
-        for kind, f in percept.objects:
+        presence = _presence_of(percept.conditions)
+        for name, f in percept.objects:
+            kind = subject_key(name, presence)
             pre, act = self.reach_context(kind, f)
             k = self.resolve(f)
             if k is None or k == current:
@@ -894,8 +986,7 @@ class DevelopmentalAgent(SocialValues):
         else:
             choice = targets[i - self.n_motor_fields]
             if learn and "objects" not in self.staging.constrained:
-                (kind, f), = ((str(c.args[0]), int(c.args[1])) for c in choice.pre
-                              if c.kind == "object")
+                kind, f = _key_of(choice.pre)
                 choice = replace(choice, expected=self.target_value(kind, f, 0))
         if learn:
             self.excitation += cfg.excitation_rate * (choice.excitement - self.excitation)
@@ -932,7 +1023,9 @@ class DevelopmentalAgent(SocialValues):
                                            learn=False)
         if not percept.objects:
             return None
-        return float(np.mean([self.target_value(kind, f) for kind, f in percept.objects]))
+        presence = _presence_of(percept.conditions)
+        return float(np.mean([self.target_value(subject_key(kind, presence), f)
+                              for kind, f in percept.objects]))
 
     def reach_fields(self) -> list[int]:
         """Visual fields its motor-vision map can put the effector in (sorted)."""

@@ -5,7 +5,9 @@ detections (kind, owner, pixel), heard tokens. Detections become visual fields
 (:class:`~socialpoint.agents.visual_fields.VisualFields`, created on the fly when
 something is seen outside every existing field) and then conditions. Input
 constraints (the LCAS scaffolding) hide whole channels: vision, objects, other
-agents, words.
+agents, words, and who is there (presence: a human's body seen at a seat becomes
+"Someone present", her face turned towards the table "Someone attending" — conditions
+without a field, since who is there, not where, is what they say).
 """
 
 from __future__ import annotations
@@ -17,18 +19,31 @@ import numpy as np
 
 from socialpoint.agents.conditions import (
     Condition,
+    attending,
     effector,
     hand,
     heard,
     obj,
     other_effector,
+    present,
     touching,
 )
 from socialpoint.agents.visual_fields import VisualFields
-from socialpoint.contract import DEFAULT_WORDS, KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS
+from socialpoint.contract import (
+    DEFAULT_WORDS,
+    KINDS,
+    NOMINAL_WIDTH,
+    OBJECT_KINDS,
+    OWNERS,
+    PRESENCE_KINDS,
+)
 
-#: The input constraints, in the order LCAS lifts them.
-CONSTRAINTS: tuple[str, ...] = ("vision", "objects", "others", "words")
+#: The input constraints: the curriculum's, in the order LCAS lifts them, then
+#: "presence", which lifts with "objects" for a robot made to see who is there
+#: (``StagingConfig.see_presence``) and otherwise stays in force.
+CONSTRAINTS: tuple[str, ...] = ("vision", "objects", "others", "words", "presence")
+#: What a body and a face seen mean.
+_PRESENCE = {"body": present(), "face": attending()}
 
 
 @dataclass(frozen=True)
@@ -102,6 +117,10 @@ class Perception:
             uv = observation["det_uv"]
             for i in np.flatnonzero(mask):
                 kind = KINDS[int(kinds[i]) - 1]
+                if kind in PRESENCE_KINDS:
+                    if "presence" not in constrained:
+                        conds.add(_PRESENCE[kind])
+                    continue
                 owner = OWNERS[int(owners[i]) - 1]
                 if kind in OBJECT_KINDS and "objects" in constrained:
                     continue

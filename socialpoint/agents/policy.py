@@ -265,16 +265,19 @@ def developmental_config(params: Mapping[str, Any]) -> DevelopmentalConfig:
     return DevelopmentalConfig(**p)
 
 
-def with_last_stage(name: str, params: Mapping[str, Any], stages: int) -> dict[str, Any]:
+def with_last_stage(name: str, params: Mapping[str, Any], stages: int, *,
+                    see_presence: bool = False) -> dict[str, Any]:
     """A seat's params with the run's highest stage as a developmental agent's
-    ``staging.last_stage`` (the run's ``stages`` wins over the params'); other policies'
-    params unchanged."""
+    ``staging.last_stage`` (the run's ``stages`` wins over the params'), and, at a table
+    that shows who is there, ``staging.see_presence``; other policies' params unchanged."""
     p = dict(params)
     if name == "developmental":
         staging = p.get("staging", {})
         if not isinstance(staging, Mapping):
             return p                      # left for the factory to refuse, naming it
         p["staging"] = {**staging, "last_stage": stages}
+        if see_presence:
+            p["staging"]["see_presence"] = True
     return p
 
 

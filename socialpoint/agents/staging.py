@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 from socialpoint.agents.perception import CONSTRAINTS
 from socialpoint.curriculum import CURRICULUM, LAST_STAGE, LIFT_ORDER
-from socialpoint.validation import MAX_STEPS, integer, number
+from socialpoint.validation import MAX_STEPS, flag, integer, number
 
 #: The stage that begins when a constraint is lifted (stage 1 has them all).
 STAGE_OF_CONSTRAINT: dict[str, int] = {s.lifts: s.number for s in CURRICULUM if s.lifts}
@@ -39,6 +39,10 @@ class StagingConfig:
         probability_change: A step also counts as learning when it moves a post-condition
             probability of an existing schema by more than this (None: only new schemas and
             new post-conditions count, the noise-free controller's saturation).
+        see_presence: The "presence" constraint lifts with "objects" (stage 3): from then
+            on the robot perceives who is at the table and who attends to it (issue 15),
+            and its reaches for objects carry that in their contexts. Off: "presence" stays
+            in force (the robots before presence existed).
     """
 
     window: int = 40
@@ -46,6 +50,7 @@ class StagingConfig:
     min_steps: int = 60
     last_stage: int = 3
     probability_change: float | None = 0.1
+    see_presence: bool = False
 
     def __post_init__(self) -> None:
         integer("window", self.window, lo=1, hi=MAX_STEPS)
@@ -54,6 +59,7 @@ class StagingConfig:
         integer("last_stage", self.last_stage, lo=1, hi=LAST_STAGE)
         if self.probability_change is not None:
             number("probability_change", self.probability_change, lo=0.0, hi=1.0)
+        flag("see_presence", self.see_presence)
 
 
 @dataclass
@@ -72,8 +78,11 @@ class Staging:
 
     @property
     def constrained(self) -> frozenset[str]:
-        """Constraints still in force."""
+        """Constraints still in force ("presence" goes with "objects" when the robot is
+        made to see who is there)."""
         done = {name for name, _ in self.lifted}
+        if self.cfg.see_presence and "objects" in done:
+            done.add("presence")
         return frozenset(c for c in CONSTRAINTS if c not in done)
 
     def observe(self, step: int, novel: bool) -> str | None:

@@ -65,3 +65,27 @@ def test_frozen_perception_creates_no_field_and_maps_to_the_nearest():
 
 def test_field_radius_scales_with_the_image():
     assert field_radius_for(780) == 10.0 and field_radius_for(390) == 5.0
+
+
+PEOPLE = observation([("effector", "self", 100, 100), ("block", "object", 300, 80),
+                      ("hand", "human", 500, 40), ("body", "human", 390, 70),
+                      ("face", "human", 390, 20)])
+
+
+def test_who_is_there_is_perceived_only_once_presence_lifts():
+    from socialpoint.agents.conditions import attending, present
+
+    fields = VisualFields(10)
+    per = Perception(fields=fields)
+    hidden = per.perceive(PEOPLE, constrained=frozenset({"presence"}))
+    assert not {present(), attending()} & hidden.conditions
+    n = len(fields)
+    seen = per.perceive(PEOPLE, constrained=frozenset())
+    assert {present(), attending()} <= seen.conditions
+    assert len(fields) == n                   # no field for a body or a face: who, not where
+    # a body and a face are not hands, whatever constraint is in force
+    hands = {c for c in seen.conditions if c.kind == "hand"}
+    assert len(hands) == 1
+    turned_away = observation([("body", "human", 390, 70)])
+    assert per.perceive(turned_away, constrained=frozenset()).conditions == {present()}
+    assert per.perceive(observation([]), constrained=frozenset()).conditions == frozenset()

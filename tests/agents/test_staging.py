@@ -71,3 +71,23 @@ def test_round_trip_and_bad_config():
         StagingConfig(window=4, max_novel=4)
     with pytest.raises(ValueError, match="last_stage"):
         StagingConfig(last_stage=9)
+
+
+def test_presence_lifts_with_objects_only_for_a_robot_made_to_see_it():
+    blind = Staging(cfg=StagingConfig(window=3, max_novel=0, min_steps=3, last_stage=3))
+    seeing = Staging(cfg=StagingConfig(window=3, max_novel=0, min_steps=3, last_stage=3,
+                                       see_presence=True))
+    for st in (blind, seeing):
+        while st.stage < 2:
+            st.observe(len(st._novel) + 100 * st.stage, False)
+        assert "presence" in st.constrained               # stage 2: nobody seen yet
+    for st in (blind, seeing):
+        step = 1000
+        while st.stage < 3:
+            st.observe(step, False)
+            step += 1
+    assert "presence" in blind.constrained
+    assert "presence" not in seeing.constrained and "others" in seeing.constrained
+    assert [n for n, _ in seeing.lifted] == ["vision", "objects"]   # not a stage of its own
+    with pytest.raises(TypeError, match="see_presence"):
+        StagingConfig(see_presence=1)
