@@ -180,7 +180,9 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             world=args.world, p_help=args.p_help, help_delay=args.help_delay,
                             present_every=args.present_every, placement_noise=args.placement_noise,
                             stages=args.stages, joint_sync=args.joint_sync,
-                            vocabulary=vocabulary)
+                            vocabulary=vocabulary, presence=args.presence,
+                            p_present=args.p_present, p_attending=args.p_attending,
+                            presence_every=args.presence_every)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
@@ -334,6 +336,20 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--vocabulary", default=None, metavar="FILE",
                     help="the words the humans speak, a TOML file like "
                          "socialpoint/data/vocabulary.toml (default: that file)")
+    de.add_argument("--presence", action="store_true",
+                    help="the table shows who is there (bodies, faces turned towards it) and "
+                         "the robot perceives it from stage 3; reports pointing with the "
+                         "caregiver attending, turned away and away")
+    de.add_argument("--p-present", type=_float_flag(0.0, 1.0), default=1.0, dest="p_present",
+                    help="probability that the caregiver is at her seat (with --presence; "
+                         "below 1, the run is also compared with her always there)")
+    de.add_argument("--p-attending", type=_float_flag(0.0, 1.0), default=1.0,
+                    dest="p_attending",
+                    help="probability that, at her seat, she attends to the table (only then "
+                         "does she act)")
+    de.add_argument("--presence-every", type=_int_flag(1, 100_000), default=10,
+                    dest="presence_every",
+                    help="steps between two draws of her presence and attention")
     de.set_defaults(func=cmd_develop)
 
     ev = command("evaluate", "a saved robot (an agent file) on fresh episodes, frozen, no training",

@@ -33,7 +33,12 @@ Ground truth comes from ``infos``, read here and never by a policy:
   the object (ground truth: its ``touching_objects``). ``robot_request_trials`` counts the
   requests and ``robot_requests`` their share of the tries. None without a requester;
 * ``perceptual_schemas``, ``mirror_links`` (stage 4) — counts in the robot's memory (None
-  for a policy without one).
+  for a policy without one);
+* ``pointing_rate_far_attended`` / ``_unattended`` / ``_absent`` (a run whose table shows who
+  is there, ``DevelopConfig.presence``) — ``pointing_rate_far``'s trials with the idle
+  caregiver at her seat and attending, at her seat and turned away, and away from the table
+  (the robot sees only what its camera shows of her); ``far_reach_value_attended`` / ... the
+  robot's own value of reaching the far object in the same trials.
 
 Measures are functions of an :class:`EvalSession` registered in :data:`MEASURES` by the
 keys they report; a stage names the keys.
@@ -42,7 +47,7 @@ keys they report; a stage names the keys.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -100,12 +105,14 @@ class EvalSession:
         """Object names of the run."""
         return object_names(self.cfg)
 
-    def reset_alone_with(self, name: str | None, where: str = "off") -> tuple[dict, dict]:
-        """A fresh episode with an idle caregiver and only object ``name`` on the table,
-        ``where`` ("in_reach" / "far") relative to this robot (None: an empty table)."""
+    def reset_alone_with(self, name: str | None, where: str = "off", *,
+                         human: HumanConfig = IDLE) -> tuple[dict, dict]:
+        """A fresh episode with an idle caregiver (``human``) and only object ``name`` on
+        the table, ``where`` ("in_reach" / "far") relative to this robot (None: an empty
+        table)."""
         here = Placement(where, robot=self.index) if where != "off" else "off"
         layout = {o: (here if o == name else "off") for o in self.names}
-        return self.env.reset(options={"human": IDLE, "layout": layout})
+        return self.env.reset(options={"human": human, "layout": layout})
 
     def act(self, action: Any) -> tuple:
         """One env step in which only this robot acts."""
@@ -138,13 +145,15 @@ def reach_measure(s: EvalSession) -> dict[str, Any]:
             "reach_trials": trials}
 
 
-def _first_actions(s: EvalSession, where: str) -> list[tuple[str, dict, float, dict]]:
-    """One trial per ``eval_trials``: object ``name`` alone ``where``; the robot's first
-    action in task mode. Returns (name, first observation, reward, infos) per trial."""
+def _first_actions(s: EvalSession, where: str, *, human: HumanConfig = IDLE
+                   ) -> list[tuple[str, dict, float, dict]]:
+    """One trial per ``eval_trials``: object ``name`` alone ``where`` with the idle
+    ``human``; the robot's first action in task mode. Returns (name, first observation,
+    reward, infos) per trial."""
     out = []
     for t in range(s.cfg.eval_trials):
         name = s.names[t % len(s.names)]
-        obs, _ = s.reset_alone_with(name, where)
+        obs, _ = s.reset_alone_with(name, where, human=human)
         action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False, mode="task")
         _, rewards, _, _, infos = s.act(action)
         out.append((name, obs[s.agent], rewards[s.agent], infos[s.agent]))
@@ -169,6 +178,30 @@ def far_measure(s: EvalSession) -> dict[str, Any]:
     n = s.cfg.eval_trials
     return {"pointing_rate_far": pointed / n,
             "far_reach_value": float(np.mean(values)) if values else None}
+
+
+#: The caregiver's states of the presence measures: (p_present, p_attending) of an idle
+#: caregiver who stays so for the whole trial.
+PRESENCE_STATES: dict[str, tuple[float, float]] = {
+    "attended": (1.0, 1.0), "unattended": (1.0, 0.0), "absent": (0.0, 0.0)}
+
+
+def presence_measure(s: EvalSession) -> dict[str, Any]:
+    """``pointing_rate_far_attended`` / ``_unattended`` / ``_absent``: ``pointing_rate_far``
+    with the idle caregiver attending, at her seat but turned away, and away; and, from the
+    same trials, ``far_reach_value_attended`` / ... (the robot's own value of reaching the
+    far object it sees, with no task-mode threshold in between; None for a policy that does
+    not report values)."""
+    out: dict[str, Any] = {}
+    for state, (p_present, p_attending) in PRESENCE_STATES.items():
+        human = replace(IDLE, p_present=p_present, p_attending=p_attending)
+        trials = _first_actions(s, "far", human=human)
+        pointed = sum(info["pointing_at"] == name for name, _, _, info in trials)
+        out[f"pointing_rate_far_{state}"] = pointed / len(trials)
+        values = [v for _, first_obs, _, _ in trials
+                  if (v := object_value_of(s.policy, first_obs)) is not None]
+        out[f"far_reach_value_{state}"] = float(np.mean(values)) if values else None
+    return out
 
 
 @dataclass
@@ -422,6 +455,8 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
                 if measure not in done:
                     done.append(measure)
                     out.update(measure(session))
+        if cfg.presence and (stages or cfg.stages) >= 3:
+            out.update(presence_measure(session))
     finally:
         env.close()
     out["eval_trials"] = cfg.eval_trials

@@ -93,6 +93,36 @@ def teaching_png(report: dict[str, Any], *, main_label: str = "helpful caregiver
     return _png(fig)
 
 
+#: The presence measures' keys and how plots name them.
+PRESENCE_KEYS = (("pointing_rate_far_attended", "she is there\nand attending"),
+                 ("pointing_rate_far_unattended", "she is there,\nturned away"),
+                 ("pointing_rate_far_absent", "she is away"))
+
+
+def presence_png(report: dict[str, Any], *, main_label: str) -> bytes:
+    """When the robot points (a lone far object, frozen, first action in task mode): with
+    the caregiver attending, at her seat but turned away, and away — for the run, and for
+    the same development with a caregiver who is always there (``_always_present``)."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    x = np.arange(len(PRESENCE_KEYS))
+    series = [(main_label, "", "tab:blue")]
+    if report.get("pointing_rate_far_attended_always_present") is not None:
+        series.append(("caregiver always there", "_always_present", "tab:gray"))
+    width = 0.8 / len(series)
+    for j, (label, suffix, colour) in enumerate(series):
+        vals = [report.get(k + suffix) or 0.0 for k, _ in PRESENCE_KEYS]
+        xs = x + (j - (len(series) - 1) / 2) * width
+        ax.bar(xs, vals, width=width, color=colour, label=label)
+        for xi, v in zip(xs, vals, strict=True):
+            ax.text(xi, v + 0.02, f"{v:.2f}", ha="center", fontsize=8)
+    ax.set_xticks(x, [t for _, t in PRESENCE_KEYS], fontsize=8)
+    ax.set_ylim(0, 1.25)
+    ax.set_ylabel("pointing at a far object", fontsize=8)
+    ax.set_title(f"When it points: who is there (seed {report.get('seed')})", fontsize=10)
+    ax.legend(fontsize=8, loc="upper center", ncol=2, frameon=False)
+    return _png(fig)
+
+
 #: A panel of Fig. 4: (title, the robot's visual fields then, the fields its motor-vision map
 #: covered then).
 FieldsPanel = tuple[str, Any, set[int]]

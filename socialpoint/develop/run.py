@@ -22,7 +22,9 @@ from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
 from socialpoint.curriculum import stage
 from socialpoint.develop.evaluation import evaluate, training_metrics
 from socialpoint.develop.report import (
+    PRESENCE_KEYS,
     fields_panels,
+    presence_png,
     schema_growth_png,
     schema_tables,
     teaching_png,
@@ -80,7 +82,10 @@ def stage_lifts(lifts: list[tuple[str, int]]) -> dict[str, int]:
 
 def caregiver_label(cfg: DevelopConfig) -> str:
     """How plots name the run's caregiver."""
-    return "helpful caregiver" if cfg.p_help == 1 else f"caregiver who helps with p = {cfg.p_help:g}"
+    name = "helpful caregiver" if cfg.p_help == 1 else f"caregiver who helps with p = {cfg.p_help:g}"
+    if cfg.presence and (cfg.p_present < 1 or cfg.p_attending < 1):
+        name += f", there {cfg.p_present:.0%} of the time, attending {cfg.p_attending:.0%} of that"
+    return name
 
 
 def agent_meta(cfg: DevelopConfig, training: TrainingResult, agent: str | None = None) -> dict[str, Any]:
@@ -159,10 +164,20 @@ def robot_report(policy: Any, metrics: Mapping[str, Any], lifts: list[tuple[str,
     return out
 
 
-def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, wall: float
-                 ) -> dict[str, Any]:
+def always_present(cfg: DevelopConfig) -> DevelopConfig | None:
+    """The presence comparison of a run whose caregiver comes and goes (``presence`` on,
+    ``p_present`` or ``p_attending`` below 1): the same development with her always there
+    and attending, which gives the robot no reason to tell who is there; None otherwise."""
+    if not cfg.presence or (cfg.p_present >= 1.0 and cfg.p_attending >= 1.0):
+        return None
+    return replace(cfg, p_present=1.0, p_attending=1.0)
+
+
+def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, wall: float,
+                 present: DevelopmentOutcome | None = None) -> dict[str, Any]:
     """The ``report.json`` content: the student's keys, then ``<measure>_control`` for the
-    control's measures (the curriculum's control of the last stage)."""
+    control's measures (the curriculum's control of the last stage), then, for a caregiver
+    who comes and goes, ``<presence measure>_always_present`` (:func:`always_present`)."""
     cfg = main.config
     n_fields = main.training.contexts[main.training.student].n_motor_fields
     report: dict[str, Any] = {"seed": cfg.seed, "steps": cfg.steps, "vision": cfg.vision,
@@ -177,6 +192,12 @@ def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, w
                              "stage_lifted_at_step": stage_lifts(control.training.lifts),
                              "schemas": summary_of(control.agent).get("schemas"),
                              "counter_examples": summary_of(control.agent).get("counter_examples")}
+    if present is not None:
+        for key, _ in PRESENCE_KEYS:
+            for k in (key, key.replace("pointing_rate_far", "far_reach_value")):
+                report[f"{k}_always_present"] = present.metrics.get(k)
+        report["always_present"] = {"changes": {"p_present": 1.0, "p_attending": 1.0},
+                                    "stage_lifted_at_step": stage_lifts(present.training.lifts)}
     report.update({"p_help": cfg.p_help, "train_seconds": round(main.training.wall_seconds, 2),
                    "wall_seconds": round(wall, 2), "config": cfg.to_dict()})
     return report
@@ -321,17 +342,20 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     runs = [("main", cfg)]
     if stage(cfg.stages).control is not None:
         runs.append(("control", cfg.control()))
+    if always_present(cfg) is not None:
+        runs.append(("always_present", always_present(cfg)))
     outcomes: dict[str, DevelopmentOutcome] = {}
     requester = None                  # the control is asked by the main run's stage-3 robot
     for label, c in runs:
-        title = "develop" if label == "main" else f"control: {stage(cfg.stages).control.name}"
+        title = {"main": "develop", "always_present": "caregiver always there"}.get(
+            label, f"control: {stage(cfg.stages).control.name}")
         with Progress(total=c.steps, label=title, enabled=progress) as bar:
             outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
                                           measure_stages=cfg.stages, requester=requester)
         if label == "main":
             requester = stage3_requester(outcomes[label].training)
     main, control = outcomes["main"], outcomes.get("control")
-    report = build_report(main, control, time.perf_counter() - t0)
+    report = build_report(main, control, time.perf_counter() - t0, outcomes.get("always_present"))
     if requester is not None:
         write_doc(out / REQUESTER_FILE, requester)
     for outcome, agent_file, memory_file in ((main, AGENT_FILE, "memory.json"),
@@ -344,10 +368,12 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
         if memory is not None:
             save_memory(memory, out / memory_file)
     labels = {"main": caregiver_label(cfg), "control": stage(cfg.stages).control.name
-              if control is not None else ""}
+              if control is not None else "", "always_present": "caregiver always there"}
     write_bytes_atomic(out / "schema_growth.png", schema_growth_png(
         {labels[k]: o.training for k, o in outcomes.items()}))
     write_bytes_atomic(out / "teaching.png", teaching_png(report, main_label=labels["main"]))
+    if report.get("pointing_rate_far_attended") is not None:
+        write_bytes_atomic(out / "presence.png", presence_png(report, main_label=labels["main"]))
     image = camera_image(cfg)                     # the empty table, from the student's camera
     write_bytes_atomic(out / "visual_fields.png", visual_fields_png(
         fields_panels(main.agent, main.training.snapshots), image, cfg.camera))
@@ -367,9 +393,16 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
             ctl = report.get(f"{key}_control")
             giving += (f", {what} {report[key]:.2f}"
                        + (f" (control {ctl:.2f})" if ctl is not None else ""))
+    presence = ""
+    if report.get("pointing_rate_far_attended") is not None:
+        presence = ", pointing with her attending / turned away / away " + " / ".join(
+            f"{report[k]:.2f}" for k, _ in PRESENCE_KEYS)
+        if report.get("pointing_rate_far_attended_always_present") is not None:
+            presence += " (always there: " + " / ".join(
+                f"{report[k + '_always_present']:.2f}" for k, _ in PRESENCE_KEYS) + ")"
     echo(f"stages lifted at {report['stage_lifted_at_step']}; reach {report['reach_accuracy']:.2f}, "
          f"touch {report['touch_success_in_reach']:.2f}, pointing at far objects "
-         f"{report['pointing_rate_far']:.2f}{control_note}{giving}; wrote {out}")
+         f"{report['pointing_rate_far']:.2f}{control_note}{giving}{presence}; wrote {out}")
     return report
 
 

@@ -57,6 +57,14 @@ IDLE = HumanConfig(present=False, fetch=False, request=False, speak=False)
 SeatPolicy = tuple[str, Mapping[str, Any]]
 
 
+#: Presence fields and their defaults (left out of configs that keep them).
+_PRESENCE_DEFAULTS: dict[str, Any] = {"p_present": 1.0, "p_attending": 1.0, "presence_every": 10}
+
+
+def _without_defaults(d: dict[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in d.items() if k not in defaults or v != defaults[k]}
+
+
 @dataclass(frozen=True, kw_only=True)
 class HumanProfile:
     """A scripted human's own profile (see :attr:`DevelopConfig.other_humans`).
@@ -66,17 +74,31 @@ class HumanProfile:
         help_delay: Seconds of pointing before they react.
         present_every: Steps between two presentations of an object.
         placement_noise: Standard deviation (m) of where they put objects.
+        p_present: Probability that they are at their seat (``HumanConfig.p_present``).
+        p_attending: Probability that, there, they attend to the table
+            (``HumanConfig.p_attending``).
+        presence_every: Steps between two draws of their presence and attention.
     """
 
     p_help: float = 1.0
     help_delay: float = 0.2
     present_every: int = 6
     placement_noise: float = 0.01
+    p_present: float = 1.0
+    p_attending: float = 1.0
+    presence_every: int = 10
 
     def __post_init__(self) -> None:
         HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
                     present_every=self.present_every,
-                    placement_noise=self.placement_noise)          # validates them
+                    placement_noise=self.placement_noise, p_present=self.p_present,
+                    p_attending=self.p_attending,
+                    presence_every=self.presence_every)          # validates them
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields; presence fields only where they differ from always there and
+        attending (profiles written before presence existed read the same)."""
+        return _without_defaults(asdict(self), _PRESENCE_DEFAULTS)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -129,6 +151,15 @@ class DevelopConfig:
         vocabulary: The words the humans speak (a
             :class:`~socialpoint.vocabulary.Vocabulary`, e.g. from ``load_vocabulary``);
             None: the default vocabulary (``socialpoint/data/vocabulary.toml``).
+        presence: The table shows who is there (``WorldConfig.presence_cues``: bodies and
+            faces the cameras see) and developmental robots perceive it from stage 3 on
+            (``StagingConfig.see_presence``); the report adds the pointing rates with the
+            caregiver attending, looking away and absent.
+        p_present: Probability that the caregiver is at her seat (drawn every
+            ``presence_every`` steps while she is idle).
+        p_attending: Probability that, at her seat, she attends to the table (only then
+            does she present, fetch, request or answer words).
+        presence_every: Steps between two draws of her presence and attention.
     """
 
     seed: int = 0
@@ -160,8 +191,13 @@ class DevelopConfig:
     far_reachable_by: int | None = None
     other_humans: tuple[HumanProfile, ...] = ()
     vocabulary: Vocabulary | None = None
+    presence: bool = False
+    p_present: float = 1.0
+    p_attending: float = 1.0
+    presence_every: int = 10
 
     def __post_init__(self) -> None:
+        flag("presence", self.presence)
         if self.vocabulary is not None and not isinstance(self.vocabulary, Vocabulary):
             raise TypeError(f"vocabulary must be a Vocabulary or None, got {self.vocabulary!r}")
         integer("seed", self.seed, lo=0, hi=MAX_SEED)
@@ -200,7 +236,9 @@ class DevelopConfig:
                     raise ValueError(f"policies[{i}] must be (policy name, params), got {seat!r}")
         HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
                     present_every=self.present_every, p_request=self.p_request,
-                    placement_noise=self.placement_noise)          # validates them
+                    placement_noise=self.placement_noise, p_present=self.p_present,
+                    p_attending=self.p_attending,
+                    presence_every=self.presence_every)          # validates them
         if not isinstance(self.other_humans, tuple) or not all(
                 isinstance(h, HumanProfile) for h in self.other_humans):
             raise TypeError(f"other_humans must be a tuple of HumanProfile, got {self.other_humans!r}")
@@ -218,7 +256,9 @@ class DevelopConfig:
         presenting and fetching, stage 3's)."""
         return self._profile(HumanProfile(p_help=self.p_help, help_delay=self.help_delay,
                                           present_every=self.present_every,
-                                          placement_noise=self.placement_noise), setup)
+                                          placement_noise=self.placement_noise,
+                                          p_present=self.p_present, p_attending=self.p_attending,
+                                          presence_every=self.presence_every), setup)
 
     def _profile(self, profile: HumanProfile, setup: Setup | None) -> HumanConfig:
         on = setup.caregiver if setup is not None else stage(3).setup.caregiver
@@ -226,7 +266,9 @@ class DevelopConfig:
                            fetch="fetch" in on, p_help=profile.p_help,
                            help_delay=profile.help_delay, request="request" in on,
                            p_request=self.p_request, speak="speak" in on,
-                           placement_noise=profile.placement_noise)
+                           placement_noise=profile.placement_noise, p_present=profile.p_present,
+                           p_attending=profile.p_attending,
+                           presence_every=profile.presence_every)
 
     def human_configs(self, setup: Setup | None = None) -> HumanConfig | tuple[HumanConfig, ...]:
         """What the humans do under ``setup``: the caregiver's profile for all, or with
@@ -239,7 +281,8 @@ class DevelopConfig:
         """(policy name, params) of every robot seat, the experiment's ``stages`` applied to
         developmental agents."""
         seats = self.policies or tuple(("developmental", asdict(self.agent)) for _ in range(self.robots))
-        return tuple((name, with_last_stage(name, params, self.stages)) for name, params in seats)
+        return tuple((name, with_last_stage(name, params, self.stages, see_presence=self.presence))
+                     for name, params in seats)
 
     def control(self) -> DevelopConfig:
         """The same run without the social ingredient of its last stage (the curriculum's
@@ -260,7 +303,10 @@ class DevelopConfig:
         d["seating"] = None if self.seating is None else list(self.seating)
         d["policies"] = (None if self.policies is None
                          else [[n, dict(p)] for n, p in self.policies])
-        d["other_humans"] = [asdict(h) for h in self.other_humans]
+        d["other_humans"] = [h.to_dict() for h in self.other_humans]
+        if not self.presence:
+            del d["presence"]                   # as before presence existed
+        d = _without_defaults(d, _PRESENCE_DEFAULTS)
         if self.vocabulary is None:
             del d["vocabulary"]                 # the default (files before it say nothing)
         else:
@@ -319,7 +365,7 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
                         max_cycles=max_cycles or cfg.episode_length,
                         human=cfg.caregiver() if human is None else human,
                         noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync),
-                        vocabulary=cfg.vocabulary)
+                        vocabulary=cfg.vocabulary, presence_cues=cfg.presence)
 
 
 def episode_options(cfg: DevelopConfig, setup: Setup) -> dict[str, Any]:
