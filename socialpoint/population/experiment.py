@@ -76,6 +76,12 @@ class Teacher:
         answer_p: A robot teacher's probability of acting at a step (else it keeps still).
         overlook: A robot teacher's probability of overlooking one object it sees at a
             step (so it may give the wrong one). See :mod:`socialpoint.agents.saved`.
+        p_present: A human's probability of being at her seat (drawn every
+            ``presence_every`` steps while she is idle; away, she does nothing).
+        p_attending: A human's probability, at her seat, of attending to the table (only
+            then does she act). Both are seen only at a table that shows presence
+            (``table.presence``).
+        presence_every: Steps between two draws of a human's presence and attention.
     """
 
     name: str
@@ -89,6 +95,9 @@ class Teacher:
     seat: int | None = None
     answer_p: float = 1.0
     overlook: float = 0.0
+    p_present: float = 1.0
+    p_attending: float = 1.0
+    presence_every: int = 10
 
     @property
     def noise(self) -> dict[str, float]:
@@ -122,7 +131,9 @@ class Table:
     """The table: seats, robots (``arm_0`` first: the student), humans, objects.
 
     ``human_profiles`` names a scripted-human teacher profile for each human after the first
-    (the first is the condition's teacher); empty: every human follows the teacher's."""
+    (the first is the condition's teacher); empty: every human follows the teacher's.
+    ``presence``: the table shows who is there (bodies and faces the robots' cameras see) and
+    developmental robots perceive it from stage 3 on (``DevelopConfig.presence``)."""
 
     seats: int = 8
     humans: int = 1
@@ -133,6 +144,7 @@ class Table:
     cylinders: int = 0
     discs: int = 0
     human_profiles: tuple[str, ...] = ()
+    presence: bool = False
 
     @property
     def seating(self) -> tuple[int, ...] | None:
@@ -284,6 +296,11 @@ class _Checker:
             raise self.fail(path, f"{value!r} is not a name (letters, digits, '_', '-', '.')")
         return value
 
+    def bool_(self, value: Any, path: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.fail(path, f"must be true or false, got {value!r}")
+        return value
+
     def list_(self, value: Any, path: str, *, min_len: int = 0) -> list[Any]:
         if not isinstance(value, list):
             raise self.fail(path, f"expected an array, got {_kind(value)} {value!r}")
@@ -307,12 +324,12 @@ _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "visio
         "episode_length", "record_every", "window", "table", "teachers", "conditions",
         "vocabulary"}
 _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylinders", "discs",
-          "human_profiles"}
+          "human_profiles", "presence"}
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
-            "answer_p", "overlook"}
+            "answer_p", "overlook", "p_present", "p_attending", "presence_every"}
 #: What only a scripted human teacher has.
-_HUMAN_ONLY = ("p_help", "help_delay")
+_HUMAN_ONLY = ("p_help", "help_delay", "p_present", "p_attending", "presence_every")
 #: What only a robot teacher has (the noises of its seat).
 _ROBOT_ONLY = ("agent_file", "answer_p", "overlook")
 _CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
@@ -440,7 +457,8 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     table = Table(seats=seats, humans=humans, human_seats=human_seats, robots=tuple(robots),
                   blocks=blocks, balls=balls, cylinders=cylinders, discs=discs,
                   human_profiles=tuple(ck.str_(x, f"table.human_profiles[{i}]")
-                                       for i, x in enumerate(raw_profiles)))
+                                       for i, x in enumerate(raw_profiles)),
+                  presence=ck.bool_(tb.get("presence", False), "table.presence"))
 
     # teachers
     raw_teachers = ck.table(top["teachers"], "teachers", known=set(top["teachers"])
@@ -465,7 +483,11 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             teachers[tname] = Teacher(
                 name=tname, kind=kind, **common,
                 p_help=ck.num(t.get("p_help", 1.0), f"{p}.p_help", lo=0, hi=1),
-                help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=10))
+                help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=10),
+                p_present=ck.num(t.get("p_present", 1.0), f"{p}.p_present", lo=0, hi=1),
+                p_attending=ck.num(t.get("p_attending", 1.0), f"{p}.p_attending", lo=0, hi=1),
+                presence_every=ck.int_(t.get("presence_every", 10), f"{p}.presence_every", lo=1,
+                                       hi=MAX_EPISODE_LENGTH))
         else:
             teachers[tname] = _robot_teacher(ck, tname, t, common, table, stages, camera)
 

@@ -31,7 +31,10 @@ SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fie
 #: Frozen-evaluation metrics and training-record measures (``socialpoint.curriculum``).
 EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far", "far_reach_value",
                 "pointing_rate_play", "giving_success", "giving_wrong_object", "perceptual_schemas",
-                "mirror_links", "giving_success_robot_requester", "robot_requests")
+                "mirror_links", "giving_success_robot_requester", "robot_requests",
+                "pointing_rate_far_attended", "pointing_rate_far_unattended",
+                "pointing_rate_far_absent", "far_reach_value_attended",
+                "far_reach_value_unattended", "far_reach_value_absent")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,7 +124,9 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
     from socialpoint.develop.training import HumanProfile
 
     others = tuple(HumanProfile(p_help=h.p_help, help_delay=h.help_delay,
-                                present_every=h.present_every, placement_noise=h.placement_noise)
+                                present_every=h.present_every, placement_noise=h.placement_noise,
+                                p_present=h.p_present, p_attending=h.p_attending,
+                                presence_every=h.presence_every)
                    for h in (exp.teachers[n] for n in exp.table.human_profiles))
     out = []
     generation: dict[str, int] = {}
@@ -154,7 +159,9 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 robots=robots, humans=exp.table.humans, seats=exp.table.seats,
                                 seating=seating, stages=cond.stages or exp.stages,
                                 policies=tuple(policies), far_reachable_by=helper,
-                                other_humans=others, vocabulary=exp.vocabulary)
+                                other_humans=others, vocabulary=exp.vocabulary,
+                                presence=exp.table.presence, p_present=t.p_present,
+                                p_attending=t.p_attending, presence_every=t.presence_every)
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed,
                                teacher=t.name if cond.taught_by is None else cond.taught_by,
                                teacher_kind=t.kind, generation=gen, develop=cfg,

@@ -117,6 +117,53 @@ def series_figure(run: Any, metric: str, *, agent: str = "arm_0") -> plt.Figure:
     return fig
 
 
+#: The presence measures (a table that shows who is there) and how plots name them.
+PRESENCE_METRICS = (("pointing_rate_far_attended", "attending"),
+                    ("pointing_rate_far_unattended", "turned away"),
+                    ("pointing_rate_far_absent", "away"))
+
+
+def has_presence(run: Any, *, agent: str = "arm_0") -> bool:
+    """Whether a run measured pointing with the caregiver attending, turned away and away."""
+    final = run.final(agent=agent)
+    return all(m in final and final[m].notna().any() for m, _ in PRESENCE_METRICS)
+
+
+def presence_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
+    """Pointing at a far object (frozen, first action) with the caregiver attending, at her
+    seat turned away, and away, by condition: mean bar, one dot per seed. A robot that has
+    learnt when someone is there points mostly when she attends."""
+    final = run.final(agent=agent)
+    fig, ax = plt.subplots(figsize=(max(6.0, 2.2 * len(run.conditions)), 3.6))
+    colours = _colours(run.conditions)
+    width = 0.8 / len(PRESENCE_METRICS)
+    shades = (1.0, 0.6, 0.3)
+    for i, cond in enumerate(run.conditions):
+        rows = final[final["condition"] == cond]
+        for j, (m, label) in enumerate(PRESENCE_METRICS):
+            vals = rows[m].dropna().to_numpy()
+            if not len(vals):
+                continue
+            x = i + (j - 1) * width
+            ax.bar(x, vals.mean(), width=width * 0.9, color=colours[cond], alpha=shades[j],
+                   label=label if i == 0 else None, edgecolor="black", linewidth=0.4)
+            ax.plot(np.full(len(vals), x), vals, "o", color="black", ms=3)
+    ax.set_xticks(range(len(run.conditions)), run.conditions, fontsize=8)
+    ax.set_ylim(0, 1.1)
+    ax.set_ylabel("pointing at a far object", fontsize=8)
+    ax.set_title(f"{run.experiment.name}: when {agent} points — the caregiver attending, "
+                 "turned away, away (mean, one dot per seed)", fontsize=9)
+    ax.legend(fontsize=8, title="caregiver", title_fontsize=8, loc="upper left",
+              bbox_to_anchor=(1.0, 1.0))
+    fig.tight_layout()
+    return fig
+
+
+def presence_png(run: Any) -> bytes:
+    """:func:`presence_figure` as PNG bytes."""
+    return _png(presence_figure(run))
+
+
 #: The metrics drawn by generation in :func:`lineages_figure` (those a run has).
 LINEAGE_METRICS = ("pointing_rate_far", "giving_success", "touch_success_in_reach",
                    "agreement_teacher", "drift")

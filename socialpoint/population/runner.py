@@ -10,6 +10,8 @@ Run directory layout::
     DIR/plots/conditions.png     Fig. 3 per condition (mean and spread over seeds) and the
                                  pointing rate over training
     DIR/plots/final_metrics.png  frozen-evaluation metrics by condition, one dot per seed
+    DIR/plots/presence.png       pointing with the caregiver attending / turned away / away,
+                                 by condition (a table that shows presence)
     DIR/summary.json             per-condition means of the final metrics
     DIR/README.txt               what each file is, how to load it, the command that made it
     DIR/.lock                    held while a ``socialpoint run`` writes the directory
@@ -264,6 +266,8 @@ Files
       schemas.txt          representative schemas in the paper's table form (§V)
   plots/conditions.png     schema growth (Fig. 3) per condition and pointing during training
   plots/final_metrics.png  frozen evaluation by condition, one dot per seed
+  plots/presence.png       pointing with the caregiver attending / turned away / away (a
+                           table that shows presence)
   summary.json             per-condition means of the final numbers
   .lock                    held while a socialpoint run writes here
 
@@ -291,7 +295,9 @@ def write_outputs(out: str | Path) -> None:
         conditions_png,
         final_metrics_png,
         has_lineage,
+        has_presence,
         lineages_png,
+        presence_png,
     )
 
     out = Path(out)
@@ -301,4 +307,6 @@ def write_outputs(out: str | Path) -> None:
     write_bytes_atomic(out / "plots" / "final_metrics.png", final_metrics_png(run))
     if (out / LINEAGE_FILE).is_file() and has_lineage(run):
         write_bytes_atomic(out / "plots" / "lineages.png", lineages_png(run))
+    if has_presence(run):
+        write_bytes_atomic(out / "plots" / "presence.png", presence_png(run))
     write_json_atomic(out / "summary.json", run.summary())
