@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from socialpoint.contract import KINDS, OBJECT_KINDS, OWNERS  # noqa: E402  (re-exported)
+from socialpoint.contract import KINDS, OBJECT_KINDS, OWNERS, PRESENCE_KINDS  # noqa: E402  (re-exported)
 from socialpoint.world.camera import Camera
 from socialpoint.world.config import REFERENCE_WIDTH, NoiseConfig
 from socialpoint.world.scene import BODY_CUE_RGBA, FACE_RGBA, FINGER_RGBA, HAND_RGBA, KIND_RGBA
@@ -170,10 +170,19 @@ class RenderVision:
                 area = int(stats[k, cv2.CC_STAT_AREA])
                 if area < self.min_area:
                     continue
+                if kind in PRESENCE_KINDS and _cut_by_frame(stats[k], labels.shape):
+                    continue              # a body or face cut by the frame: its centre is out
                 # OpenCV centroids index pixels from 0; pixel centres are at +0.5.
                 u, v = float(centroids[k, 0]) + 0.5, float(centroids[k, 1]) + 0.5
                 dets.append(Detection(kind, _owner(kind, robot, viewer), u, v, area))
         return sort_detections(dets)
+
+
+def _cut_by_frame(stat: np.ndarray, shape: tuple[int, ...]) -> bool:
+    """Whether a component's bounding box (OpenCV stats row) touches the image's edge."""
+    x, y, w, h = (int(stat[i]) for i in (cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP, cv2.CC_STAT_WIDTH,
+                                           cv2.CC_STAT_HEIGHT))
+    return x == 0 or y == 0 or x + w == shape[1] or y + h == shape[0]
 
 
 class DetectionNoise:

@@ -41,6 +41,27 @@ def test_each_state_is_seen_the_same_by_both_backends(vision, state):
     env.close()
 
 
+def _people_seen(vision: str, seat: int, p_attending: float) -> set[str]:
+    env = socialpoint.parallel_env(robots=1, humans=1, vision=vision, presence_cues=True,
+                                   noise="ideal", blocks=0, balls=0, camera_width=390,
+                                   camera_height=290, seating=(0, seat),
+                                   human=replace(QUIET, p_present=1.0, p_attending=p_attending))
+    obs, _ = env.reset(seed=4)
+    env.close()
+    return _kinds_seen(obs["arm_0"]) & {"body", "face"}
+
+
+@pytest.mark.parametrize("seat", range(1, 8))
+def test_both_backends_see_the_same_of_a_human_at_every_seat(seat):
+    """A body or face cut by the frame (a human beside the robot) is seen by neither; the
+    humans across the table are seen whole by both."""
+    for p_attending in (1.0, 0.0):
+        project = _people_seen("project", seat, p_attending)
+        assert _people_seen("render", seat, p_attending) == project
+        if seat in (3, 4, 5):
+            assert project == ({"body", "face"} if p_attending else {"body"})
+
+
 def test_a_table_without_presence_cues_shows_no_bodies_or_faces():
     env = socialpoint.parallel_env(robots=1, humans=1, vision="render", noise="ideal",
                                    camera_width=390, camera_height=290, human=QUIET)
