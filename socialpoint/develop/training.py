@@ -59,10 +59,21 @@ SeatPolicy = tuple[str, Mapping[str, Any]]
 
 #: Presence fields and their defaults (left out of configs that keep them).
 _PRESENCE_DEFAULTS: dict[str, Any] = {"p_present": 1.0, "p_attending": 1.0, "presence_every": 10}
+#: The same of the developmental agent's config and of its staging.
+_AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0}
+_STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False}
 
 
 def _without_defaults(d: dict[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in d.items() if k not in defaults or v != defaults[k]}
+
+
+def agent_params(agent: DevelopmentalConfig) -> dict[str, Any]:
+    """A developmental config as params: its fields, presence's left out where they hold
+    their defaults (so agent files and reports read as before presence existed)."""
+    d = _without_defaults(asdict(agent), _AGENT_PRESENCE_DEFAULTS)
+    d["staging"] = _without_defaults(d["staging"], _STAGING_PRESENCE_DEFAULTS)
+    return d
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -245,6 +256,18 @@ class DevelopConfig:
         if self.other_humans and len(self.other_humans) != self.humans - 1:
             raise ValueError(f"other_humans must give a profile to each of the {self.humans - 1} "
                              f"humans after the caregiver, got {len(self.other_humans)}")
+        if not self.presence:
+            for who, h in (("", self), *((f"other_humans[{i}].", h)
+                                         for i, h in enumerate(self.other_humans))):
+                for name in ("p_present", "p_attending"):
+                    if getattr(h, name) < 1.0:
+                        raise ValueError(
+                            f"{who}{name} = {getattr(h, name):g} needs presence (a table that "
+                            f"shows who is there): without it the robot could not see her come "
+                            f"and go")
+        elif self.stages > 3:
+            raise ValueError(f"presence is built through stage 3 (stage 4's contexts do not "
+                             f"carry who is there yet), got stages = {self.stages}")
 
     @property
     def student_id(self) -> str:
@@ -280,7 +303,8 @@ class DevelopConfig:
     def seat_policies(self) -> tuple[SeatPolicy, ...]:
         """(policy name, params) of every robot seat, the experiment's ``stages`` applied to
         developmental agents."""
-        seats = self.policies or tuple(("developmental", asdict(self.agent)) for _ in range(self.robots))
+        seats = self.policies or tuple(("developmental", agent_params(self.agent))
+                                       for _ in range(self.robots))
         return tuple((name, with_last_stage(name, params, self.stages, see_presence=self.presence))
                      for name, params in seats)
 
@@ -307,6 +331,7 @@ class DevelopConfig:
         if not self.presence:
             del d["presence"]                   # as before presence existed
         d = _without_defaults(d, _PRESENCE_DEFAULTS)
+        d["agent"] = agent_params(self.agent)
         if self.vocabulary is None:
             del d["vocabulary"]                 # the default (files before it say nothing)
         else:
@@ -484,6 +509,23 @@ def success_of(policy: Any, last: int = LAST_STAGE) -> Callable[..., float]:
     return SUCCESS[current_stage(policy, last).success]
 
 
+def caregiver_in_view(env: SocialPointEnv, cfg: DevelopConfig) -> None:
+    """Refuse a run with presence whose caregiver sits where the student's camera cannot
+    see her body (beside it: it could never tell whether she is there).
+
+    Raises:
+        ValueError: Naming both seats.
+    """
+    world = env.world
+    human = world.humans[0]
+    _, visible = world.cameras[cfg.student].project(human.body_position()[None, :])
+    if not visible[0]:
+        raise ValueError(
+            f"presence: the caregiver at seat {world.human_seats[0]} is out of the view of "
+            f"{cfg.student_id}'s camera (seat {world.robot_seats[cfg.student]}); seat her "
+            f"across the table from the student (seating)")
+
+
 def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -> TrainingResult:
     """Train the robots at the table from a newborn state for ``cfg.steps`` steps.
 
@@ -517,6 +559,8 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
     while step < cfg.steps:
         obs, infos = env.reset(seed=env_seed if first else None,
                                options=episode_options(cfg, current_stage(agent, cfg.stages).setup))
+        if first and cfg.presence:
+            caregiver_in_view(env, cfg)
         first = False
         states = {a: p.initial_state() for a, p in policies.items()}
         rewards = dict.fromkeys(policies, 0.0)

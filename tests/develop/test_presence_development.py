@@ -6,8 +6,11 @@ from __future__ import annotations
 
 import pytest
 
+from socialpoint.agents.agent_file import restore_agent
+from socialpoint.agents.developmental import DevelopmentalConfig
 from socialpoint.develop import DevelopConfig
 from socialpoint.develop.run import always_present, develop_one
+from socialpoint.develop.training import HumanProfile, train
 
 SOMETIMES_AWAY = DevelopConfig(seed=1602, steps=2500, eval_trials=20, presence=True,
                                p_present=0.6, p_attending=0.7)
@@ -36,3 +39,41 @@ def test_the_comparison_is_the_same_run_with_her_always_there():
     assert DevelopConfig.from_dict(SOMETIMES_AWAY.to_dict()) == SOMETIMES_AWAY
     assert not {"presence", "p_present", "p_attending", "presence_every"} & set(
         DevelopConfig().to_dict())
+
+
+@pytest.mark.parametrize(("kwargs", "needle"), [
+    ({"p_present": 0.6}, "p_present = 0.6 needs presence"),
+    ({"p_attending": 0.5}, "p_attending = 0.5 needs presence"),
+    ({"humans": 2, "other_humans": (HumanProfile(p_present=0.4),)},
+     "other_humans[0].p_present = 0.4 needs presence"),
+    ({"presence": True, "stages": 4}, "presence is built through stage 3"),
+    ({"presence": True, "p_present": 1.5}, "1.5"),
+])
+def test_presence_the_robot_could_not_see_is_refused_by_name(kwargs, needle):
+    with pytest.raises(ValueError) as err:
+        DevelopConfig(**kwargs)
+    assert needle in str(err.value)
+
+
+def test_a_caregiver_beside_the_student_is_refused():
+    with pytest.raises(ValueError, match="caregiver at seat 2 is out of the view of arm_0"):
+        train(DevelopConfig(steps=3, presence=True, seating=(0, 2)))
+    assert len(train(DevelopConfig(steps=3, presence=True, seating=(0, 3))).timeline) == 3
+
+
+def test_presence_fields_stay_out_of_configs_that_keep_their_defaults():
+    plain = DevelopConfig()
+    text = repr(plain.to_dict()) + repr(plain.seat_policies())
+    assert "presence_z" not in text and "see_presence" not in text
+    tuned = DevelopConfig(presence=True, agent=DevelopmentalConfig(presence_z=3.0))
+    assert DevelopConfig.from_dict(tuned.to_dict()) == tuned
+    (_, params), = tuned.seat_policies()
+    assert params["presence_z"] == 3.0 and params["staging"]["see_presence"] is True
+
+
+def test_a_saved_robot_that_sees_who_is_there_comes_back_seeing_it():
+    result = train(DevelopConfig(steps=3, presence=True))
+    robot = restore_agent(result.agent_document()).policy
+    assert robot.staging.cfg.see_presence is True
+    plain = restore_agent(train(DevelopConfig(steps=3)).agent_document()).policy
+    assert plain.staging.cfg.see_presence is False
