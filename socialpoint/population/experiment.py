@@ -491,6 +491,16 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         else:
             teachers[tname] = _robot_teacher(ck, tname, t, common, table, stages, camera)
 
+    for tname, t in teachers.items():
+        for field_ in ("p_present", "p_attending"):
+            if t.kind == "human" and getattr(t, field_) < 1.0 and not table.presence:
+                raise ck.fail(f"teachers.{tname}.{field_}", f"{getattr(t, field_):g} needs a table "
+                                                          "that shows who is there "
+                                                          "(table.presence = true)")
+    if table.presence and stages > 3:
+        raise ck.fail("table.presence", f"presence is built through stage 3, got stages = "
+                                        f"{stages}")
+
     for i, pname in enumerate(table.human_profiles):
         if pname not in teachers or teachers[pname].kind != "human":
             raise ck.fail(f"table.human_profiles[{i}]", f"{pname!r} is not a scripted human's "

@@ -91,6 +91,22 @@ BROKEN = {
     "staging_param_wrong_type": (GOOD.replace('name = "b"', 'name = "b"\npolicy = "developmental"\n'
                                               'params = {staging = {window = 2.5}}'),
                                  "conditions[1].params: window must be an integer"),
+    # presence (issue 15): a caregiver who comes and goes must be seen doing so
+    "absence_not_shown": (GOOD.replace("p_help = 0.0", "p_help = 0.0\np_present = 0.5"),
+                          "teachers.never.p_present: 0.5 needs a table that shows who is there"),
+    "inattention_not_shown": (GOOD.replace("p_help = 0.0", "p_help = 0.0\np_attending = 0.3"),
+                              "teachers.never.p_attending: 0.3 needs a table that shows"),
+    "presence_past_stage_3": (GOOD.replace("steps = 100", "steps = 100\nstages = 4\n[table]\n"
+                                           "presence = true"),
+                              "table.presence: presence is built through stage 3"),
+    "presence_not_a_bool": (GOOD.replace("steps = 100", "steps = 100\n[table]\npresence = 1"),
+                            "table.presence: must be true or false, got 1"),
+    "presence_every_zero": (GOOD.replace("p_help = 0.0", "p_help = 0.0\npresence_every = 0"),
+                            "teachers.never.presence_every: must be >= 1"),
+    "presence_of_a_robot_teacher": (GOOD.replace("[teachers.never]\np_help = 0.0",
+                                                 '[teachers.never]\nkind = "robot"\n'
+                                                 'agent_file = "a.json"\np_present = 0.5'),
+                                    "teachers.never.p_present"),
 }
 
 
@@ -247,3 +263,22 @@ def test_the_shipped_lineage_and_mixed_population_experiments():
 def test_every_shipped_experiment_file_loads_and_names_itself(path):
     exp = load_experiment(path)
     assert exp.name == path.stem and job_specs(exp)
+
+
+def test_presence_fields_reach_the_jobs():
+    exp = load_experiment(ROOT / "populations" / "presence.toml")
+    assert exp.table.presence
+    away = exp.teachers["sometimes-away"]
+    assert (away.p_present, away.p_attending, away.presence_every) == (0.6, 0.7, 10)
+    by_condition = {j.condition: j.develop for j in job_specs(exp) if j.seed == exp.seeds[0]}
+    assert {c: (d.presence, d.p_present, d.p_attending) for c, d in by_condition.items()} == {
+        "always-there": (True, 1.0, 1.0), "sometimes-away": (True, 0.6, 0.7),
+        "rarely-attending": (True, 1.0, 0.3)}
+    # the seat's robot is made to see who is there
+    (name, params), = by_condition["sometimes-away"].seat_policies()
+    assert name == "developmental" and params["staging"]["see_presence"] is True
+    # a table without presence makes robots that do not see it, and configs as before
+    plain = loads_experiment(GOOD)
+    assert not plain.table.presence
+    (name, params), = job_specs(plain)[0].develop.seat_policies()
+    assert "see_presence" not in params["staging"] and "presence_z" not in params
