@@ -695,11 +695,11 @@ class DevelopmentalAgent(SocialValues):
             self._kind_arrays[kind] = got
         return got
 
-    def _neighbours(self, kind: str, f: int, *, anywhere: bool = False) -> tuple[int, ...]:
+    def _neighbours(self, kind: str, f: int) -> tuple[int, ...]:
         """The nearest other fields (at most ``neighbours``, within ``neighbour_radius``, nearest
         first) that hold a specific schema for reaching an object of ``kind``. Geometry only:
         kept until a field joins the kind's places."""
-        key = (kind, f) if not anywhere else (kind, f, True)
+        key = (kind, f)
         got = self._near.get(key)
         if got is not None:
             return got
@@ -712,7 +712,7 @@ class DevelopmentalAgent(SocialValues):
                 fields, centres = fields[others], centres[others]
                 c = np.asarray(self.memory.visual_fields.centre(f))
                 d = np.sqrt(np.sum((centres - c) ** 2, axis=1))
-                radius = math.inf if anywhere else self.cfg.neighbour_radius * self.scale
+                radius = self.cfg.neighbour_radius * self.scale
                 if self.cfg.same_motor_plane:
                     plane = self._reach_plane(f)
                     for i in np.argsort(d, kind="stable"):
@@ -740,15 +740,14 @@ class DevelopmentalAgent(SocialValues):
         planes[f] = got
         return got
 
-    def _neighbour_value(self, kind: str, f: int, depth: int, *, anywhere: bool = False
-                         ) -> tuple[float, float] | None:
+    def _neighbour_value(self, kind: str, f: int, depth: int) -> tuple[float, float] | None:
         """Value of the nearest other fields (within ``neighbour_radius``) that hold a
         specific schema for reaching an object of ``kind`` — their mean, each weighted by its
         activations (``neighbour_weighting = "activations"``: what was tried often says more)
         or plainly (``"uniform"``) — and the weight of that evidence (their activations, or
         their number); None if there are none."""
         vals, weights = [], []
-        for g in self._neighbours(kind, f, anywhere=anywhere):
+        for g in self._neighbours(kind, f):
             gs = self._reach_schema(kind, g)
             if gs is not None:
                 vals.append(self._specific_value(gs, depth))

@@ -110,11 +110,13 @@ def presence_png(report: dict[str, Any], *, main_label: str) -> bytes:
         series.append(("caregiver always there", "_always_present", "tab:gray"))
     width = 0.8 / len(series)
     for j, (label, suffix, colour) in enumerate(series):
-        vals = [report.get(k + suffix) or 0.0 for k, _ in PRESENCE_KEYS]
+        got = [report.get(k + suffix) for k, _ in PRESENCE_KEYS]
         xs = x + (j - (len(series) - 1) / 2) * width
-        ax.bar(xs, vals, width=width, color=colour, label=label)
-        for xi, v in zip(xs, vals, strict=True):
-            ax.text(xi, v + 0.02, f"{v:.2f}", ha="center", fontsize=8)
+        ax.bar(xs, [0.0 if v is None else v for v in got], width=width, color=colour,
+               label=label)
+        for xi, v in zip(xs, got, strict=True):          # a measure not taken says so
+            ax.text(xi, (v or 0.0) + 0.02, "n/a" if v is None else f"{v:.2f}", ha="center",
+                    fontsize=8)
     ax.set_xticks(x, [t for _, t in PRESENCE_KEYS], fontsize=8)
     ax.set_ylim(0, 1.25)
     ax.set_ylabel("pointing at a far object", fontsize=8)

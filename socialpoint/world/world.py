@@ -11,7 +11,9 @@ scenario's generator and one generator per human, then into one more child for t
 noise (``WorldConfig.noise``), itself spawned into actuators (one per arm), object
 dynamics, cameras (one per robot) and caregivers (one per human). The noise child
 comes after the others, so their streams are the same with noise or without; with the
-ideal profile nothing is drawn from it.
+ideal profile nothing is drawn from it. A last child, after the noise, is spawned into one
+presence generator per human, drawn from only by a human who comes and goes
+(``HumanConfig.p_present`` or ``p_attending`` below 1).
 """
 
 from __future__ import annotations
