@@ -83,9 +83,13 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(backend, reference, tmp_
     path = tmp_path / "tiny.toml"
     path.write_text(tiny(STEPS))
     out = tmp_path / "run"
-    # 1. killed during start-up or the first job
+    # 1. killed during start-up or the first job (once the run directory is there: before
+    #    it, --resume rightly refuses a directory that does not exist)
     proc = _start(path, out, "--backend", backend, "--workers", "2")
-    time.sleep(1.0)
+    deadline = time.monotonic() + 120
+    while not (out / ".lock").exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    time.sleep(0.5)
     _kill(proc)
     # 2. killed right after some jobs finished, at a few different moments
     before: dict[str, float] = {}
