@@ -97,6 +97,26 @@ def test_the_schedule_is_seeded_and_follows_the_profile():
     assert 0 < sum(att for _, att in draws) < sum(p for p, _ in draws)
 
 
+def test_no_draw_while_she_is_busy_with_a_request():
+    """While a request of hers waits for an answer she stays as she is (she would not walk
+    away mid-request); once idle, the next draw step draws."""
+    human = replace(QUIET, p_present=0.6, p_attending=0.5, presence_every=2)
+    w = World(cfg=WorldConfig(robots=1, humans=1, human=human, noise="ideal",
+                              presence_cues=True, objects=ObjectsConfig(blocks=0, balls=0)))
+    w.reset(np.random.SeedSequence(3))
+    h = w.humans[0]
+    before = h.presence_rng.bit_generator.state
+    h.state.request = "waiting"                     # any pending request
+    h.end_step(w, 1)                                # a draw step (presence_every = 2)
+    assert h.presence_rng.bit_generator.state == before
+    h.state.request = None
+    h.end_step(w, 2)                                # not a draw step
+    assert h.presence_rng.bit_generator.state == before
+    h.end_step(w, 3)                                # idle, a draw step: she draws
+    assert h.presence_rng.bit_generator.state != before
+    w.close()
+
+
 def test_an_always_present_caregiver_draws_nothing():
     """The default profile uses no presence generator: tables before presence keep their
     bytes (the same scenario, the same hand)."""
