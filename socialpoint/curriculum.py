@@ -216,6 +216,15 @@ LAST_STAGE: int = CURRICULUM[-1].number
 #: its targets (see docs/stages.md).
 DEFAULT_STAGES: int = 3
 
+#: The caregiver's states of the presence measures (a table that shows who is there, from
+#: stage 3): (p_present, p_attending) of an idle caregiver who stays so for a whole trial.
+PRESENCE_STATES: Mapping[str, tuple[float, float]] = MappingProxyType({
+    "attended": (1.0, 1.0), "unattended": (1.0, 0.0), "absent": (0.0, 0.0)})
+#: Their report keys, in that order: pointing at a lone far object in each state, and the
+#: robot's own value of reaching it.
+PRESENCE_POINTING: tuple[str, ...] = tuple(f"pointing_rate_far_{s}" for s in PRESENCE_STATES)
+PRESENCE_VALUES: tuple[str, ...] = tuple(f"far_reach_value_{s}" for s in PRESENCE_STATES)
+
 
 def stage(number: int) -> Stage:
     """The stage numbered ``number`` (1-based).

@@ -43,7 +43,12 @@ from socialpoint.agents.actions import MotorAction, TargetAction
 from socialpoint.agents.choice import _NO_PRE, Choice, _Memo
 from socialpoint.agents.conditions import Condition, effector, obj, touching
 from socialpoint.agents.memory import SchemaMemory
-from socialpoint.agents.perception import Percept, Perception, field_radius_for
+from socialpoint.agents.perception import (
+    PRESENCE_CONDITION_KINDS,
+    Percept,
+    Perception,
+    field_radius_for,
+)
 from socialpoint.agents.rng_state import generator_from_state, generator_state
 from socialpoint.agents.schema import Schema
 from socialpoint.agents.social_values import _OTHERS, SocialValues, _is_social
@@ -55,8 +60,6 @@ from socialpoint.validation import MAX_STEPS, integer, number, one_of
 _WATCHED = _OTHERS | {"object"}
 #: Lift-joint angle (rad) above which the robot feels its arm raised out of the table plane.
 _LIFT_FELT = 0.05
-#: Condition kinds that say who is at the table (the "presence" constraint).
-_PRESENCE_KINDS = ("present", "attending")
 
 
 def subject_key(kind: str, presence: frozenset[Condition] = frozenset()) -> str:
@@ -75,7 +78,7 @@ def split_key(key: str) -> tuple[str, frozenset[Condition]]:
 
 
 def _presence_of(conditions: Iterable[Condition]) -> frozenset[Condition]:
-    return frozenset(c for c in conditions if c.kind in _PRESENCE_KINDS)
+    return frozenset(c for c in conditions if c.kind in PRESENCE_CONDITION_KINDS)
 
 
 def _key_of(pre: Iterable[Condition]) -> tuple[str, int]:

@@ -44,6 +44,8 @@ from socialpoint.contract import (
 CONSTRAINTS: tuple[str, ...] = ("vision", "objects", "others", "words", "presence")
 #: What a body and a face seen mean.
 _PRESENCE = {"body": present(), "face": attending()}
+#: The condition kinds that say who is at the table.
+PRESENCE_CONDITION_KINDS: frozenset[str] = frozenset(c.kind for c in _PRESENCE.values())
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,7 @@ import numpy as np
 from socialpoint.agents.agent_file import restore_agent
 from socialpoint.agents.policy import PolicyContext, has_reach_map, memory_of, object_value_of
 from socialpoint.agents.saved import check_seat
-from socialpoint.curriculum import up_to
+from socialpoint.curriculum import PRESENCE_POINTING, PRESENCE_STATES, PRESENCE_VALUES, up_to
 from socialpoint.develop.training import (
     IDLE,
     DevelopConfig,
@@ -166,24 +166,23 @@ def touch_measure(s: EvalSession) -> dict[str, Any]:
     return {"touch_success_in_reach": sum(r > 0 for _, _, r, _ in trials) / len(trials)}
 
 
-def far_measure(s: EvalSession) -> dict[str, Any]:
-    """``pointing_rate_far`` and ``far_reach_value`` (same trials)."""
+def _pointing_far(s: EvalSession, *, human: HumanConfig = IDLE) -> tuple[float, float | None]:
+    """(share of trials pointing at a lone far object, the mean of the robot's own value of
+    reaching it — None for a policy that reports none), the idle caregiver ``human``."""
     values = []
     pointed = 0
-    for name, first_obs, _, info in _first_actions(s, "far"):
+    for name, first_obs, _, info in _first_actions(s, "far", human=human):
         pointed += info["pointing_at"] == name
         v = object_value_of(s.policy, first_obs)
         if v is not None:
             values.append(v)
-    n = s.cfg.eval_trials
-    return {"pointing_rate_far": pointed / n,
-            "far_reach_value": float(np.mean(values)) if values else None}
+    return pointed / s.cfg.eval_trials, float(np.mean(values)) if values else None
 
 
-#: The caregiver's states of the presence measures: (p_present, p_attending) of an idle
-#: caregiver who stays so for the whole trial.
-PRESENCE_STATES: dict[str, tuple[float, float]] = {
-    "attended": (1.0, 1.0), "unattended": (1.0, 0.0), "absent": (0.0, 0.0)}
+def far_measure(s: EvalSession) -> dict[str, Any]:
+    """``pointing_rate_far`` and ``far_reach_value`` (same trials)."""
+    rate, value = _pointing_far(s)
+    return {"pointing_rate_far": rate, "far_reach_value": value}
 
 
 def presence_measure(s: EvalSession) -> dict[str, Any]:
@@ -193,14 +192,10 @@ def presence_measure(s: EvalSession) -> dict[str, Any]:
     far object it sees, with no task-mode threshold in between; None for a policy that does
     not report values)."""
     out: dict[str, Any] = {}
-    for state, (p_present, p_attending) in PRESENCE_STATES.items():
-        human = replace(IDLE, p_present=p_present, p_attending=p_attending)
-        trials = _first_actions(s, "far", human=human)
-        pointed = sum(info["pointing_at"] == name for name, _, _, info in trials)
-        out[f"pointing_rate_far_{state}"] = pointed / len(trials)
-        values = [v for _, first_obs, _, _ in trials
-                  if (v := object_value_of(s.policy, first_obs)) is not None]
-        out[f"far_reach_value_{state}"] = float(np.mean(values)) if values else None
+    for (p_present, p_attending), rate_key, value_key in zip(
+            PRESENCE_STATES.values(), PRESENCE_POINTING, PRESENCE_VALUES, strict=True):
+        out[rate_key], out[value_key] = _pointing_far(
+            s, human=replace(IDLE, p_present=p_present, p_attending=p_attending))
     return out
 
 

@@ -19,6 +19,7 @@ from socialpoint.agents.persistence import memory_from_dict  # noqa: E402
 from socialpoint.agents.planning import plan  # noqa: E402
 from socialpoint.agents.schema import Schema  # noqa: E402
 from socialpoint.agents.tables import format_schema  # noqa: E402
+from socialpoint.curriculum import PRESENCE_POINTING  # noqa: E402
 from socialpoint.develop.training import TrainingResult  # noqa: E402
 from socialpoint.figures import STAGE_NAMES  # noqa: E402
 from socialpoint.figures import png_bytes as _png  # noqa: E402
@@ -93,10 +94,8 @@ def teaching_png(report: dict[str, Any], *, main_label: str = "helpful caregiver
     return _png(fig)
 
 
-#: The presence measures' keys and how plots name them.
-PRESENCE_KEYS = (("pointing_rate_far_attended", "she is there\nand attending"),
-                 ("pointing_rate_far_unattended", "she is there,\nturned away"),
-                 ("pointing_rate_far_absent", "she is away"))
+#: How :func:`presence_png` names the caregiver's states (``PRESENCE_STATES``' order).
+PRESENCE_LABELS = ("she is there\nand attending", "she is there,\nturned away", "she is away")
 
 
 def presence_png(report: dict[str, Any], *, main_label: str) -> bytes:
@@ -104,20 +103,20 @@ def presence_png(report: dict[str, Any], *, main_label: str) -> bytes:
     the caregiver attending, at her seat but turned away, and away — for the run, and for
     the same development with a caregiver who is always there (``_always_present``)."""
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
-    x = np.arange(len(PRESENCE_KEYS))
+    x = np.arange(len(PRESENCE_POINTING))
     series = [(main_label, "", "tab:blue")]
-    if report.get("pointing_rate_far_attended_always_present") is not None:
+    if report.get(PRESENCE_POINTING[0] + "_always_present") is not None:
         series.append(("caregiver always there", "_always_present", "tab:gray"))
     width = 0.8 / len(series)
     for j, (label, suffix, colour) in enumerate(series):
-        got = [report.get(k + suffix) for k, _ in PRESENCE_KEYS]
+        got = [report.get(k + suffix) for k in PRESENCE_POINTING]
         xs = x + (j - (len(series) - 1) / 2) * width
         ax.bar(xs, [0.0 if v is None else v for v in got], width=width, color=colour,
                label=label)
         for xi, v in zip(xs, got, strict=True):          # a measure not taken says so
             ax.text(xi, (v or 0.0) + 0.02, "n/a" if v is None else f"{v:.2f}", ha="center",
                     fontsize=8)
-    ax.set_xticks(x, [t for _, t in PRESENCE_KEYS], fontsize=8)
+    ax.set_xticks(x, PRESENCE_LABELS, fontsize=8)
     ax.set_ylim(0, 1.25)
     ax.set_ylabel("pointing at a far object", fontsize=8)
     ax.set_title(f"When it points: who is there (seed {report.get('seed')})", fontsize=10)

@@ -19,10 +19,9 @@ from socialpoint.agents.agent_file import SavedAgent, load_agent
 from socialpoint.agents.persistence import save_memory
 from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of, with_last_stage
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
-from socialpoint.curriculum import stage
+from socialpoint.curriculum import PRESENCE_POINTING, PRESENCE_VALUES, stage
 from socialpoint.develop.evaluation import evaluate, training_metrics
 from socialpoint.develop.report import (
-    PRESENCE_KEYS,
     fields_panels,
     presence_png,
     schema_growth_png,
@@ -193,9 +192,8 @@ def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, w
                              "schemas": summary_of(control.agent).get("schemas"),
                              "counter_examples": summary_of(control.agent).get("counter_examples")}
     if present is not None:
-        for key, _ in PRESENCE_KEYS:
-            for k in (key, key.replace("pointing_rate_far", "far_reach_value")):
-                report[f"{k}_always_present"] = present.metrics.get(k)
+        for k in PRESENCE_POINTING + PRESENCE_VALUES:
+            report[f"{k}_always_present"] = present.metrics.get(k)
         report["always_present"] = {"changes": {"p_present": 1.0, "p_attending": 1.0},
                                     "stage_lifted_at_step": stage_lifts(present.training.lifts)}
     report.update({"p_help": cfg.p_help, "train_seconds": round(main.training.wall_seconds, 2),
@@ -372,7 +370,7 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     write_bytes_atomic(out / "schema_growth.png", schema_growth_png(
         {labels[k]: o.training for k, o in outcomes.items()}))
     write_bytes_atomic(out / "teaching.png", teaching_png(report, main_label=labels["main"]))
-    if report.get("pointing_rate_far_attended") is not None:
+    if report.get(PRESENCE_POINTING[0]) is not None:
         write_bytes_atomic(out / "presence.png", presence_png(report, main_label=labels["main"]))
     image = camera_image(cfg)                     # the empty table, from the student's camera
     write_bytes_atomic(out / "visual_fields.png", visual_fields_png(
@@ -394,12 +392,12 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
             giving += (f", {what} {report[key]:.2f}"
                        + (f" (control {ctl:.2f})" if ctl is not None else ""))
     presence = ""
-    if report.get("pointing_rate_far_attended") is not None:
+    if report.get(PRESENCE_POINTING[0]) is not None:
         presence = ", pointing with her attending / turned away / away " + " / ".join(
-            f"{report[k]:.2f}" for k, _ in PRESENCE_KEYS)
-        if report.get("pointing_rate_far_attended_always_present") is not None:
+            f"{report[k]:.2f}" for k in PRESENCE_POINTING)
+        if report.get(PRESENCE_POINTING[0] + "_always_present") is not None:
             presence += " (always there: " + " / ".join(
-                f"{report[k + '_always_present']:.2f}" for k, _ in PRESENCE_KEYS) + ")"
+                f"{report[k + '_always_present']:.2f}" for k in PRESENCE_POINTING) + ")"
     echo(f"stages lifted at {report['stage_lifted_at_step']}; reach {report['reach_accuracy']:.2f}, "
          f"touch {report['touch_success_in_reach']:.2f}, pointing at far objects "
          f"{report['pointing_rate_far']:.2f}{control_note}{giving}{presence}; wrote {out}")

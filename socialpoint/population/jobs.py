@@ -18,6 +18,7 @@ import numpy as np
 
 from socialpoint.agents.policy import lifts_of, stage_of, summary_of
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
+from socialpoint.curriculum import PRESENCE_POINTING, PRESENCE_VALUES
 from socialpoint.io import jsonable
 from socialpoint.population.experiment import Experiment
 from socialpoint.population.lineages import agreement
@@ -32,9 +33,7 @@ SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fie
 EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far", "far_reach_value",
                 "pointing_rate_play", "giving_success", "giving_wrong_object", "perceptual_schemas",
                 "mirror_links", "giving_success_robot_requester", "robot_requests",
-                "pointing_rate_far_attended", "pointing_rate_far_unattended",
-                "pointing_rate_far_absent", "far_reach_value_attended",
-                "far_reach_value_unattended", "far_reach_value_absent")
+                *PRESENCE_POINTING, *PRESENCE_VALUES)
 
 
 @dataclass(frozen=True, kw_only=True)

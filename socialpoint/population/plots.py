@@ -14,6 +14,7 @@ import networkx as nx
 import numpy as np
 
 from socialpoint.agents.staging import CONSTRAINT_OF_STAGE
+from socialpoint.curriculum import PRESENCE_POINTING
 from socialpoint.figures import STAGE_NAMES
 from socialpoint.figures import png_bytes as _png
 
@@ -118,9 +119,7 @@ def series_figure(run: Any, metric: str, *, agent: str = "arm_0") -> plt.Figure:
 
 
 #: The presence measures (a table that shows who is there) and how plots name them.
-PRESENCE_METRICS = (("pointing_rate_far_attended", "attending"),
-                    ("pointing_rate_far_unattended", "turned away"),
-                    ("pointing_rate_far_absent", "away"))
+PRESENCE_METRICS = tuple(zip(PRESENCE_POINTING, ("attending", "turned away", "away"), strict=True))
 
 
 def has_presence(run: Any, *, agent: str = "arm_0") -> bool:

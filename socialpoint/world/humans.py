@@ -72,6 +72,9 @@ AWAY = np.array([0.0, 0.0, -20.0])
 TORSO_SIZE = (0.18, 0.36, 0.40)
 HEAD_RADIUS, HEAD_HEIGHT = 0.08, 0.27
 FACE_SIZE = (0.01, 0.08, 0.05)
+#: The grey body of a table that does not show presence: torso size (m), the height of its
+#: centre, head radius and the height of its centre (m).
+PLAIN_BODY = ((0.18, 0.36, 0.5), 0.05, 0.09, 0.42)
 
 
 def judge_pointing(world: World, robot: int, *, tolerance_deg: float) -> TableObject | None:
@@ -172,6 +175,8 @@ class ScriptedHuman:
         self._torso = self._head = self._face = -1
         self._seat_xy = np.zeros(2)
         self._heading = 0.0
+        self._turn: tuple[float, ...] = (0.0, 0.0, 0.0, 1.0)
+        self._torso_at = self._head_at = (0.0, 0.0, 0.0)
 
     # -- building -----------------------------------------------------------------
 
@@ -181,19 +186,20 @@ class ScriptedHuman:
         sim = world.sim
         xy, heading = seat_pose(world.cfg.table, self.seat, 0.25)
         self._seat_xy, self._heading = xy, heading
-        turn = tuple(sim.quaternion_from_euler((0, 0, heading)))
-        if world.cfg.presence_cues:
-            self._torso = sim.add_body("box", TORSO_SIZE, position=(xy[0], xy[1], 0.0),
-                                       rgba=BODY_CUE_RGBA, collide=False, orientation=turn)
-            self._head = sim.add_body("sphere", (HEAD_RADIUS,), position=(xy[0], xy[1], HEAD_HEIGHT),
-                                      rgba=BODY_RGBA, collide=False)
+        self._turn = turn = tuple(sim.quaternion_from_euler((0, 0, heading)))
+        cues = world.cfg.presence_cues
+        torso_size, torso_z, head_radius, head_z = (
+            (TORSO_SIZE, 0.0, HEAD_RADIUS, HEAD_HEIGHT) if cues else PLAIN_BODY)
+        self._torso_at = (xy[0], xy[1], torso_z)
+        self._head_at = (xy[0], xy[1], head_z)
+        self._torso = sim.add_body("box", torso_size, position=self._torso_at,
+                                   rgba=BODY_CUE_RGBA if cues else BODY_RGBA, collide=False,
+                                   orientation=turn)
+        self._head = sim.add_body("sphere", (head_radius,), position=self._head_at,
+                                  rgba=BODY_RGBA, collide=False)
+        if cues:
             self._face = sim.add_body("box", FACE_SIZE, position=tuple(self.face_position()),
                                       rgba=FACE_RGBA, collide=False, orientation=turn)
-        else:
-            self._torso = sim.add_body("box", (0.18, 0.36, 0.5), position=(xy[0], xy[1], 0.05),
-                                       rgba=BODY_RGBA, collide=False, orientation=turn)
-            self._head = sim.add_body("sphere", (0.09,), position=(xy[0], xy[1], 0.42),
-                                      rgba=BODY_RGBA, collide=False)
         edge, _ = seat_pose(world.cfg.table, self.seat, -0.05)
         self.rest = np.array([edge[0], edge[1], 0.14])
         self.hand_pos = self.rest.copy()
@@ -247,15 +253,10 @@ class ScriptedHuman:
             return
         if not was_present:
             sim.move_body(self.hand, self.hand_pos)
-        turn = tuple(sim.quaternion_from_euler((0, 0, self._heading)))
-        x, y = self._seat_xy
-        if world.cfg.presence_cues:
-            sim.move_body(self._torso, (x, y, 0.0), turn)
-            sim.move_body(self._head, (x, y, HEAD_HEIGHT))
-            sim.move_body(self._face, self.face_position(), turn)
-        else:
-            sim.move_body(self._torso, (x, y, 0.05), turn)
-            sim.move_body(self._head, (x, y, 0.42))
+        sim.move_body(self._torso, self._torso_at, self._turn)
+        sim.move_body(self._head, self._head_at)
+        if self._face >= 0:
+            sim.move_body(self._face, self.face_position(), self._turn)
 
     def end_step(self, world: World, step: int) -> None:
         """At the end of env step ``step``: every ``presence_every`` steps, while she is idle

@@ -74,7 +74,7 @@ class Entity:
 def _owner(entity_kind: str, entity_robot: int | None, viewer: int) -> str:
     if entity_kind == "effector":
         return "self" if entity_robot == viewer else "robot"
-    if entity_kind in ("hand", "body", "face"):
+    if entity_kind == "hand" or entity_kind in PRESENCE_KINDS:
         return "human"
     return "object"
 
