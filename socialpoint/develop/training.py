@@ -58,7 +58,8 @@ SeatPolicy = tuple[str, Mapping[str, Any]]
 
 
 #: Presence fields and their defaults (left out of configs that keep them).
-_PRESENCE_DEFAULTS: dict[str, Any] = {"p_present": 1.0, "p_attending": 1.0, "presence_every": 10}
+_PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_attending": 1.0,
+                                      "presence_every": 10}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False}
@@ -268,6 +269,8 @@ class DevelopConfig:
         elif self.stages > 3:
             raise ValueError(f"presence is built through stage 3 (stage 4's contexts do not "
                              f"carry who is there yet), got stages = {self.stages}")
+        elif self.humans < 1:
+            raise ValueError("presence needs a caregiver at the table, got humans = 0")
 
     @property
     def student_id(self) -> str:
@@ -328,9 +331,7 @@ class DevelopConfig:
         d["policies"] = (None if self.policies is None
                          else [[n, dict(p)] for n, p in self.policies])
         d["other_humans"] = [h.to_dict() for h in self.other_humans]
-        if not self.presence:
-            del d["presence"]                   # as before presence existed
-        d = _without_defaults(d, _PRESENCE_DEFAULTS)
+        d = _without_defaults(d, _PRESENCE_DEFAULTS)     # as before presence existed
         d["agent"] = agent_params(self.agent)
         if self.vocabulary is None:
             del d["vocabulary"]                 # the default (files before it say nothing)

@@ -48,6 +48,7 @@ def test_the_comparison_is_the_same_run_with_her_always_there():
      "other_humans[0].p_present = 0.4 needs presence"),
     ({"presence": True, "stages": 4}, "presence is built through stage 3"),
     ({"presence": True, "p_present": 1.5}, "1.5"),
+    ({"presence": True, "humans": 0}, "presence needs a caregiver at the table"),
 ])
 def test_presence_the_robot_could_not_see_is_refused_by_name(kwargs, needle):
     with pytest.raises(ValueError) as err:
