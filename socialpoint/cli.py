@@ -164,6 +164,11 @@ def cmd_episode(args: argparse.Namespace) -> int:
 # -- develop --------------------------------------------------------------------------
 
 
+#: ``develop --demonstrator``: the robot at seat 0, its caregiver across (4), a second
+#: human at its side (2), who shows gives in stage 4.
+DEMONSTRATOR_TABLE = {"humans": 2, "seating": (0, 4, 2)}
+
+
 def cmd_develop(args: argparse.Namespace) -> int:
     """One robot through stages 1-3 (or ``--stages``) with a helpful caregiver, and the
     control of its last stage (stage 3: a caregiver who never fetches)."""
@@ -174,6 +179,9 @@ def cmd_develop(args: argparse.Namespace) -> int:
         vocabulary = None if args.vocabulary is None else load_vocabulary(args.vocabulary)
     except VocabularyError as exc:
         raise UsageError(f"--vocabulary: {exc}") from None
+    if args.demonstrator and args.stages < 4:
+        raise UsageError(f"--demonstrator: demonstrations are stage 4's (giving); use it with "
+                         f"--stages 4, got --stages {args.stages}")
     try:
         cfg = DevelopConfig(seed=args.seed, steps=args.steps, vision=args.vision,
                             camera=(args.width, args.height), eval_trials=args.eval_trials,
@@ -182,7 +190,8 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             stages=args.stages, joint_sync=args.joint_sync,
                             vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
-                            presence_every=args.presence_every)
+                            presence_every=args.presence_every,
+                            **(DEMONSTRATOR_TABLE if args.demonstrator else {}))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
@@ -333,6 +342,10 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--joint-sync", action="store_true",
                     help="the arm's joints move in synchrony, arriving together (a straighter "
                          "push; default: each joint at its speed limit)")
+    de.add_argument("--demonstrator", action="store_true",
+                    help="a second human beside the robot (seat 2; the caregiver across, seat "
+                         "4) who, in stage 4, shows how the caregiver's requests are answered "
+                         "when the robot does not answer them, for the robot to watch")
     de.add_argument("--vocabulary", default=None, metavar="FILE",
                     help="the words the humans speak, a TOML file like "
                          "socialpoint/data/vocabulary.toml (default: that file)")

@@ -31,7 +31,7 @@ import numpy as np
 from socialpoint.contract import KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS
 
 #: Caregiver behaviours a stage can switch on (fields of ``world.config.HumanConfig``).
-BEHAVIOURS: frozenset[str] = frozenset({"present", "fetch", "request", "speak"})
+BEHAVIOURS: frozenset[str] = frozenset({"present", "fetch", "request", "speak", "demonstrate"})
 
 
 def touch_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray], *,
@@ -197,7 +197,8 @@ CURRICULUM: tuple[Stage, ...] = (
           label="objects (stage 3)"),
     Stage(number=4, name="recognising pointing in others and giving", paper="§I.A.4, §II.B, §IV.E",
           lifts="others",
-          setup=Setup(objects=True, caregiver=frozenset({"present", "fetch", "request"})),
+          setup=Setup(objects=True,
+                      caregiver=frozenset({"present", "fetch", "request", "demonstrate"})),
           success="given",
           measures=("giving_success", "giving_wrong_object", "perceptual_schemas", "mirror_links",
                     "giving_success_robot_requester"),

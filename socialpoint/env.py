@@ -129,7 +129,9 @@ vocabulary=None, presence_cues=False)``
   a human comes and goes and looks at the table or away on a seeded schedule, and acts
   (presents, fetches, requests, answers words) only while she is there and attending.
   Off (default): grey bodies that no camera detects, as before. The detection slots grow
-  by two per human when on.
+  by two per human when on;
+* ``HumanConfig(demonstrate=True)`` — a human who shows the robots how another human's
+  unanswered request is answered (stage 4's experimenter; see the version history).
 
 Version history
 ---------------
@@ -142,7 +144,11 @@ Version history
   cylinder and disc: ``heard`` and the action's token slots grew from 4 to 6 values);
   the ``cylinders`` and ``discs`` arguments (``det_kind`` grew from 5 to 7 values);
   the ``presence_cues`` argument and humans who come and go (``det_kind`` grew from 7 to 9
-  values; without presence cues and with the default profile the bytes are as before).
+  values; without presence cues and with the default profile the bytes are as before);
+  humans who show gives (``HumanConfig(demonstrate=True)``: when another human's request
+  has waited ``demonstrate_after`` steps, her hand goes behind the object, then slides it
+  towards the one who asked, who takes it at the next step's start; an ``infos`` event
+  ``demonstrate``; off by default, and with one human nothing changes).
 """
 
 from __future__ import annotations

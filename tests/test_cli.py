@@ -10,6 +10,8 @@ import cv2
 import pytest
 
 from socialpoint.cli import main
+from socialpoint.curriculum import stage
+from socialpoint.develop import DevelopConfig
 
 
 def test_episode_writes_picture_and_summary(tmp_path):
@@ -53,6 +55,7 @@ def test_episode_is_deterministic(tmp_path):
     (["develop", "--presence", "--p-attending", "1.5"], "1.5"),
     (["develop", "--presence", "--presence-every", "0"], "0"),
     (["develop", "--presence", "--stages", "4"], "presence is built through stage 3"),
+    (["develop", "--demonstrator"], "--demonstrator: demonstrations are stage 4's"),
     (["evaluate", "--agent", "x.json", "--seed", "-1"], "-1"),
     (["evaluate", "--agent", "missing.json", "--seed", "1"], "missing.json"),
     (["run", "nope.toml", "--workers", "100000"], "100000"),
@@ -74,6 +77,21 @@ def test_out_path_that_is_a_file_exits_2(tmp_path):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(blocker) in lines[0]
+
+
+def test_develop_demonstrator_seats_a_second_human_who_shows_gives(tmp_path):
+    out = tmp_path / "demo"
+    assert main(["develop", "--steps", "12", "--eval-trials", "1", "--no-video", "--quiet",
+                 "--stages", "4", "--demonstrator", "--out", str(out)]) == 0
+    config = json.loads((out / "report.json").read_text())["config"]
+    assert config["humans"] == 2 and config["seating"] == [0, 4, 2]
+    assert "demonstrations" not in config                  # on, the default: not written
+    cfg = DevelopConfig.from_dict(config)
+    assert cfg.human_configs(stage(4).setup).demonstrate       # one profile for both humans
+    assert not cfg.human_configs(stage(3).setup).demonstrate
+    off = DevelopConfig.from_dict({**config, "demonstrations": False})
+    assert off.to_dict()["demonstrations"] is False
+    assert not off.human_configs(stage(4).setup).demonstrate
 
 
 def test_develop_joint_sync_reaches_the_run(tmp_path):

@@ -76,6 +76,12 @@ REQUESTER = HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
                         request_timeout=GIVE_STEPS + 1, speak=False)
 
 
+def requesting(humans: int) -> HumanConfig | tuple[HumanConfig, ...]:
+    """The humans of a giving trial at a table of ``humans``: the caregiver (the first)
+    requests (``REQUESTER``), any other sits idle — nobody shows the robot how to answer."""
+    return REQUESTER if humans <= 1 else (REQUESTER, *(IDLE,) * (humans - 1))
+
+
 @dataclass
 class EvalSession:
     """What the measures share: the env, the evaluation generator, the robot.
@@ -237,7 +243,7 @@ def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
     finger goes to a random motor field; the robot, frozen, then acts in task mode for up
     to ``GIVE_STEPS`` steps. ``before_action(t, asked)`` is called before its action ``t``
     (labels for pictures)."""
-    env.reset(options={"human": REQUESTER, "layout": layout})
+    env.reset(options={"human": requesting(env.cfg.humans), "layout": layout})
     obs, _, _, _, infos = env.step({agent: int(rng.integers(env.n_motor_fields))})
     asked = next((e for e in infos[agent]["events"]
                   if e["event"] == "request" and e["robot"] == index), None)

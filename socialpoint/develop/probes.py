@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from socialpoint.agents.agent_file import restore_agent
-from socialpoint.develop.evaluation import GIVE_STEPS, REQUESTER, request_trial
+from socialpoint.develop.evaluation import GIVE_STEPS, request_trial, requesting
 from socialpoint.develop.training import DevelopConfig, make_env, object_names, seeds, table_seats
 from socialpoint.world.config import Placement
 
@@ -89,7 +89,7 @@ def request_answers(robot: Any, cfg: DevelopConfig, *, probes: int | None = None
     out: list[tuple[int, str, str]] = []
     try:
         env.reset(seed=int(rng.integers(2**31)),
-                  options={"human": REQUESTER, "layout": dict.fromkeys(layout, "off")})
+                  options={"human": requesting(pcfg.humans), "layout": dict.fromkeys(layout, "off")})
         for _ in range(4 * n):
             if len(out) == n:
                 break

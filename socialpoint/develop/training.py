@@ -60,6 +60,9 @@ SeatPolicy = tuple[str, Mapping[str, Any]]
 #: Presence fields and their defaults (left out of configs that keep them).
 _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_attending": 1.0,
                                       "presence_every": 10}
+#: Fields a config written before them does not name, at their defaults: presence's and
+#: stage 4's demonstrations (left out of :meth:`DevelopConfig.to_dict` at these values).
+_LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False}
@@ -172,6 +175,10 @@ class DevelopConfig:
         p_attending: Probability that, at her seat, she attends to the table (only then
             does she present, fetch, request or answer words).
         presence_every: Steps between two draws of her presence and attention.
+        demonstrations: In stage 4, a human shows how another human's request is answered
+            when the robot does not answer it (``HumanConfig.demonstrate``: her hand goes
+            behind the object and slides it to the one who asked), for the robot to watch;
+            it needs a second human at the table (``humans >= 2``).
     """
 
     seed: int = 0
@@ -207,9 +214,11 @@ class DevelopConfig:
     p_present: float = 1.0
     p_attending: float = 1.0
     presence_every: int = 10
+    demonstrations: bool = True
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
+        flag("demonstrations", self.demonstrations)
         if self.vocabulary is not None and not isinstance(self.vocabulary, Vocabulary):
             raise TypeError(f"vocabulary must be a Vocabulary or None, got {self.vocabulary!r}")
         integer("seed", self.seed, lo=0, hi=MAX_SEED)
@@ -294,7 +303,8 @@ class DevelopConfig:
                            p_request=self.p_request, speak="speak" in on,
                            placement_noise=profile.placement_noise, p_present=profile.p_present,
                            p_attending=profile.p_attending,
-                           presence_every=profile.presence_every)
+                           presence_every=profile.presence_every,
+                           demonstrate="demonstrate" in on and self.demonstrations)
 
     def human_configs(self, setup: Setup | None = None) -> HumanConfig | tuple[HumanConfig, ...]:
         """What the humans do under ``setup``: the caregiver's profile for all, or with
@@ -331,7 +341,7 @@ class DevelopConfig:
         d["policies"] = (None if self.policies is None
                          else [[n, dict(p)] for n, p in self.policies])
         d["other_humans"] = [h.to_dict() for h in self.other_humans]
-        d = _without_defaults(d, _PRESENCE_DEFAULTS)     # as before presence existed
+        d = _without_defaults(d, _LATER_DEFAULTS)        # as before these fields existed
         d["agent"] = agent_params(self.agent)
         if self.vocabulary is None:
             del d["vocabulary"]                 # the default (files before it say nothing)

@@ -133,7 +133,9 @@ class Table:
     ``human_profiles`` names a scripted-human teacher profile for each human after the first
     (the first is the condition's teacher); empty: every human follows the teacher's.
     ``presence``: the table shows who is there (bodies and faces the robots' cameras see) and
-    developmental robots perceive it from stage 3 on (``DevelopConfig.presence``)."""
+    developmental robots perceive it from stage 3 on (``DevelopConfig.presence``).
+    ``demonstrations``: in stage 4, a human shows how another human's unanswered request is
+    answered, for the robots to watch (``DevelopConfig.demonstrations``; it takes two humans)."""
 
     seats: int = 8
     humans: int = 1
@@ -145,6 +147,7 @@ class Table:
     discs: int = 0
     human_profiles: tuple[str, ...] = ()
     presence: bool = False
+    demonstrations: bool = True
 
     @property
     def seating(self) -> tuple[int, ...] | None:
@@ -324,7 +327,7 @@ _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "visio
         "episode_length", "record_every", "window", "table", "teachers", "conditions",
         "vocabulary"}
 _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylinders", "discs",
-          "human_profiles", "presence"}
+          "human_profiles", "presence", "demonstrations"}
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
             "answer_p", "overlook", "p_present", "p_attending", "presence_every"}
@@ -458,7 +461,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                   blocks=blocks, balls=balls, cylinders=cylinders, discs=discs,
                   human_profiles=tuple(ck.str_(x, f"table.human_profiles[{i}]")
                                        for i, x in enumerate(raw_profiles)),
-                  presence=ck.bool_(tb.get("presence", False), "table.presence"))
+                  presence=ck.bool_(tb.get("presence", False), "table.presence"),
+                  demonstrations=ck.bool_(tb.get("demonstrations", True),
+                                          "table.demonstrations"))
 
     # teachers
     raw_teachers = ck.table(top["teachers"], "teachers", known=set(top["teachers"])

@@ -292,6 +292,12 @@ class HumanConfig:
             with something else, and neither fetches, presents, requests nor answers words.
             Only an attending human acts.
         presence_every: Env steps between two draws of her presence and attention.
+        demonstrate: Show a give (paper §IV.E: something for the robots to watch): when
+            another attending human's request has waited ``demonstrate_after`` env steps
+            unanswered, her hand goes behind the requested object and slides it
+            ``demonstrate_push`` metres towards the one who asked, who takes it.
+        demonstrate_after: Env steps a request waits before she shows how it is answered.
+        demonstrate_push: How far she slides the object towards the requester (m).
     """
 
     present: bool = True
@@ -311,6 +317,9 @@ class HumanConfig:
     p_present: float = 1.0
     p_attending: float = 1.0
     presence_every: int = 10
+    demonstrate: bool = False
+    demonstrate_after: int = 2
+    demonstrate_push: float = 0.07
 
     @property
     def comes_and_goes(self) -> bool:
@@ -319,7 +328,7 @@ class HumanConfig:
         return self.p_present < 1.0 or self.p_attending < 1.0
 
     def __post_init__(self) -> None:
-        for name in ("present", "fetch", "request", "speak"):
+        for name in ("present", "fetch", "request", "speak", "demonstrate"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
         integer("present_every", self.present_every, lo=1, hi=MAX_EPISODE_LENGTH)
@@ -337,6 +346,8 @@ class HumanConfig:
             raise ValueError(f"drop_at must be (fraction of reach in [0.1, 0.95], azimuth in "
                              f"[-60, 60] deg), got {self.drop_at!r}")
         integer("request_timeout", self.request_timeout, lo=1, hi=MAX_EPISODE_LENGTH)
+        integer("demonstrate_after", self.demonstrate_after, lo=0, hi=MAX_EPISODE_LENGTH)
+        number("demonstrate_push (m)", self.demonstrate_push, lo=0.01, hi=0.5)
         number("hand_speed", self.hand_speed, positive=True)
         number("placement_noise (m)", self.placement_noise, lo=0.0, hi=1.0)
         _probability("p_present", self.p_present)

@@ -118,6 +118,16 @@ class _Request:
     robot: int
     start_distance: float
     steps_left: int
+    shown: bool = False            # another human slid it to her: she takes it next step
+
+
+@dataclass
+class _Demonstration:
+    """A give another human shows: her hand goes behind the object (one env step), then
+    slides it towards the requester (the next)."""
+
+    requester: int
+    obj: TableObject
 
 
 @dataclass
@@ -130,6 +140,7 @@ class HumanState:
     pointing_time: dict[int, float] = field(default_factory=dict)
     pointing_object: dict[int, str] = field(default_factory=dict)
     pointing_delay: dict[int, float] = field(default_factory=dict)   # with caregiver noise
+    demonstration: _Demonstration | None = None
 
 
 class ScriptedHuman:
@@ -302,6 +313,8 @@ class ScriptedHuman:
             self._continue_request(world)
             if any(m.blocking for m in st.motions) or st.request is not None:
                 return
+        if cfg.demonstrate and self._demonstrate(world):
+            return
         if cfg.speak and cfg.fetch:
             vocabulary = world.cfg.vocabulary
             for robot, words in heard:
@@ -330,7 +343,7 @@ class ScriptedHuman:
         if not self.attending:
             self._move(world, dt)
             return
-        if st.request is not None and not moving:
+        if st.request is not None and not moving and not st.request.shown:
             self._take_if_given(world)
             moving = any(m.blocking for m in st.motions)
         if cfg.fetch and not moving and st.request is None:
@@ -472,6 +485,57 @@ class ScriptedHuman:
         self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout)
         self._say(world, REQUEST, obj.kind)
         world.log_event("request", human=self.index, robot=robot, object=obj.name)
+
+    def _demonstrate(self, world: World) -> bool:
+        """Show a give to the robots watching (``cfg.demonstrate``): for the first other
+        attending human whose request has waited ``demonstrate_after`` env steps, her hand
+        goes behind the requested object (seen from the requester) and stops; at her next
+        step it slides the object ``demonstrate_push`` towards the requester, who takes it
+        at the start of the step after. True if she is showing one."""
+        st = self.state
+        demo = st.demonstration
+        if demo is not None:
+            st.demonstration = None
+            other = world.humans[demo.requester]
+            req = other.state.request
+            if req is None or req.obj is not demo.obj or not other.attends \
+                    or world.is_carried(req.obj):
+                return False                        # answered, given up or gone meanwhile
+            pos = world.scene.position(req.obj)
+            if pos[2] < 0.0:
+                return False
+            u = self._towards(pos, other)
+            z = world.scene.rest_height(req.obj)
+            to = pos[:2] + u * self.cfg.demonstrate_push
+            st.motions.append(_Motion(np.array([pos[0], pos[1], z + 0.03])))
+            st.motions.append(_Motion(np.array([to[0], to[1], z + 0.03]), carry=req.obj,
+                                      release=True))
+            st.motions.append(_Motion(self.rest.copy(), blocking=False))
+            req.shown = True
+            world.log_event("demonstrate", human=self.index, requester=demo.requester,
+                            object=req.obj.name)
+            return True
+        for other in world.humans:
+            req = other.state.request
+            if other is self or req is None or not other.attends or world.is_carried(req.obj):
+                continue
+            if other.cfg.request_timeout - req.steps_left < self.cfg.demonstrate_after:
+                continue
+            pos = world.scene.position(req.obj)
+            if pos[2] < 0.0:
+                continue
+            behind = pos[:2] - self._towards(pos, other) * (HAND_RADIUS + 0.05)
+            z = world.scene.rest_height(req.obj)
+            st.motions.append(_Motion(np.array([behind[0], behind[1], z + 0.05])))
+            st.demonstration = _Demonstration(other.index, req.obj)
+            return True
+        return False
+
+    @staticmethod
+    def _towards(pos: np.ndarray, other: ScriptedHuman) -> np.ndarray:
+        """Unit vector (table plane) from ``pos`` towards ``other``'s seat edge."""
+        d = other.rest[:2] - pos[:2]
+        return d / max(float(np.linalg.norm(d)), 1e-9)
 
     def _take_if_given(self, world: World) -> bool:
         """Take the requested object if it has come ``TAKE_DISTANCE`` nearer to her: her hand

@@ -304,3 +304,39 @@ def test_a_push_learnt_at_one_place_is_known_at_another_with_the_same_geometry(a
     assert agent.approach_familiar("block", b, e2, hand(h2)) == anywhere
     # and one unlike it in where the finger starts is not alike anywhere
     assert not agent.approach_familiar("block", b, vf.observe(560, 250), hand(h2))
+
+
+def test_a_robot_watches_a_demonstrated_give_in_its_own_frame():
+    """At a table with a human who shows gives (stage 4's experimenter), the robot records
+    the slide it saw — the object, the hand behind it and the requester's hand before; the
+    object nearer her after — as a perceptual schema from its own detections, and the take
+    that follows (an object leaving the table) as another."""
+    from socialpoint.env import parallel_env
+    from socialpoint.world.config import HumanConfig
+
+    asks = HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                       request_timeout=6)
+    shows = HumanConfig(present=False, fetch=False, demonstrate=True, demonstrate_after=1)
+    env = parallel_env(robots=1, humans=2, seating=(0, 4, 2), noise="ideal", blocks=1, balls=0,
+                       max_cycles=8)
+    obs, _ = env.reset(seed=5, options={"human": (asks, shows), "layout": {"block_0": "in_reach"}})
+    agent = _robot_in_stage_4()
+    state = agent.initial_state()
+    rest = 0                                   # the finger stays at one motor field, away
+    events = []
+    for _ in range(6):
+        _, state = agent.step(obs["arm_0"], 0.0, state)
+        obs, _, _, _, infos = env.step({"arm_0": rest})
+        events += [e["event"] for e in infos["arm_0"]["events"]]
+    _, state = agent.step(obs["arm_0"], 0.0, state)
+    env.close()
+    assert "demonstrate" in events and "took" in events, events
+    watched = agent.memory.perceptual_schemas()
+    slides = [p for p in watched
+              if sum(c.kind == "hand" for c in p.pre) == 2
+              and any(c.kind == "object" for c in p.pre)
+              and any(c.kind == "object" for c in p.post_conditions)]
+    assert slides, [str(p) for p in watched]
+    taken = [p for p in watched if any(c.kind == "object" for c in p.pre)
+             and not any(c.kind == "object" for c in p.post_conditions)]
+    assert taken, [str(p) for p in watched]

@@ -101,6 +101,9 @@ BROKEN = {
                               "table.presence: presence is built through stage 3"),
     "presence_not_a_bool": (GOOD.replace("steps = 100", "steps = 100\n[table]\npresence = 1"),
                             "table.presence: must be true or false, got 1"),
+    "demonstrations_not_a_bool": (GOOD.replace("steps = 100",
+                                               "steps = 100\n[table]\ndemonstrations = \"yes\""),
+                                  "table.demonstrations: must be true or false"),
     "presence_every_zero": (GOOD.replace("p_help = 0.0", "p_help = 0.0\npresence_every = 0"),
                             "teachers.never.presence_every: must be >= 1"),
     "presence_of_a_robot_teacher": (GOOD.replace("[teachers.never]\np_help = 0.0",
@@ -263,6 +266,14 @@ def test_the_shipped_lineage_and_mixed_population_experiments():
 def test_every_shipped_experiment_file_loads_and_names_itself(path):
     exp = load_experiment(path)
     assert exp.name == path.stem and job_specs(exp)
+
+
+def test_demonstrations_reach_the_jobs():
+    assert all(j.develop.demonstrations for j in job_specs(loads_experiment(GOOD)))
+    off = loads_experiment(GOOD.replace("steps = 100", "steps = 100\n[table]\n"
+                                        "demonstrations = false"))
+    assert not off.table.demonstrations
+    assert not any(j.develop.demonstrations for j in job_specs(off))
 
 
 def test_presence_fields_reach_the_jobs():

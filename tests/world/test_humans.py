@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -219,3 +220,58 @@ def test_a_gesture_broken_off_and_resumed_is_timed_afresh(make_env, monkeypatch)
     assert human.state.pointing_time[0] == pytest.approx(0.05)     # timed from the resumption
     human.tick(world, 0.05)
     assert human.state.pointing_time[0] == pytest.approx(0.10)
+
+
+ASKS = HumanConfig(present=False, fetch=False, request=True, p_request=1.0, request_timeout=6)
+SHOWS = HumanConfig(present=False, fetch=False, demonstrate=True, demonstrate_after=1)
+
+
+def _two_humans(asker: HumanConfig, shower: HumanConfig) -> World:
+    """Robot at seat 0, the one who asks across (seat 4), the one who shows beside (2)."""
+    w = World(cfg=WorldConfig(robots=1, humans=2, seating=(0, 4, 2), noise="ideal",
+                              objects=ObjectsConfig(blocks=1, balls=0)))
+    w.reset(np.random.SeedSequence(11), human=(asker, shower))
+    w.scene.place(w.scene.objects[0], w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
+    return w
+
+
+def test_a_human_shows_how_a_waiting_request_is_answered():
+    """Nobody answers her request: the other human's hand goes behind the object (one step),
+    slides it towards her (the next), and she takes it at the start of the step after."""
+    w = _two_humans(ASKS, SHOWS)
+    obj = w.scene.objects[0]
+    asker, shower = w.humans
+    events = []
+    seen = []                                       # (step, object, the shower's hand)
+    for step in range(5):
+        report = w.step([None], [], step)
+        events += [(step, e["event"]) for e in report.events]
+        seen.append((step, w.scene.position(obj).copy(), shower.hand_pos.copy()))
+    names = [e for _, e in events]
+    assert names.index("request") < names.index("demonstrate") < names.index("took"), events
+    shown = next(s for s, e in events if e == "demonstrate")
+    took = next(s for s, e in events if e == "took")
+    assert took == shown + 1                        # seen slid, then taken: two steps
+    start = seen[0][1][:2]
+    # before the slide her hand waited behind the object, on the far side from the asker
+    behind = seen[shown - 1][2][:2]
+    to_asker = asker.rest[:2] - start
+    assert float(np.dot(behind - start, to_asker)) < 0.0
+    # after the slide the object lies on the table, nearer the one who asked
+    slid = seen[shown][1]
+    assert slid[2] > 0.0
+    assert (np.linalg.norm(asker.rest[:2] - slid[:2])
+            < np.linalg.norm(asker.rest[:2] - start) - 0.04)
+    assert w.scene.position(obj)[2] < -0.2          # taken: in her lap
+    w.close()
+
+
+def test_no_demonstration_without_a_human_who_shows_or_a_request():
+    w = _two_humans(ASKS, replace(SHOWS, demonstrate=False))
+    events = [e["event"] for step in range(5) for e in w.step([None], [], step).events]
+    assert "request" in events and "demonstrate" not in events and "took" not in events
+    w.close()
+    w = _two_humans(replace(ASKS, request=False), SHOWS)
+    events = [e["event"] for step in range(5) for e in w.step([None], [], step).events]
+    assert "demonstrate" not in events
+    w.close()
