@@ -164,9 +164,13 @@ def cmd_episode(args: argparse.Namespace) -> int:
 # -- develop --------------------------------------------------------------------------
 
 
-#: ``develop --demonstrator``: the robot at seat 0, its caregiver across (4), a second
-#: human at its side (2), who shows gives in stage 4.
-DEMONSTRATOR_TABLE = {"humans": 2, "seating": (0, 4, 2)}
+def _demonstrator_table() -> dict:
+    """``develop --demonstrator``: the robot at seat 0, its caregiver across (4) and an
+    experimenter at its side (2) who takes part only in showing gives (stage 4)."""
+    from socialpoint.develop.training import HumanProfile
+
+    return {"humans": 2, "seating": (0, 4, 2),
+            "other_humans": (HumanProfile(behaviours=("demonstrate",)),)}
 
 
 def cmd_develop(args: argparse.Namespace) -> int:
@@ -191,7 +195,7 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,
-                            **(DEMONSTRATOR_TABLE if args.demonstrator else {}))
+                            **(_demonstrator_table() if args.demonstrator else {}))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
@@ -343,9 +347,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the arm's joints move in synchrony, arriving together (a straighter "
                          "push; default: each joint at its speed limit)")
     de.add_argument("--demonstrator", action="store_true",
-                    help="a second human beside the robot (seat 2; the caregiver across, seat "
-                         "4) who, in stage 4, shows how the caregiver's requests are answered "
-                         "when the robot does not answer them, for the robot to watch")
+                    help="an experimenter at the robot's side (seat 2; the caregiver across, "
+                         "seat 4) who only, in stage 4, shows how the caregiver's request is "
+                         "answered when the robot does not answer it, for the robot to watch")
     de.add_argument("--vocabulary", default=None, metavar="FILE",
                     help="the words the humans speak, a TOML file like "
                          "socialpoint/data/vocabulary.toml (default: that file)")

@@ -87,11 +87,12 @@ def test_develop_demonstrator_seats_a_second_human_who_shows_gives(tmp_path):
     assert config["humans"] == 2 and config["seating"] == [0, 4, 2]
     assert "demonstrations" not in config                  # on, the default: not written
     cfg = DevelopConfig.from_dict(config)
-    assert cfg.human_configs(stage(4).setup).demonstrate       # one profile for both humans
-    assert not cfg.human_configs(stage(3).setup).demonstrate
+    caregiver, experimenter = cfg.human_configs(stage(4).setup)
+    assert caregiver.request and experimenter.demonstrate and not experimenter.request
+    assert not any(h.demonstrate for h in cfg.human_configs(stage(3).setup))
     off = DevelopConfig.from_dict({**config, "demonstrations": False})
     assert off.to_dict()["demonstrations"] is False
-    assert not off.human_configs(stage(4).setup).demonstrate
+    assert not any(h.demonstrate for h in off.human_configs(stage(4).setup))
 
 
 def test_develop_joint_sync_reaches_the_run(tmp_path):

@@ -181,6 +181,12 @@ class DevelopmentalConfig:
         landing_resolution_deg: ... and never by less than this (degrees): differences the
             arm's settling leaves even without noise (at most about 0.11 degrees) are not
             felt.
+        watch_weight: Stage 4, mirror valuing: a watched scene in which someone else's hand
+            (the one seen nearest the object) moved an object while another's was near
+            joins the pool of reaches as if the robot's finger had started where that hand
+            was, with this many pseudo-activations, valued by what its own success signal
+            says of the outcome (a give: the object left the table at the next look; else a
+            touch). 0: what it watches is recorded and linked but not valued.
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -217,6 +223,7 @@ class DevelopmentalConfig:
     caution: float = 0.25
     landing_surprise: float = 3.0
     landing_resolution_deg: float = 0.2
+    watch_weight: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -229,7 +236,7 @@ class DevelopmentalConfig:
                 raise ValueError(f"{name} must be in (0, 1], got 0")
         for name in ("novelty_weight", "reward_weight", "activation_bonus", "excitation_threshold",
                      "min_task_value", "prior_weight", "plane_weight", "kind_weight",
-                     "neighbour_evidence", "presence_z"):
+                     "neighbour_evidence", "presence_z", "watch_weight"):
             number(name, getattr(self, name), lo=0.0)
         integer("neighbours", self.neighbours, lo=1, hi=1000)
         number("approach_radius", self.approach_radius, positive=True)
@@ -331,6 +338,10 @@ class DevelopmentalAgent(SocialValues):
         #: first tried.
         self._approaches: dict[str, list[tuple[int, int, Condition | None]]] = {}
         self._approach_seen: set[tuple[str, tuple[int, int, Condition | None]]] = set()
+        #: Watched outcomes of remembered reaches (``watch_weight``): (kind, row index) ->
+        #: [sum of values x weight, weight]; the scene awaiting its outcome.
+        self._watched: dict[tuple[str, int], list[float]] = {}
+        self._watch_pending: tuple[str, int, int] | None = None
         self._init_caches()
 
     def _init_caches(self) -> None:
@@ -526,7 +537,10 @@ class DevelopmentalAgent(SocialValues):
         goal and no link). (Stages with objects saturate on prediction, so what it watches
         does not count towards saturation.)
         """
-        if "others" in self.staging.constrained or after.touching:
+        if "others" in self.staging.constrained:
+            return
+        self.watch_outcome(before, after)
+        if after.touching:
             return
         if before.object_conditions() == after.object_conditions():
             return
@@ -1081,6 +1095,10 @@ class DevelopmentalAgent(SocialValues):
                                      else self._plane_values.version),
                            "values": [[k[1], k[2], k[3], v] for k, v in self._plane_values.items()]},
             "rng": generator_state(self.rng),
+            **({} if not self._watched and self._watch_pending is None else {"watched": {
+                "outcomes": [[kind, i, total, weight]
+                             for (kind, i), (total, weight) in self._watched.items()],
+                "pending": None if self._watch_pending is None else list(self._watch_pending)}}),
         }
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
@@ -1139,6 +1157,14 @@ class DevelopmentalAgent(SocialValues):
                 row = (int(a), int(e), other)
                 self._approach_seen.add((str(kind), row))
                 self._approaches.setdefault(str(kind), []).append(row)
+        watched = state.get("watched", {"outcomes": [], "pending": None})
+        self._watched = {}
+        for kind, i, total, weight in watched["outcomes"]:
+            if not 0 <= int(i) < len(self._approaches.get(str(kind), ())):
+                raise ValueError(f"watched: no remembered reach {i!r} for {kind!r}")
+            self._watched[(str(kind), int(i))] = [float(total), float(weight)]
+        p = watched["pending"]
+        self._watch_pending = None if p is None else (str(p[0]), int(p[1]), int(p[2]))
         samples = state["effector_samples"]
         if len(samples) != self.n_motor_fields:
             raise ValueError(f"effector_samples must hold {self.n_motor_fields} entries")

@@ -82,6 +82,50 @@ class SocialValues:
             self._approach_seen.add((kind, row))
             self._approaches.setdefault(kind, []).append(row)
 
+    def _remember_approach(self, kind: str, row: tuple[int, int, Condition | None]) -> int:
+        """The index of ``row`` among the remembered reaches for ``kind`` (added if new)."""
+        rows = self._approaches.setdefault(kind, [])
+        if (kind, row) not in self._approach_seen:
+            self._approach_seen.add((kind, row))
+            rows.append(row)
+            return len(rows) - 1
+        return rows.index(row)
+
+    def watch_outcome(self, before: Percept, after: Percept) -> None:
+        """Mirror valuing (``watch_weight`` > 0): a scene in which someone else's hand, seen
+        nearest an object, moved it while another's hand was near counts towards the robot's
+        pool of reaches as if its own finger had started where that hand was — valued by what
+        the robot's own success signal would have said of the outcome: a give (the object,
+        near a hand, left the table at the next look: 2) or a touch alone (1)."""
+        w = self.cfg.watch_weight
+        if w <= 0:
+            return
+        pending, self._watch_pending = self._watch_pending, None
+        if pending is not None:
+            kind, i, field = pending
+            gone = (kind, field) in before.objects and all(k != kind for k, _ in after.objects)
+            got = self._watched.setdefault((kind, i), [0.0, 0.0])
+            got[0] += w * (2.0 if gone else 1.0)
+            got[1] += w
+        if after.touching:
+            return
+        others = [c for c in before.conditions if c.kind in _OTHERS]
+        if len(others) < 2:
+            return
+        vf = self.memory.visual_fields
+        for kind, a in before.objects:
+            now = [f for k, f in after.objects if k == kind]
+            if len(now) != 1 or now[0] == a or sum(k == kind for k, _ in before.objects) != 1:
+                continue
+            cu, cv = vf.centre(a)
+            by_distance = sorted(others, key=lambda c: (
+                (vf.centre(int(c.args[0]))[0] - cu) ** 2 + (vf.centre(int(c.args[0]))[1] - cv) ** 2,
+                c.kind, int(c.args[0])))
+            actor, other = by_distance[0], by_distance[1]
+            i = self._remember_approach(kind, (a, int(actor.args[0]), other))
+            self._watch_pending = (kind, i, now[0])
+            return
+
     def _approach_arrays_of(self, kind: str) -> tuple[np.ndarray, ...] | None:
         """For every remembered reach for ``kind``, in the order they joined: the image
         centre of its object's field, its finger's and its other's centre relative to that
@@ -349,7 +393,13 @@ class SocialValues:
         if key in memo:
             return memo[key]
         n = self._row_schema(kind, i)
-        memo[key] = got = None if n is None else (self._social_value(n), n.activations)
+        got = None if n is None else (self._social_value(n), n.activations)
+        seen = self._watched.get((kind, i))
+        if seen is not None:                       # watched, valued by its outcome
+            own_v, own_n = got if got is not None else (0.0, 0)
+            total = own_v * own_n + seen[0]
+            got = (total / (own_n + seen[1]), own_n + seen[1])
+        memo[key] = got
         return got
 
     def _row_schema(self, kind: str, i: int) -> Schema | None:

@@ -35,7 +35,7 @@ from socialpoint.agents.policy import (
     tally_of,
     with_last_stage,
 )
-from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE, SUCCESS, Setup, Stage, stage
+from socialpoint.curriculum import BEHAVIOURS, DEFAULT_STAGES, LAST_STAGE, SUCCESS, Setup, Stage, stage
 from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
 from socialpoint.seating import seat_beside, table_seats  # noqa: F401 (re-exported)
@@ -64,7 +64,7 @@ _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_at
 #: stage 4's demonstrations (left out of :meth:`DevelopConfig.to_dict` at these values).
 _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True}
 #: The same of the developmental agent's config and of its staging.
-_AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0}
+_AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False}
 
 
@@ -93,6 +93,9 @@ class HumanProfile:
         p_attending: Probability that, there, they attend to the table
             (``HumanConfig.p_attending``).
         presence_every: Steps between two draws of their presence and attention.
+        behaviours: Which of the behaviours a stage switches on this human takes part in
+            (names of ``socialpoint.curriculum.BEHAVIOURS``); None: all of them. An
+            experimenter who only shows gives: ``("demonstrate",)``.
     """
 
     p_help: float = 1.0
@@ -102,8 +105,17 @@ class HumanProfile:
     p_present: float = 1.0
     p_attending: float = 1.0
     presence_every: int = 10
+    behaviours: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
+        if self.behaviours is not None:
+            if not isinstance(self.behaviours, tuple) or not all(
+                    isinstance(b, str) for b in self.behaviours):
+                raise TypeError(f"behaviours must be a tuple of names, got {self.behaviours!r}")
+            unknown = sorted(set(self.behaviours) - BEHAVIOURS)
+            if unknown:
+                raise ValueError(f"unknown behaviour {unknown[0]!r}; choose from "
+                                 f"{sorted(BEHAVIOURS)}")
         HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
                     present_every=self.present_every,
                     placement_noise=self.placement_noise, p_present=self.p_present,
@@ -113,7 +125,10 @@ class HumanProfile:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields; presence fields only where they differ from always there and
         attending (profiles written before presence existed read the same)."""
-        return _without_defaults(asdict(self), _PRESENCE_DEFAULTS)
+        d = _without_defaults(asdict(self), {**_PRESENCE_DEFAULTS, "behaviours": None})
+        if self.behaviours is not None:
+            d["behaviours"] = list(self.behaviours)
+        return d
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -297,6 +312,8 @@ class DevelopConfig:
 
     def _profile(self, profile: HumanProfile, setup: Setup | None) -> HumanConfig:
         on = setup.caregiver if setup is not None else stage(3).setup.caregiver
+        if profile.behaviours is not None:
+            on = on & frozenset(profile.behaviours)
         return HumanConfig(present="present" in on, present_every=profile.present_every,
                            fetch="fetch" in on, p_help=profile.p_help,
                            help_delay=profile.help_delay, request="request" in on,
@@ -376,7 +393,9 @@ class DevelopConfig:
             if not isinstance(d["other_humans"], list | tuple) or not all(
                     isinstance(h, Mapping) for h in d["other_humans"]):
                 raise TypeError(f"other_humans must be a list of profiles, got {d['other_humans']!r}")
-            d["other_humans"] = tuple(HumanProfile(**h) for h in d["other_humans"])
+            d["other_humans"] = tuple(
+                HumanProfile(**{k: tuple(v) if k == "behaviours" and v is not None else v
+                                for k, v in h.items()}) for h in d["other_humans"])
         if d.get("vocabulary") is not None:
             d["vocabulary"] = Vocabulary.from_dict(d["vocabulary"])
         return cls(**d)

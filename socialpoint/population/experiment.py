@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from socialpoint.agents.policy import PolicyContext, available_policies, get_policy, with_last_stage
-from socialpoint.curriculum import LAST_STAGE
+from socialpoint.curriculum import BEHAVIOURS, LAST_STAGE
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
     MAX_EVAL_TRIALS,
@@ -82,6 +82,9 @@ class Teacher:
             then does she act). Both are seen only at a table that shows presence
             (``table.presence``).
         presence_every: Steps between two draws of a human's presence and attention.
+        behaviours: Which of the behaviours a stage switches on a human takes part in (None:
+            all); for the humans after the first (``table.human_profiles``), e.g. an
+            experimenter who only shows gives: ``["demonstrate"]``.
     """
 
     name: str
@@ -98,6 +101,7 @@ class Teacher:
     p_present: float = 1.0
     p_attending: float = 1.0
     presence_every: int = 10
+    behaviours: tuple[str, ...] | None = None
 
     @property
     def noise(self) -> dict[str, float]:
@@ -330,7 +334,7 @@ _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylind
           "human_profiles", "presence", "demonstrations"}
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
-            "answer_p", "overlook", "p_present", "p_attending", "presence_every"}
+            "answer_p", "overlook", "p_present", "p_attending", "presence_every", "behaviours"}
 #: What only a scripted human teacher has.
 _HUMAN_ONLY = ("p_help", "help_delay", "p_present", "p_attending", "presence_every")
 #: What only a robot teacher has (the noises of its seat).
@@ -492,7 +496,12 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                 p_present=ck.num(t.get("p_present", 1.0), f"{p}.p_present", lo=0, hi=1),
                 p_attending=ck.num(t.get("p_attending", 1.0), f"{p}.p_attending", lo=0, hi=1),
                 presence_every=ck.int_(t.get("presence_every", 10), f"{p}.presence_every", lo=1,
-                                       hi=MAX_EPISODE_LENGTH))
+                                       hi=MAX_EPISODE_LENGTH),
+                behaviours=None if "behaviours" not in t else tuple(
+                    ck.str_(b, f"{p}.behaviours[{i}]", choices=tuple(sorted(BEHAVIOURS)))
+                    for i, b in enumerate(ck.list_(t["behaviours"], f"{p}.behaviours"))))
+        elif "behaviours" in t:
+            raise ck.fail(f"{p}.behaviours", "only a scripted human has behaviours")
         else:
             teachers[tname] = _robot_teacher(ck, tname, t, common, table, stages, camera)
 
@@ -542,6 +551,12 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             if teacher not in teachers:
                 raise ck.fail(f"{p}.teacher", f"unknown teacher {teacher!r} (teachers: "
                                               f"{', '.join(sorted(teachers))})")
+            if teachers[teacher].behaviours is not None:
+                raise ck.fail(f"{p}.teacher", f"{teacher!r} takes part only in "
+                                              f"{list(teachers[teacher].behaviours)}: a "
+                                              "condition's teacher is the caregiver, who does "
+                                              "all the stage asks (name such a profile in "
+                                              "table.human_profiles)")
             if teachers[teacher].kind == "robot" and teachers[teacher].agent_file is None:
                 raise ck.fail(f"{p}.teacher", f"the robot profile {teacher!r} has no agent_file: "
                                               "give it one, or use it with taught_by (as the "

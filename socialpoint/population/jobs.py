@@ -125,7 +125,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
     others = tuple(HumanProfile(p_help=h.p_help, help_delay=h.help_delay,
                                 present_every=h.present_every, placement_noise=h.placement_noise,
                                 p_present=h.p_present, p_attending=h.p_attending,
-                                presence_every=h.presence_every)
+                                presence_every=h.presence_every, behaviours=h.behaviours)
                    for h in (exp.teachers[n] for n in exp.table.human_profiles))
     out = []
     generation: dict[str, int] = {}

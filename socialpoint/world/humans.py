@@ -118,7 +118,9 @@ class _Request:
     robot: int
     start_distance: float
     steps_left: int
-    shown: bool = False            # another human slid it to her: she takes it next step
+    started: int = 0                   # the env step it was made in
+    shown_at: int | None = None        # the env step another human slid it to her in
+    shown_by: int | None = None        # the human showing how it is answered
 
 
 @dataclass
@@ -127,7 +129,8 @@ class _Demonstration:
     slides it towards the requester (the next)."""
 
     requester: int
-    obj: TableObject
+    request: _Request
+
 
 
 @dataclass
@@ -257,6 +260,9 @@ class ScriptedHuman:
         sim = world.sim
         if not present:
             self.state.motions.clear()
+            if self.state.demonstration is not None:       # she leaves without showing it
+                self.state.demonstration.request.shown_by = None
+                self.state.demonstration = None
             self.hand_pos = self.rest.copy()
             for body in (self._torso, self._head, self._face, self.hand):
                 if body >= 0:
@@ -276,7 +282,8 @@ class ScriptedHuman:
         if self.presence_rng is None or (step + 1) % self.cfg.presence_every:
             return
         st = self.state
-        if st.request is not None or any(m.blocking for m in st.motions):
+        if (st.request is not None or st.demonstration is not None
+                or any(m.blocking for m in st.motions)):
             return
         self._draw_presence(world)
 
@@ -310,10 +317,10 @@ class ScriptedHuman:
         if any(m.blocking for m in st.motions):
             return
         if st.request is not None:
-            self._continue_request(world)
+            self._continue_request(world, step)
             if any(m.blocking for m in st.motions) or st.request is not None:
                 return
-        if cfg.demonstrate and self._demonstrate(world):
+        if cfg.demonstrate and self._demonstrate(world, step):
             return
         if cfg.speak and cfg.fetch:
             vocabulary = world.cfg.vocabulary
@@ -331,7 +338,7 @@ class ScriptedHuman:
             if any(m.blocking for m in st.motions):
                 return
         if cfg.request and self.rng.random() < cfg.p_request:
-            self._start_request(world)
+            self._start_request(world, step)
 
     def tick(self, world: World, dt: float) -> None:
         """Advance by ``dt`` seconds of simulated time: watch robots, move the hand."""
@@ -343,7 +350,7 @@ class ScriptedHuman:
         if not self.attending:
             self._move(world, dt)
             return
-        if st.request is not None and not moving and not st.request.shown:
+        if st.request is not None and not moving and st.request.shown_at is None:
             self._take_if_given(world)
             moving = any(m.blocking for m in st.motions)
         if cfg.fetch and not moving and st.request is None:
@@ -467,7 +474,7 @@ class ScriptedHuman:
                         in_reach=in_reach)
         self._pick_and_place(world, obj, xy)
 
-    def _start_request(self, world: World) -> None:
+    def _start_request(self, world: World, step: int) -> None:
         candidates = []
         for robot, arm in enumerate(world.arms):
             for obj in world.available_objects():
@@ -482,11 +489,11 @@ class ScriptedHuman:
         dist = float(np.linalg.norm(d))
         stop = self.rest[:2] + d * max(0.0, (dist - 0.12) / dist)
         self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
-        self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout)
+        self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout, started=step)
         self._say(world, REQUEST, obj.kind)
         world.log_event("request", human=self.index, robot=robot, object=obj.name)
 
-    def _demonstrate(self, world: World) -> bool:
+    def _demonstrate(self, world: World, step: int) -> bool:
         """Show a give to the robots watching (``cfg.demonstrate``): for the first other
         attending human whose request has waited ``demonstrate_after`` env steps, her hand
         goes behind the requested object (seen from the requester) and stops; at her next
@@ -497,13 +504,14 @@ class ScriptedHuman:
         if demo is not None:
             st.demonstration = None
             other = world.humans[demo.requester]
-            req = other.state.request
-            if req is None or req.obj is not demo.obj or not other.attends \
-                    or world.is_carried(req.obj):
-                return False                        # answered, given up or gone meanwhile
-            pos = world.scene.position(req.obj)
-            if pos[2] < 0.0:
+            req = demo.request
+            if other.state.request is not req or not other.attends or world.is_carried(req.obj) \
+                    or world.scene.position(req.obj)[2] < 0.0:
+                # answered, given up or gone meanwhile: her hand goes back
+                req.shown_by = None
+                st.motions.append(_Motion(self.rest.copy(), blocking=False))
                 return False
+            pos = world.scene.position(req.obj)
             u = self._towards(pos, other)
             z = world.scene.rest_height(req.obj)
             to = pos[:2] + u * self.cfg.demonstrate_push
@@ -511,15 +519,16 @@ class ScriptedHuman:
             st.motions.append(_Motion(np.array([to[0], to[1], z + 0.03]), carry=req.obj,
                                       release=True))
             st.motions.append(_Motion(self.rest.copy(), blocking=False))
-            req.shown = True
+            req.shown_at = step
             world.log_event("demonstrate", human=self.index, requester=demo.requester,
                             object=req.obj.name)
             return True
         for other in world.humans:
             req = other.state.request
-            if other is self or req is None or not other.attends or world.is_carried(req.obj):
+            if (other is self or req is None or req.shown_by is not None or not other.attends
+                    or world.is_carried(req.obj)):
                 continue
-            if other.cfg.request_timeout - req.steps_left < self.cfg.demonstrate_after:
+            if step - req.started < self.cfg.demonstrate_after:
                 continue
             pos = world.scene.position(req.obj)
             if pos[2] < 0.0:
@@ -527,7 +536,8 @@ class ScriptedHuman:
             behind = pos[:2] - self._towards(pos, other) * (HAND_RADIUS + 0.05)
             z = world.scene.rest_height(req.obj)
             st.motions.append(_Motion(np.array([behind[0], behind[1], z + 0.05])))
-            st.demonstration = _Demonstration(other.index, req.obj)
+            st.demonstration = _Demonstration(other.index, req)
+            req.shown_by = self.index
             return True
         return False
 
@@ -557,11 +567,13 @@ class ScriptedHuman:
         st.motions.append(_Motion(self.rest.copy(), blocking=False))
         return True
 
-    def _continue_request(self, world: World) -> None:
+    def _continue_request(self, world: World, step: int) -> None:
         req = self.state.request
         assert req is not None
         if self._take_if_given(world):
             return
+        if req.shown_at is not None and req.shown_at < step:
+            req.shown_at = None                # shown, not far enough: watch pushes again
         req.steps_left -= 1
         if req.steps_left <= 0:
             world.log_event("request_ended", human=self.index, robot=req.robot,

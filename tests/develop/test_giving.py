@@ -10,7 +10,7 @@ import pytest
 
 from socialpoint.agents.actions import TargetAction
 from socialpoint.agents.conditions import effector, hand, obj
-from socialpoint.agents.developmental import DevelopmentalAgent
+from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalConfig
 from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE, SUCCESS, stage, stage_lifting
 from socialpoint.develop import DevelopConfig
 from socialpoint.develop.evaluation import (
@@ -25,9 +25,10 @@ from socialpoint.world.arm import fingertip_local, motor_fields
 from tests.agents.test_perception import observation
 
 
-def _robot_in_stage_4() -> DevelopmentalAgent:
+def _robot_in_stage_4(**config) -> DevelopmentalAgent:
     agent = DevelopmentalAgent(n_motor_fields=10, image_width=780, utterance_slots=2,
-                               rng=np.random.default_rng(0))
+                               rng=np.random.default_rng(0),
+                               config=DevelopmentalConfig(**config) if config else None)
     agent.staging.lifted = [("vision", 1), ("objects", 2), ("others", 3)]
     return agent
 
@@ -61,17 +62,22 @@ def test_given_success_is_an_object_near_a_hand_leaving_the_robots_view():
                         ("hand", "human", 330, 120)])
     ball_only = observation([("ball", "object", 600, 500), ("hand", "human", 330, 120)])
     block_only = observation([("block", "object", 300, 200), ("hand", "human", 330, 120)])
-    assert given(near, ball_only) == 1.0                 # the block, by the hand, is gone
-    assert given(near, block_only) == 0.0                # the ball was nowhere near a hand
-    assert given(near, near) == 0.0 and given(None, ball_only) == 0.0
+    def felt(o):
+        return dict(o, touch=np.array([1, 0, 0, 0], np.int8))
+
+    assert given(near, felt(ball_only)) == 2.0           # the block, by the hand, is gone
+    assert given(near, felt(block_only)) == 1.0          # the ball was nowhere near a hand
+    assert given(near, felt(near)) == 1.0 and given(None, felt(ball_only)) == 1.0
     no_hand = observation([("block", "object", 300, 200)])
-    assert given(no_hand, observation([])) == 0.0         # nobody there to take it
-    touched = dict(ball_only, touch=np.array([1, 0, 0, 0], np.int8))
-    assert given(near, touched) == 2.0 and given(ball_only, touched) == 1.0
+    assert given(no_hand, felt(observation([]))) == 1.0  # nobody there to take it
+    # gone while its finger felt nothing: someone else gave it (or it was not seen)
+    assert given(near, ball_only) == 0.0 and given(near, near) == 0.0
+    assert given(ball_only, felt(ball_only)) == 1.0
     # the radius scales with the image: at half the width the hand is twice as far
     far = observation([("block", "object", 150, 100), ("hand", "human", 150, 10)])
-    assert given(far, observation([("hand", "human", 150, 10)]), image_width=780) == 1.0
-    assert given(far, observation([("hand", "human", 150, 10)]), image_width=390) == 0.0
+    gone = felt(observation([("hand", "human", 150, 10)]))
+    assert given(far, gone, image_width=780) == 2.0
+    assert given(far, gone, image_width=390) == 1.0
 
 
 def test_watching_an_object_moved_records_a_perceptual_schema():
@@ -340,3 +346,61 @@ def test_a_robot_watches_a_demonstrated_give_in_its_own_frame():
     taken = [p for p in watched if any(c.kind == "object" for c in p.pre)
              and not any(c.kind == "object" for c in p.post_conditions)]
     assert taken, [str(p) for p in watched]
+
+
+# a demonstration as the robot sees it: the block with a hand just behind it and the
+# requester's hand beyond; the block slid towards her; then gone (she took it)
+SHOWN = observation([("block", "object", 300, 300), ("hand", "human", 250, 340),
+                     ("hand", "human", 420, 200), ("effector", "self", 100, 500)])
+SLID = observation([("block", "object", 360, 250), ("hand", "human", 330, 260),
+                    ("hand", "human", 420, 200), ("effector", "self", 100, 500)])
+TAKEN = observation([("hand", "human", 420, 200), ("hand", "human", 200, 500),
+                     ("effector", "self", 100, 500)])
+KEPT = observation([("block", "object", 360, 250), ("hand", "human", 420, 200),
+                    ("hand", "human", 200, 500), ("effector", "self", 100, 500)])
+
+
+@pytest.mark.parametrize("then, value", [(TAKEN, 2.0), (KEPT, 1.0)], ids=["given", "kept"])
+def test_a_watched_slide_is_valued_as_a_reach_from_where_the_hand_was(then, value):
+    """Mirror valuing: the slide joins the robot's pool of reaches as if its finger had
+    started where the moving hand was, with the requester's hand as the other, valued by
+    what its own success signal says of the outcome at the next look."""
+    agent = _robot_in_stage_4(watch_weight=1.0)
+    _watch(agent, [SHOWN, SLID, then])
+    vf = agent.memory.visual_fields
+    row = (vf.field_of(300, 300), vf.field_of(250, 340), hand(vf.field_of(420, 200)))
+    rows = agent._approaches["block"]
+    assert row in rows
+    assert agent._row_stats("block", rows.index(row)) == (value, 1.0)
+    # it travels with the robot
+    other = _robot_in_stage_4(watch_weight=1.0)
+    other.load_state_dict(json.loads(json.dumps(agent.state_dict())))
+    assert other._row_stats("block", rows.index(row)) == (value, 1.0)
+
+
+def test_nothing_is_valued_from_watching_when_off_or_with_one_hand():
+    off = _robot_in_stage_4()                        # watch_weight 0, the default
+    _watch(off, [SHOWN, SLID, TAKEN])
+    assert off._approaches == {} and "watched" not in off.state_dict()
+    alone = _robot_in_stage_4(watch_weight=1.0)      # a hand moving it, nobody to give to
+    _watch(alone, [BEFORE, MOVED, observation([("effector", "self", 100, 400)])])
+    assert alone._approaches == {}
+
+
+def test_an_experimenter_takes_part_only_in_her_behaviours():
+    from socialpoint.develop.training import HumanProfile
+
+    shows_only = HumanProfile(behaviours=("demonstrate",))
+    cfg = DevelopConfig(humans=2, other_humans=(shows_only,), stages=4)
+    caregiver, experimenter = cfg.human_configs(stage(4).setup)
+    assert caregiver.request and caregiver.present and caregiver.demonstrate
+    assert experimenter.demonstrate
+    assert not (experimenter.request or experimenter.present or experimenter.fetch)
+    _, quiet = cfg.human_configs(stage(3).setup)            # stage 3 shows no gives
+    assert not (quiet.demonstrate or quiet.present or quiet.fetch)
+    # the profile travels with the config, and a profile of all behaviours says nothing
+    back = DevelopConfig.from_dict(json.loads(json.dumps(cfg.to_dict())))
+    assert back.other_humans == (shows_only,)
+    assert "behaviours" not in HumanProfile().to_dict()
+    with pytest.raises(ValueError, match="unknown behaviour 'juggle'"):
+        HumanProfile(behaviours=("juggle",))

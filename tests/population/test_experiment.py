@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from socialpoint.cli import main
+from socialpoint.curriculum import stage
 from socialpoint.population import ExperimentError, job_specs, load_experiment, loads_experiment
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -101,6 +102,11 @@ BROKEN = {
                               "table.presence: presence is built through stage 3"),
     "presence_not_a_bool": (GOOD.replace("steps = 100", "steps = 100\n[table]\npresence = 1"),
                             "table.presence: must be true or false, got 1"),
+    "unknown_behaviour": (GOOD.replace("p_help = 0.0", 'p_help = 0.0\nbehaviours = ["juggle"]'),
+                          "teachers.never.behaviours[0]: must be one of"),
+    "a_caregiver_with_behaviours": (GOOD.replace("p_help = 0.0",
+                                                 'p_help = 0.0\nbehaviours = ["demonstrate"]'),
+                                    "conditions[1].teacher: 'never' takes part only in"),
     "demonstrations_not_a_bool": (GOOD.replace("steps = 100",
                                                "steps = 100\n[table]\ndemonstrations = \"yes\""),
                                   "table.demonstrations: must be true or false"),
@@ -266,6 +272,19 @@ def test_the_shipped_lineage_and_mixed_population_experiments():
 def test_every_shipped_experiment_file_loads_and_names_itself(path):
     exp = load_experiment(path)
     assert exp.name == path.stem and job_specs(exp)
+
+
+def test_an_experimenter_profile_reaches_the_jobs():
+    text = GOOD.replace("steps = 100", "steps = 100\nstages = 4\n[table]\nhumans = 2\n"
+                        'human_profiles = ["shows"]').replace(
+        "[[conditions]]", '[teachers.shows]\nbehaviours = ["demonstrate"]\n[[conditions]]', 1)
+    exp = loads_experiment(text)
+    assert exp.teachers["shows"].behaviours == ("demonstrate",)
+    for job in job_specs(exp):
+        (experimenter,) = job.develop.other_humans
+        assert experimenter.behaviours == ("demonstrate",)
+        _, shows = job.develop.human_configs(stage(4).setup)
+        assert shows.demonstrate and not (shows.request or shows.present or shows.fetch)
 
 
 def test_demonstrations_reach_the_jobs():

@@ -226,21 +226,25 @@ ASKS = HumanConfig(present=False, fetch=False, request=True, p_request=1.0, requ
 SHOWS = HumanConfig(present=False, fetch=False, demonstrate=True, demonstrate_after=1)
 
 
-def _two_humans(asker: HumanConfig, shower: HumanConfig) -> World:
-    """Robot at seat 0, the one who asks across (seat 4), the one who shows beside (2)."""
-    w = World(cfg=WorldConfig(robots=1, humans=2, seating=(0, 4, 2), noise="ideal",
+def _two_humans(asker: HumanConfig, shower: HumanConfig, *, shower_first: bool = False) -> World:
+    """Robot at seat 0, the one who asks across (seat 4), the one who shows beside (2);
+    ``shower_first``: she is the first human (she decides first in each step)."""
+    seating, humans = ((0, 2, 4), (shower, asker)) if shower_first else ((0, 4, 2), (asker, shower))
+    w = World(cfg=WorldConfig(robots=1, humans=2, seating=seating, noise="ideal",
                               objects=ObjectsConfig(blocks=1, balls=0)))
-    w.reset(np.random.SeedSequence(11), human=(asker, shower))
+    w.reset(np.random.SeedSequence(11), human=humans)
     w.scene.place(w.scene.objects[0], w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
     return w
 
 
-def test_a_human_shows_how_a_waiting_request_is_answered():
+@pytest.mark.parametrize("shower_first", [False, True], ids=["asker-first", "shower-first"])
+def test_a_human_shows_how_a_waiting_request_is_answered(shower_first):
     """Nobody answers her request: the other human's hand goes behind the object (one step),
-    slides it towards her (the next), and she takes it at the start of the step after."""
-    w = _two_humans(ASKS, SHOWS)
+    slides it towards her (the next), and she takes it at the start of the step after —
+    whichever of them decides first."""
+    w = _two_humans(ASKS, SHOWS, shower_first=shower_first)
     obj = w.scene.objects[0]
-    asker, shower = w.humans
+    asker, shower = w.humans[::-1] if shower_first else w.humans
     events = []
     seen = []                                       # (step, object, the shower's hand)
     for step in range(5):
@@ -274,4 +278,46 @@ def test_no_demonstration_without_a_human_who_shows_or_a_request():
     w = _two_humans(replace(ASKS, request=False), SHOWS)
     events = [e["event"] for step in range(5) for e in w.step([None], [], step).events]
     assert "demonstrate" not in events
+    w.close()
+
+
+def test_a_request_made_anew_is_not_shown_at_once_and_a_stale_showing_goes_home():
+    """A request that timed out and was made again is a new request: it waits its own
+    ``demonstrate_after`` steps; a hand sent behind an object whose request ended goes back
+    to rest instead of hovering there."""
+    asks = replace(ASKS, request_timeout=2)
+    shows = replace(SHOWS, demonstrate_after=2)
+    w = _two_humans(asks, shows)
+    shower = w.humans[1]
+    made = {}
+    for step in range(12):
+        for e in w.step([None], [], step).events:
+            if e["event"] == "request":
+                made[step] = e
+            if e["event"] == "demonstrate":
+                assert step - max(s for s in made if s <= step) >= 3, (step, made)
+    w.close()
+    # behind an object, then the request goes: the hand goes home
+    w = _two_humans(ASKS, SHOWS)
+    asker, shower = w.humans
+    w.step([None], [], 0)                                  # she asks
+    w.step([None], [], 1)                                  # his hand goes behind it
+    assert shower.state.demonstration is not None
+    assert not np.allclose(shower.hand_pos, shower.rest)
+    asker.state.request = None                             # she gives up (or was given it)
+    for step in range(2, 6):
+        w.step([None], [], step)
+    assert shower.state.demonstration is None
+    assert np.allclose(shower.hand_pos, shower.rest)
+    w.close()
+
+
+def test_with_three_humans_one_shows_each_request():
+    w = World(cfg=WorldConfig(robots=1, humans=3, seating=(0, 4, 2, 6), noise="ideal",
+                              objects=ObjectsConfig(blocks=1, balls=0)))
+    w.reset(np.random.SeedSequence(11), human=(ASKS, SHOWS, SHOWS))
+    w.scene.place(w.scene.objects[0], w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
+    per_step = [[e["event"] for e in w.step([None], [], step).events].count("demonstrate")
+                for step in range(6)]
+    assert sum(per_step) == 1, per_step
     w.close()
