@@ -83,13 +83,11 @@ def _taken_from_near_a_hand(before: Mapping[str, np.ndarray], after: Mapping[str
 
 def given_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray], *,
                   image_width: int = NOMINAL_WIDTH) -> float:
-    """Stage 4's success: a touch (stage 3's reward, still 1.0) plus 1.0 when, as well as
-    touching, it saw an object near someone's hand (within :data:`GIVE_RADIUS`, scaled to
-    its image width) before its action that is no longer seen after it — it went to the
-    hand and left the table: a requester who is given an object takes it and puts it away.
-    So a give is worth 2.0, and what the robot learnt of touching keeps its worth; an
-    object that left while its finger felt nothing (someone else gave it, a detection
-    missed) is nothing it did. What the robot sees
+    """Stage 4's success: a touch (stage 3's reward, still 1.0) plus 1.0 when an object the
+    robot saw near someone's hand (within :data:`GIVE_RADIUS`, scaled to its image width)
+    before its action is no longer seen after it — it went to the hand and left the table:
+    a requester who is given an object takes it and puts it away. So a give that touches is
+    worth 2.0, and what the robot learnt of touching keeps its worth. What the robot sees
     only — its camera's detections and its touch sensors; a missed detection can fool it
     now and then, as it would a child.
 
@@ -99,9 +97,8 @@ def given_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, n
         image_width: Width of its camera image (px).
     """
     radius = GIVE_RADIUS * image_width / NOMINAL_WIDTH
-    touched = touch_success(before, after)
-    given = touched and before is not None and _taken_from_near_a_hand(before, after, radius)
-    return touched + (1.0 if given else 0.0)
+    given = before is not None and _taken_from_near_a_hand(before, after, radius)
+    return touch_success(before, after) + (1.0 if given else 0.0)
 
 
 #: Success signals by name: ``f(observation before, observation after, *, image_width)

@@ -62,22 +62,17 @@ def test_given_success_is_an_object_near_a_hand_leaving_the_robots_view():
                         ("hand", "human", 330, 120)])
     ball_only = observation([("ball", "object", 600, 500), ("hand", "human", 330, 120)])
     block_only = observation([("block", "object", 300, 200), ("hand", "human", 330, 120)])
-    def felt(o):
-        return dict(o, touch=np.array([1, 0, 0, 0], np.int8))
-
-    assert given(near, felt(ball_only)) == 2.0           # the block, by the hand, is gone
-    assert given(near, felt(block_only)) == 1.0          # the ball was nowhere near a hand
-    assert given(near, felt(near)) == 1.0 and given(None, felt(ball_only)) == 1.0
+    assert given(near, ball_only) == 1.0                 # the block, by the hand, is gone
+    assert given(near, block_only) == 0.0                # the ball was nowhere near a hand
+    assert given(near, near) == 0.0 and given(None, ball_only) == 0.0
     no_hand = observation([("block", "object", 300, 200)])
-    assert given(no_hand, felt(observation([]))) == 1.0  # nobody there to take it
-    # gone while its finger felt nothing: someone else gave it (or it was not seen)
-    assert given(near, ball_only) == 0.0 and given(near, near) == 0.0
-    assert given(ball_only, felt(ball_only)) == 1.0
+    assert given(no_hand, observation([])) == 0.0         # nobody there to take it
+    touched = dict(ball_only, touch=np.array([1, 0, 0, 0], np.int8))
+    assert given(near, touched) == 2.0 and given(ball_only, touched) == 1.0
     # the radius scales with the image: at half the width the hand is twice as far
     far = observation([("block", "object", 150, 100), ("hand", "human", 150, 10)])
-    gone = felt(observation([("hand", "human", 150, 10)]))
-    assert given(far, gone, image_width=780) == 2.0
-    assert given(far, gone, image_width=390) == 1.0
+    assert given(far, observation([("hand", "human", 150, 10)]), image_width=780) == 1.0
+    assert given(far, observation([("hand", "human", 150, 10)]), image_width=390) == 0.0
 
 
 def test_watching_an_object_moved_records_a_perceptual_schema():
