@@ -77,10 +77,7 @@ class SocialValues:
         (target,) = action.conditions
         if int(target.args[0]) != f:
             return                                  # a move beside the object, not a reach
-        row = (f, -1 if eff is None else eff, other)
-        if (kind, row) not in self._approach_seen:
-            self._approach_seen.add((kind, row))
-            self._approaches.setdefault(kind, []).append(row)
+        self._remember_approach(kind, (f, -1 if eff is None else eff, other))
 
     def _remember_approach(self, kind: str, row: tuple[int, int, Condition | None]) -> int:
         """The index of ``row`` among the remembered reaches for ``kind`` (added if new)."""

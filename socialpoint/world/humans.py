@@ -132,7 +132,6 @@ class _Demonstration:
     request: _Request
 
 
-
 @dataclass
 class HumanState:
     """What a human is doing (kept across env steps)."""
