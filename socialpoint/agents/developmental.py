@@ -337,7 +337,8 @@ class DevelopmentalAgent(SocialValues):
         #: field, effector field or -1, the nearest other's condition or None), in the order
         #: first tried.
         self._approaches: dict[str, list[tuple[int, int, Condition | None]]] = {}
-        self._approach_seen: set[tuple[str, tuple[int, int, Condition | None]]] = set()
+        #: ... and the index of each there.
+        self._approach_seen: dict[tuple[str, tuple[int, int, Condition | None]], int] = {}
         #: Watched outcomes of remembered reaches (``watch_weight``): (kind, row index) ->
         #: [sum of values x weight, weight]; the scene awaiting its outcome.
         self._watched: dict[tuple[str, int], list[float]] = {}
@@ -1148,15 +1149,13 @@ class DevelopmentalAgent(SocialValues):
         self._target_fields = {str(kind): {int(f) for f in fs}
                                for kind, fs in state["target_fields"].items()}
         self.rng = rng
-        self._approaches, self._approach_seen = {}, set()
+        self._approaches, self._approach_seen = {}, {}
         for kind, rows in state.get("approaches", {}).items():
             for a, e, o in rows:
                 other = None if o is None else Condition(str(o[0]), (int(o[1]),))
                 if other is not None and other.kind not in _OTHERS:
                     raise ValueError(f"approaches: {o!r} is not a hand or other effector")
-                row = (int(a), int(e), other)
-                self._approach_seen.add((str(kind), row))
-                self._approaches.setdefault(str(kind), []).append(row)
+                self._remember_approach(str(kind), (int(a), int(e), other))
         watched = state.get("watched", {"outcomes": [], "pending": None})
         self._watched = {}
         for kind, i, total, weight in watched["outcomes"]:

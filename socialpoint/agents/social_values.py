@@ -58,13 +58,15 @@ class SocialValues:
             got = self._gotos[f] = TargetAction(frozenset({effector(f)}))
         return got
 
-    def _nearest_other(self, percept: Percept, f: int) -> Condition | None:
-        """The hand or other robot's effector seen nearest to visual field ``f``."""
+    def _nearest_other(self, percept: Percept, f: int, *, besides: Condition | None = None
+                       ) -> Condition | None:
+        """The hand or other robot's effector seen nearest to visual field ``f`` (other than
+        ``besides``)."""
         vf = self.memory.visual_fields
         cu, cv = vf.centre(f)
         best, best_key = None, None
         for c in percept.conditions:
-            if c.kind in _OTHERS:
+            if c.kind in _OTHERS and c != besides:
                 hu, hv = vf.centre(int(c.args[0]))
                 key = ((hu - cu) ** 2 + (hv - cv) ** 2, c.kind, int(c.args[0]))
                 if best_key is None or key < best_key:
@@ -81,12 +83,12 @@ class SocialValues:
 
     def _remember_approach(self, kind: str, row: tuple[int, int, Condition | None]) -> int:
         """The index of ``row`` among the remembered reaches for ``kind`` (added if new)."""
-        rows = self._approaches.setdefault(kind, [])
-        if (kind, row) not in self._approach_seen:
-            self._approach_seen.add((kind, row))
+        i = self._approach_seen.get((kind, row))
+        if i is None:
+            rows = self._approaches.setdefault(kind, [])
+            i = self._approach_seen[(kind, row)] = len(rows)
             rows.append(row)
-            return len(rows) - 1
-        return rows.index(row)
+        return i
 
     def watch_outcome(self, before: Percept, after: Percept) -> None:
         """Mirror valuing (``watch_weight`` > 0): a scene in which someone else's hand, seen
@@ -106,19 +108,14 @@ class SocialValues:
             got[1] += w
         if after.touching:
             return
-        others = [c for c in before.conditions if c.kind in _OTHERS]
-        if len(others) < 2:
-            return
-        vf = self.memory.visual_fields
         for kind, a in before.objects:
             now = [f for k, f in after.objects if k == kind]
             if len(now) != 1 or now[0] == a or sum(k == kind for k, _ in before.objects) != 1:
                 continue
-            cu, cv = vf.centre(a)
-            by_distance = sorted(others, key=lambda c: (
-                (vf.centre(int(c.args[0]))[0] - cu) ** 2 + (vf.centre(int(c.args[0]))[1] - cv) ** 2,
-                c.kind, int(c.args[0])))
-            actor, other = by_distance[0], by_distance[1]
+            actor = self._nearest_other(before, a)
+            other = None if actor is None else self._nearest_other(before, a, besides=actor)
+            if other is None:
+                return                                  # nobody else there to give to
             i = self._remember_approach(kind, (a, int(actor.args[0]), other))
             self._watch_pending = (kind, i, now[0])
             return

@@ -130,6 +130,14 @@ class HumanProfile:
             d["behaviours"] = list(self.behaviours)
         return d
 
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> HumanProfile:
+        """A profile from :meth:`to_dict` output."""
+        d = dict(data)
+        if d.get("behaviours") is not None:
+            d["behaviours"] = tuple(d["behaviours"])
+        return cls(**d)
+
 
 @dataclass(frozen=True, kw_only=True)
 class DevelopConfig:
@@ -393,9 +401,7 @@ class DevelopConfig:
             if not isinstance(d["other_humans"], list | tuple) or not all(
                     isinstance(h, Mapping) for h in d["other_humans"]):
                 raise TypeError(f"other_humans must be a list of profiles, got {d['other_humans']!r}")
-            d["other_humans"] = tuple(
-                HumanProfile(**{k: tuple(v) if k == "behaviours" and v is not None else v
-                                for k, v in h.items()}) for h in d["other_humans"])
+            d["other_humans"] = tuple(HumanProfile.from_dict(h) for h in d["other_humans"])
         if d.get("vocabulary") is not None:
             d["vocabulary"] = Vocabulary.from_dict(d["vocabulary"])
         return cls(**d)

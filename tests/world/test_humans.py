@@ -296,6 +296,7 @@ def test_a_request_made_anew_is_not_shown_at_once_and_a_stale_showing_goes_home(
                 made[step] = e
             if e["event"] == "demonstrate":
                 assert step - max(s for s in made if s <= step) >= 3, (step, made)
+    assert len(made) >= 3                                  # requests did end and begin anew
     w.close()
     # behind an object, then the request goes: the hand goes home
     w = _two_humans(ASKS, SHOWS)
