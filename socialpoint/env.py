@@ -131,7 +131,12 @@ vocabulary=None, presence_cues=False)``
   Off (default): grey bodies that no camera detects, as before. The detection slots grow
   by two per human when on;
 * ``HumanConfig(demonstrate=True)`` — a human who shows the robots how another human's
-  unanswered request is answered (stage 4's experimenter; see the version history).
+  unanswered request is answered (stage 4's experimenter; see the version history);
+* ``HumanConfig(present_through=k)`` — an experimenter who asks robot ``k`` (a robot
+  teacher) to present objects to the others: she puts an object for another robot beyond
+  its reach, where ``k`` can push it, and asks ``k`` for it with her hand held out on the
+  other's side (``infos`` event ``ask_to_present``); when it has come 4 cm nearer her hand
+  she leaves it there (``presented``, with whether it is now in the other's reach).
 
 Version history
 ---------------
@@ -148,7 +153,9 @@ Version history
   humans who show gives (``HumanConfig(demonstrate=True)``: when another human's request
   has waited ``demonstrate_after`` steps, her hand goes behind the object, then slides it
   towards the one who asked, who takes it at the next step's start; an ``infos`` event
-  ``demonstrate``; off by default, and with one human nothing changes).
+  ``demonstrate``; off by default, and with one human nothing changes); an experimenter
+  who asks a robot to present (``HumanConfig(present_through=...)``, events
+  ``ask_to_present`` and ``presented``; off by default, bytes as before).
 """
 
 from __future__ import annotations

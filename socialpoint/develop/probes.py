@@ -44,7 +44,7 @@ def probe_config(cfg: DevelopConfig) -> DevelopConfig:
                                  seating=cfg.seating)
     return replace(cfg, robots=1, seating=(robots[0], *humans),
                    policies=None if cfg.policies is None else cfg.policies[:1],
-                   far_reachable_by=None)
+                   far_reachable_by=None, present_through=None)
 
 
 def probe_generator(cfg: DevelopConfig) -> np.random.Generator:

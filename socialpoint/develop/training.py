@@ -62,7 +62,8 @@ _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_at
                                       "presence_every": 10}
 #: Fields a config written before them does not name, at their defaults: presence's and
 #: stage 4's demonstrations (left out of :meth:`DevelopConfig.to_dict` at these values).
-_LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True}
+_LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
+                                    "present_through": None}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False}
@@ -202,6 +203,11 @@ class DevelopConfig:
             when the robot does not answer it (``HumanConfig.demonstrate``: her hand goes
             behind the object and slides it to the one who asked), for the robot to watch;
             it needs a second human at the table (``humans >= 2``).
+        present_through: A robot (not the student) the humans ask to present objects to the
+            others (``HumanConfig.present_through``: a robot teacher that presents when the
+            experiment asks): an object for another robot is put beyond that robot's reach,
+            where this one can push it, and this one is asked for it; None: the humans put
+            presented objects down themselves.
     """
 
     seed: int = 0
@@ -238,6 +244,7 @@ class DevelopConfig:
     p_attending: float = 1.0
     presence_every: int = 10
     demonstrations: bool = True
+    present_through: int | None = None
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
@@ -251,6 +258,11 @@ class DevelopConfig:
         flag("joint_sync", self.joint_sync)
         if self.far_reachable_by is not None:
             integer("far_reachable_by", self.far_reachable_by, lo=0, hi=self.robots - 1)
+        if self.present_through is not None:
+            integer("present_through", self.present_through, lo=0, hi=self.robots - 1)
+            if self.present_through == self.student:
+                raise ValueError(f"present_through must be another robot than the student "
+                                 f"(arm_{self.student}), got {self.present_through!r}")
         if not isinstance(self.camera, tuple | list) or len(self.camera) != 2:
             raise ValueError(f"camera must be (width, height), got {self.camera!r}")
         for name, v in zip(("camera width", "camera height"), self.camera, strict=True):
@@ -329,7 +341,8 @@ class DevelopConfig:
                            placement_noise=profile.placement_noise, p_present=profile.p_present,
                            p_attending=profile.p_attending,
                            presence_every=profile.presence_every,
-                           demonstrate="demonstrate" in on and self.demonstrations)
+                           demonstrate="demonstrate" in on and self.demonstrations,
+                           present_through=self.present_through)
 
     def human_configs(self, setup: Setup | None = None) -> HumanConfig | tuple[HumanConfig, ...]:
         """What the humans do under ``setup``: the caregiver's profile for all, or with

@@ -85,6 +85,11 @@ class Teacher:
         behaviours: Which of the behaviours a stage switches on a human takes part in (None:
             all); for the humans after the first (``table.human_profiles``), e.g. an
             experimenter who only shows gives: ``["demonstrate"]``.
+        presents: A robot teacher presents the objects when the experiment asks
+            (``DevelopConfig.present_through``): the human puts an object for the student
+            beyond its reach, where the teacher can push it, and asks the teacher for it with
+            her hand on the student's side; what reaches the student is what the teacher
+            pushes. False: the human presents them herself.
     """
 
     name: str
@@ -102,6 +107,7 @@ class Teacher:
     p_attending: float = 1.0
     presence_every: int = 10
     behaviours: tuple[str, ...] | None = None
+    presents: bool = False
 
     @property
     def noise(self) -> dict[str, float]:
@@ -334,11 +340,12 @@ _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylind
           "human_profiles", "presence", "demonstrations"}
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
-            "answer_p", "overlook", "p_present", "p_attending", "presence_every", "behaviours"}
+            "answer_p", "overlook", "p_present", "p_attending", "presence_every", "behaviours",
+            "presents"}
 #: What only a scripted human teacher has.
 _HUMAN_ONLY = ("p_help", "help_delay", "p_present", "p_attending", "presence_every")
 #: What only a robot teacher has (the noises of its seat).
-_ROBOT_ONLY = ("agent_file", "answer_p", "overlook")
+_ROBOT_ONLY = ("agent_file", "answer_p", "overlook", "presents")
 _CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
 
 
@@ -589,7 +596,8 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
             raise ck.fail(f"{p}.{key}", "a robot teacher answers with what it learnt; "
                                         f"{key} is a scripted human's")
     noise = {"answer_p": ck.num(t.get("answer_p", 1.0), f"{p}.answer_p", lo=0, hi=1),
-             "overlook": ck.num(t.get("overlook", 0.0), f"{p}.overlook", lo=0, hi=1)}
+             "overlook": ck.num(t.get("overlook", 0.0), f"{p}.overlook", lo=0, hi=1),
+             "presents": ck.bool_(t.get("presents", False), f"{p}.presents")}
     if "agent_file" not in t:                 # a noise for conditions taught_by another
         return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=0,
                        seat=_teacher_seat(ck, p, table), **common, **noise)
@@ -613,7 +621,8 @@ def _noise_profile(ck: _Checker, path: str, value: Any, teachers: Mapping[str, T
     if t is None or t.kind != "robot" or t.agent_file is not None:
         raise ck.fail(path, f"with taught_by the teacher is the earlier condition's robot; "
                             f"teacher may only name a robot profile without agent_file that "
-                            f"gives its noise (answer_p, overlook), got {name!r}")
+                            f"gives its noise (answer_p, overlook) or asks it to present "
+                            f"(presents), got {name!r}")
     return name
 
 
@@ -636,7 +645,8 @@ def _lineage_teacher(ck: _Checker, path: str, name: str, table: Table,
     job has run (``JobSpec.teacher_job``)."""
     extra = {} if noise is None else {
         "answer_p": noise.answer_p, "overlook": noise.overlook,
-        "placement_noise": noise.placement_noise, "present_every": noise.present_every}
+        "placement_noise": noise.placement_noise, "present_every": noise.present_every,
+        "presents": noise.presents}
     return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2,
                    seat=_teacher_seat(ck, path, table), **extra)
 

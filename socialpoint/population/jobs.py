@@ -161,7 +161,8 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 other_humans=others, vocabulary=exp.vocabulary,
                                 presence=exp.table.presence, p_present=t.p_present,
                                 p_attending=t.p_attending, presence_every=t.presence_every,
-                                demonstrations=exp.table.demonstrations)
+                                demonstrations=exp.table.demonstrations,
+                                present_through=helper if t.presents else None)
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed,
                                teacher=t.name if cond.taught_by is None else cond.taught_by,
                                teacher_kind=t.kind, generation=gen, develop=cfg,

@@ -298,6 +298,11 @@ class HumanConfig:
             ``demonstrate_push`` metres towards the one who asked, who takes it.
         demonstrate_after: Env steps a request waits before she shows how it is answered.
         demonstrate_push: How far she slides the object towards the requester (m).
+        present_through: A robot she asks to present objects (an experimenter with a robot
+            teacher): a presentation to another robot goes beyond that robot's reach, where
+            this one can push it, and she asks this one for it with her hand waiting on the
+            other's side; once it has come ``TAKE_DISTANCE`` nearer her hand she leaves it
+            there. None: she puts presented objects down herself.
     """
 
     present: bool = True
@@ -320,6 +325,7 @@ class HumanConfig:
     demonstrate: bool = False
     demonstrate_after: int = 2
     demonstrate_push: float = 0.07
+    present_through: int | None = None
 
     @property
     def comes_and_goes(self) -> bool:
@@ -348,6 +354,8 @@ class HumanConfig:
         integer("request_timeout", self.request_timeout, lo=1, hi=MAX_EPISODE_LENGTH)
         integer("demonstrate_after", self.demonstrate_after, lo=0, hi=MAX_EPISODE_LENGTH)
         number("demonstrate_push (m)", self.demonstrate_push, lo=0.01, hi=0.5)
+        if self.present_through is not None:
+            integer("present_through", self.present_through, lo=0, hi=3)
         number("hand_speed", self.hand_speed, positive=True)
         number("placement_noise (m)", self.placement_noise, lo=0.0, hi=1.0)
         _probability("p_present", self.p_present)
@@ -548,10 +556,11 @@ class WorldConfig:
             raise TypeError(f"vocabulary must be a Vocabulary, got {self.vocabulary!r}")
         integer("robots", self.robots, lo=1, hi=4)
         integer("humans", self.humans, lo=0, hi=3)
-        helper = self.objects.far_reachable_by
-        if helper is not None and helper >= self.robots:
-            raise ValueError(f"far_reachable_by must be one of the {self.robots} robots "
-                             f"(0-{self.robots - 1}), got {helper!r}")
+        for name, helper in (("far_reachable_by", self.objects.far_reachable_by),
+                             ("present_through", self.human.present_through)):
+            if helper is not None and helper >= self.robots:
+                raise ValueError(f"{name} must be one of the {self.robots} robots "
+                                 f"(0-{self.robots - 1}), got {helper!r}")
         if self.vision not in VISION_BACKENDS:
             raise ValueError(f"unknown vision backend {self.vision!r}; choose one of {VISION_BACKENDS}")
         n = self.robots + self.humans

@@ -60,6 +60,8 @@ HAND_RADIUS = 0.03
 #: How much nearer to the requester (m, table plane) a requested object must come for her
 #: to take it.
 TAKE_DISTANCE = 0.04
+#: How far short of a requested object (m, table plane) her hand stops.
+REQUEST_STOP = 0.12
 #: Height (m) of a taken object in the requester's lap: below the table top, where no
 #: camera sees it (``World.entities`` skips objects below -0.2 m).
 LAP_HEIGHT = -0.3
@@ -121,6 +123,8 @@ class _Request:
     started: int = 0                   # the env step it was made in
     shown_at: int | None = None        # the env step another human slid it to her in
     shown_by: int | None = None        # the human showing how it is answered
+    towards: np.ndarray | None = None  # asked for another robot: where her hand waits (xy)
+    for_robot: int | None = None       # asked for another robot: that robot
 
 
 @dataclass
@@ -333,7 +337,7 @@ class ScriptedHuman:
                             self._fetch(world, robot, obj)
                             return
         if cfg.present and step % cfg.present_every == 0:
-            self._present(world)
+            self._present(world, step)
             if any(m.blocking for m in st.motions):
                 return
         if cfg.request and self.rng.random() < cfg.p_request:
@@ -431,7 +435,8 @@ class ScriptedHuman:
                     return p
         return p
 
-    def _pick_and_place(self, world: World, obj: TableObject, xy: np.ndarray) -> None:
+    def _pick_and_place(self, world: World, obj: TableObject, xy: np.ndarray) -> np.ndarray:
+        """Carry ``obj`` to ``xy`` (with placement noise) and go home; returns where it is put."""
         noise = self.rng.normal(0.0, self.cfg.placement_noise, size=2)
         xy = np.asarray(xy, dtype=np.float64) + noise
         pos = world.scene.position(obj)
@@ -442,6 +447,7 @@ class ScriptedHuman:
         st.motions.append(_Motion(np.array([xy[0], xy[1], z + 0.06]), carry=obj))
         st.motions.append(_Motion(np.array([xy[0], xy[1], z + 0.03]), carry=obj, release=True))
         st.motions.append(_Motion(self.rest.copy(), blocking=False))
+        return xy
 
     def _fetch(self, world: World, robot: int, obj: TableObject) -> None:
         drop = self._drop_point(world, robot)
@@ -457,7 +463,7 @@ class ScriptedHuman:
                 return obj
         return None
 
-    def _present(self, world: World) -> None:
+    def _present(self, world: World, step: int) -> None:
         objs = world.available_objects()
         if not objs:
             return
@@ -465,6 +471,10 @@ class ScriptedHuman:
         pool = fallen or objs                      # put fallen objects back first
         obj = pool[int(self.rng.integers(len(pool)))]
         robot = int(self.rng.integers(len(world.arms)))
+        via = self.cfg.present_through
+        if via is not None and robot != via:
+            self._present_through(world, step, obj, robot, via)
+            return
         in_reach = bool(self.rng.random() < self.cfg.p_present_in_reach)
         xy = world.random_spot(self.rng, robot, in_reach=in_reach)
         if xy is None:
@@ -472,6 +482,30 @@ class ScriptedHuman:
         world.log_event("present", human=self.index, robot=robot, object=obj.name,
                         in_reach=in_reach)
         self._pick_and_place(world, obj, xy)
+
+    def _present_through(self, world: World, step: int, obj: TableObject, robot: int,
+                         via: int) -> None:
+        """Present ``obj`` to ``robot`` through robot ``via`` (``cfg.present_through``): put
+        it beyond ``robot``'s reach where ``via`` can push it, then ask ``via`` for it on
+        ``robot``'s behalf — her hand waits ``REQUEST_STOP`` from the object on the side of
+        ``robot``'s front (she says the request and the object's word when speaking). Once
+        the object has come ``TAKE_DISTANCE`` nearer her hand she leaves it there, for
+        ``robot``; after ``request_timeout`` env steps she gives up. Whether ``via`` pushes
+        is its own doing."""
+        xy = world.random_spot(self.rng, robot, in_reach=False, reachable_by=via)
+        if xy is None:
+            return
+        xy = self._pick_and_place(world, obj, xy)
+        front = world.arms[robot].to_world(np.array([0.6 * world.arms[robot].cfg.reach, 0.0,
+                                                     0.0]))[:2]
+        d = front - xy
+        wait = xy + d / max(float(np.linalg.norm(d)), 1e-9) * REQUEST_STOP
+        st = self.state
+        st.motions[-1] = _Motion(np.array([wait[0], wait[1], 0.10]), blocking=True)
+        st.request = _Request(obj, via, REQUEST_STOP, self.cfg.request_timeout, started=step,
+                              towards=wait, for_robot=robot)
+        self._say(world, REQUEST, obj.kind)
+        world.log_event("ask_to_present", human=self.index, robot=via, to=robot, object=obj.name)
 
     def _start_request(self, world: World, step: int) -> None:
         candidates = []
@@ -486,7 +520,7 @@ class ScriptedHuman:
         pos = world.scene.position(obj)
         d = pos[:2] - self.rest[:2]
         dist = float(np.linalg.norm(d))
-        stop = self.rest[:2] + d * max(0.0, (dist - 0.12) / dist)
+        stop = self.rest[:2] + d * max(0.0, (dist - REQUEST_STOP) / dist)
         self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
         self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout, started=step)
         self._say(world, REQUEST, obj.kind)
@@ -525,7 +559,7 @@ class ScriptedHuman:
         for other in world.humans:
             req = other.state.request
             if (other is self or req is None or req.shown_by is not None or not other.attends
-                    or world.is_carried(req.obj)):
+                    or world.is_carried(req.obj) or req.for_robot is not None):
                 continue
             if step - req.started < self.cfg.demonstrate_after:
                 continue
@@ -548,13 +582,23 @@ class ScriptedHuman:
 
     def _take_if_given(self, world: World) -> bool:
         """Take the requested object if it has come ``TAKE_DISTANCE`` nearer to her: her hand
-        goes to it and puts it away in her lap, below the table edge (out of view)."""
+        goes to it and puts it away in her lap, below the table edge (out of view). Asked for
+        another robot (:meth:`_present_through`), it must come that much nearer her waiting
+        hand, and she leaves it where it is."""
         req = self.state.request
         assert req is not None
         pos = world.scene.position(req.obj)
-        dist = float(np.linalg.norm(pos[:2] - self.rest[:2]))
+        ref = self.rest[:2] if req.towards is None else req.towards
+        dist = float(np.linalg.norm(pos[:2] - ref))
         if dist > req.start_distance - TAKE_DISTANCE:
             return False
+        if req.for_robot is not None:          # asked for another robot: she leaves it there
+            world.log_event("presented", human=self.index, robot=req.robot, to=req.for_robot,
+                            object=req.obj.name,
+                            in_reach=bool(world.arms[req.for_robot].in_reach(pos[:2])))
+            self.state.request = None
+            self.state.motions.append(_Motion(self.rest.copy(), blocking=False))
+            return True
         world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
         self.state.request = None
         lap, _ = seat_pose(world.cfg.table, self.seat, 0.12)

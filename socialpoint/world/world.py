@@ -119,6 +119,10 @@ class World:
                                                            for h in profiles):
                 raise ValueError(f"human must be a HumanConfig or one per human "
                                  f"({self.cfg.humans}), got {human!r}")
+        for h in profiles:
+            if h.present_through is not None and h.present_through >= len(self.arms):
+                raise ValueError(f"present_through must be one of the {len(self.arms)} robots "
+                                 f"(0-{len(self.arms) - 1}), got {h.present_through!r}")
         layout = dict(layout or {})
         names = {o for o in self._object_names()}
         for name, where in layout.items():

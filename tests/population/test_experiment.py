@@ -46,6 +46,11 @@ BROKEN = {
                             "teachers.helpful.p_help: must be <= 1"),
     "unknown_teacher_key": (GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_dealy = 1.0"),
                             "teachers.never.help_dealy: unknown key"),
+    "presents_on_a_human": (GOOD.replace("p_help = 0.0", "p_help = 0.0\npresents = true"),
+                            "teachers.never.presents: only a robot teacher has presents"),
+    "presents_not_a_flag": (GOOD.replace("[[conditions]]", '[teachers.shows]\nkind = "robot"\n'
+                                         'presents = "yes"\n[[conditions]]', 1),
+                            "teachers.shows.presents"),
     "unknown_teacher": (GOOD.replace('teacher = "never"', 'teacher = "nobody"'),
                         "conditions[1].teacher: unknown teacher 'nobody'"),
     "too_many_at_table": (GOOD.replace("steps = 100", "steps = 100\n[table]\nseats = 3\nhumans = 3"),
@@ -285,6 +290,19 @@ def test_an_experimenter_profile_reaches_the_jobs():
         assert experimenter.behaviours == ("demonstrate",)
         _, shows = job.develop.human_configs(stage(4).setup)
         assert shows.demonstrate and not (shows.request or shows.present or shows.fetch)
+
+
+def test_a_robot_teacher_that_presents_reaches_the_jobs():
+    text = GOOD.replace("[[conditions]]", '[teachers.presenting]\nkind = "robot"\n'
+                        "presents = true\n[[conditions]]", 1) + (
+        '[[conditions]]\nname = "c"\ntaught_by = "a"\nteacher = "presenting"\n'
+        '[[conditions]]\nname = "d"\ntaught_by = "a"\n')
+    specs = {s.condition: s for s in job_specs(loads_experiment(text))}
+    teacher = specs["c"].develop.robots - 1                  # the robot teacher's seat
+    assert teacher == 1 and specs["c"].develop.present_through == teacher
+    assert specs["c"].develop.caregiver().present_through == teacher
+    assert specs["d"].develop.present_through is None and specs["a"].develop.present_through is None
+    assert "present_through" not in specs["d"].develop.to_dict()   # as before it existed
 
 
 def test_demonstrations_reach_the_jobs():

@@ -322,3 +322,71 @@ def test_with_three_humans_one_shows_each_request():
                 for step in range(6)]
     assert sum(per_step) == 1, per_step
     w.close()
+
+
+def _teacher_table(human: HumanConfig) -> World:
+    """Robot 0 (a student) and robot 1 (a teacher) side by side, one human across."""
+    w = World(cfg=WorldConfig(robots=2, humans=1, human=human, noise="ideal", seating=(0, 1, 4),
+                              objects=ObjectsConfig(blocks=1, balls=0)))
+    w.reset(np.random.SeedSequence(5))
+    return w
+
+
+def _asked(w: World, first_step: int = 0) -> tuple[int, dict]:
+    for step in range(first_step, first_step + 40):
+        events = w.step([None, None], [], step).events
+        asked = [e for e in events if e["event"] == "ask_to_present"]
+        if asked:
+            return step, asked[0]
+        assert not [e for e in events if e["event"] == "presented"]
+    raise AssertionError("she never asked the teacher to present")
+
+
+def test_an_experimenter_asks_a_robot_to_present_and_leaves_what_it_pushed():
+    w = _teacher_table(HumanConfig(present=True, present_every=1, fetch=False, speak=True,
+                                   present_through=1, request_timeout=4))
+    step, asked = _asked(w)
+    assert asked["robot"] == 1 and asked["to"] == 0
+    obj = next(o for o in w.scene.objects if o.name == asked["object"])
+    human = w.humans[0]
+    step += 1
+    w.step([None, None], [], step)                 # she carries it there and holds out her hand
+    pos = w.scene.position(obj)[:2]
+    assert not w.arms[0].in_reach(pos) and w.arms[1].in_reach(pos)
+    wait = human.state.request.towards
+    assert np.hypot(*(human.hand_pos[:2] - wait)) < 1e-6
+    assert abs(np.hypot(*(wait - pos)) - 0.12) < 0.02
+    front = w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2]
+    assert np.hypot(*(wait - front)) < np.hypot(*(pos - front))   # her hand on the student's side
+    # a teacher's push towards her hand (by hand here): she leaves the object for the student
+    u = (wait - pos) / np.linalg.norm(wait - pos)
+    w.scene.place(obj, pos + 0.06 * u)
+    events = w.step([None, None], [], step + 1).events
+    done = [e for e in events if e["event"] == "presented"]
+    assert done and done[0]["to"] == 0 and done[0]["robot"] == 1
+    assert not [e for e in events if e["event"] == "took"]
+    assert w.scene.position(obj)[2] > 0          # on the table still, nearer the student
+    w.close()
+
+
+def test_a_robot_that_does_not_push_leaves_the_presentation_undone():
+    w = _teacher_table(HumanConfig(present=True, present_every=1, fetch=False,
+                                   present_through=1, request_timeout=3))
+    step, asked = _asked(w)
+    obj = next(o for o in w.scene.objects if o.name == asked["object"])
+    events = []
+    for s in range(step + 1, step + 6):
+        events += w.step([None, None], [], s).events
+    assert "request_ended" in [e["event"] for e in events]
+    assert not [e for e in events if e["event"] in ("presented", "took")]
+    assert not w.arms[0].in_reach(w.scene.position(obj)[:2])
+    w.close()
+
+
+def test_presenting_through_a_robot_that_is_not_there_is_refused():
+    with pytest.raises(ValueError, match="present_through.*got 2"):
+        WorldConfig(robots=2, humans=1, human=HumanConfig(present_through=2))
+    w = _world(HumanConfig())
+    with pytest.raises(ValueError, match="present_through.*got 1"):
+        w.reset(np.random.SeedSequence(1), human=HumanConfig(present_through=1))
+    w.close()
