@@ -83,8 +83,11 @@ Ground truth for evaluation only (policies must not read it), per agent:
 ``object_positions`` (world, m), ``object_kinds``, ``fingertip`` (world, m),
 ``in_reach`` (object name -> bool), ``pointing_at`` (what a human observer
 judges the robot to be pointing at, or None), ``touching_objects``, ``events``
-(present / judged_pointing / fetch / request / took / said, shared by all
-agents; with humans who come and go also ``presence``), ``sim_steps``,
+(present / judged_pointing / fetch / request / took / request_ended / said, shared by
+all agents; with humans who come and go also ``presence``; with humans who show gives
+``demonstrate``; with a human who asks a robot to present ``ask_to_present`` /
+``pushed_nearer`` / ``presented`` / ``present_skipped``, and ``request_ended`` with
+``to``), ``sim_steps``,
 ``detections_dropped``; with ``presence_cues``, ``humans_present`` and ``humans_attending``
 (one bool per human: at her seat; at her seat and attending).
 
@@ -135,8 +138,11 @@ vocabulary=None, presence_cues=False)``
 * ``HumanConfig(present_through=k)`` — an experimenter who asks robot ``k`` (a robot
   teacher) to present objects to the others: she puts an object for another robot beyond
   its reach, where ``k`` can push it, and asks ``k`` for it with her hand held out on the
-  other's side (``infos`` event ``ask_to_present``); when it has come 4 cm nearer her hand
-  she leaves it there (``presented``, with whether it is now in the other's reach).
+  other's side (``infos`` event ``ask_to_present``); each time it has come 4 cm nearer her
+  hand she holds her hand out beyond it again (``pushed_nearer``), and once it lies in the
+  other's reach she leaves it there (``presented``); after ``request_timeout`` steps with
+  no push her way she gives up (``request_ended`` with ``to``). While she waits she judges
+  no pointing.
 
 Version history
 ---------------

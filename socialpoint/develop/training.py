@@ -206,7 +206,8 @@ class DevelopConfig:
         present_through: A robot (not the student) the humans ask to present objects to the
             others (``HumanConfig.present_through``: a robot teacher that presents when the
             experiment asks): an object for another robot is put beyond that robot's reach,
-            where this one can push it, and this one is asked for it; None: the humans put
+            where this one can push it, and this one is asked for it until the object lies
+            in the other's reach or no push has come for a while; None: the humans put
             presented objects down themselves.
     """
 

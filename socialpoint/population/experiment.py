@@ -88,8 +88,9 @@ class Teacher:
         presents: A robot teacher presents the objects when the experiment asks
             (``DevelopConfig.present_through``): the human puts an object for the student
             beyond its reach, where the teacher can push it, and asks the teacher for it with
-            her hand on the student's side; what reaches the student is what the teacher
-            pushes. False: the human presents them herself.
+            her hand on the student's side, until it lies in the student's reach or no push
+            has come for a while; what reaches the student is what the teacher pushes.
+            False: the human presents them herself.
     """
 
     name: str

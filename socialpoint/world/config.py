@@ -301,8 +301,10 @@ class HumanConfig:
         present_through: A robot she asks to present objects (an experimenter with a robot
             teacher): a presentation to another robot goes beyond that robot's reach, where
             this one can push it, and she asks this one for it with her hand waiting on the
-            other's side; once it has come ``TAKE_DISTANCE`` nearer her hand she leaves it
-            there. None: she puts presented objects down herself.
+            other's side; each time it has come ``TAKE_DISTANCE`` nearer her hand she holds
+            it out beyond it again, and once it lies in the other's reach she leaves it
+            there (after ``request_timeout`` steps with no push her way she gives up; while
+            she waits she judges no pointing). None: she puts presented objects down herself.
     """
 
     present: bool = True

@@ -488,24 +488,35 @@ class ScriptedHuman:
         """Present ``obj`` to ``robot`` through robot ``via`` (``cfg.present_through``): put
         it beyond ``robot``'s reach where ``via`` can push it, then ask ``via`` for it on
         ``robot``'s behalf — her hand waits ``REQUEST_STOP`` from the object on the side of
-        ``robot``'s front (she says the request and the object's word when speaking). Once
-        the object has come ``TAKE_DISTANCE`` nearer her hand she leaves it there, for
-        ``robot``; after ``request_timeout`` env steps she gives up. Whether ``via`` pushes
-        is its own doing."""
+        ``robot``'s front (she says the request and the object's word when speaking). Each
+        time the object has come ``TAKE_DISTANCE`` nearer her hand she holds her hand out
+        ``REQUEST_STOP`` beyond it again, her patience renewed; once it lies in ``robot``'s
+        reach she leaves it there. After ``request_timeout`` env steps without it coming
+        nearer she gives up. Whether ``via`` pushes is its own doing. With no spot where
+        ``via`` can push it she presents nothing (event ``present_skipped``)."""
         xy = world.random_spot(self.rng, robot, in_reach=False, reachable_by=via)
         if xy is None:
+            world.log_event("present_skipped", human=self.index, robot=via, to=robot,
+                            object=obj.name, reason="no free spot beyond its reach that the "
+                                                    "robot asked can push from every side")
             return
         xy = self._pick_and_place(world, obj, xy)
-        front = world.arms[robot].to_world(np.array([0.6 * world.arms[robot].cfg.reach, 0.0,
-                                                     0.0]))[:2]
-        d = front - xy
-        wait = xy + d / max(float(np.linalg.norm(d)), 1e-9) * REQUEST_STOP
+        wait = self._beyond(world, xy, robot)
         st = self.state
         st.motions[-1] = _Motion(np.array([wait[0], wait[1], 0.10]), blocking=True)
         st.request = _Request(obj, via, REQUEST_STOP, self.cfg.request_timeout, started=step,
                               towards=wait, for_robot=robot)
         self._say(world, REQUEST, obj.kind)
         world.log_event("ask_to_present", human=self.index, robot=via, to=robot, object=obj.name)
+
+    @staticmethod
+    def _beyond(world: World, xy: np.ndarray, robot: int) -> np.ndarray:
+        """Where her hand waits for an object at ``xy`` to be pushed to ``robot``:
+        ``REQUEST_STOP`` from it towards the spot in front of ``robot`` (0.6 of its reach)."""
+        arm = world.arms[robot]
+        front = arm.to_world(np.array([0.6 * arm.cfg.reach, 0.0, 0.0]))[:2]
+        d = front - xy
+        return xy + d / max(float(np.linalg.norm(d)), 1e-9) * REQUEST_STOP
 
     def _start_request(self, world: World, step: int) -> None:
         candidates = []
@@ -582,23 +593,16 @@ class ScriptedHuman:
 
     def _take_if_given(self, world: World) -> bool:
         """Take the requested object if it has come ``TAKE_DISTANCE`` nearer to her: her hand
-        goes to it and puts it away in her lap, below the table edge (out of view). Asked for
-        another robot (:meth:`_present_through`), it must come that much nearer her waiting
-        hand, and she leaves it where it is."""
+        goes to it and puts it away in her lap, below the table edge (out of view). An ask for
+        another robot goes to :meth:`_follow_ask`. True if she took, left or followed it."""
         req = self.state.request
         assert req is not None
         pos = world.scene.position(req.obj)
-        ref = self.rest[:2] if req.towards is None else req.towards
-        dist = float(np.linalg.norm(pos[:2] - ref))
+        if req.for_robot is not None:
+            return self._follow_ask(world, req, pos)
+        dist = float(np.linalg.norm(pos[:2] - self.rest[:2]))
         if dist > req.start_distance - TAKE_DISTANCE:
             return False
-        if req.for_robot is not None:          # asked for another robot: she leaves it there
-            world.log_event("presented", human=self.index, robot=req.robot, to=req.for_robot,
-                            object=req.obj.name,
-                            in_reach=bool(world.arms[req.for_robot].in_reach(pos[:2])))
-            self.state.request = None
-            self.state.motions.append(_Motion(self.rest.copy(), blocking=False))
-            return True
         world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
         self.state.request = None
         lap, _ = seat_pose(world.cfg.table, self.seat, 0.12)
@@ -610,6 +614,31 @@ class ScriptedHuman:
         st.motions.append(_Motion(self.rest.copy(), blocking=False))
         return True
 
+    def _follow_ask(self, world: World, req: _Request, pos: np.ndarray) -> bool:
+        """An ask for another robot (:meth:`_present_through`): once the object lies, on the
+        table, in that robot's reach she leaves it there (True); once it has come
+        ``TAKE_DISTANCE`` nearer her waiting hand short of it, she holds her hand out
+        ``REQUEST_STOP`` beyond it again, her patience renewed (True); else False."""
+        if pos[2] < 0.0 or world.is_carried(req.obj):
+            return False                       # fallen, or in someone's hand: not pushed
+        st = self.state
+        assert req.for_robot is not None and req.towards is not None
+        if world.arms[req.for_robot].in_reach(pos[:2]):
+            world.log_event("presented", human=self.index, robot=req.robot, to=req.for_robot,
+                            object=req.obj.name)
+            st.request = None
+            st.motions.append(_Motion(self.rest.copy(), blocking=False))
+            return True
+        if float(np.linalg.norm(pos[:2] - req.towards)) > req.start_distance - TAKE_DISTANCE:
+            return False
+        req.towards = self._beyond(world, pos[:2], req.for_robot)
+        req.start_distance = REQUEST_STOP
+        req.steps_left = self.cfg.request_timeout
+        st.motions = [_Motion(np.array([req.towards[0], req.towards[1], 0.10]), blocking=False)]
+        world.log_event("pushed_nearer", human=self.index, robot=req.robot, to=req.for_robot,
+                        object=req.obj.name)
+        return True
+
     def _continue_request(self, world: World, step: int) -> None:
         req = self.state.request
         assert req is not None
@@ -619,8 +648,9 @@ class ScriptedHuman:
             req.shown_at = None                # shown, not far enough: watch pushes again
         req.steps_left -= 1
         if req.steps_left <= 0:
+            to = {} if req.for_robot is None else {"to": req.for_robot}
             world.log_event("request_ended", human=self.index, robot=req.robot,
-                            object=req.obj.name)
+                            object=req.obj.name, **to)
             self.state.request = None
             self.state.motions.append(_Motion(self.rest.copy(), blocking=False))
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from socialpoint.agents.policy import PolicyContext, make_policy
 from socialpoint.develop import DevelopConfig
@@ -34,9 +35,11 @@ def test_answers_are_what_the_robot_did_and_differ_between_robots():
 
 def test_a_student_beside_its_teacher_is_probed_at_the_teachers_table():
     taught = replace(CFG, robots=2, seating=(0, 1, 4), p_help=0.0, far_reachable_by=1,
+                     present_through=1,
                      policies=(("developmental", {}), ("saved", {"agent_file": "t.json"})))
     probe = probe_config(taught)
     assert (probe.robots, probe.seating, probe.far_reachable_by) == (1, (0, 4), None)
+    assert probe.present_through is None          # the teacher is not at the probe table
     assert request_answers(_babbler(5), taught) == request_answers(_babbler(5), CFG)
     other_seed = request_answers(_babbler(5), replace(CFG, seed=13))
     assert other_seed != request_answers(_babbler(5), CFG)
@@ -57,3 +60,10 @@ def test_lineages_are_the_chains_from_a_first_generation_to_each_leaf():
     assert got == [("g0 > a > b", ("g0/seed-0", "a/seed-0", "b/seed-0"), (0, 1, 2)),
                    ("g0 > c", ("g0/seed-0", "c/seed-0"), (0, 1)),
                    ("solo", ("solo/seed-0",), (0,))]
+
+
+def test_presenting_through_the_student_or_a_missing_robot_is_refused():
+    with pytest.raises(ValueError, match="another robot than the student.*got 0"):
+        replace(CFG, robots=2, present_through=0)
+    with pytest.raises(ValueError, match="present_through.*got 2"):
+        replace(CFG, robots=2, present_through=2)

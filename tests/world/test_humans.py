@@ -342,30 +342,47 @@ def _asked(w: World, first_step: int = 0) -> tuple[int, dict]:
     raise AssertionError("she never asked the teacher to present")
 
 
-def test_an_experimenter_asks_a_robot_to_present_and_leaves_what_it_pushed():
+def test_an_experimenter_asks_a_robot_to_present_and_leaves_what_it_pushed_in_reach():
     w = _teacher_table(HumanConfig(present=True, present_every=1, fetch=False, speak=True,
                                    present_through=1, request_timeout=4))
     step, asked = _asked(w)
     assert asked["robot"] == 1 and asked["to"] == 0
     obj = next(o for o in w.scene.objects if o.name == asked["object"])
-    human = w.humans[0]
-    step += 1
-    w.step([None, None], [], step)                 # she carries it there and holds out her hand
-    pos = w.scene.position(obj)[:2]
-    assert not w.arms[0].in_reach(pos) and w.arms[1].in_reach(pos)
-    wait = human.state.request.towards
+    human, student = w.humans[0], w.arms[0]
+    # within the step of the ask she has put it down and holds her hand out
+    pos = w.scene.position(obj)[:2].copy()
+    assert not student.in_reach(pos) and w.arms[1].in_reach(pos)
+    req = human.state.request
+    wait = req.towards.copy()
     assert np.hypot(*(human.hand_pos[:2] - wait)) < 1e-6
-    assert abs(np.hypot(*(wait - pos)) - 0.12) < 0.02
-    front = w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2]
+    assert abs(np.hypot(*(wait - pos)) - 0.12) < 1e-3          # (the object settles a little)
+    front = student.to_world(np.array([0.3, 0.0, 0.0]))[:2]
     assert np.hypot(*(wait - front)) < np.hypot(*(pos - front))   # her hand on the student's side
-    # a teacher's push towards her hand (by hand here): she leaves the object for the student
     u = (wait - pos) / np.linalg.norm(wait - pos)
-    w.scene.place(obj, pos + 0.06 * u)
+    # a push of 2 cm her way is not enough: nothing changes
+    w.scene.place(obj, pos + 0.02 * u)
     events = w.step([None, None], [], step + 1).events
+    assert not [e for e in events if e["event"] in ("pushed_nearer", "presented", "took")]
+    assert np.array_equal(human.state.request.towards, wait)
+    # 5 cm her way, still beyond the student's reach: she holds her hand out beyond it again
+    nearer = pos + 0.05 * u
+    assert not student.in_reach(nearer)
+    w.scene.place(obj, nearer)
+    events = w.step([None, None], [], step + 2).events
+    assert [e["event"] for e in events].count("pushed_nearer") == 1
+    req = human.state.request
+    assert req is not None and req.steps_left == 4
+    assert abs(np.hypot(*(req.towards - w.scene.position(obj)[:2])) - 0.12) < 1e-3
+    assert np.hypot(*(human.hand_pos[:2] - req.towards)) < 1e-6
+    # pushed on into the student's reach: she leaves it there for the student
+    inside = student.to_world(np.array([0.5 * student.cfg.reach, 0.0, 0.0]))[:2]
+    w.scene.place(obj, inside)
+    human.cfg = replace(human.cfg, present_every=1000)   # (no new presentation this step)
+    events = w.step([None, None], [], step + 3).events
     done = [e for e in events if e["event"] == "presented"]
     assert done and done[0]["to"] == 0 and done[0]["robot"] == 1
     assert not [e for e in events if e["event"] == "took"]
-    assert w.scene.position(obj)[2] > 0          # on the table still, nearer the student
+    assert w.scene.position(obj)[2] > 0 and student.in_reach(w.scene.position(obj)[:2])
     w.close()
 
 
@@ -377,7 +394,7 @@ def test_a_robot_that_does_not_push_leaves_the_presentation_undone():
     events = []
     for s in range(step + 1, step + 6):
         events += w.step([None, None], [], s).events
-    assert "request_ended" in [e["event"] for e in events]
+    assert [e.get("to") for e in events if e["event"] == "request_ended"] == [0]
     assert not [e for e in events if e["event"] in ("presented", "took")]
     assert not w.arms[0].in_reach(w.scene.position(obj)[:2])
     w.close()
@@ -389,4 +406,17 @@ def test_presenting_through_a_robot_that_is_not_there_is_refused():
     w = _world(HumanConfig())
     with pytest.raises(ValueError, match="present_through.*got 1"):
         w.reset(np.random.SeedSequence(1), human=HumanConfig(present_through=1))
+    w.close()
+
+
+def test_nobody_shows_how_an_ask_to_present_is_answered():
+    asker = HumanConfig(present=True, present_every=1, fetch=False, present_through=1)
+    shower = HumanConfig(present=False, fetch=False, demonstrate=True, demonstrate_after=0)
+    w = World(cfg=WorldConfig(robots=2, humans=2, noise="ideal", seating=(0, 1, 4, 6),
+                              objects=ObjectsConfig(blocks=1, balls=0)))
+    w.reset(np.random.SeedSequence(5), human=(asker, shower))
+    events = []
+    for step in range(30):
+        events += [e["event"] for e in w.step([None, None], [], step).events]
+    assert "ask_to_present" in events and "demonstrate" not in events
     w.close()
