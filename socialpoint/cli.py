@@ -192,7 +192,7 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             world=args.world, p_help=args.p_help, help_delay=args.help_delay,
                             present_every=args.present_every, placement_noise=args.placement_noise,
                             stages=args.stages, joint_sync=args.joint_sync,
-                            vocabulary=vocabulary, presence=args.presence,
+                            arm_speed=args.arm_speed, vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,
                             **(_demonstrator_table() if args.demonstrator else {}))
@@ -346,6 +346,8 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--joint-sync", action="store_true",
                     help="the arm's joints move in synchrony, arriving together (a straighter "
                          "push; default: each joint at its speed limit)")
+    de.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=2.0, dest="arm_speed",
+                    help="the arms' joint speed limit, rad/s (default 2.0)")
     de.add_argument("--demonstrator", action="store_true",
                     help="an experimenter at the robot's side (seat 2; the caregiver across, "
                          "seat 4) who only, in stage 4, shows how the caregiver's request is "

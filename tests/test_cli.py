@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import cv2
+import numpy as np
 import pytest
 
 from socialpoint.cli import main
@@ -102,3 +103,25 @@ def test_develop_joint_sync_reaches_the_run(tmp_path):
                      "--out", str(out), *flag]) == 0
         report = json.loads((out / "report.json").read_text())
         assert report["config"]["joint_sync"] is want
+
+
+def test_develop_arm_speed_reaches_the_run_and_its_arm(tmp_path):
+    from socialpoint.develop.training import make_env
+
+    out = tmp_path / "fast"
+    assert main(["develop", "--steps", "12", "--eval-trials", "1", "--no-video", "--quiet",
+                 "--out", str(out), "--arm-speed", "4"]) == 0
+    assert json.loads((out / "report.json").read_text())["config"]["arm_speed"] == 4.0
+    assert "arm_speed" not in DevelopConfig().to_dict()          # as before it existed
+    # the same move takes fewer physics steps with a faster arm
+    steps = {}
+    for speed in (2.0, 4.0):
+        env = make_env(DevelopConfig(arm_speed=speed, world="ideal"))
+        env.reset(seed=0)
+        assert env.world.cfg.arm.max_joint_speed == speed
+        far = len(env.world.arms[0].fields) // 2
+        _, _, _, _, infos = env.step({"arm_0": np.array([far, 0, 0])})
+        steps[speed] = infos["arm_0"]["sim_steps"]
+        env.close()
+    assert steps[4.0] < steps[2.0]
+    assert main(["develop", "--arm-speed", "0.1", "--out", str(tmp_path / "x")]) == 2

@@ -46,6 +46,7 @@ from socialpoint.validation import (
     MAX_STEPS,
     flag,
     integer,
+    number,
     one_of,
 )
 from socialpoint.vocabulary import Vocabulary
@@ -63,7 +64,7 @@ _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_at
 #: Fields a config written before them does not name, at their defaults: presence's and
 #: stage 4's demonstrations (left out of :meth:`DevelopConfig.to_dict` at these values).
 _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
-                                    "present_through": None}
+                                    "present_through": None, "arm_speed": 2.0}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False}
@@ -181,6 +182,7 @@ class DevelopConfig:
             starts a request.
         joint_sync: The arms move their joints in synchrony, every joint arriving together
             (``ArmConfig.joint_sync``); False: each joint at its speed limit.
+        arm_speed: The arms' joint speed limit (rad/s, ``ArmConfig.max_joint_speed``).
         far_reachable_by: A robot whose reach holds every spot drawn beyond another robot's
             reach (``ObjectsConfig.far_reachable_by``: a robot teacher beside the student);
             None: a far spot lies in no robot's reach.
@@ -237,6 +239,7 @@ class DevelopConfig:
     world: str = "realistic"
     p_request: float = 0.3
     joint_sync: bool = False
+    arm_speed: float = 2.0
     far_reachable_by: int | None = None
     other_humans: tuple[HumanProfile, ...] = ()
     vocabulary: Vocabulary | None = None
@@ -257,6 +260,7 @@ class DevelopConfig:
         one_of("vision", self.vision, ("project", "render"))
         one_of("world", self.world, NOISE_PROFILES)
         flag("joint_sync", self.joint_sync)
+        number("arm_speed (rad/s)", self.arm_speed, lo=0.5, hi=10.0)
         if self.far_reachable_by is not None:
             integer("far_reachable_by", self.far_reachable_by, lo=0, hi=self.robots - 1)
         if self.present_through is not None:
@@ -439,7 +443,8 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
                         discs=cfg.discs, far_reachable_by=cfg.far_reachable_by,
                         max_cycles=max_cycles or cfg.episode_length,
                         human=cfg.caregiver() if human is None else human,
-                        noise=cfg.world, arm=ArmConfig(joint_sync=cfg.joint_sync),
+                        noise=cfg.world,
+                        arm=ArmConfig(joint_sync=cfg.joint_sync, max_joint_speed=cfg.arm_speed),
                         vocabulary=cfg.vocabulary, presence_cues=cfg.presence)
 
 
