@@ -150,7 +150,8 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
         for seed in exp.seeds:
             cfg = DevelopConfig(seed=seed, steps=exp.steps, vision=exp.vision, world=exp.world,
                                 camera=exp.camera,
-                                episode_length=exp.episode_length, p_help=t.p_help,
+                                episode_length=exp.episode_length, arm_speed=exp.arm_speed,
+                                p_help=t.p_help,
                                 help_delay=t.help_delay, present_every=t.present_every,
                                 placement_noise=t.placement_noise, blocks=exp.table.blocks,
                                 balls=exp.table.balls, cylinders=exp.table.cylinders,

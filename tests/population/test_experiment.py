@@ -46,6 +46,8 @@ BROKEN = {
                             "teachers.helpful.p_help: must be <= 1"),
     "unknown_teacher_key": (GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_dealy = 1.0"),
                             "teachers.never.help_dealy: unknown key"),
+    "arm_speed_too_slow": (GOOD.replace("steps = 100", "steps = 100\narm_speed = 0.1"),
+                           "arm_speed: must be >= 0.5, got 0.1"),
     "presents_on_a_human": (GOOD.replace("p_help = 0.0", "p_help = 0.0\npresents = true"),
                             "teachers.never.presents: only a robot teacher has presents"),
     "presents_not_a_flag": (GOOD.replace("[[conditions]]", '[teachers.shows]\nkind = "robot"\n'
@@ -303,6 +305,12 @@ def test_a_robot_teacher_that_presents_reaches_the_jobs():
     assert specs["c"].develop.caregiver().present_through == teacher
     assert specs["d"].develop.present_through is None and specs["a"].develop.present_through is None
     assert "present_through" not in specs["d"].develop.to_dict()   # as before it existed
+
+
+def test_the_arm_speed_reaches_the_jobs():
+    assert all(j.develop.arm_speed == 2.0 for j in job_specs(loads_experiment(GOOD)))
+    fast = loads_experiment(GOOD.replace("steps = 100", "steps = 100\narm_speed = 4"))
+    assert fast.arm_speed == 4.0 and all(j.develop.arm_speed == 4.0 for j in job_specs(fast))
 
 
 def test_demonstrations_reach_the_jobs():
