@@ -125,27 +125,30 @@ TARGETS = {"env_over_physics_project": 1.5, "render_perception_over_bare": 1.2,
            "develop_wall_over_physics": 1.25}
 
 
-def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
+def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3, arm_speed: float = 2.0,
             echo: Callable[[str], None] = print) -> dict:
-    """One development (stages 1-``stages``, ``project`` vision, one process): where its
-    time goes.
+    """One development (stages 1-``stages``, ``project`` vision, one process, the arms'
+    joint speed limit ``arm_speed`` rad/s): where its time goes.
 
     Returns:
         ``develop.wall_s`` (training), ``develop.physics_s`` (inside ``stepSimulation``),
         ``develop.agent_s`` (inside the policy's ``step``), ``develop.steps``,
         ``develop.substeps_per_action`` (physics steps per env step) and
-        ``develop.wall_over_physics``.
+        ``develop.wall_over_physics``, with ``develop.seed``, ``develop.stages`` and
+        ``develop.arm_speed``.
     """
     from socialpoint.develop import DevelopConfig, train
 
-    t = train(DevelopConfig(seed=seed, steps=steps, stages=stages)).timing
-    out = {"develop.seed": seed, "develop.stages": stages, "develop.wall_s": t["wall_s"],
+    t = train(DevelopConfig(seed=seed, steps=steps, stages=stages, arm_speed=arm_speed)).timing
+    out = {"develop.seed": seed, "develop.stages": stages, "develop.arm_speed": arm_speed,
+           "develop.wall_s": t["wall_s"],
            "develop.physics_s": t["physics_s"],
            "develop.agent_s": t["agent_s"], "develop.steps": t["steps"],
            "develop.substeps_per_action": t["physics_steps"] / t["steps"],
            "develop.wall_over_physics": t["wall_s"] / t["physics_s"]}
     ratio = out["develop.wall_over_physics"]
-    echo(f"develop seed {seed}, stages 1-{stages}, {steps} steps: {t['wall_s']:.1f} s wall, "
+    echo(f"develop seed {seed}, stages 1-{stages}, {steps} steps, arm {arm_speed:g} rad/s: "
+         f"{t['wall_s']:.1f} s wall, "
          f"{t['physics_s']:.1f} s in "
          f"stepSimulation, {t['agent_s']:.1f} s in the policy's step "
          f"({1000 * t['agent_s'] / t['steps']:.2f} ms/step), "

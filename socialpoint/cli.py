@@ -270,7 +270,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.develop:
         from socialpoint.bench import develop
 
-        figures = develop(seed=args.seed, steps=args.steps, stages=args.stages)
+        figures = develop(seed=args.seed, steps=args.steps, stages=args.stages,
+                          arm_speed=args.arm_speed)
     else:
         figures = run(quick=args.quick)
     if args.json:
@@ -412,6 +413,8 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--steps", type=STEPS, default=2500, help="the development's steps (--develop)")
     be.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=DEFAULT_STAGES,
                     help="the development's last stage (--develop)")
+    be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=2.0, dest="arm_speed",
+                    help="the arms' joint speed limit, rad/s (--develop)")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.set_defaults(func=cmd_bench)
     return parser

@@ -125,3 +125,15 @@ def test_develop_arm_speed_reaches_the_run_and_its_arm(tmp_path):
         env.close()
     assert steps[4.0] < steps[2.0]
     assert main(["develop", "--arm-speed", "0.1", "--out", str(tmp_path / "x")]) == 2
+
+
+def test_bench_develop_reports_the_arm_speed_it_ran_with(tmp_path):
+    figures = {}
+    for speed in ("2", "4"):
+        path = tmp_path / f"{speed}.json"
+        assert main(["bench", "--develop", "--steps", "30", "--arm-speed", speed,
+                     "--json", str(path)]) == 0
+        figures[speed] = json.loads(path.read_text())
+    assert figures["4"]["develop.arm_speed"] == 4.0 and figures["2"]["develop.arm_speed"] == 2.0
+    assert (figures["4"]["develop.substeps_per_action"]
+            < figures["2"]["develop.substeps_per_action"])
