@@ -239,7 +239,7 @@ class DevelopConfig:
     world: str = "realistic"
     p_request: float = 0.3
     joint_sync: bool = False
-    arm_speed: float = 2.0
+    arm_speed: float = ArmConfig.max_joint_speed
     far_reachable_by: int | None = None
     other_humans: tuple[HumanProfile, ...] = ()
     vocabulary: Vocabulary | None = None

@@ -503,6 +503,7 @@ class ScriptedHuman:
         xy = self._pick_and_place(world, obj, xy)
         wait = self._beyond(world, xy, robot)
         st = self.state
+        # instead of going home after putting it down, her hand goes to wait for the push
         st.motions[-1] = _Motion(np.array([wait[0], wait[1], 0.10]), blocking=True)
         st.request = _Request(obj, via, REQUEST_STOP, self.cfg.request_timeout, started=step,
                               towards=wait, for_robot=robot)

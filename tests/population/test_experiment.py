@@ -308,7 +308,12 @@ def test_a_robot_teacher_that_presents_reaches_the_jobs():
 
 
 def test_the_arm_speed_reaches_the_jobs():
-    assert all(j.develop.arm_speed == 2.0 for j in job_specs(loads_experiment(GOOD)))
+    from socialpoint.develop import DevelopConfig
+    from socialpoint.world.config import ArmConfig
+
+    default = ArmConfig().max_joint_speed                    # the population package's copy
+    assert loads_experiment(GOOD).arm_speed == DevelopConfig().arm_speed == default
+    assert all(j.develop.arm_speed == default for j in job_specs(loads_experiment(GOOD)))
     fast = loads_experiment(GOOD.replace("steps = 100", "steps = 100\narm_speed = 4"))
     assert fast.arm_speed == 4.0 and all(j.develop.arm_speed == 4.0 for j in job_specs(fast))
 
