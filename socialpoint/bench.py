@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialpoint.env import SocialPointEnv, parallel_env
+from socialpoint.world.config import ArmConfig
 
 
 @dataclass(frozen=True)
@@ -125,7 +126,8 @@ TARGETS = {"env_over_physics_project": 1.5, "render_perception_over_bare": 1.2,
            "develop_wall_over_physics": 1.25}
 
 
-def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3, arm_speed: float = 2.0,
+def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
+            arm_speed: float = ArmConfig.max_joint_speed,
             echo: Callable[[str], None] = print) -> dict:
     """One development (stages 1-``stages``, ``project`` vision, one process, the arms'
     joint speed limit ``arm_speed`` rad/s): where its time goes.

@@ -26,7 +26,7 @@ from socialpoint.validation import (
     integer_problem,
     number_problem,
 )
-from socialpoint.world.config import NOISE_PROFILES
+from socialpoint.world.config import NOISE_PROFILES, ArmConfig
 
 
 class UsageError(Exception):
@@ -347,8 +347,9 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--joint-sync", action="store_true",
                     help="the arm's joints move in synchrony, arriving together (a straighter "
                          "push; default: each joint at its speed limit)")
-    de.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=2.0, dest="arm_speed",
-                    help="the arms' joint speed limit, rad/s (default 2.0)")
+    de.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=ArmConfig.max_joint_speed,
+                    dest="arm_speed",
+                    help=f"the arms' joint speed limit, rad/s (default {ArmConfig.max_joint_speed:g})")
     de.add_argument("--demonstrator", action="store_true",
                     help="an experimenter at the robot's side (seat 2; the caregiver across, "
                          "seat 4) who only, in stage 4, shows how the caregiver's request is "
@@ -413,7 +414,8 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--steps", type=STEPS, default=2500, help="the development's steps (--develop)")
     be.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=DEFAULT_STAGES,
                     help="the development's last stage (--develop)")
-    be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=2.0, dest="arm_speed",
+    be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=ArmConfig.max_joint_speed,
+                    dest="arm_speed",
                     help="the arms' joint speed limit, rad/s (--develop)")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.set_defaults(func=cmd_bench)

@@ -61,8 +61,10 @@ SeatPolicy = tuple[str, Mapping[str, Any]]
 #: Presence fields and their defaults (left out of configs that keep them).
 _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_attending": 1.0,
                                       "presence_every": 10}
-#: Fields a config written before them does not name, at their defaults: presence's and
-#: stage 4's demonstrations (left out of :meth:`DevelopConfig.to_dict` at these values).
+#: Fields a config written before them does not name, at the values such a config ran with:
+#: presence's, stage 4's demonstrations, a robot teacher's presenting and the arm's speed
+#: limit (2 rad/s then, 4 by default since; left out of :meth:`DevelopConfig.to_dict` at these
+#: values).
 _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "present_through": None, "arm_speed": 2.0}
 #: The same of the developmental agent's config and of its staging.
@@ -407,7 +409,7 @@ class DevelopConfig:
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f"unknown development config field {unknown[0]!r}")
-        d = dict(data)
+        d = {**_LATER_DEFAULTS, **data}     # a config from before a field runs as it did then
         if "agent" in d:
             d["agent"] = developmental_config(d["agent"])
         for key in ("camera", "seating"):
