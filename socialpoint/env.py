@@ -162,9 +162,6 @@ Version history
   ``demonstrate``; off by default, and with one human nothing changes); an experimenter
   who asks a robot to present (``HumanConfig(present_through=...)``, events
   ``ask_to_present`` and ``presented``; off by default, bytes as before).
-* v1 (unreleased): the arms' joint speed limit is 4 rad/s by default
-  (``ArmConfig.max_joint_speed``; 2 before): a move takes a third fewer physics steps.
-  ``arm=ArmConfig(max_joint_speed=2.0)`` gives v0's bytes.
 """
 
 from __future__ import annotations
@@ -216,7 +213,7 @@ def parallel_env(*, robots: int = 1, humans: int = 1, vision: str = "project",
 class SocialPointEnv(ParallelEnv):
     """Robot arms and scripted humans around a shared table (see the module docstring)."""
 
-    metadata = {"render_modes": list(RENDER_MODES), "name": "socialpoint_table_v1",
+    metadata = {"render_modes": list(RENDER_MODES), "name": "socialpoint_table_v0",
                 "is_parallelizable": True, "render_fps": 4}
 
     def __init__(self, *, robots: int = 1, humans: int = 1, vision: str = "project",

@@ -110,12 +110,9 @@ def test_develop_arm_speed_reaches_the_run_and_its_arm(tmp_path):
 
     out = tmp_path / "fast"
     assert main(["develop", "--steps", "12", "--eval-trials", "1", "--no-video", "--quiet",
-                 "--out", str(out), "--arm-speed", "3"]) == 0
-    assert json.loads((out / "report.json").read_text())["config"]["arm_speed"] == 3.0
-    assert DevelopConfig().to_dict()["arm_speed"] == 4.0          # the default, stated
-    # a config written before the field existed ran the arm at 2 rad/s
-    old = {k: v for k, v in DevelopConfig().to_dict().items() if k != "arm_speed"}
-    assert DevelopConfig.from_dict(old).arm_speed == 2.0
+                 "--out", str(out), "--arm-speed", "4"]) == 0
+    assert json.loads((out / "report.json").read_text())["config"]["arm_speed"] == 4.0
+    assert "arm_speed" not in DevelopConfig().to_dict()          # as before it existed
     # the same move takes fewer physics steps with a faster arm
     steps = {}
     for speed in (2.0, 4.0):

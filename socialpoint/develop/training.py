@@ -63,8 +63,8 @@ _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_at
                                       "presence_every": 10}
 #: Fields a config written before them does not name, at the values such a config ran with:
 #: presence's, stage 4's demonstrations, a robot teacher's presenting and the arm's speed
-#: limit (2 rad/s then, 4 by default since; left out of :meth:`DevelopConfig.to_dict` at these
-#: values).
+#: limit (left out of :meth:`DevelopConfig.to_dict` at these values; read so by
+#: :meth:`DevelopConfig.from_dict`).
 _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "present_through": None, "arm_speed": 2.0}
 #: The same of the developmental agent's config and of its staging.

@@ -65,7 +65,7 @@ class ArmConfig:
     yaw_range_deg: tuple[float, float] = (-90.0, 90.0)
     elbow_range_deg: tuple[float, float] = (0.0, 130.0)
     lift_deg: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
-    max_joint_speed: float = 4.0
+    max_joint_speed: float = 2.0
     motor_force: float = 40.0
     joint_sync: bool = False
 

@@ -27,8 +27,7 @@ OLD_METRICS = ("reach_accuracy", "reach_trials", "touch_success_in_reach", "poin
 
 def test_noise_off_reproduces_the_figures_from_before_noise_exactly():
     out = develop_one(DevelopConfig(seed=7, steps=1200, eval_trials=10, world="ideal",
-                                    agent=DevelopmentalConfig.noise_free(), reach_trials=10,
-                                    arm_speed=2.0))             # the arm's speed then
+                                    agent=DevelopmentalConfig.noise_free(), reach_trials=10))
     record = {"m": {k: out.metrics[k] for k in OLD_METRICS}, "lifts": out.training.lifts,
               "mem": memory_to_dict(out.agent.memory), "timeline": list(out.training.timeline)}
     digest = hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()
@@ -62,7 +61,6 @@ def test_with_noise_stage_lifts_depend_on_experience(noisy_runs):
 def test_with_noise_motor_schemas_gather_several_effector_fields_and_still_map(noisy_runs):
     from socialpoint.agents.actions import MotorAction
 
-    several_per_seed = {}
     for seed, r in noisy_runs.items():
         agent = r.agent
         several = 0
@@ -71,16 +69,12 @@ def test_with_noise_motor_schemas_gather_several_effector_fields_and_still_map(n
             fields = [p for p in s.post if p.condition.kind == "effector"]
             several += len(fields) > 1
             assert all(0.0 < p.probability <= 1.0 for p in fields)
-        several_per_seed[seed] = several
+        assert several >= 3, seed               # a noisy arm lands in a neighbour's field at times
         assert len(agent.motor_vision_map) >= 180, seed      # the visible fields are still mapped
         # the map's motor lands in its field most of the time (its own statistics say so)
         p = [agent.memory.find([], MotorAction(k)).probability(_eff(f))
              for f, k in agent.motor_vision_map.items()]
         assert sum(p) / len(p) >= 0.9, seed
-    # a noisy arm lands in a neighbour's field at times: in every run, a few fields in all
-    # (2-8 of 342 fields a seed on these seeds, at 2 or 4 rad/s)
-    assert min(several_per_seed.values()) >= 1, several_per_seed
-    assert sum(several_per_seed.values()) >= 9, several_per_seed
 
 
 def _eff(f):

@@ -21,7 +21,6 @@ from socialpoint.develop import DevelopConfig, make_env
 from socialpoint.world.arm import fingertip_local
 from socialpoint.world.config import (
     NOISE_PROFILES,
-    ArmConfig,
     HumanConfig,
     NoiseConfig,
     Placement,
@@ -171,13 +170,12 @@ def digest_of_rollout(socialpoint, steps=60, seed=3):
 
 def test_ideal_profile_reproduces_the_noise_free_world_to_the_byte(tmp_path):
     reference = _pre_noise_digest(tmp_path)
-    slow = ArmConfig(max_joint_speed=2.0)              # the arm's speed limit at that commit
-    default = _rollout(noise="ideal", arm=slow)
+    default = _rollout(noise="ideal")
     assert _digest(default) in reference, (
         f"the ideal world no longer reproduces the noise-free bytes of {PRE_NOISE_COMMIT} "
         f"(pybullet {metadata.version('pybullet')}, numpy {np.__version__})")
-    assert _digest(_rollout(noise=NoiseConfig.ideal(), arm=slow)) in reference
-    assert _digest(_rollout(arm=slow)) not in reference            # the default world is noisy
+    assert _digest(_rollout(noise=NoiseConfig.ideal())) in reference
+    assert _digest(_rollout()) not in reference                    # the default world is noisy
     events = {e["event"] for step in default[1:] for e in step[4]["arm_0"]["events"]}
     assert {"present", "fetch", "judged_pointing"} <= events   # the rollout compared something
     judged = [e for step in default[1:] for e in step[4]["arm_0"]["events"]

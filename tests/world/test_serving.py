@@ -116,7 +116,7 @@ def _best_push(arm: Arm, grid: dict, obj: np.ndarray, target: np.ndarray, *, con
                     continue
                 span = max(abs(dy), abs(de)) * math.pi / 180
                 speed = np.linalg.norm(p1 - p0) / (span / (len(pts) - 1)) * arm.cfg.max_joint_speed
-                if speed > 2.0:                 # m/s: a faster slide is not foretold
+                if speed > 1.0:
                     continue
                 end = obj + (advance + speed * speed / (2 * SLIDE_DECEL)) * normal
                 if not (done(end) or arm.in_reach(end, margin=-contact)):
