@@ -460,10 +460,11 @@ class SocialValues:
             for g in self._beside(f):
                 v, familiar, evidence = self._approach(kind, f, g, h)
                 moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
+            reach = self.resolve(f)
             for g, v, novel, discount in moves:
                 k = self.resolve(g)
-                if k is None or k == current:
-                    continue
+                if k is None or k == current or (g != f and k == reach):
+                    continue                  # (a "move beside" that is the reach itself)
                 act = self._goto(g)
                 s = self.memory.find(pre, act)
                 value = discount * v

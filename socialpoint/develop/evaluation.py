@@ -247,6 +247,9 @@ def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
     obs, _, _, _, infos = env.step({agent: int(rng.integers(env.n_motor_fields))})
     asked = next((e for e in infos[agent]["events"]
                   if e["event"] == "request" and e["robot"] == index), None)
+    if asked is not None and any(e["event"] == "took" and e["object"] == asked["object"]
+                                 for e in infos[agent]["events"]):
+        asked = None                 # the random start itself gave it: not an answer to judge
     if asked is None:
         return RequestTrial(None, False, {}, np.zeros(2), infos[agent])
     rest = env.world.humans[asked["human"]].rest[:2].copy()

@@ -62,6 +62,9 @@ HAND_RADIUS = 0.03
 TAKE_DISTANCE = 0.04
 #: How far short of a requested object (m, table plane) her hand stops.
 REQUEST_STOP = 0.12
+#: How far (m) from where it should wait her hand may be, once arrived, before she holds it
+#: out again (the object moved while her hand was on its way).
+REAIM_DISTANCE = 0.01
 #: Height (m) of a taken object in the requester's lap: below the table top, where no
 #: camera sees it (``World.entities`` skips objects below -0.2 m).
 LAP_HEIGHT = -0.3
@@ -118,8 +121,8 @@ class _Motion:
 class _Request:
     obj: TableObject
     robot: int
-    start_distance: float
-    steps_left: int
+    start_distance: float | None      # None until her hand has arrived (then the object's
+    steps_left: int                   # distance from her rest; an ask's: REQUEST_STOP)
     started: int = 0                   # the env step it was made in
     shown_at: int | None = None        # the env step another human slid it to her in
     shown_by: int | None = None        # the human showing how it is answered
@@ -393,6 +396,10 @@ class ScriptedHuman:
                         self._fetch(world, robot, fetches)
                         break
         self._move(world, dt)
+        req = st.request
+        if req is not None and req.start_distance is None and not any(
+                m.blocking for m in st.motions):
+            self._arrive(world, req, world.scene.position(req.obj))   # her hand is there
 
     def _misread(self, world: World, robot: int, obj: TableObject) -> TableObject | None:
         """What a caregiver who misreads a gesture at ``obj`` takes it to point at: the other
@@ -534,7 +541,7 @@ class ScriptedHuman:
         dist = float(np.linalg.norm(d))
         stop = self.rest[:2] + d * max(0.0, (dist - REQUEST_STOP) / dist)
         self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
-        self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout, started=step)
+        self.state.request = _Request(obj, robot, None, self.cfg.request_timeout, started=step)
         self._say(world, REQUEST, obj.kind)
         world.log_event("request", human=self.index, robot=robot, object=obj.name)
 
@@ -602,6 +609,9 @@ class ScriptedHuman:
         if req.for_robot is not None:
             return self._follow_ask(world, req, pos)
         dist = float(np.linalg.norm(pos[:2] - self.rest[:2]))
+        if req.start_distance is None:
+            self._arrive(world, req, pos)
+            return False
         if dist > req.start_distance - TAKE_DISTANCE:
             return False
         world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
@@ -614,6 +624,18 @@ class ScriptedHuman:
         # no release: she keeps it (kinematic, out of view) until she presents it again
         st.motions.append(_Motion(self.rest.copy(), blocking=False))
         return True
+
+    def _arrive(self, world: World, req: _Request, pos: np.ndarray) -> None:
+        """Her hand has arrived short of the requested object: what counts as "nearer" is
+        measured from where the object lies now (a robot may have moved it while her hand
+        was on its way), and if it no longer lies ``REQUEST_STOP`` from her hand she holds
+        her hand out to it again, that far short of where it is."""
+        d = pos[:2] - self.rest[:2]
+        dist = float(np.linalg.norm(d))
+        req.start_distance = dist
+        stop = self.rest[:2] + d * max(0.0, (dist - REQUEST_STOP) / max(dist, 1e-9))
+        if float(np.linalg.norm(stop - self.hand_pos[:2])) > REAIM_DISTANCE:
+            self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
 
     def _follow_ask(self, world: World, req: _Request, pos: np.ndarray) -> bool:
         """An ask for another robot (:meth:`_present_through`): once the object lies, on the
@@ -640,6 +662,28 @@ class ScriptedHuman:
                         object=req.obj.name)
         return True
 
+    def settle(self, world: World) -> bool:
+        """The world has come to rest at the end of an env step: a request (or an ask) on
+        the last step she waits for it, not answered, is given up now and her hand goes home
+        within this step, so that what the robots see next is her hand withdrawn — not a hand
+        still held out in a step in which she no longer takes anything. True if her hand
+        starts moving (the step goes on until it is home)."""
+        req = self.state.request
+        if (req is None or not self.attends or req.steps_left > 1 or req.shown_at is not None
+                or any(m.blocking for m in self.state.motions)):
+            return False                      # (a give being shown is taken next step)
+        if self._take_if_given(world):
+            return any(m.blocking for m in self.state.motions)
+        self._end_request(world, req)
+        self.state.motions.append(_Motion(self.rest.copy(), blocking=True))
+        return True
+
+    def _end_request(self, world: World, req: _Request) -> None:
+        to = {} if req.for_robot is None else {"to": req.for_robot}
+        world.log_event("request_ended", human=self.index, robot=req.robot,
+                        object=req.obj.name, **to)
+        self.state.request = None
+
     def _continue_request(self, world: World, step: int) -> None:
         req = self.state.request
         assert req is not None
@@ -648,11 +692,8 @@ class ScriptedHuman:
         if req.shown_at is not None and req.shown_at < step:
             req.shown_at = None                # shown, not far enough: watch pushes again
         req.steps_left -= 1
-        if req.steps_left <= 0:
-            to = {} if req.for_robot is None else {"to": req.for_robot}
-            world.log_event("request_ended", human=self.index, robot=req.robot,
-                            object=req.obj.name, **to)
-            self.state.request = None
+        if req.steps_left <= 0:               # not settled last step (it timed out)
+            self._end_request(world, req)
             self.state.motions.append(_Motion(self.rest.copy(), blocking=False))
 
     def _move(self, world: World, dt: float) -> None:

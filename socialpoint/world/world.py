@@ -394,6 +394,8 @@ class World:
                 self.frame_hook(self)
             if (t >= phys.min_step_time and arms_done and not any(h.busy for h in self.humans)
                     and self._objects_at_rest()):
+                if any([h.settle(self) for h in self.humans]):
+                    continue                      # someone's last look ends with a movement
                 break
             if t >= phys.max_step_time:
                 self.log_event("step_timeout", sim_time=t)

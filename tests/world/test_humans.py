@@ -171,6 +171,57 @@ def test_a_take_happens_in_the_step_of_the_push():
     w.close()
 
 
+def test_she_gives_up_at_the_end_of_her_last_step_with_her_hand_withdrawn():
+    """An unanswered request ends within the last step she waits, her hand home before the
+    robot looks again: no step is spent answering a hand that no longer takes anything."""
+    w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                           request_timeout=3))
+    w.scene.place(w.scene.objects[0], w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
+    human = w.humans[0]
+    assert any(e["event"] == "request" for e in w.step([None], [], 0).events)
+    for step in (1, 2):                      # she waits: her hand held out short of it
+        events = [e["event"] for e in w.step([None], [], step).events]
+        waiting = np.linalg.norm(human.hand_pos[:2] - human.rest[:2])
+        if step == 1:
+            assert "request_ended" not in events and waiting > 0.05
+    assert "request_ended" in events                   # within her last step (the 3rd look)
+    assert np.allclose(human.hand_pos, human.rest)       # and home before the next look
+    assert human.state.request is None
+    w.close()
+
+
+def test_nearer_counts_from_where_the_object_lay_when_her_hand_arrived():
+    """An object moved while her hand is on its way: she holds her hand out to it where it
+    is now, and a push of 4 cm towards her from there is a give."""
+    w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                           request_timeout=5))
+    obj = w.scene.objects[0]
+    arm = w.arms[0]
+    w.scene.place(obj, arm.to_world(np.array([0.3, 0.0, 0.0]))[:2])
+    human = w.humans[0]
+    away = arm.to_world(np.array([0.22, 0.0, 0.0]))[:2]      # 8 cm back towards the robot
+
+    knocked = []
+
+    def knock(world):
+        if world.humans[0].state.request is not None and not knocked:
+            assert np.linalg.norm(world.humans[0].hand_pos - human.rest) < 0.05   # on her way
+            world.scene.place(obj, away)                      # moved before her hand is there
+            knocked.append(True)
+
+    w.frame_hook = knock
+    assert any(e["event"] == "request" for e in w.step([None], [], 0).events)
+    w.frame_hook = None
+    pos = w.scene.position(obj)[:2]
+    assert np.linalg.norm(pos - away) < 0.01
+    assert abs(np.linalg.norm(human.hand_pos[:2] - pos) - 0.12) < 0.015   # 12 cm short of it
+    towards = (human.rest[:2] - pos) / np.linalg.norm(human.rest[:2] - pos)
+    w.scene.place(obj, pos + 0.045 * towards)
+    report = w.step([None], [], 1)
+    assert [e["event"] for e in report.events].count("took") == 1
+    w.close()
+
+
 def test_a_taken_object_is_presented_again():
     w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
                            request_timeout=5))
@@ -392,7 +443,7 @@ def test_a_robot_that_does_not_push_leaves_the_presentation_undone():
     step, asked = _asked(w)
     obj = next(o for o in w.scene.objects if o.name == asked["object"])
     events = []
-    for s in range(step + 1, step + 6):
+    for s in range(step + 1, step + 4):        # she waits 3 steps, giving up at the last's end
         events += w.step([None, None], [], s).events
     assert [e.get("to") for e in events if e["event"] == "request_ended"] == [0]
     assert not [e for e in events if e["event"] in ("presented", "took")]
