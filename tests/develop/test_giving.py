@@ -399,3 +399,69 @@ def test_an_experimenter_takes_part_only_in_her_behaviours():
     assert "behaviours" not in HumanProfile().to_dict()
     with pytest.raises(ValueError, match="unknown behaviour 'juggle'"):
         HumanProfile(behaviours=("juggle",))
+
+
+def test_a_move_beside_an_object_is_never_the_reach_itself():
+    """The nearest mapped field beside an object is often where a reach for it goes (the
+    motor-vision map resolves the object's field there): that motor command is offered once,
+    as the reach, not again as a move beside valued by a reach that would never follow."""
+    agent = _robot_in_stage_4()
+    vf = agent.memory.visual_fields
+    obs = observation([("block", "object", 300, 200), ("hand", "human", 420, 120),
+                       ("effector", "self", 100, 400)])
+    f = vf.observe(300, 200)
+    motor = 0
+    for du, dv in ((-40, -35), (0, -35), (40, -35), (-40, 5), (40, 5), (-40, 45), (0, 45)):
+        g = vf.observe(300 + du, 200 + dv)            # mapped table-plane fields around it
+        agent._eff_map[g] = (motor, 1.0)
+        agent.joints[motor] = (0.0, 0.0, 0.0)
+        agent._eff_fields = np.append(agent._eff_fields, g)
+        agent._eff_centres = np.vstack([agent._eff_centres, vf.centre(g)])
+        motor += 1
+    agent._map_version += 1
+    agent._near_fields.clear()
+    reach = agent.resolve(f)
+    assert reach in {agent.resolve(g) for g in agent._beside(f)}       # the case at issue
+    percept = agent.perception.perceive(obs, constrained=agent.staging.constrained)
+    motors = [c.motor for c in agent._social_targets(percept, learn=False, current=None)]
+    assert motors.count(reach) == 1 and len(motors) == len(set(motors)) == len(agent._beside(f))
+
+
+def test_a_request_the_random_start_answered_is_not_judged():
+    """Each giving trial starts with the robot's finger sent to a random field while she
+    asks; if that move itself gives her the object, there is nothing left to answer."""
+    from types import SimpleNamespace
+
+    from socialpoint.develop.evaluation import request_trial
+
+    class _StartGives:
+        n_motor_fields = 4
+        cfg = SimpleNamespace(humans=1)
+        world = SimpleNamespace(humans=[SimpleNamespace(rest=np.zeros(3))])
+        agents: list[str] = []                      # the episode ends after the start
+
+        def __init__(self, took: bool):
+            self.took = took
+
+        def reset(self, **_):
+            return {}, {}
+
+        def step(self, _):
+            events = [{"event": "request", "robot": 0, "human": 0, "object": "block_0"}]
+            if self.took:
+                events.append({"event": "took", "robot": 0, "human": 0, "object": "block_0"})
+            return {}, {}, {}, {}, {"arm_0": {"events": events,
+                                              "object_positions": {"block_0": (0.3, 0.0, 0.02)}}}
+
+    class _Untouched:
+        def initial_state(self):
+            return None
+
+        def step(self, *_, **__):
+            raise AssertionError("the episode is over: nothing to answer")
+
+    rng = np.random.default_rng(0)
+    trial = request_trial(_StartGives(True), _Untouched(), "arm_0", 0, {}, rng)
+    assert trial.asked is None and not trial.given
+    live = request_trial(_StartGives(False), _Untouched(), "arm_0", 0, {}, rng)
+    assert live.asked == "block_0" and not live.given          # a request left to answer
