@@ -161,7 +161,11 @@ Version history
   towards the one who asked, who takes it at the next step's start; an ``infos`` event
   ``demonstrate``; off by default, and with one human nothing changes); an experimenter
   who asks a robot to present (``HumanConfig(present_through=...)``, events
-  ``ask_to_present`` and ``presented``; off by default, bytes as before).
+  ``ask_to_present`` and ``presented``; off by default, bytes as before); a requesting
+  human measures "nearer" from where the object lay when her hand arrived (holding her hand
+  out to it again if it moved meanwhile), and gives up within the last step she waits, her
+  hand home before it ends (before: from where it lay when she asked, and at the start of
+  the step after, her hand still out in the robots' last look).
 """
 
 from __future__ import annotations
