@@ -9,8 +9,10 @@ Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
   carry that object into the robot's reach;
 * **request** — point at an object near a robot (and say the request word and the
   object's word, "<request> <kind>", when speaking) and take it as soon as it is pushed
-  towards the human (within the same env step: she watches continuously), putting it
-  away in her lap, out of every camera's view, until she presents it again;
+  towards the human (within the same env step: she watches continuously; "towards" from
+  where it lay when her hand arrived), putting it away in her lap, out of every camera's
+  view, until she presents it again; unanswered, she gives up within her last waiting step,
+  her hand home before the robots look again;
 * **speak** — say the object's word while fetching it; fetch X when a robot says
   "<request> X". Words come from the table's vocabulary (``WorldConfig.vocabulary``,
   :mod:`socialpoint.vocabulary`): she means object kinds and the request, and says
