@@ -164,7 +164,8 @@ class DevelopmentalConfig:
         approach_shrinkage: Pseudo-activations with which the value of reaches alike is
             pulled towards that of every reach for objects near there.
         caution: In task mode a move beside an object counts for the value of the reach it
-            leads to this many standard errors below its estimate.
+            leads to this many standard errors below its estimate (0.5; 0.25 before
+            2026-12-22, which went round objects nobody asked for: docs/stages.md).
         A stage-4 action is novel when it would be a reach unlike any the robot made.
         map_tolerance: With repeated samples, a motor field enters the motor-vision map for
             the visual field holding the mean of where it put the effector, if that mean
@@ -220,7 +221,7 @@ class DevelopmentalConfig:
     approach_weber: float = 0.3
     approach_anywhere: bool = True
     approach_shrinkage: float = 3.0
-    caution: float = 0.25
+    caution: float = 0.5
     landing_surprise: float = 3.0
     landing_resolution_deg: float = 0.2
     watch_weight: float = 0.0
