@@ -462,7 +462,7 @@ class SocialValues:
                 moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
             reach = self.resolve(f)
             for g, v, novel, discount in moves:
-                k = self.resolve(g)
+                k = reach if g == f else self.resolve(g)
                 if k is None or k == current or (g != f and k == reach):
                     continue                  # (a "move beside" that is the reach itself)
                 act = self._goto(g)

@@ -40,6 +40,9 @@ VISION = ("project", "render")
 #: The world's noise profiles (``socialpoint.world.config.NOISE_PROFILES``; a test holds
 #: them equal — the population package does not import the world).
 WORLD_PROFILES = ("ideal", "realistic")
+#: The arms' joint speed limit by default (rad/s; ``DevelopConfig.arm_speed``, which a test
+#: holds equal).
+ARM_SPEED = 2.0
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -236,7 +239,7 @@ class Experiment:
     world: str = "realistic"
     camera: tuple[int, int] = (780, 580)
     episode_length: int = 60
-    arm_speed: float = 2.0
+    arm_speed: float = ARM_SPEED
     record_every: int = 10
     window: int = 100
     table: Table = field(default_factory=Table)
@@ -410,7 +413,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         raise ck.fail("camera", f"expected [width, height], got {cam!r}")
     camera = (ck.int_(cam[0], "camera[0]", lo=16, hi=4096), ck.int_(cam[1], "camera[1]", lo=16, hi=4096))
     episode_length = ck.int_(top.get("episode_length", 60), "episode_length", lo=1, hi=MAX_EPISODE_LENGTH)
-    arm_speed = ck.num(top.get("arm_speed", 2.0), "arm_speed", lo=0.5, hi=10.0)
+    arm_speed = ck.num(top.get("arm_speed", ARM_SPEED), "arm_speed", lo=0.5, hi=10.0)
     record_every = ck.int_(top.get("record_every", 10), "record_every", lo=1, hi=MAX_STEPS)
     window = ck.int_(top.get("window", 100), "window", lo=1, hi=MAX_STEPS)
     vocabulary = None

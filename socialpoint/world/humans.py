@@ -123,8 +123,10 @@ class _Motion:
 class _Request:
     obj: TableObject
     robot: int
-    start_distance: float | None      # None until her hand has arrived (then the object's
-    steps_left: int                   # distance from her rest; an ask's: REQUEST_STOP)
+    #: The object's distance from her rest when her hand arrived (None until then); an
+    #: ask's: REQUEST_STOP from where her hand waits.
+    start_distance: float | None
+    steps_left: int
     started: int = 0                   # the env step it was made in
     shown_at: int | None = None        # the env step another human slid it to her in
     shown_by: int | None = None        # the human showing how it is answered
@@ -538,10 +540,7 @@ class ScriptedHuman:
         if not candidates:
             return
         robot, obj = candidates[int(self.rng.integers(len(candidates)))]
-        pos = world.scene.position(obj)
-        d = pos[:2] - self.rest[:2]
-        dist = float(np.linalg.norm(d))
-        stop = self.rest[:2] + d * max(0.0, (dist - REQUEST_STOP) / dist)
+        stop, _ = self._short_of(world.scene.position(obj))
         self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
         self.state.request = _Request(obj, robot, None, self.cfg.request_timeout, started=step)
         self._say(world, REQUEST, obj.kind)
@@ -610,10 +609,10 @@ class ScriptedHuman:
         pos = world.scene.position(req.obj)
         if req.for_robot is not None:
             return self._follow_ask(world, req, pos)
-        dist = float(np.linalg.norm(pos[:2] - self.rest[:2]))
         if req.start_distance is None:
             self._arrive(world, req, pos)
             return False
+        dist = float(np.linalg.norm(pos[:2] - self.rest[:2]))
         if dist > req.start_distance - TAKE_DISTANCE:
             return False
         world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
@@ -632,12 +631,16 @@ class ScriptedHuman:
         measured from where the object lies now (a robot may have moved it while her hand
         was on its way), and if it no longer lies ``REQUEST_STOP`` from her hand she holds
         her hand out to it again, that far short of where it is."""
-        d = pos[:2] - self.rest[:2]
-        dist = float(np.linalg.norm(d))
-        req.start_distance = dist
-        stop = self.rest[:2] + d * max(0.0, (dist - REQUEST_STOP) / max(dist, 1e-9))
+        stop, req.start_distance = self._short_of(pos)
         if float(np.linalg.norm(stop - self.hand_pos[:2])) > REAIM_DISTANCE:
             self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
+
+    def _short_of(self, pos: np.ndarray) -> tuple[np.ndarray, float]:
+        """Where her hand waits for an object at ``pos`` (``REQUEST_STOP`` short of it on the
+        line from her rest; table plane) and the object's distance from her rest (m)."""
+        d = pos[:2] - self.rest[:2]
+        dist = float(np.linalg.norm(d))
+        return self.rest[:2] + d * max(0.0, (dist - REQUEST_STOP) / max(dist, 1e-9)), dist
 
     def _follow_ask(self, world: World, req: _Request, pos: np.ndarray) -> bool:
         """An ask for another robot (:meth:`_present_through`): once the object lies, on the

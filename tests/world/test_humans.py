@@ -179,11 +179,10 @@ def test_she_gives_up_at_the_end_of_her_last_step_with_her_hand_withdrawn():
     w.scene.place(w.scene.objects[0], w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
     human = w.humans[0]
     assert any(e["event"] == "request" for e in w.step([None], [], 0).events)
-    for step in (1, 2):                      # she waits: her hand held out short of it
-        events = [e["event"] for e in w.step([None], [], step).events]
-        waiting = np.linalg.norm(human.hand_pos[:2] - human.rest[:2])
-        if step == 1:
-            assert "request_ended" not in events and waiting > 0.05
+    events = [e["event"] for e in w.step([None], [], 1).events]
+    assert "request_ended" not in events                 # she waits, her hand held out
+    assert np.linalg.norm(human.hand_pos[:2] - human.rest[:2]) > 0.05
+    events = [e["event"] for e in w.step([None], [], 2).events]
     assert "request_ended" in events                   # within her last step (the 3rd look)
     assert np.allclose(human.hand_pos, human.rest)       # and home before the next look
     assert human.state.request is None
