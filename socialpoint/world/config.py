@@ -282,6 +282,13 @@ class HumanConfig:
         speak: Say word tokens (the table's vocabulary): the object's word while fetching
             or requesting, the request word with a request, and fetch X when a robot says
             the request word and X's word.
+        shuffle_words: When speaking, name objects with a word drawn at random (her own
+            generator) from the words of the kinds on the table, whatever the object — the
+            control of stage 5, whose words say nothing of what they name.
+        say_first: Meanings (object kinds, ``"request"``) she says, in the table's
+            vocabulary, in the first env step of an episode and does nothing else then (an
+            evaluation's spoken probe: a word heard alone, a two-word request); needs
+            ``speak``.
         hand_speed: Speed of the kinematic hand (m/s).
         placement_noise: Standard deviation of the noise on where objects are put (m).
         p_present: Probability that she is at her seat, drawn afresh (from her own presence
@@ -319,6 +326,8 @@ class HumanConfig:
     p_request: float = 0.1
     request_timeout: int = 4
     speak: bool = False
+    shuffle_words: bool = False
+    say_first: tuple[str, ...] = ()
     hand_speed: float = 2.0
     placement_noise: float = 0.01
     p_present: float = 1.0
@@ -336,7 +345,7 @@ class HumanConfig:
         return self.p_present < 1.0 or self.p_attending < 1.0
 
     def __post_init__(self) -> None:
-        for name in ("present", "fetch", "request", "speak", "demonstrate"):
+        for name in ("present", "fetch", "request", "speak", "shuffle_words", "demonstrate"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
         integer("present_every", self.present_every, lo=1, hi=MAX_EPISODE_LENGTH)
@@ -354,6 +363,11 @@ class HumanConfig:
             raise ValueError(f"drop_at must be (fraction of reach in [0.1, 0.95], azimuth in "
                              f"[-60, 60] deg), got {self.drop_at!r}")
         integer("request_timeout", self.request_timeout, lo=1, hi=MAX_EPISODE_LENGTH)
+        if not isinstance(self.say_first, tuple) or not all(
+                isinstance(m, str) and m for m in self.say_first):
+            raise ValueError(f"say_first must be a tuple of meanings, got {self.say_first!r}")
+        if self.say_first and not self.speak:
+            raise ValueError(f"say_first {self.say_first!r} needs speak = true")
         integer("demonstrate_after", self.demonstrate_after, lo=0, hi=MAX_EPISODE_LENGTH)
         number("demonstrate_push (m)", self.demonstrate_push, lo=0.01, hi=0.5)
         if self.present_through is not None:

@@ -324,6 +324,9 @@ class ScriptedHuman:
         cfg = self.cfg
         if not self.attends:
             return                              # away, or busy with something else
+        if step == 0 and cfg.say_first:
+            self._say(world, *cfg.say_first)    # a spoken probe, and nothing else now
+            return
         if any(m.blocking for m in st.motions):
             return
         if st.request is not None:
@@ -428,6 +431,10 @@ class ScriptedHuman:
         """Say the words of ``meanings`` (object kinds, :data:`REQUEST`) in the table's
         vocabulary."""
         if self.cfg.speak:
+            if self.cfg.shuffle_words:              # the control: words name nothing
+                kinds = sorted({o.kind for o in world.scene.objects})
+                meanings = tuple(m if m == REQUEST else kinds[int(self.rng.integers(len(kinds)))]
+                                 for m in meanings)
             words = [world.cfg.vocabulary.word(m) for m in meanings]
             self.said.extend(words)
             world.log_event("said", human=self.index, words=words)

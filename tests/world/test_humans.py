@@ -470,3 +470,48 @@ def test_nobody_shows_how_an_ask_to_present_is_answered():
         events += [e["event"] for e in w.step([None, None], [], step).events]
     assert "ask_to_present" in events and "demonstrate" not in events
     w.close()
+
+
+def _named_when_fetching(human: HumanConfig, seed: int) -> list[tuple[str, str]]:
+    """(kind fetched, word said) over fetches of a ball and a block pointed at in turn."""
+    w = World(cfg=WorldConfig(robots=1, humans=1, human=human, noise="ideal",
+                              objects=ObjectsConfig(blocks=1, balls=1)))
+    w.reset(np.random.SeedSequence(seed))
+    out = []
+    for i in range(12):
+        block, ball = w.scene.objects
+        obj = (block, ball)[i % 2]
+        field = _pointing_field(w, 10.0, 20.0)
+        w.scene.place(obj, _where_the_ray_lands(w, field))
+        other = ball if obj is block else block
+        w.scene.place(other, _where_the_ray_lands(w, _pointing_field(w, -30.0, 20.0)))
+        report = w.step([field], [], 1 + 2 * i)
+        said = [e["words"] for e in report.events if e["event"] == "said"]
+        if any(e["event"] == "fetch" for e in report.events):
+            out.append((obj.kind, said[0][0]))
+        for _ in range(3):                                # her hand goes home
+            w.step([None], [], 2 + 2 * i)
+    w.close()
+    return out
+
+
+def test_a_caregiver_names_what_she_fetches_and_the_shuffled_one_names_at_random():
+    named = _named_when_fetching(replace(HELPFUL, speak=True), seed=3)
+    assert len(named) >= 8 and all(kind == word for kind, word in named)
+    shuffled = _named_when_fetching(replace(HELPFUL, speak=True, shuffle_words=True), seed=3)
+    assert len(shuffled) >= 8
+    assert {w for _, w in shuffled} == {"ball", "block"}          # every word, for both kinds
+    assert any(kind != word for kind, word in shuffled)
+
+
+def test_a_spoken_probe_is_said_in_the_first_step_only():
+    w = _world(HumanConfig(present=True, present_every=1, fetch=False, speak=True,
+                           say_first=("ball", "request")), blocks=1, balls=1)
+    first = w.step([None], [], 0)
+    assert [e["words"] for e in first.events if e["event"] == "said"] == [["ball", "give"]]
+    assert not any(e["event"] == "present" for e in first.events)     # nothing else then
+    later = w.step([None], [], 1)
+    assert not any(e["event"] == "said" for e in later.events)
+    w.close()
+    with pytest.raises(ValueError, match="say_first"):
+        HumanConfig(say_first=("ball",))                  # needs speak
