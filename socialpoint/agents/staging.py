@@ -5,7 +5,11 @@ curriculum (:data:`socialpoint.curriculum.LIFT_ORDER`), when the current stage
 saturates: few steps over a window of recent ones learnt something — a new schema, a new
 post-condition, a post-condition probability that moved by more than
 ``probability_change``, or a re-run motor command that landed where the robot did not
-expect (``DevelopmentalConfig.landing_surprise``).
+expect (``DevelopmentalConfig.landing_surprise``). A stage whose curriculum entry
+saturates on a *plateau* (``Stage.saturates``; stage 4, whose noisy pushes keep surprising
+the robot about a third of the time however long it learns) saturates instead when what
+it learns stops improving: its rate of surprises over the last ``plateau_window`` steps is
+no lower than over the window before, less ``plateau_margin``.
 Each lift is recorded with the step at which it happened. Constraints that no stage
 of the curriculum lifts stay in force.
 """
@@ -43,6 +47,10 @@ class StagingConfig:
             on the robot perceives who is at the table and who attends to it (issue 15),
             and its reaches for objects carry that in their contexts. Off: "presence" stays
             in force (the robots before presence existed).
+        plateau_window: Steps per window of a stage that saturates on a plateau (its
+            rate of surprises compared window by window, from the stage's start).
+        plateau_margin: Such a stage saturates when the last window's rate of surprises
+            is not below the window before's by more than this.
     """
 
     window: int = 40
@@ -51,6 +59,8 @@ class StagingConfig:
     last_stage: int = 3
     probability_change: float | None = 0.1
     see_presence: bool = False
+    plateau_window: int = 400
+    plateau_margin: float = 0.02
 
     def __post_init__(self) -> None:
         integer("window", self.window, lo=1, hi=MAX_STEPS)
@@ -60,6 +70,8 @@ class StagingConfig:
         if self.probability_change is not None:
             number("probability_change", self.probability_change, lo=0.0, hi=1.0)
         flag("see_presence", self.see_presence)
+        integer("plateau_window", self.plateau_window, lo=1, hi=MAX_STEPS)
+        number("plateau_margin", self.plateau_margin, lo=0.0, hi=1.0)
 
 
 @dataclass
@@ -70,6 +82,8 @@ class Staging:
     lifted: list[tuple[str, int]] = field(default_factory=list)
     _novel: deque = field(default_factory=deque)
     _stage_start: int = 0
+    _windows: list = field(default_factory=list)   # surprises per full plateau window
+    _in_window: int = 0                            # surprises in the window under way
 
     @property
     def stage(self) -> int:
@@ -96,20 +110,41 @@ class Staging:
             self._novel.popleft()
         if self.stage >= self.cfg.last_stage:
             return None
-        if step - self._stage_start + 1 < self.cfg.min_steps or len(self._novel) < self.cfg.window:
+        if CURRICULUM[self.stage - 1].saturates == "plateau":
+            if not self._plateaued(step, novel):
+                return None
+        elif step - self._stage_start + 1 < self.cfg.min_steps or len(self._novel) < self.cfg.window:
             return None
-        if sum(self._novel) > self.cfg.max_novel:
+        elif sum(self._novel) > self.cfg.max_novel:
             return None
         name = LIFT_ORDER[len(self.lifted)]
         self.lifted.append((name, step))
         self._novel.clear()
+        self._windows.clear()
+        self._in_window = 0
         self._stage_start = step + 1
         return name
+
+    def _plateaued(self, step: int, novel: bool) -> bool:
+        """Count a step of a stage that saturates on a plateau; True when a window has just
+        ended whose rate of surprises is no lower than the window before's, less
+        ``plateau_margin`` (at least ``min_steps`` into the stage)."""
+        self._in_window += bool(novel)
+        w = self.cfg.plateau_window
+        if (step - self._stage_start + 1) % w:
+            return False
+        self._windows.append(self._in_window)
+        self._in_window = 0
+        if len(self._windows) < 2 or step - self._stage_start + 1 < self.cfg.min_steps:
+            return False
+        last, before = self._windows[-1] / w, self._windows[-2] / w
+        return last >= before - self.cfg.plateau_margin
 
     def to_dict(self) -> dict:
         """JSON-ready state."""
         return {"lifted": [[n, s] for n, s in self.lifted], "novel": [int(x) for x in self._novel],
-                "stage_start": self._stage_start}
+                "stage_start": self._stage_start, "windows": list(self._windows),
+                "in_window": self._in_window}
 
     @classmethod
     def from_dict(cls, data: dict, cfg: StagingConfig) -> Staging:
@@ -118,4 +153,7 @@ class Staging:
         st.lifted = [(str(n), int(s)) for n, s in data["lifted"]]
         st._novel = deque(bool(x) for x in data["novel"])
         st._stage_start = int(data["stage_start"])
+        # (robots saved before plateaus were counted start their window afresh)
+        st._windows = [integer("staging windows", x, lo=0) for x in data.get("windows", [])]
+        st._in_window = integer("staging in_window", data.get("in_window", 0), lo=0)
         return st

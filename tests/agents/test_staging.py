@@ -91,3 +91,60 @@ def test_presence_lifts_with_objects_only_for_a_robot_made_to_see_it():
     assert [n for n, _ in seeing.lifted] == ["vision", "objects"]   # not a stage of its own
     with pytest.raises(TypeError, match="see_presence"):
         StagingConfig(see_presence=1)
+
+
+def _at_stage_4(**cfg) -> tuple[Staging, int]:
+    """A staging that has just lifted "others" (stage 4 saturates on a plateau), and the
+    next step to observe."""
+    st = Staging(cfg=StagingConfig(window=3, max_novel=0, min_steps=3, last_stage=5, **cfg))
+    step = 0
+    while st.stage < 4:
+        st.observe(step, False)
+        step += 1
+    return st, step
+
+
+def test_stage_4_saturates_when_its_surprises_stop_falling_not_while_they_fall():
+    st, step = _at_stage_4(plateau_window=100, plateau_margin=0.02)
+    # surprises falling window by window: 50, 30, 10 in 100 steps -> no lift
+    for rate in (50, 30, 10):
+        for i in range(100):
+            assert st.observe(step, i < rate) is None
+            step += 1
+    # then a plateau: 10 again (no lower than 10 - 2) -> "words" lifts at the window's end
+    got = [st.observe(step + i, i < 10) for i in range(100)]
+    assert got[:-1] == [None] * 99 and got[-1] == "words"
+    assert st.stage == 5 and ("words", step + 99) in st.lifted
+
+
+def test_a_plateau_is_counted_from_the_stage_start_and_survives_a_save():
+    st, step = _at_stage_4(plateau_window=50, plateau_margin=0.0)
+    for i in range(50):                                    # window 1: 20 surprises
+        st.observe(step, i < 20)
+        step += 1
+    for i in range(30):                                    # window 2 under way: 5 so far
+        st.observe(step, i < 5)
+        step += 1
+    again = Staging.from_dict(st.to_dict(), st.cfg)
+    for _ in range(19):
+        assert again.observe(step, False) is None
+        step += 1
+    assert again.observe(step, True) is None               # 6 against 20: still falling
+    step += 1
+    for i in range(49):
+        assert again.observe(step, i < 5) is None
+        step += 1
+    assert again.observe(step, True) == "words"            # 6 against 6: a plateau
+
+
+def test_a_saved_staging_from_before_plateaus_still_loads():
+    st = Staging.from_dict({"lifted": [["vision", 3]], "novel": [0, 1], "stage_start": 4},
+                           StagingConfig())
+    assert st.stage == 2 and st.to_dict()["windows"] == []
+
+
+@pytest.mark.parametrize("bad", [{"plateau_window": 0}, {"plateau_margin": -0.1},
+                                 {"plateau_margin": 2.0}])
+def test_plateau_settings_are_checked(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        StagingConfig(**bad)
