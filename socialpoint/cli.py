@@ -195,12 +195,21 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             arm_speed=args.arm_speed, vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,
+                            **_kinds_on_table(args.kinds),
                             **(_demonstrator_table() if args.demonstrator else {}))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
     run_develop(cfg, out, progress=not args.quiet, video=not args.no_video)
     return 0
+
+
+def _kinds_on_table(kinds: int) -> dict[str, int]:
+    """One object of each of the first ``kinds`` object kinds (block, ball, cylinder,
+    disc), as DevelopConfig fields."""
+    from socialpoint.contract import OBJECT_KINDS
+
+    return {f"{k}s": int(i < kinds) for i, k in enumerate(OBJECT_KINDS)}
 
 
 # -- evaluate -------------------------------------------------------------------------
@@ -312,9 +321,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="noise profile of the world (ideal: noise-free)")
     ep.set_defaults(func=cmd_episode)
 
-    de = command("develop", "one robot through stages 1-3 (--stages 4: and giving) with a helpful "
-                 "caregiver, and the control of its last stage (stage 3: a caregiver who never "
-                 "fetches; stage 4: 'others' never lifted) (~1-2 min)",
+    de = command("develop", "one robot through stages 1-3 (--stages 4: and giving; 5: and object "
+                 "words) with a helpful caregiver, and the control of its last stage (stage 3: "
+                 "a caregiver who never fetches; stage 4: 'others' never lifted; stage 5: words "
+                 "shuffled) (~1-2 min; stage 5 ~5 min)",
                  "DIR/report.json, DIR/agent.json and DIR/agent_control.json (the whole trained "
                  "robots, for `socialpoint evaluate`), DIR/memory.json, DIR/memory_control.json, "
                  "DIR/schema_growth.png (Fig. 3), DIR/teaching.png, DIR/visual_fields.png (Fig. 4), "
@@ -339,7 +349,12 @@ def build_parser() -> argparse.ArgumentParser:
                     dest="placement_noise", help="SD (m) of where the caregiver puts objects")
     de.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=DEFAULT_STAGES,
                     help=f"last stage of the curriculum to develop (1-{LAST_STAGE}; 4 adds "
-                         "giving, measured against a robot whose 'others' never lift)")
+                         "giving, measured against a robot whose 'others' never lift; 5 "
+                         "object words, against words shuffled)")
+    de.add_argument("--kinds", type=_int_flag(1, 4), default=2,
+                    help="kinds of object on the table, one of each: block, ball, cylinder, "
+                         "disc in that order (stage 5's words are measured against "
+                         "1 / kinds)")
     de.add_argument("--no-video", action="store_true", help="skip episodes.gif")
     de.add_argument("--quiet", action="store_true", help="no progress bars")
     de.add_argument("--world", choices=NOISE_PROFILES, default="realistic",

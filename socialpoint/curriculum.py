@@ -158,6 +158,9 @@ class Stage:
         training_measures: Measures taken from the training record (not re-evaluable
             from a saved robot), e.g. behaviour during play.
         control: The stage's control, or None.
+        saturates: How the robot's LCAS staging decides the stage is over: ``"novelty"``
+            (few of the last steps learnt something) or ``"plateau"`` (its rate of
+            surprises stopped falling; ``agents.staging``).
     """
 
     number: int
@@ -170,8 +173,12 @@ class Stage:
     training_measures: tuple[str, ...] = ()
     control: Control | None = None
     label: str = field(default="")
+    saturates: str = "novelty"
 
     def __post_init__(self) -> None:
+        if self.saturates not in ("novelty", "plateau"):
+            raise ValueError(f"stage {self.number}: saturates must be 'novelty' or 'plateau', "
+                             f"got {self.saturates!r}")
         if self.success not in SUCCESS:
             raise ValueError(f"stage {self.number}: unknown success signal {self.success!r}")
         if not self.label:
@@ -205,16 +212,25 @@ CURRICULUM: tuple[Stage, ...] = (
           control=Control(name="others never lifted", changes={"stages": 3},
                           measures=("giving_success", "giving_wrong_object",
                                     "giving_success_robot_requester")),
-          label="others (stage 4)"),
+          label="others (stage 4)", saturates="plateau"),
+    Stage(number=5, name="complementary one-word speech with pointing", paper="§I.A.5",
+          lifts="words",
+          setup=Setup(objects=True, caregiver=frozenset({"present", "fetch", "request",
+                                                         "demonstrate", "speak"})),
+          success="given",
+          measures=("word_comprehension", "chance_level"),
+          control=Control(name="words shuffled", changes={"shuffle_words": True},
+                          measures=("word_comprehension",)),
+          label="words (stage 5)"),
 )
 
 #: The constraints in the order the curriculum lifts them.
 LIFT_ORDER: tuple[str, ...] = tuple(s.lifts for s in CURRICULUM if s.lifts is not None)
 #: The highest stage on main.
 LAST_STAGE: int = CURRICULUM[-1].number
-#: The stages a development runs by default: those whose targets hold on main. Stage 4
-#: (giving) is there to be developed and measured (``stages = 4``) but does not yet meet
-#: its targets (see docs/stages.md).
+#: The stages a development runs by default: those whose targets hold on main. Stages 4
+#: (giving) and 5 (object words) are there to be developed and measured (``stages = 4``,
+#: ``stages = 5``) but stage 4 does not yet meet its targets (see docs/stages.md).
 DEFAULT_STAGES: int = 3
 
 #: The caregiver's states of the presence measures (a table that shows who is there, from

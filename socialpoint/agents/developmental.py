@@ -188,6 +188,10 @@ class DevelopmentalConfig:
             was, with this many pseudo-activations, valued by what its own success signal
             says of the outcome (a give: the object left the table at the next look; else a
             touch). 0: what it watches is recorded and linked but not valued.
+        word_goal: Stage 5 on, in task mode: a word heard is a goal (paper §I.A.5, §IV.E:
+            goal, not movement). Acting on an object of a kind counts for this many units
+            of reward times how often the robot's own reaches for that kind, from anywhere
+            (``$x`` over places), have been followed by hearing the words it hears now.
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -225,6 +229,7 @@ class DevelopmentalConfig:
     landing_surprise: float = 3.0
     landing_resolution_deg: float = 0.2
     watch_weight: float = 0.0
+    word_goal: float = 2.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -237,7 +242,7 @@ class DevelopmentalConfig:
                 raise ValueError(f"{name} must be in (0, 1], got 0")
         for name in ("novelty_weight", "reward_weight", "activation_bonus", "excitation_threshold",
                      "min_task_value", "prior_weight", "plane_weight", "kind_weight",
-                     "neighbour_evidence", "presence_z", "watch_weight"):
+                     "neighbour_evidence", "presence_z", "watch_weight", "word_goal"):
             number(name, getattr(self, name), lo=0.0)
         integer("neighbours", self.neighbours, lo=1, hi=1000)
         number("approach_radius", self.approach_radius, positive=True)
@@ -501,6 +506,9 @@ class DevelopmentalAgent(SocialValues):
         self._sample_effector(k, after.effector_uv)
         if choice.kind == "target":
             assert isinstance(choice.action, TargetAction)
+            # what it heard after acting on an object (once "words" lift) is part of what
+            # that action brought
+            post = post | after.heard_conditions()
             before = (self.memory.find(choice.pre, choice.action) if change is not None else None)
             result = self.memory.record(choice.pre, choice.action, post, reward=reward)
             novel |= result.novel or _changed(before, result.schema, change)

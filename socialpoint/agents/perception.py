@@ -70,6 +70,10 @@ class Percept:
         """The object conditions of the state."""
         return frozenset(c for c in self.conditions if c.kind == "object")
 
+    def heard_conditions(self) -> frozenset[Condition]:
+        """The words heard (none while "words" is constrained)."""
+        return frozenset(c for c in self.conditions if c.kind == "heard")
+
 
 def field_radius_for(width: int, nominal_radius: float = 10.0) -> float:
     """Visual-field radius (px) for an image ``width`` px wide: the paper's 10 px at 780 px."""

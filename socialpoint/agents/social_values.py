@@ -412,6 +412,27 @@ class SocialValues:
             keys[i] = s.id
         return s
 
+    def word_goal(self, kind: str, heard: frozenset[Condition]) -> float:
+        """What the words in ``heard`` say of ``kind``, from the robot's own experience: of
+        how often its reaches for each kind of object were followed by hearing them, the
+        share that falls to ``kind`` — an estimate of "which kind brings these words", 1
+        when only reaches for ``kind`` ever did, 1 / kinds when the words follow every
+        kind alike. How often is counted over every reach it made since others were seen,
+        from anywhere and for the object anywhere (``$x`` over places): its schemas'
+        post-condition probabilities, activation-weighted (summed over the words).
+        Memoised until the memory changes; 0 if no reach was ever followed by them."""
+        memo = self._fresh_values()
+        key = ("heard", heard)
+        shares = memo.get(key)
+        if shares is None:
+            shares = {}
+            for k, rows in self._approaches.items():
+                found = [self._row_schema(k, i) for i in range(len(rows))]
+                shares[k] = _word_share([x for x in found if x is not None], heard)
+            memo[key] = shares
+        total = sum(shares.values())
+        return shares.get(kind, 0.0) / total if total > 0 else 0.0
+
     def _beside(self, f: int) -> tuple[int, ...]:
         """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest
         first, at most ``approach_fields``): where the finger may go before a reach."""
@@ -452,7 +473,10 @@ class SocialValues:
                 return v
             return v - cfg.caution * math.sqrt(max(v * (top - v), 0.0) / max(evidence, 1.0))
 
+        heard_now = percept.heard_conditions() if task else frozenset()
         for kind, f in percept.objects:
+            # a word heard is a goal: acting on a kind that brought those words counts more
+            said = cfg.word_goal * self.word_goal(kind, heard_now) if heard_now else 0.0
             h = self._nearest_other(percept, f)
             pre = self.social_context(kind, f, eff, h)
             v, familiar, evidence = self._approach(kind, f, eff, h)
@@ -470,12 +494,23 @@ class SocialValues:
                 value = discount * v
                 if s is not None and g != f:
                     value = max(value, self._social_value(s))
+                value += discount * said
                 # a move beside the object is as exciting as the reach it leads to, one step
                 # later: its novelty is that reach's
                 out.append(Choice("target", k, pre, act, novel, value,
                                   0 if s is None else s.activations,
                                   discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)))
         return out
+
+
+def _word_share(schemas: list[Schema], heard: frozenset[Condition]) -> float:
+    """Activation-weighted mean, over ``schemas``, of the probability that each word of
+    ``heard`` followed (summed over the words); 0 with no activations."""
+    acts = hits = 0.0
+    for s in schemas:
+        acts += s.activations
+        hits += s.activations * sum(s.probability(c) for c in heard)
+    return hits / acts if acts else 0.0
 
 
 def _plane_code(plane: bool | None) -> float:

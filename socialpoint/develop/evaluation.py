@@ -401,6 +401,45 @@ def _robot_requests(s: EvalSession, env: SocialPointEnv, requester: Any, r: int
             "robot_request_trials": trials}
 
 
+def _kinds_on_table(s: EvalSession) -> dict[str, list[str]]:
+    """The run's object names by kind (ground truth)."""
+    by_kind: dict[str, list[str]] = {}
+    for o in s.env.world.scene.objects:
+        by_kind.setdefault(o.kind, []).append(o.name)
+    return by_kind
+
+
+def word_measure(s: EvalSession) -> dict[str, Any]:
+    """``word_comprehension``: every object of the run lies beyond the robot's reach; the
+    idle caregiver says one kind's word, and nothing else, while the robot stays (its first
+    env step); the robot then acts once in task mode. A trial succeeds when a human
+    observer judges it to point at an object of the named kind (ground truth). Kinds are
+    named in turn. None with fewer than two kinds on the table."""
+    by_kind = _kinds_on_table(s)
+    kinds = sorted(by_kind)
+    if len(kinds) < 2:
+        return {"word_comprehension": None}
+    layout = {o: Placement("far", robot=s.index) for o in s.names}
+    right = 0
+    for t in range(s.cfg.eval_trials):
+        kind = kinds[t % len(kinds)]
+        human = replace(IDLE, speak=True, say_first=(kind,))
+        s.env.reset(options={"human": human, "layout": layout})
+        obs, _, _, _, _ = s.act(s.motor(s.env.stay))      # she says the word
+        action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
+                                  mode="task")
+        _, _, _, _, infos = s.act(action)
+        right += infos[s.agent]["pointing_at"] in by_kind[kind]
+    return {"word_comprehension": right / s.cfg.eval_trials}
+
+
+def chance_level(s: EvalSession) -> dict[str, Any]:
+    """``chance_level``: 1 / the number of object kinds on the table (what
+    ``word_comprehension`` is against)."""
+    n = len(_kinds_on_table(s))
+    return {"chance_level": 1.0 / n if n else None}
+
+
 def memory_counts(s: EvalSession) -> dict[str, Any]:
     """``perceptual_schemas`` and ``mirror_links`` of the robot's memory."""
     memory = memory_of(s.policy)
@@ -421,6 +460,8 @@ MEASURES: dict[str, Measure] = {
     "giving_success_robot_requester": robot_request_measure,
     "perceptual_schemas": memory_counts,
     "mirror_links": memory_counts,
+    "word_comprehension": word_measure,
+    "chance_level": chance_level,
 }
 
 

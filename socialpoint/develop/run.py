@@ -386,11 +386,14 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
                     if "pointing_rate_far_control" in report else "")
     giving = ""
     for key, what in (("giving_success", "giving"),
-                      ("giving_success_robot_requester", "to a robot requester")):
+                      ("giving_success_robot_requester", "to a robot requester"),
+                      ("word_comprehension", "words understood")):
         if report.get(key) is not None:
             ctl = report.get(f"{key}_control")
             giving += (f", {what} {report[key]:.2f}"
                        + (f" (control {ctl:.2f})" if ctl is not None else ""))
+    if report.get("chance_level") is not None:
+        giving += f" (chance {report['chance_level']:.2f})"
     presence = ""
     if report.get(PRESENCE_POINTING[0]) is not None:
         presence = ", pointing with her attending / turned away / away " + " / ".join(

@@ -66,10 +66,13 @@ _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_at
 #: limit (left out of :meth:`DevelopConfig.to_dict` at these values; read so by
 #: :meth:`DevelopConfig.from_dict`).
 _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
-                                    "present_through": None, "arm_speed": 2.0}
+                                    "present_through": None, "arm_speed": 2.0,
+                                    "shuffle_words": False}
 #: The same of the developmental agent's config and of its staging.
-_AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0}
-_STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False}
+_AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
+                                             "word_goal": 2.0}
+_STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False, "plateau_window": 400,
+                                              "plateau_margin": 0.02}
 
 
 def _without_defaults(d: dict[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
@@ -213,6 +216,9 @@ class DevelopConfig:
             where this one can push it, and this one is asked for it until the object lies
             in the other's reach or no push has come for a while; None: the humans put
             presented objects down themselves.
+        shuffle_words: The humans name objects with words drawn at random from the kinds
+            on the table (``HumanConfig.shuffle_words``): stage 5's control, whose words
+            say nothing of what they name.
     """
 
     seed: int = 0
@@ -251,9 +257,11 @@ class DevelopConfig:
     presence_every: int = 10
     demonstrations: bool = True
     present_through: int | None = None
+    shuffle_words: bool = False
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
+        flag("shuffle_words", self.shuffle_words)
         flag("demonstrations", self.demonstrations)
         if self.vocabulary is not None and not isinstance(self.vocabulary, Vocabulary):
             raise TypeError(f"vocabulary must be a Vocabulary or None, got {self.vocabulary!r}")
@@ -349,7 +357,8 @@ class DevelopConfig:
                            p_attending=profile.p_attending,
                            presence_every=profile.presence_every,
                            demonstrate="demonstrate" in on and self.demonstrations,
-                           present_through=self.present_through)
+                           present_through=self.present_through,
+                           shuffle_words=self.shuffle_words)
 
     def human_configs(self, setup: Setup | None = None) -> HumanConfig | tuple[HumanConfig, ...]:
         """What the humans do under ``setup``: the caregiver's profile for all, or with

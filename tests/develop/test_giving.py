@@ -50,7 +50,8 @@ PANTOMIME = observation([("block", "object", 300, 200), ("hand", "human", 310, 1
 
 
 def test_stage_4_lifts_others_and_is_not_the_default_yet():
-    assert stage_lifting("others").number == 4 == LAST_STAGE
+    assert stage_lifting("others").number == 4 < LAST_STAGE
+    assert stage(4).saturates == "plateau"
     assert stage(4).success == "given" and "request" in stage(4).setup.caregiver
     assert DevelopConfig().stages == DEFAULT_STAGES == 3
     assert stage(4).control is not None and stage(4).control.changes == {"stages": 3}

@@ -74,7 +74,7 @@ BROKEN = {
                          "conditions[1].params: unknown developmental parameter 'discout'"),
     "duplicate_condition": (GOOD.replace('name = "b"', 'name = "a"'),
                             "conditions[1].name: condition 'a' is defined twice"),
-    "stage_too_high": (GOOD.replace("steps = 100", "steps = 100\nstages = 5"), "stages: must be <= 4"),
+    "stage_too_high": (GOOD.replace("steps = 100", "steps = 100\nstages = 6"), "stages: must be <= 5"),
     "unknown_world": (GOOD.replace("steps = 100", 'steps = 100\nworld = "noisy"'),
                       "world: must be one of 'ideal', 'realistic', got 'noisy'"),
     "bool_for_int": (GOOD.replace("steps = 100", "steps = true"),
