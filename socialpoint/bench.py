@@ -127,10 +127,11 @@ TARGETS = {"env_over_physics_project": 1.5, "render_perception_over_bare": 1.2,
 
 
 def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
-            arm_speed: float = ArmConfig.max_joint_speed,
+            arm_speed: float = ArmConfig.max_joint_speed, kinds: int = 2,
             echo: Callable[[str], None] = print) -> dict:
     """One development (stages 1-``stages``, ``project`` vision, one process, the arms'
-    joint speed limit ``arm_speed`` rad/s): where its time goes.
+    joint speed limit ``arm_speed`` rad/s, one object of each of ``kinds`` kinds): where
+    its time goes.
 
     Returns:
         ``develop.wall_s`` (training), ``develop.physics_s`` (inside ``stepSimulation``),
@@ -140,16 +141,20 @@ def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
         ``develop.arm_speed``.
     """
     from socialpoint.develop import DevelopConfig, train
+    from socialpoint.develop.training import kinds_on_table
 
-    t = train(DevelopConfig(seed=seed, steps=steps, stages=stages, arm_speed=arm_speed)).timing
+    t = train(DevelopConfig(seed=seed, steps=steps, stages=stages, arm_speed=arm_speed,
+                            **kinds_on_table(kinds))).timing
     out = {"develop.seed": seed, "develop.stages": stages, "develop.arm_speed": arm_speed,
+           "develop.kinds": kinds,
            "develop.wall_s": t["wall_s"],
            "develop.physics_s": t["physics_s"],
            "develop.agent_s": t["agent_s"], "develop.steps": t["steps"],
            "develop.substeps_per_action": t["physics_steps"] / t["steps"],
            "develop.wall_over_physics": t["wall_s"] / t["physics_s"]}
     ratio = out["develop.wall_over_physics"]
-    echo(f"develop seed {seed}, stages 1-{stages}, {steps} steps, arm {arm_speed:g} rad/s: "
+    echo(f"develop seed {seed}, stages 1-{stages}, {steps} steps, {kinds} kinds, "
+         f"arm {arm_speed:g} rad/s: "
          f"{t['wall_s']:.1f} s wall, "
          f"{t['physics_s']:.1f} s in "
          f"stepSimulation, {t['agent_s']:.1f} s in the policy's step "

@@ -177,6 +177,7 @@ def cmd_develop(args: argparse.Namespace) -> int:
     """One robot through stages 1-3 (or ``--stages``) with a helpful caregiver, and the
     control of its last stage (stage 3: a caregiver who never fetches)."""
     from socialpoint.develop import DevelopConfig, run_develop
+    from socialpoint.develop.training import kinds_on_table
     from socialpoint.vocabulary import VocabularyError, load_vocabulary
 
     try:
@@ -195,21 +196,13 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             arm_speed=args.arm_speed, vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,
-                            **_kinds_on_table(args.kinds),
+                            **kinds_on_table(args.kinds),
                             **(_demonstrator_table() if args.demonstrator else {}))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
     run_develop(cfg, out, progress=not args.quiet, video=not args.no_video)
     return 0
-
-
-def _kinds_on_table(kinds: int) -> dict[str, int]:
-    """One object of each of the first ``kinds`` object kinds (block, ball, cylinder,
-    disc), as DevelopConfig fields."""
-    from socialpoint.contract import OBJECT_KINDS
-
-    return {f"{k}s": int(i < kinds) for i, k in enumerate(OBJECT_KINDS)}
 
 
 # -- evaluate -------------------------------------------------------------------------
@@ -280,7 +273,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from socialpoint.bench import develop
 
         figures = develop(seed=args.seed, steps=args.steps, stages=args.stages,
-                          arm_speed=args.arm_speed)
+                          arm_speed=args.arm_speed, kinds=args.kinds)
     else:
         figures = run(quick=args.quick)
     if args.json:
@@ -432,6 +425,8 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=ArmConfig.max_joint_speed,
                     dest="arm_speed",
                     help="the arms' joint speed limit, rad/s (--develop)")
+    be.add_argument("--kinds", type=_int_flag(1, 4), default=2,
+                    help="kinds of object on the table, one of each (--develop; as develop's)")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.set_defaults(func=cmd_bench)
     return parser

@@ -165,7 +165,10 @@ Version history
   human measures "nearer" from where the object lay when her hand arrived (holding her hand
   out to it again if it moved meanwhile), and gives up within the last step she waits, her
   hand home before it ends (before: from where it lay when she asked, and at the start of
-  the step after, her hand still out in the robots' last look).
+  the step after, her hand still out in the robots' last look); a speaking human who names
+  objects with shuffled words (``HumanConfig(shuffle_words=True)``, stage 5's control) and
+  a spoken probe said in an episode's first step (``HumanConfig(say_first=...)``); both
+  off by default, bytes as before.
 """
 
 from __future__ import annotations

@@ -51,6 +51,7 @@ def test_episode_is_deterministic(tmp_path):
     (["develop", "--eval-trials", "10000001"], "10000001"),
     (["develop", "--width", "100000"], "100000"),
     (["develop", "--stages", "6"], "6"),
+    (["develop", "--kinds", "5"], "5"),
     (["develop", "--stages", "0"], "0"),
     (["develop", "--p-present", "0.5"], "p_present = 0.5 needs presence"),
     (["develop", "--presence", "--p-attending", "1.5"], "1.5"),

@@ -35,6 +35,7 @@ from socialpoint.agents.policy import (
     tally_of,
     with_last_stage,
 )
+from socialpoint.contract import OBJECT_KINDS
 from socialpoint.curriculum import BEHAVIOURS, DEFAULT_STAGES, LAST_STAGE, SUCCESS, Setup, Stage, stage
 from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
@@ -693,6 +694,13 @@ def _near_present(info: dict[str, Any]) -> bool:
 def _event_for(info: dict[str, Any], kind: str, robot: int) -> bool:
     """An event of ``kind`` this step concerning robot index ``robot``."""
     return any(e["event"] == kind and e.get("robot") == robot for e in info["events"])
+
+
+def kinds_on_table(kinds: int) -> dict[str, int]:
+    """:class:`DevelopConfig` fields for one object of each of the first ``kinds`` object
+    kinds (block, ball, cylinder, disc; ``contract.OBJECT_KINDS``)."""
+    integer("kinds", kinds, lo=1, hi=len(OBJECT_KINDS))
+    return {f"{k}s": int(i < kinds) for i, k in enumerate(OBJECT_KINDS)}
 
 
 def object_names(cfg: DevelopConfig) -> list[str]:
