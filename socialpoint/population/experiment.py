@@ -94,6 +94,9 @@ class Teacher:
             her hand on the student's side, until it lies in the student's reach or no push
             has come for a while; what reaches the student is what the teacher pushes.
             False: the human presents them herself.
+        shuffle_words: A speaking human (stage 5 on) names objects with words drawn at
+            random from the kinds on the table (``HumanConfig.shuffle_words``): stage 5's
+            control, in an experiment.
     """
 
     name: str
@@ -112,6 +115,7 @@ class Teacher:
     presence_every: int = 10
     behaviours: tuple[str, ...] | None = None
     presents: bool = False
+    shuffle_words: bool = False
 
     @property
     def noise(self) -> dict[str, float]:
@@ -347,9 +351,10 @@ _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylind
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
             "answer_p", "overlook", "p_present", "p_attending", "presence_every", "behaviours",
-            "presents"}
+            "presents", "shuffle_words"}
 #: What only a scripted human teacher has.
-_HUMAN_ONLY = ("p_help", "help_delay", "p_present", "p_attending", "presence_every")
+_HUMAN_ONLY = ("p_help", "help_delay", "p_present", "p_attending", "presence_every",
+               "shuffle_words")
 #: What only a robot teacher has (the noises of its seat).
 _ROBOT_ONLY = ("agent_file", "answer_p", "overlook", "presents")
 _CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
@@ -511,6 +516,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                 p_attending=ck.num(t.get("p_attending", 1.0), f"{p}.p_attending", lo=0, hi=1),
                 presence_every=ck.int_(t.get("presence_every", 10), f"{p}.presence_every", lo=1,
                                        hi=MAX_EPISODE_LENGTH),
+                shuffle_words=ck.bool_(t.get("shuffle_words", False), f"{p}.shuffle_words"),
                 behaviours=None if "behaviours" not in t else tuple(
                     ck.str_(b, f"{p}.behaviours[{i}]", choices=tuple(sorted(BEHAVIOURS)))
                     for i, b in enumerate(ck.list_(t["behaviours"], f"{p}.behaviours"))))

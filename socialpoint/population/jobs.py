@@ -163,7 +163,8 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 presence=exp.table.presence, p_present=t.p_present,
                                 p_attending=t.p_attending, presence_every=t.presence_every,
                                 demonstrations=exp.table.demonstrations,
-                                present_through=helper if t.presents else None)
+                                present_through=helper if t.presents else None,
+                                shuffle_words=t.shuffle_words)
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed,
                                teacher=t.name if cond.taught_by is None else cond.taught_by,
                                teacher_kind=t.kind, generation=gen, develop=cfg,

@@ -53,6 +53,11 @@ BROKEN = {
     "presents_not_a_flag": (GOOD.replace("[[conditions]]", '[teachers.shows]\nkind = "robot"\n'
                                          'presents = "yes"\n[[conditions]]', 1),
                             "teachers.shows.presents"),
+    "shuffle_words_not_a_flag": (GOOD.replace("p_help = 0.0", 'p_help = 0.0\nshuffle_words = 1'),
+                                 "teachers.never.shuffle_words"),
+    "shuffle_words_on_a_robot": (GOOD.replace("[[conditions]]", '[teachers.r]\nkind = "robot"\n'
+                                              "shuffle_words = true\n[[conditions]]", 1),
+                                 "teachers.r.shuffle_words: a robot teacher answers"),
     "unknown_teacher": (GOOD.replace('teacher = "never"', 'teacher = "nobody"'),
                         "conditions[1].teacher: unknown teacher 'nobody'"),
     "too_many_at_table": (GOOD.replace("steps = 100", "steps = 100\n[table]\nseats = 3\nhumans = 3"),
@@ -343,3 +348,14 @@ def test_presence_fields_reach_the_jobs():
     assert not plain.table.presence
     (name, params), = job_specs(plain)[0].develop.seat_policies()
     assert "see_presence" not in params["staging"] and "presence_z" not in params
+
+
+def test_a_caregiver_who_shuffles_her_words_reaches_the_jobs():
+    text = GOOD.replace("p_help = 0.0", "p_help = 0.0\nshuffle_words = true")
+    specs = {s.condition: s for s in job_specs(loads_experiment(text))}
+    assert specs["b"].develop.shuffle_words and not specs["a"].develop.shuffle_words
+    assert specs["b"].develop.caregiver(stage(5).setup).shuffle_words
+    assert "shuffle_words" not in specs["a"].develop.to_dict()     # as before it existed
+    words = load_experiment(Path(__file__).parents[2] / "populations" / "words.toml")
+    assert words.stages == 5 and {c.name for c in words.conditions} == {
+        "words-name-kinds", "words-shuffled"}
