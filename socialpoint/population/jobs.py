@@ -33,7 +33,7 @@ SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fie
 EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far", "far_reach_value",
                 "pointing_rate_play", "giving_success", "giving_wrong_object", "perceptual_schemas",
                 "mirror_links", "giving_success_robot_requester", "robot_requests",
-                *PRESENCE_POINTING, *PRESENCE_VALUES)
+                "word_comprehension", "chance_level", *PRESENCE_POINTING, *PRESENCE_VALUES)
 
 
 @dataclass(frozen=True, kw_only=True)
