@@ -82,8 +82,9 @@ class Staging:
     lifted: list[tuple[str, int]] = field(default_factory=list)
     _novel: deque = field(default_factory=deque)
     _stage_start: int = 0
-    _windows: list = field(default_factory=list)   # surprises per full plateau window
+    _windows: list = field(default_factory=list)   # (surprises, steps) per closed window
     _in_window: int = 0                            # surprises in the window under way
+    _window_steps: int = 0                         # steps counted in it
 
     @property
     def stage(self) -> int:
@@ -121,30 +122,48 @@ class Staging:
         self.lifted.append((name, step))
         self._novel.clear()
         self._windows.clear()
-        self._in_window = 0
+        self._in_window = self._window_steps = 0
         self._stage_start = step + 1
         return name
 
     def _plateaued(self, step: int, novel: bool) -> bool:
         """Count a step of a stage that saturates on a plateau; True when a window has just
-        ended whose rate of surprises is no lower than the window before's, less
-        ``plateau_margin`` (at least ``min_steps`` into the stage)."""
-        self._in_window += bool(novel)
+        closed whose rate of surprises is no lower than the window before's, less
+        ``plateau_margin`` (at least ``min_steps`` into the stage). Windows are
+        ``plateau_window`` steps of the robot's clock from the stage's start; a rate is over
+        the steps of a window that were counted (the first step of an episode, with no
+        action before it, is not), and a window whose last step was not counted closes at
+        the next step counted."""
         w = self.cfg.plateau_window
-        if (step - self._stage_start + 1) % w:
+        closed = False
+        while (step - self._stage_start) // w > len(self._windows):   # a window went by
+            self._close_window()
+            closed = True
+        self._in_window += bool(novel)
+        self._window_steps += 1
+        if (step - self._stage_start + 1) % w == 0:
+            self._close_window()
+            closed = True
+        if not closed or step - self._stage_start + 1 < self.cfg.min_steps:
             return False
-        self._windows.append(self._in_window)
-        self._in_window = 0
-        if len(self._windows) < 2 or step - self._stage_start + 1 < self.cfg.min_steps:
+        done = [(n, k) for n, k in self._windows if k > 0]
+        if len(done) < 2:
             return False
-        last, before = self._windows[-1] / w, self._windows[-2] / w
-        return last >= before - self.cfg.plateau_margin
+        (n1, k1), (n0, k0) = done[-1], done[-2]
+        return n1 / k1 >= n0 / k0 - self.cfg.plateau_margin
+
+    def _close_window(self) -> None:
+        self._windows.append((self._in_window, self._window_steps))
+        self._in_window = self._window_steps = 0
 
     def to_dict(self) -> dict:
         """JSON-ready state."""
-        return {"lifted": [[n, s] for n, s in self.lifted], "novel": [int(x) for x in self._novel],
-                "stage_start": self._stage_start, "windows": list(self._windows),
-                "in_window": self._in_window}
+        out = {"lifted": [[n, s] for n, s in self.lifted], "novel": [int(x) for x in self._novel],
+                "stage_start": self._stage_start}
+        if self._windows or self._window_steps:     # (a plateau under way; else as before)
+            out["windows"] = [[n, k] for n, k in self._windows]
+            out["in_window"] = [self._in_window, self._window_steps]
+        return out
 
     @classmethod
     def from_dict(cls, data: dict, cfg: StagingConfig) -> Staging:
@@ -153,7 +172,11 @@ class Staging:
         st.lifted = [(str(n), int(s)) for n, s in data["lifted"]]
         st._novel = deque(bool(x) for x in data["novel"])
         st._stage_start = int(data["stage_start"])
-        # (robots saved before plateaus were counted start their window afresh)
-        st._windows = [integer("staging windows", x, lo=0) for x in data.get("windows", [])]
-        st._in_window = integer("staging in_window", data.get("in_window", 0), lo=0)
+        # (a robot saved before plateaus were counted, in the middle of its stage 4, counts
+        # the window under way from where it resumes)
+        st._windows = [(integer("staging windows", w[0], lo=0), integer("staging windows", w[1], lo=0))
+                       for w in data.get("windows", [])]
+        n, k = data.get("in_window", [0, 0])
+        st._in_window, st._window_steps = (integer("staging in_window", n, lo=0),
+                                           integer("staging in_window", k, lo=0))
         return st

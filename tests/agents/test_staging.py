@@ -137,10 +137,28 @@ def test_a_plateau_is_counted_from_the_stage_start_and_survives_a_save():
     assert again.observe(step, True) == "words"            # 6 against 6: a plateau
 
 
-def test_a_saved_staging_from_before_plateaus_still_loads():
-    st = Staging.from_dict({"lifted": [["vision", 3]], "novel": [0, 1], "stage_start": 4},
-                           StagingConfig())
-    assert st.stage == 2 and st.to_dict()["windows"] == []
+def test_a_saved_staging_from_before_plateaus_still_loads_and_saves_as_it_was():
+    old = {"lifted": [["vision", 3]], "novel": [0, 1], "stage_start": 4}
+    st = Staging.from_dict(old, StagingConfig())
+    assert st.stage == 2 and st.to_dict() == old
+
+
+def test_a_window_whose_last_step_was_not_counted_still_closes_on_its_own():
+    """The robot counts no step at an episode's first step (no action came before it);
+    when that is a window's last step the window closes at the next step counted, and is
+    not merged into the next (which would double its rate)."""
+    st, step = _at_stage_4(plateau_window=10, plateau_margin=0.0)
+    start = step
+    lifted = []
+    for window, surprises in enumerate((8, 6, 4, 2)):      # falling: never a plateau
+        for i in range(10):
+            s = start + 10 * window + i
+            if i == 9:
+                continue                                   # an episode starts here
+            lifted.append(st.observe(s, i < surprises))
+    assert not any(lifted)
+    assert st.to_dict()["windows"] == [[8, 9], [6, 9], [4, 9]]
+    assert st.observe(start + 40, False) is None           # closes the 4th window: 2 < 4
 
 
 @pytest.mark.parametrize("bad", [{"plateau_window": 0}, {"plateau_margin": -0.1},
