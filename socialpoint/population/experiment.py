@@ -526,6 +526,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             teachers[tname] = _robot_teacher(ck, tname, t, common, table, stages, camera)
 
     for tname, t in teachers.items():
+        if t.shuffle_words and stages < 5:
+            raise ck.fail(f"teachers.{tname}.shuffle_words", f"words are stage 5's: it needs "
+                                                             f"stages >= 5, got {stages}")
         for field_ in ("p_present", "p_attending"):
             if t.kind == "human" and getattr(t, field_) < 1.0 and not table.presence:
                 raise ck.fail(f"teachers.{tname}.{field_}", f"{getattr(t, field_):g} needs a table "

@@ -168,6 +168,8 @@ class ScriptedHuman:
         noise_rng: This human's caregiver-noise generator (None: no caregiver noise).
         presence_rng: This human's presence generator (None: always there, attending;
             required when ``cfg.comes_and_goes``).
+        words_rng: The generator her shuffled words are drawn from (required when
+            ``cfg.shuffle_words``; her own ``rng`` is left as it would be without them).
 
     Attributes:
         present: She is at her seat.
@@ -177,7 +179,8 @@ class ScriptedHuman:
     def __init__(self, *, index: int, seat: int, cfg: HumanConfig,
                  rng: np.random.Generator, noise: NoiseConfig | None = None,
                  noise_rng: np.random.Generator | None = None,
-                 presence_rng: np.random.Generator | None = None) -> None:
+                 presence_rng: np.random.Generator | None = None,
+                 words_rng: np.random.Generator | None = None) -> None:
         if cfg.comes_and_goes and presence_rng is None:
             raise ValueError(f"human {index}: a human who comes and goes (p_present "
                              f"{cfg.p_present}, p_attending {cfg.p_attending}) needs a "
@@ -189,6 +192,10 @@ class ScriptedHuman:
         self.noise = noise or NoiseConfig()
         self.noise_rng = noise_rng
         self.presence_rng = presence_rng if cfg.comes_and_goes else None
+        if cfg.shuffle_words and words_rng is None:
+            raise ValueError(f"human {index}: a human who shuffles her words needs a words "
+                             "generator")
+        self.words_rng = words_rng if cfg.shuffle_words else None
         self.hand = -1
         self.state = HumanState()
         self.rest = np.zeros(3)
@@ -433,7 +440,8 @@ class ScriptedHuman:
         if self.cfg.speak:
             if self.cfg.shuffle_words:              # the control: words name nothing
                 kinds = sorted({o.kind for o in world.scene.objects})
-                meanings = tuple(m if m == REQUEST else kinds[int(self.rng.integers(len(kinds)))]
+                meanings = tuple(m if m == REQUEST
+                                 else kinds[int(self.words_rng.integers(len(kinds)))]
                                  for m in meanings)
             words = [world.cfg.vocabulary.word(m) for m in meanings]
             self.said.extend(words)

@@ -160,13 +160,19 @@ class World:
         # after the noise: every stream above stays as it was before presence existed
         (presence_seq,) = seed_sequence.spawn(1)
         presence_seqs = presence_seq.spawn(self.cfg.humans)
+        # shuffled words draw from their own streams, after every other (and only when some
+        # human shuffles), so that the rest of a shuffled-words control's world is its pair's
+        words_seqs = (seed_sequence.spawn(1)[0].spawn(self.cfg.humans)
+                      if any(p.shuffle_words for p in profiles) else [None] * self.cfg.humans)
         self.humans = [ScriptedHuman(index=i, seat=seat, cfg=profiles[i],
                                      rng=np.random.Generator(np.random.PCG64(human_seqs[i])),
                                      noise=noise,
                                      noise_rng=(_generator(caregiver_seqs[i]) if noise.caregiver
                                                 else None),
                                      presence_rng=(_generator(presence_seqs[i])
-                                                   if profiles[i].comes_and_goes else None))
+                                                   if profiles[i].comes_and_goes else None),
+                                     words_rng=(_generator(words_seqs[i])
+                                                if profiles[i].shuffle_words else None))
                        for i, seat in enumerate(self.human_seats)]
         for h in self.humans:
             h.build(self)

@@ -55,6 +55,8 @@ BROKEN = {
                             "teachers.shows.presents"),
     "shuffle_words_not_a_flag": (GOOD.replace("p_help = 0.0", 'p_help = 0.0\nshuffle_words = 1'),
                                  "teachers.never.shuffle_words"),
+    "shuffle_words_before_stage_5": (GOOD.replace("p_help = 0.0", "p_help = 0.0\nshuffle_words = true"),
+                                     "teachers.never.shuffle_words: words are stage 5's"),
     "shuffle_words_on_a_robot": (GOOD.replace("[[conditions]]", '[teachers.r]\nkind = "robot"\n'
                                               "shuffle_words = true\n[[conditions]]", 1),
                                  "teachers.r.shuffle_words: a robot teacher answers"),
@@ -351,7 +353,8 @@ def test_presence_fields_reach_the_jobs():
 
 
 def test_a_caregiver_who_shuffles_her_words_reaches_the_jobs():
-    text = GOOD.replace("p_help = 0.0", "p_help = 0.0\nshuffle_words = true")
+    text = GOOD.replace("p_help = 0.0", "p_help = 0.0\nshuffle_words = true").replace(
+        "steps = 100", "steps = 100\nstages = 5")
     specs = {s.condition: s for s in job_specs(loads_experiment(text))}
     assert specs["b"].develop.shuffle_words and not specs["a"].develop.shuffle_words
     assert specs["b"].develop.caregiver(stage(5).setup).shuffle_words
