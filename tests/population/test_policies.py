@@ -150,6 +150,8 @@ def test_an_experiment_seats_a_plugin_at_the_table(tmp_path):
     final = run.final(agent=None)
     assert set(final["agent"]) == {"arm_0", "arm_1"}
     assert final["pointing_rate_far"].notna().all()
+    # a policy that keeps no constraints is at the run's last stage, not the curriculum's
+    assert (final["stage_reached"] <= run.experiment.stages).all()
     assert run.stages_saved("with-plugin/seed-0", "arm_0") == [1]
     assert run.stages_saved("with-plugin/seed-0", "arm_1") == []          # keeps no memory
 
