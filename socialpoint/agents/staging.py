@@ -82,9 +82,8 @@ class Staging:
     lifted: list[tuple[str, int]] = field(default_factory=list)
     _novel: deque = field(default_factory=deque)
     _stage_start: int = 0
-    _windows: list = field(default_factory=list)   # (surprises, steps) per closed window
+    _windows: list = field(default_factory=list)   # surprises per closed plateau window
     _in_window: int = 0                            # surprises in the window under way
-    _window_steps: int = 0                         # steps counted in it
 
     @property
     def stage(self) -> int:
@@ -122,7 +121,7 @@ class Staging:
         self.lifted.append((name, step))
         self._novel.clear()
         self._windows.clear()
-        self._in_window = self._window_steps = 0
+        self._in_window = 0
         self._stage_start = step + 1
         return name
 
@@ -130,9 +129,9 @@ class Staging:
         """Count a step of a stage that saturates on a plateau; True when a window has just
         closed whose rate of surprises is no lower than the window before's, less
         ``plateau_margin`` (at least ``min_steps`` into the stage). Windows are
-        ``plateau_window`` steps of the robot's clock from the stage's start; a rate is over
-        the steps of a window that were counted (the first step of an episode, with no
-        action before it, is not), and a window whose last step was not counted closes at
+        ``plateau_window`` steps of the robot's clock from the stage's start, and a rate is
+        surprises per step of it (a step not counted — an episode's first, with no action
+        before it — surprised nobody); a window whose last step was not counted closes at
         the next step counted."""
         w = self.cfg.plateau_window
         closed = False
@@ -140,29 +139,25 @@ class Staging:
             self._close_window()
             closed = True
         self._in_window += bool(novel)
-        self._window_steps += 1
         if (step - self._stage_start + 1) % w == 0:
             self._close_window()
             closed = True
-        if not closed or step - self._stage_start + 1 < self.cfg.min_steps:
+        if not closed or len(self._windows) < 2 or step - self._stage_start + 1 < self.cfg.min_steps:
             return False
-        done = [(n, k) for n, k in self._windows if k > 0]
-        if len(done) < 2:
-            return False
-        (n1, k1), (n0, k0) = done[-1], done[-2]
-        return n1 / k1 >= n0 / k0 - self.cfg.plateau_margin
+        last, before = self._windows[-1] / w, self._windows[-2] / w
+        return last >= before - self.cfg.plateau_margin
 
     def _close_window(self) -> None:
-        self._windows.append((self._in_window, self._window_steps))
-        self._in_window = self._window_steps = 0
+        self._windows.append(self._in_window)
+        self._in_window = 0
 
     def to_dict(self) -> dict:
         """JSON-ready state."""
         out = {"lifted": [[n, s] for n, s in self.lifted], "novel": [int(x) for x in self._novel],
                 "stage_start": self._stage_start}
-        if self._windows or self._window_steps:     # (a plateau under way; else as before)
-            out["windows"] = [[n, k] for n, k in self._windows]
-            out["in_window"] = [self._in_window, self._window_steps]
+        if self._windows or self._in_window:        # (a plateau under way; else as before)
+            out["windows"] = list(self._windows)
+            out["in_window"] = self._in_window
         return out
 
     @classmethod
@@ -174,9 +169,6 @@ class Staging:
         st._stage_start = int(data["stage_start"])
         # (a robot saved before plateaus were counted, in the middle of its stage 4, counts
         # the window under way from where it resumes)
-        st._windows = [(integer("staging windows", w[0], lo=0), integer("staging windows", w[1], lo=0))
-                       for w in data.get("windows", [])]
-        n, k = data.get("in_window", [0, 0])
-        st._in_window, st._window_steps = (integer("staging in_window", n, lo=0),
-                                           integer("staging in_window", k, lo=0))
+        st._windows = [integer("staging windows", x, lo=0) for x in data.get("windows", [])]
+        st._in_window = integer("staging in_window", data.get("in_window", 0), lo=0)
         return st

@@ -157,7 +157,7 @@ def test_a_window_whose_last_step_was_not_counted_still_closes_on_its_own():
                 continue                                   # an episode starts here
             lifted.append(st.observe(s, i < surprises))
     assert not any(lifted)
-    assert st.to_dict()["windows"] == [[8, 9], [6, 9], [4, 9]]
+    assert st.to_dict()["windows"] == [8, 6, 4]
     assert st.observe(start + 40, False) is None           # closes the 4th window: 2 < 4
 
 
