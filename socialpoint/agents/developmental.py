@@ -192,6 +192,10 @@ class DevelopmentalConfig:
             goal, not movement). Acting on an object of a kind counts for this many units
             of reward times how often the robot's own reaches for that kind, from anywhere
             (``$x`` over places), have been followed by hearing the words it hears now.
+        word_reliability: ... counted only for a kind whose reaches were followed by those
+            words more often than the other kinds' by at least this many standard errors
+            (a two-proportion z over its activations): a word whose experience says nothing
+            reliable of a kind is not acted on.
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -230,6 +234,7 @@ class DevelopmentalConfig:
     landing_resolution_deg: float = 0.2
     watch_weight: float = 0.0
     word_goal: float = 2.0
+    word_reliability: float = 2.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -242,7 +247,8 @@ class DevelopmentalConfig:
                 raise ValueError(f"{name} must be in (0, 1], got 0")
         for name in ("novelty_weight", "reward_weight", "activation_bonus", "excitation_threshold",
                      "min_task_value", "prior_weight", "plane_weight", "kind_weight",
-                     "neighbour_evidence", "presence_z", "watch_weight", "word_goal"):
+                     "neighbour_evidence", "presence_z", "watch_weight", "word_goal",
+                     "word_reliability"):
             number(name, getattr(self, name), lo=0.0)
         integer("neighbours", self.neighbours, lo=1, hi=1000)
         number("approach_radius", self.approach_radius, positive=True)

@@ -420,18 +420,34 @@ class SocialValues:
         kind alike. How often is counted over every reach it made since others were seen,
         from anywhere and for the object anywhere (``$x`` over places): its schemas'
         post-condition probabilities, activation-weighted (summed over the words).
-        Memoised until the memory changes; 0 if no reach was ever followed by them."""
+
+        A word is relied on only where its experience says it goes with that kind: 0 unless
+        reaches for ``kind`` were followed by the words more often than reaches for the
+        other kinds by at least ``word_reliability`` standard errors (a two-proportion z
+        over the activations) — words that follow every kind alike, as shuffled ones do,
+        say nothing, not whatever their noise favours. Memoised until the memory changes;
+        0 if no reach was ever followed by them."""
         memo = self._fresh_values()
         key = ("heard", heard)
-        shares = memo.get(key)
-        if shares is None:
-            shares = {}
+        counts = memo.get(key)
+        if counts is None:
+            counts = {}
             for k, rows in self._approaches.items():
                 found = [self._row_schema(k, i) for i in range(len(rows))]
-                shares[k] = _word_share([x for x in found if x is not None], heard)
-            memo[key] = shares
-        total = sum(shares.values())
-        return shares.get(kind, 0.0) / total if total > 0 else 0.0
+                counts[k] = _word_counts([x for x in found if x is not None], heard)
+            memo[key] = counts
+        hits, acts = counts.get(kind, (0.0, 0.0))
+        all_hits = sum(h for h, _ in counts.values())
+        all_acts = sum(a for _, a in counts.values())
+        rates = [h / a for h, a in counts.values() if a > 0]
+        if not hits or acts <= 0 or all_acts <= acts or not sum(rates):
+            return 0.0
+        rest = (all_hits - hits) / (all_acts - acts)
+        pooled = all_hits / all_acts
+        se = math.sqrt(max(pooled * (1.0 - pooled), 0.0) * (1.0 / acts + 1.0 / (all_acts - acts)))
+        if se <= 0 or (hits / acts - rest) / se < self.cfg.word_reliability:
+            return 0.0
+        return (hits / acts) / sum(rates)
 
     def _beside(self, f: int) -> tuple[int, ...]:
         """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest
@@ -503,14 +519,14 @@ class SocialValues:
         return out
 
 
-def _word_share(schemas: list[Schema], heard: frozenset[Condition]) -> float:
-    """Activation-weighted mean, over ``schemas``, of the probability that each word of
-    ``heard`` followed (summed over the words); 0 with no activations."""
+def _word_counts(schemas: list[Schema], heard: frozenset[Condition]) -> tuple[float, float]:
+    """(times the words of ``heard`` followed, activations) over ``schemas``: each
+    schema's activations times the probability of each word (summed over the words)."""
     acts = hits = 0.0
     for s in schemas:
         acts += s.activations
         hits += s.activations * sum(s.probability(c) for c in heard)
-    return hits / acts if acts else 0.0
+    return hits, acts
 
 
 def _plane_code(plane: bool | None) -> float:

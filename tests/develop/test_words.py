@@ -85,21 +85,28 @@ def test_words_heard_after_a_reach_become_its_post_conditions():
 def test_a_word_goes_with_the_kind_whose_reaches_brought_it_from_anywhere():
     agent = _robot_in_stage_5()
     a, b, e, a2 = _map(agent, BALL, BLOCK, FINGER, (420, 330))
-    _reached(agent, "ball", a, e, ("ball",))
-    _reached(agent, "ball", a2, e, ())                          # no word this time
-    _reached(agent, "block", b, e, ("block",))
+    _reached(agent, "ball", a, e, ("ball",), times=10)
+    _reached(agent, "ball", a2, e, (), times=10)                # no word this time
+    _reached(agent, "block", b, e, ("block",), times=10)
     ball_word = frozenset({heard("ball")})
     assert agent.word_goal("ball", ball_word) == pytest.approx(1.0)
     assert agent.word_goal("block", ball_word) == 0.0
     assert agent.word_goal("block", frozenset({heard("block")})) == pytest.approx(1.0)
     assert agent.word_goal("ball", frozenset({heard("give")})) == 0.0      # never heard
-    # words that followed every kind alike say nothing of either
-    shuffled = _robot_in_stage_5()
-    a, b, e = _map(shuffled, BALL, BLOCK, FINGER)
-    _reached(shuffled, "ball", a, e, ("ball",))
-    _reached(shuffled, "block", b, e, ("ball",))
-    assert shuffled.word_goal("ball", ball_word) == pytest.approx(0.5)
-    assert shuffled.word_goal("block", ball_word) == pytest.approx(0.5)
+    # words that followed every kind alike say nothing of either, nor does a difference
+    # within the noise of a few reaches
+    for ball_times, block_times in ((10, 10), (6, 4)):
+        shuffled = _robot_in_stage_5()
+        a, b, e, a2, b2 = _map(shuffled, BALL, BLOCK, FINGER, (420, 330), (600, 330))
+        _reached(shuffled, "ball", a, e, ("ball",), times=ball_times)
+        _reached(shuffled, "ball", a2, e, (), times=10 - ball_times)
+        _reached(shuffled, "block", b, e, ("ball",), times=block_times)
+        _reached(shuffled, "block", b2, e, (), times=10 - block_times)
+        assert shuffled.word_goal("ball", ball_word) == 0.0
+        assert shuffled.word_goal("block", ball_word) == 0.0
+    # (and without the reliability test the noise would be acted on)
+    shuffled.cfg = DevelopmentalConfig(word_reliability=0.0)
+    assert shuffled.word_goal("ball", ball_word) == pytest.approx(0.6)
 
 
 @pytest.mark.parametrize("word, kind", [("ball", "ball"), ("block", "block")])
