@@ -195,7 +195,9 @@ class DevelopmentalConfig:
         word_reliability: ... counted only for a kind whose reaches were followed by those
             words more often than the other kinds' by at least this many standard errors
             (a two-proportion z over its activations): a word whose experience says nothing
-            reliable of a kind is not acted on.
+            reliable of a kind is not acted on. 3, not 2: each heard word is tested against
+            every kind (16 tests with four kinds), and at 2 about one robot in three whose
+            words were shuffled relied on a word by chance (docs/stages.md).
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -234,7 +236,7 @@ class DevelopmentalConfig:
     landing_resolution_deg: float = 0.2
     watch_weight: float = 0.0
     word_goal: float = 2.0
-    word_reliability: float = 2.0
+    word_reliability: float = 3.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):

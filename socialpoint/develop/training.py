@@ -71,7 +71,7 @@ _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "shuffle_words": False}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
-                                             "word_goal": 2.0, "word_reliability": 2.0}
+                                             "word_goal": 2.0, "word_reliability": 3.0}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False, "plateau_window": 400,
                                               "plateau_margin": 0.02}
 

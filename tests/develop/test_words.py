@@ -85,9 +85,9 @@ def test_words_heard_after_a_reach_become_its_post_conditions():
 def test_a_word_goes_with_the_kind_whose_reaches_brought_it_from_anywhere():
     agent = _robot_in_stage_5()
     a, b, e, a2 = _map(agent, BALL, BLOCK, FINGER, (420, 330))
-    _reached(agent, "ball", a, e, ("ball",), times=10)
-    _reached(agent, "ball", a2, e, (), times=10)                # no word this time
-    _reached(agent, "block", b, e, ("block",), times=10)
+    _reached(agent, "ball", a, e, ("ball",), times=20)
+    _reached(agent, "ball", a2, e, (), times=20)                # no word this time
+    _reached(agent, "block", b, e, ("block",), times=20)
     ball_word = frozenset({heard("ball")})
     assert agent.word_goal("ball", ball_word) == pytest.approx(1.0)
     assert agent.word_goal("block", ball_word) == 0.0
