@@ -198,14 +198,15 @@ def lifts_of(policy: Any) -> list[tuple[str, int]]:
     return list(getattr(policy, "lifts", []))
 
 
-def stage_of(policy: Any) -> int:
-    """The policy's developmental stage: its own ``stage``, else 1 + its lifts, and the
-    curriculum's last stage for a policy that keeps no constraints at all."""
+def stage_of(policy: Any, last: int = LAST_STAGE) -> int:
+    """The policy's developmental stage, at most ``last`` (a run's last stage): its own
+    ``stage``, else 1 + its lifts, and ``last`` for a policy that keeps no constraints at
+    all."""
     if hasattr(policy, "stage"):
-        return int(policy.stage)
+        return min(int(policy.stage), last)
     if not hasattr(policy, "constrained") and not hasattr(policy, "lifts"):
-        return LAST_STAGE
-    return 1 + len(lifts_of(policy))
+        return last
+    return min(1 + len(lifts_of(policy)), last)
 
 
 def memory_of(policy: Any) -> Any | None:

@@ -439,15 +439,14 @@ class SocialValues:
         hits, acts = counts.get(kind, (0.0, 0.0))
         all_hits = sum(h for h, _ in counts.values())
         all_acts = sum(a for _, a in counts.values())
-        rates = [h / a for h, a in counts.values() if a > 0]
-        if not hits or acts <= 0 or all_acts <= acts or not sum(rates):
-            return 0.0
+        if not hits or all_acts <= acts:
+            return 0.0                      # never followed by them, or no other kind
         rest = (all_hits - hits) / (all_acts - acts)
         pooled = all_hits / all_acts
         se = math.sqrt(max(pooled * (1.0 - pooled), 0.0) * (1.0 / acts + 1.0 / (all_acts - acts)))
         if se <= 0 or (hits / acts - rest) / se < self.cfg.word_reliability:
             return 0.0
-        return (hits / acts) / sum(rates)
+        return (hits / acts) / sum(h / a for h, a in counts.values() if a > 0)
 
     def _beside(self, f: int) -> tuple[int, ...]:
         """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest

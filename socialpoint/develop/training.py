@@ -568,7 +568,7 @@ def make_policies(cfg: DevelopConfig, env: SocialPointEnv) -> dict[str, Any]:
 def current_stage(policy: Any, last: int = LAST_STAGE) -> Stage:
     """The curriculum stage the policy is in (at most ``last``, the run's last stage: a
     policy without constraints is in it)."""
-    return stage(min(stage_of(policy), last))
+    return stage(stage_of(policy, last))
 
 
 def success_of(policy: Any, last: int = LAST_STAGE) -> Callable[..., float]:

@@ -272,7 +272,7 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
             continue                          # the robot teacher: frozen, not a student
         timeline = training.timelines[agent_id]
         lifts = lifts_of(policy)
-        stage = min(stage_of(policy), cfg.stages)      # (a baseline: the run's last stage)
+        stage = stage_of(policy, cfg.stages)
         res.agents.append((agent_id, name, spec.teacher, spec.teacher_kind, spec.generation))
         # time series
         for t in timeline:

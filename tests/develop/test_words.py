@@ -109,33 +109,39 @@ def test_a_word_goes_with_the_kind_whose_reaches_brought_it_from_anywhere():
     assert shuffled.word_goal("ball", ball_word) == pytest.approx(0.6)
 
 
-@pytest.mark.parametrize("word, kind", [("ball", "ball"), ("block", "block")])
-def test_in_task_mode_a_heard_word_turns_the_robot_to_its_kind(word, kind):
+@pytest.mark.parametrize("word", ["ball", "block"])
+def test_in_task_mode_a_heard_word_turns_the_robot_to_its_kind(word):
+    """The other kind is worth more, so unasked the robot goes there; hearing the word of
+    the one worth less turns it to that one."""
     agent = _robot_in_stage_5()
     a, b, e = _map(agent, BALL, BLOCK, FINGER)
-    _reached(agent, "ball", a, e, ("ball",))
-    _reached(agent, "block", b, e, ("block",), times=6)        # the block is worth more ...
-    agent.memory.record(agent.social_context("block", b, e, None),
-                        TargetAction(frozenset({effector(b)})), {effector(b)}, reward=2.0)
+    field = {"ball": a, "block": b}
+    other = "block" if word == "ball" else "ball"
+    for kind in ("ball", "block"):
+        _reached(agent, kind, field[kind], e, (kind,), times=6)
+    agent.memory.record(agent.social_context(other, field[other], e, None),     # worth more
+                        TargetAction(frozenset({effector(field[other])})),
+                        {effector(field[other])}, reward=2.0)
     scene = [("ball", "object", *BALL), ("block", "object", *BLOCK), ("effector", "self", *FINGER)]
     silent = agent.step(observation(scene), 0.0, agent.initial_state(), learn=False,
                         mode="task")[1]
-    assert silent.choice.motor == agent.resolve(b)             # ... so, unasked, it goes there
+    assert silent.choice.motor == agent.resolve(field[other])
     _, st = agent.step(observation(scene, words=(word,)), 0.0, agent.initial_state(),
                        learn=False, mode="task")
-    assert st.choice.motor == agent.resolve(a if kind == "ball" else b)
+    assert st.choice.motor == agent.resolve(field[word])
     # off, the word changes nothing
     agent.cfg = DevelopmentalConfig(word_goal=0.0)
-    _, st = agent.step(observation(scene, words=("ball",)), 0.0, agent.initial_state(),
+    _, st = agent.step(observation(scene, words=(word,)), 0.0, agent.initial_state(),
                        learn=False, mode="task")
-    assert st.choice.motor == agent.resolve(b)
+    assert st.choice.motor == agent.resolve(field[other])
 
 
 def test_what_words_brought_survives_saving():
     agent = _robot_in_stage_5()
     a, b, e = _map(agent, BALL, BLOCK, FINGER)
-    _reached(agent, "ball", a, e, ("ball",))
-    _reached(agent, "block", b, e, ("block",))
+    _reached(agent, "ball", a, e, ("ball",), times=20)
+    _reached(agent, "block", b, e, ("block",), times=20)
+    assert agent.word_goal("ball", frozenset({heard("ball")})) == pytest.approx(1.0)
     clone = _robot_in_stage_5()
     clone.load_state_dict(json.loads(json.dumps(agent.state_dict())))
     for kind in ("ball", "block"):
