@@ -168,7 +168,11 @@ Version history
   the step after, her hand still out in the robots' last look); a speaking human who names
   objects with shuffled words (``HumanConfig(shuffle_words=True)``, stage 5's control) and
   a spoken probe said in an episode's first step (``HumanConfig(say_first=...)``); both
-  off by default, bytes as before.
+  off by default, bytes as before. A caregiver who expects to be asked
+  (``HumanConfig(expect_asking=True)``, stage 6): a robot's gesture made while it says the
+  request word in the same step is answered with ``p_help``, a silent one with
+  ``p_help_silent``; with ``heed_asking=False`` she hears no robot's words (every gesture
+  ``p_help_silent``, no fetch on "<request> X"); off by default, bytes as before.
 """
 
 from __future__ import annotations

@@ -312,6 +312,15 @@ class HumanConfig:
             it out beyond it again, and once it lies in the other's reach she leaves it
             there (after ``request_timeout`` steps with no push her way she gives up; while
             she waits she judges no pointing). None: she puts presented objects down herself.
+        expect_asking: Stage 6's caregiver (the paper's supplementary word): she expects a
+            pointing robot to ask. A gesture made while its robot says the request word (in
+            the same env step) she answers with ``p_help``, a silent one (or one with other
+            words) only with ``p_help_silent``.
+        p_help_silent: Probability that she answers a gesture made without the request
+            word, when she ``expect_asking``.
+        heed_asking: She hears a robot's request word: off, she answers every gesture with
+            ``p_help_silent`` when she ``expect_asking`` whatever is said, and fetches on no
+            robot's "<request> X" (stage 6's control, in which asking makes no difference).
     """
 
     present: bool = True
@@ -337,6 +346,9 @@ class HumanConfig:
     demonstrate_after: int = 2
     demonstrate_push: float = 0.07
     present_through: int | None = None
+    expect_asking: bool = False
+    p_help_silent: float = 0.3
+    heed_asking: bool = True
 
     @property
     def comes_and_goes(self) -> bool:
@@ -345,12 +357,14 @@ class HumanConfig:
         return self.p_present < 1.0 or self.p_attending < 1.0
 
     def __post_init__(self) -> None:
-        for name in ("present", "fetch", "request", "speak", "shuffle_words", "demonstrate"):
+        for name in ("present", "fetch", "request", "speak", "shuffle_words", "demonstrate",
+                     "expect_asking", "heed_asking"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
         integer("present_every", self.present_every, lo=1, hi=MAX_EPISODE_LENGTH)
         _probability("p_present_in_reach", self.p_present_in_reach)
         _probability("p_help", self.p_help)
+        _probability("p_help_silent", self.p_help_silent)
         _probability("p_request", self.p_request)
         number("help_delay (s)", self.help_delay, lo=0.0, hi=3600.0)
         if not 0 < number("pointing_tolerance_deg", self.pointing_tolerance_deg) < 45:

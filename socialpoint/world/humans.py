@@ -16,7 +16,10 @@ Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
 * **speak** — say the object's word while fetching it; fetch X when a robot says
   "<request> X". Words come from the table's vocabulary (``WorldConfig.vocabulary``,
   :mod:`socialpoint.vocabulary`): she means object kinds and the request, and says
-  whatever words the vocabulary gives them.
+  whatever words the vocabulary gives them;
+* **expect_asking** — stage 6's caregiver: she answers a gesture made while its robot says
+  the request word with ``p_help``, a silent one only with ``p_help_silent`` (with
+  ``heed_asking`` off she hears no robot's words: every gesture ``p_help_silent``).
 
 Presence (``HumanConfig.p_present``, ``p_attending``, ``presence_every``): she comes and
 goes, and looks at the table or away, on a schedule drawn from her own presence generator
@@ -154,6 +157,7 @@ class HumanState:
     pointing_object: dict[int, str] = field(default_factory=dict)
     pointing_delay: dict[int, float] = field(default_factory=dict)   # with caregiver noise
     demonstration: _Demonstration | None = None
+    asked: set[int] = field(default_factory=set)          # robots that said the request word this step
 
 
 class ScriptedHuman:
@@ -329,6 +333,9 @@ class ScriptedHuman:
         st.pointing_delay.clear()
         self.said = []
         cfg = self.cfg
+        vocabulary = world.cfg.vocabulary
+        st.asked = {robot for robot, words in heard
+                    if cfg.heed_asking and any(vocabulary.meaning(w) == REQUEST for w in words)}
         if not self.attends:
             return                              # away, or busy with something else
         if step == 0 and cfg.say_first:
@@ -342,8 +349,7 @@ class ScriptedHuman:
                 return
         if cfg.demonstrate and self._demonstrate(world, step):
             return
-        if cfg.speak and cfg.fetch:
-            vocabulary = world.cfg.vocabulary
+        if cfg.speak and cfg.fetch and cfg.heed_asking:
             for robot, words in heard:
                 meant = [vocabulary.meaning(w) for w in words]
                 if REQUEST in meant:
@@ -392,7 +398,7 @@ class ScriptedHuman:
                 delay = st.pointing_delay.get(robot, cfg.help_delay)
                 if st.pointing_time[robot] >= delay:
                     st.decided.add(robot)
-                    helps = bool(self.rng.random() < cfg.p_help)
+                    helps = bool(self.rng.random() < self._p_help(robot))
                     fetches: TableObject | None = obj
                     if self.noise_rng is None:
                         world.log_event("judged_pointing", human=self.index, robot=robot,
@@ -414,6 +420,14 @@ class ScriptedHuman:
         if req is not None and req.start_distance is None and not any(
                 m.blocking for m in st.motions):
             self._arrive(world, req, world.scene.position(req.obj))   # her hand is there
+
+    def _p_help(self, robot: int) -> float:
+        """How likely she answers ``robot``'s gesture: ``p_help``, or ``p_help_silent`` when
+        she expects to be asked and it did not say the request word this step."""
+        cfg = self.cfg
+        if cfg.expect_asking and robot not in self.state.asked:
+            return cfg.p_help_silent
+        return cfg.p_help
 
     def _misread(self, world: World, robot: int, obj: TableObject) -> TableObject | None:
         """What a caregiver who misreads a gesture at ``obj`` takes it to point at: the other

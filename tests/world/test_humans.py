@@ -515,3 +515,37 @@ def test_a_spoken_probe_is_said_in_the_first_step_only():
     w.close()
     with pytest.raises(ValueError, match="say_first"):
         HumanConfig(say_first=("ball",))                  # needs speak
+
+
+EXPECTS_ASKING = HumanConfig(present=False, fetch=True, speak=True, p_help=1.0, help_delay=0.1,
+                             expect_asking=True, p_help_silent=0.0)
+
+
+@pytest.mark.parametrize("heard, fetched", [([], False), (["ball"], False), (["give"], True)])
+def test_a_caregiver_who_expects_asking_answers_only_a_gesture_that_asks(heard, fetched):
+    """Stage 6's caregiver: a point said with the request word is answered (p_help); a silent
+    one, or one with another word, only with p_help_silent (0 here)."""
+    w = _world(EXPECTS_ASKING)
+    field = _pointing_field(w, 10.0, 20.0)
+    block = w.scene.objects[0]
+    w.scene.place(block, _where_the_ray_lands(w, field))
+    report = w.step([field], [(0, heard)] if heard else [], 0)
+    judged = [e for e in report.events if e["event"] == "judged_pointing"]
+    assert len(judged) == 1 and judged[0]["helps"] is fetched
+    assert bool(w.arms[0].in_reach(w.scene.position(block)[:2])) is fetched
+    w.close()
+
+
+def test_a_caregiver_who_heeds_no_asking_answers_every_gesture_alike():
+    """Stage 6's control: she hears no robot's words, so the request word brings nothing —
+    neither the pointed object nor the one a "give X" names."""
+    w = _world(replace(EXPECTS_ASKING, heed_asking=False), blocks=1, balls=1)
+    block, ball = w.scene.objects
+    field = _pointing_field(w, -20.0, 20.0)
+    w.scene.place(block, _where_the_ray_lands(w, field))
+    w.scene.place(ball, _where_the_ray_lands(w, _pointing_field(w, 20.0, 20.0)))
+    report = w.step([field], [(0, ["give", "ball"])], 0)
+    events = [e["event"] for e in report.events]
+    assert "judged_pointing" in events and "fetch" not in events
+    assert not w.arms[0].in_reach(w.scene.position(ball)[:2], margin=w.reach_margin)
+    w.close()
