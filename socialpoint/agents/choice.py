@@ -48,6 +48,8 @@ class Choice:
         expected: For a chosen target action once objects are seen: the reward the robot
             expects from this very step (its schema's reward probability, or the prior of
             nearby places; unchained) — what a stage with objects saturates on.
+        words: What it says with a target action once its voice lifts (stage 6: silence
+            ``()`` or words it heard; ``say`` holds their token ids); None before.
     """
 
     kind: str
@@ -60,3 +62,4 @@ class Choice:
     excitement: float = 0.0
     say: tuple[int, ...] = ()
     expected: float | None = None
+    words: tuple[str, ...] | None = None

@@ -54,6 +54,7 @@ from socialpoint.agents.schema import Schema
 from socialpoint.agents.social_values import _OTHERS, SocialValues, _is_social
 from socialpoint.agents.staging import Staging, StagingConfig
 from socialpoint.agents.visual_fields import VisualFields
+from socialpoint.agents.voice import Voice
 from socialpoint.validation import MAX_STEPS, integer, number, one_of
 
 #: What a perceptual schema records of a scene: the objects and the others in it.
@@ -357,6 +358,9 @@ class DevelopmentalAgent(SocialValues):
         #: [sum of values x weight, weight]; the scene awaiting its outcome.
         self._watched: dict[tuple[str, int], list[float]] = {}
         self._watch_pending: tuple[str, int, int] | None = None
+        #: Stage 6 on: its lexicon and what its utterances brought (``agents.voice``).
+        self.voice = Voice()
+        self._next_values: dict[str, float] = {}   # object -> its best target value, last look
         self._init_caches()
 
     def _init_caches(self) -> None:
@@ -456,8 +460,20 @@ class DevelopmentalAgent(SocialValues):
                 self._tested[:] = 0
             if self.steps % self.cfg.generalise_every == 0:
                 self.memory.generalise()
+        voiced = "voice" not in self.staging.constrained
+        if learn and voiced:
+            self.voice.hear(sorted(str(c.args[0]) for c in percept.heard_conditions()))
         current = state.choice.motor if state.choice is not None else None
         choice = self._choose(percept, mode=mode, learn=learn, current=current)
+        if learn and voiced and state.choice is not None and state.choice.words is not None:
+            # what the last utterance brought: the step's reward and, discounted, what the
+            # object it acted on is worth where it went (the action's post-condition: nothing
+            # if it stayed where it was; 0 if it is gone or nothing can be done with it)
+            kind, f = _object_of(state.choice.pre)
+            moved = (kind, f) not in percept.objects
+            after = self._next_values.get(kind, 0.0) if moved else 0.0
+            self.voice.record(self._voice_context(state.choice.motor), state.choice.words,
+                              reward + self.cfg.discount * after)
         if learn:
             self.steps += 1
         return self._encode(choice), EpisodeState(percept, choice)
@@ -991,12 +1007,17 @@ class DevelopmentalAgent(SocialValues):
         """Choose the next action. Motor candidates are valued in bulk (arrays kept up to
         date as motor schemas change), target candidates one by one (a few objects)."""
         targets = self._targets(percept, learn=learn, current=current, task=mode == "task")
+        if "voice" not in self.staging.constrained:
+            self._next_values = {}
+            for c in targets:
+                o = _object_of(c.pre)[0]
+                self._next_values[o] = max(c.value, self._next_values.get(o, -math.inf))
         if mode == "task":
             best = max(targets, key=lambda c: c.value, default=None)
             if best is None or best.value < self.cfg.min_task_value:
                 return Choice("stay", None)
             ties = [c for c in targets if c.value >= best.value - 1e-9]
-            return ties[int(self.rng.integers(len(ties)))]
+            return self._voiced(ties[int(self.rng.integers(len(ties)))], mode)
         cfg = self.cfg
         novel = self._motor_novelty(learn)
         exc = cfg.novelty_weight * novel + cfg.reward_weight * self._m_value
@@ -1024,7 +1045,26 @@ class DevelopmentalAgent(SocialValues):
                 choice = replace(choice, expected=self.target_value(kind, f, 0))
         if learn:
             self.excitation += cfg.excitation_rate * (choice.excitement - self.excitation)
-        return choice
+        return self._voiced(choice, mode)
+
+    def _voice_context(self, k: int | None) -> bool | None:
+        """The context of an utterance: the motor plane of the reach it goes with (raised
+        or on the table, from the robot's own joints; None if it never ran it)."""
+        return None if k is None or k not in self.joints else self.joints[k][2] > _LIFT_FELT
+
+    def _voiced(self, choice: Choice, mode: str) -> Choice:
+        """A target action with what it says once the voice lifts (stage 6): a word
+        babbled in play, in task mode the one whose outcomes reliably beat silence's."""
+        if choice.kind != "target" or "voice" in self.staging.constrained:
+            return choice
+        if mode == "play":
+            words = self.voice.babble(self.rng)
+        else:
+            words = self.voice.best(self._voice_context(choice.motor),
+                                    reliability=self.cfg.word_reliability)
+        words = words[:self.utterance_slots]
+        say = tuple(self.perception.words.index(w) for w in words)
+        return replace(choice, say=say, words=words)
 
     # -- the policy protocol's optional members ----------------------------------------------
 
@@ -1113,6 +1153,7 @@ class DevelopmentalAgent(SocialValues):
                                      else self._plane_values.version),
                            "values": [[k[1], k[2], k[3], v] for k, v in self._plane_values.items()]},
             "rng": generator_state(self.rng),
+            **({} if self.voice.empty else {"voice": self.voice.to_dict()}),
             **({} if not self._watched and self._watch_pending is None else {"watched": {
                 "outcomes": [[kind, i, total, weight]
                              for (kind, i), (total, weight) in self._watched.items()],
@@ -1181,6 +1222,11 @@ class DevelopmentalAgent(SocialValues):
             self._watched[(str(kind), int(i))] = [float(total), float(weight)]
         p = watched["pending"]
         self._watch_pending = None if p is None else (str(p[0]), int(p[1]), int(p[2]))
+        self.voice = Voice.from_dict(state["voice"]) if "voice" in state else Voice()
+        unknown = [w for w in self.voice.lexicon if w not in self.perception.words]
+        if unknown:
+            raise ValueError(f"voice: word {unknown[0]!r} of its lexicon is not a word of "
+                             f"this table ({list(self.perception.words[1:])})")
         samples = state["effector_samples"]
         if len(samples) != self.n_motor_fields:
             raise ValueError(f"effector_samples must hold {self.n_motor_fields} entries")
@@ -1233,6 +1279,11 @@ class DevelopmentalAgent(SocialValues):
             "excitation": self.excitation,
         }
 
+
+
+def _object_of(pre: frozenset[Condition]) -> tuple[str, int]:
+    """The object a target action's context is about: (its kind, its visual field)."""
+    return next((str(c.args[0]), int(c.args[1])) for c in pre if c.kind == "object")
 
 
 def _landings_from(landings: Any) -> tuple[int, np.ndarray]:

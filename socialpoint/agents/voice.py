@@ -1,0 +1,182 @@
+"""The robot's voice: what it says with its target actions, learnt from how others respond
+(paper §I.A.6, stage 6: "supplementary one-word speech with pointing").
+
+Once the "voice" constraint lifts, every target action the robot makes carries an
+utterance: silence, or one word it has heard others say since then (its *lexicon*, in the
+order first heard; it knows no meanings, only the words). In play it babbles: a word drawn
+at random from its lexicon, or silence. It remembers what each utterance brought, as the
+outcome of an utterance schema {the plane of its reach} -> say(words) -> what followed,
+valued by its own values: the reward of the step plus the discounted value of the best
+target action it saw next (a gesture answered by a fetch leaves the object in its reach,
+worth a touch; a gesture ignored leaves it where it was). The outcomes are pooled over
+every place (``$x`` over places) within a motor plane of the reach (the table plane or the
+raised one, from its own joints), so that what a word does for reaching on the table is
+not mixed with what it does for reaching beyond it.
+
+In task mode it says the utterance whose outcomes are best, but only where they beat
+silence's by at least ``reliability`` standard errors (a z over the two means, their spread
+pooled as if the word changed nothing):
+words that bring nothing more than silence, as when nobody heeds them, are not said on
+whatever their noise favours.
+
+Nothing here knows what a word means, what pointing is or who answers: only which of its
+own utterances went with better outcomes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Utterance", "Voice"]
+
+#: What a robot says with one action: its words, in order (``()``: silence).
+Utterance = tuple[str, ...]
+
+
+@dataclass
+class _Outcomes:
+    """Running sums of what one utterance brought in one context."""
+
+    n: int = 0
+    total: float = 0.0
+    squares: float = 0.0
+
+    def add(self, value: float) -> None:
+        self.n += 1
+        self.total += value
+        self.squares += value * value
+
+    @property
+    def mean(self) -> float:
+        return self.total / self.n if self.n else 0.0
+
+    @property
+    def variance(self) -> float:
+        """Sample variance (0 with fewer than two outcomes)."""
+        if self.n < 2:
+            return 0.0
+        return max(self.squares - self.total * self.total / self.n, 0.0) / (self.n - 1)
+
+
+@dataclass
+class Voice:
+    """The robot's lexicon and what each utterance brought, by context.
+
+    Attributes:
+        max_words: Most words in one utterance (1: one-word speech).
+        lexicon: Words heard since the voice lifted, in the order first heard.
+    """
+
+    max_words: int = 1
+    lexicon: list[str] = field(default_factory=list)
+    _outcomes: dict[tuple[Any, Utterance], _Outcomes] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.max_words, bool) or not isinstance(self.max_words, int) \
+                or self.max_words < 1:
+            raise ValueError(f"max_words must be a positive integer, got {self.max_words!r}")
+
+    @property
+    def empty(self) -> bool:
+        """Nothing heard and nothing said yet."""
+        return not self.lexicon and not self._outcomes
+
+    def hear(self, words: Iterable[str]) -> None:
+        """Add the words heard to the lexicon (the new ones, in the order given: a set of
+        them should come sorted)."""
+        for w in words:
+            if not isinstance(w, str) or not w:
+                raise ValueError(f"a heard word must be a non-empty string, got {w!r}")
+            if w not in self.lexicon:
+                self.lexicon.append(w)
+
+    def utterances(self) -> list[Utterance]:
+        """What it can say: silence, then each word of its lexicon (one-word speech)."""
+        return [(), *((w,) for w in self.lexicon)]
+
+    def babble(self, rng: np.random.Generator) -> Utterance:
+        """An utterance drawn at random (play): silence or one of its words."""
+        options = self.utterances()
+        return options[int(rng.integers(len(options)))]
+
+    def record(self, context: Any, utterance: Utterance, value: float) -> None:
+        """What saying ``utterance`` with an action in ``context`` brought (its value)."""
+        if not math.isfinite(value):
+            raise ValueError(f"an utterance's outcome must be finite, got {value!r}")
+        self._outcomes.setdefault((context, tuple(utterance)), _Outcomes()).add(float(value))
+
+    def outcome(self, context: Any, utterance: Utterance) -> tuple[float, int]:
+        """(mean value, times said) of ``utterance`` in ``context``."""
+        o = self._outcomes.get((context, tuple(utterance)))
+        return (0.0, 0) if o is None else (o.mean, o.n)
+
+    def reliability(self, context: Any, utterance: Utterance) -> float:
+        """How many standard errors the outcomes of ``utterance`` in ``context`` lie above
+        silence's: a z over the two means, their spread estimated from both sets together,
+        as if saying it changed nothing (the null the test is against, as a two-proportion z
+        pools its proportions); 0 with fewer than two outcomes of either, or no spread."""
+        said = self._outcomes.get((context, tuple(utterance)))
+        quiet = self._outcomes.get((context, ()))
+        if said is None or quiet is None or said.n < 2 or quiet.n < 2:
+            return 0.0
+        both = _Outcomes(said.n + quiet.n, said.total + quiet.total, said.squares + quiet.squares)
+        se = math.sqrt(both.variance * (1.0 / said.n + 1.0 / quiet.n))
+        if se <= 0:
+            return 0.0
+        return (said.mean - quiet.mean) / se
+
+    def best(self, context: Any, *, reliability: float) -> Utterance:
+        """What to say in task mode: the utterance whose outcomes in ``context`` are best
+        among those that beat silence's by at least ``reliability`` standard errors, else
+        silence."""
+        best: Utterance = ()
+        best_mean = -math.inf
+        for u in self.utterances()[1:]:
+            mean, n = self.outcome(context, u)
+            if n and mean > best_mean and self.reliability(context, u) >= reliability:
+                best, best_mean = u, mean
+        return best
+
+    # -- saving -------------------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready state (contexts must be JSON values: the planes are)."""
+        return {"max_words": self.max_words, "lexicon": list(self.lexicon),
+                "outcomes": [[c, list(u), o.n, o.total, o.squares]
+                             for (c, u), o in self._outcomes.items()]}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Voice:
+        """Inverse of :meth:`to_dict`.
+
+        Raises:
+            ValueError: A damaged entry (the message names it).
+        """
+        if not isinstance(data, Mapping) or set(data) != {"max_words", "lexicon", "outcomes"}:
+            raise ValueError(f"voice must hold max_words, lexicon and outcomes, got {data!r}")
+        voice = cls(max_words=data["max_words"])
+        voice.hear(data["lexicon"])
+        if voice.lexicon != list(data["lexicon"]):
+            raise ValueError(f"voice lexicon {data['lexicon']!r} repeats or misorders a word")
+        for entry in data["outcomes"]:
+            if not isinstance(entry, list | tuple) or len(entry) != 5:
+                raise ValueError(f"voice outcome {entry!r} is not [context, words, n, total, "
+                                 "squares]")
+            context, words, n, total, squares = entry
+            if context not in (True, False, None):
+                raise ValueError(f"voice outcome context {context!r} is not a reach plane")
+            if not isinstance(words, list) or any(w not in voice.lexicon for w in words):
+                raise ValueError(f"voice outcome words {words!r} are not in its lexicon")
+            if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+                raise ValueError(f"voice outcome count {n!r} is not a positive integer")
+            for name, x in (("total", total), ("squares", squares)):
+                if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+                    raise ValueError(f"voice outcome {name} {x!r} is not a finite number")
+            voice._outcomes[(context, tuple(words))] = _Outcomes(int(n), float(total),
+                                                                 float(squares))
+        return voice

@@ -1,0 +1,84 @@
+"""The robot's voice (stage 6): a lexicon of heard words, babbling in play, and in task mode
+the word whose outcomes reliably beat silence's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.voice import Voice
+
+
+def _voice(outcomes: dict[tuple[str, ...], list[float]], context: bool = True) -> Voice:
+    v = Voice()
+    v.hear(["ball", "give"])
+    for words, values in outcomes.items():
+        for x in values:
+            v.record(context, words, x)
+    return v
+
+
+def test_the_lexicon_keeps_the_order_words_were_first_heard():
+    v = Voice()
+    v.hear(["give"])
+    v.hear(["ball", "give"])
+    assert v.lexicon == ["give", "ball"]
+    assert v.utterances() == [(), ("give",), ("ball",)]
+
+
+def test_play_babbles_every_utterance_it_can_say():
+    v = _voice({})
+    rng = np.random.default_rng(0)
+    said = {v.babble(rng) for _ in range(200)}
+    assert said == {(), ("ball",), ("give",)}
+
+
+def test_task_mode_says_the_word_that_reliably_brings_more():
+    answered, ignored = [0.9] * 18 + [0.3] * 2, [0.9] * 6 + [0.3] * 14
+    v = _voice({(): ignored, ("give",): answered, ("ball",): ignored})
+    assert v.reliability(True, ("give",)) > 3
+    assert v.best(True, reliability=3.0) == ("give",)
+    # ... only where it brought more: another context keeps silence
+    assert v.best(False, reliability=3.0) == ()
+
+
+def test_words_that_bring_what_silence_brings_are_not_said():
+    same = [0.9] * 6 + [0.3] * 14
+    v = _voice({(): same, ("give",): list(reversed(same)), ("ball",): same[:10] + same[:10]})
+    assert v.best(True, reliability=3.0) == ()
+
+
+def test_a_lucky_few_outcomes_are_not_relied_on():
+    v = _voice({(): [0.3, 0.9, 0.3], ("give",): [0.9, 0.9]})
+    assert 0 < v.reliability(True, ("give",)) < 3.0
+    assert v.best(True, reliability=3.0) == ()
+    assert v.best(True, reliability=1.0) == ("give",)
+    v.record(True, ("give",), 0.3)                        # ... and one outcome alone says nothing
+    assert _voice({(): [0.3, 0.9], ("give",): [0.9]}).reliability(True, ("give",)) == 0.0
+
+
+def test_the_voice_survives_saving():
+    v = _voice({(): [0.3, 0.9, 0.3], ("give",): [0.9, 0.9, 0.8]})
+    w = Voice.from_dict(v.to_dict())
+    assert w.to_dict() == v.to_dict()
+    assert w.reliability(True, ("give",)) == v.reliability(True, ("give",))
+
+
+@pytest.mark.parametrize("change, needle", [
+    (lambda d: d["outcomes"].append([True, ["dax"], 1, 0.5, 0.25]), "not in its lexicon"),
+    (lambda d: d["outcomes"].append(["up", [], 1, 0.5, 0.25]), "not a reach plane"),
+    (lambda d: d["outcomes"].append([True, [], 0, 0.5, 0.25]), "not a positive integer"),
+    (lambda d: d["outcomes"].append([True, [], 1, float("nan"), 0.25]), "finite"),
+    (lambda d: d.update(lexicon=["give", "give"]), "repeats"),
+    (lambda d: d.pop("lexicon"), "must hold"),
+])
+def test_a_damaged_voice_is_refused_by_name(change, needle):
+    d = _voice({(): [0.3]}).to_dict()
+    change(d)
+    with pytest.raises(ValueError, match=needle):
+        Voice.from_dict(d)
+
+
+def test_an_outcome_must_be_finite():
+    with pytest.raises(ValueError, match="finite"):
+        Voice().record(True, (), float("inf"))
