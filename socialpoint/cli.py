@@ -196,6 +196,7 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             arm_speed=args.arm_speed, vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,
+                            p_help_silent=args.p_help_silent,
                             **kinds_on_table(args.kinds),
                             **(_demonstrator_table() if args.demonstrator else {}))
     except ValueError as exc:
@@ -315,9 +316,10 @@ def build_parser() -> argparse.ArgumentParser:
     ep.set_defaults(func=cmd_episode)
 
     de = command("develop", "one robot through stages 1-3 (--stages 4: and giving; 5: and object "
-                 "words) with a helpful caregiver, and the control of its last stage (stage 3: "
-                 "a caregiver who never fetches; stage 4: 'others' never lifted; stage 5: words "
-                 "shuffled) (~1-2 min; stage 5 ~5 min)",
+                 "words; 6: and the request word) with a helpful caregiver, and the control of "
+                 "its last stage (stage 3: a caregiver who never fetches; stage 4: 'others' "
+                 "never lifted; stage 5: words shuffled; stage 6: asking never heeded) (~1-2 "
+                 "min; stage 5 ~5 min; stage 6 ~7 min)",
                  "DIR/report.json, DIR/agent.json and DIR/agent_control.json (the whole trained "
                  "robots, for `socialpoint evaluate`), DIR/memory.json, DIR/memory_control.json, "
                  "DIR/schema_growth.png (Fig. 3), DIR/teaching.png, DIR/visual_fields.png (Fig. 4), "
@@ -334,6 +336,10 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--p-help", type=_float_flag(0.0, 1.0), default=1.0, dest="p_help",
                     help="probability that the caregiver fetches what the robot points at "
                          "(the control: 0)")
+    de.add_argument("--p-help-silent", type=_float_flag(0.0, 1.0), default=0.3,
+                    dest="p_help_silent",
+                    help="stage 6: probability that the caregiver, who expects to be asked, "
+                         "answers a point made without the request word (with it: --p-help)")
     de.add_argument("--help-delay", type=_float_flag(0.0, 3600.0), default=0.2, dest="help_delay",
                     help="seconds of pointing before the caregiver reacts")
     de.add_argument("--present-every", type=_int_flag(1, 100_000), default=6, dest="present_every",
@@ -343,7 +349,8 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=DEFAULT_STAGES,
                     help=f"last stage of the curriculum to develop (1-{LAST_STAGE}; 4 adds "
                          "giving, measured against a robot whose 'others' never lift; 5 "
-                         "object words, against words shuffled)")
+                         "object words, against words shuffled; 6 the request word said with "
+                         "a point, against a caregiver who heeds no asking)")
     de.add_argument("--kinds", type=_int_flag(1, 4), default=2,
                     help="kinds of object on the table, one of each: block, ball, cylinder, "
                          "disc in that order (stage 5's words are measured against "

@@ -31,7 +31,8 @@ import numpy as np
 from socialpoint.contract import KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS
 
 #: Caregiver behaviours a stage can switch on (fields of ``world.config.HumanConfig``).
-BEHAVIOURS: frozenset[str] = frozenset({"present", "fetch", "request", "speak", "demonstrate"})
+BEHAVIOURS: frozenset[str] = frozenset({"present", "fetch", "request", "speak", "demonstrate",
+                                        "expect_asking"})
 
 
 def touch_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray], *,
@@ -221,7 +222,17 @@ CURRICULUM: tuple[Stage, ...] = (
           measures=("word_comprehension", "chance_level"),
           control=Control(name="words shuffled", changes={"shuffle_words": True},
                           measures=("word_comprehension",)),
-          label="words (stage 5)"),
+          label="words (stage 5)", saturates="plateau"),
+    Stage(number=6, name="supplementary one-word speech with pointing", paper="§I.A.6",
+          lifts="voice",
+          setup=Setup(objects=True, caregiver=frozenset({"present", "fetch", "request",
+                                                         "demonstrate", "speak",
+                                                         "expect_asking"})),
+          success="given",
+          measures=("asks_when_pointing",),
+          control=Control(name="asking never heeded", changes={"heed_asking": False},
+                          measures=("asks_when_pointing",)),
+          label="voice (stage 6)"),
 )
 
 #: The constraints in the order the curriculum lifts them.
@@ -229,8 +240,9 @@ LIFT_ORDER: tuple[str, ...] = tuple(s.lifts for s in CURRICULUM if s.lifts is no
 #: The highest stage on main.
 LAST_STAGE: int = CURRICULUM[-1].number
 #: The stages a development runs by default: those whose targets hold on main. Stages 4
-#: (giving) and 5 (object words) are there to be developed and measured (``stages = 4``,
-#: ``stages = 5``) but stage 4 does not yet meet its targets (see docs/stages.md).
+#: (giving), 5 (object words) and 6 (the request word) are there to be developed and
+#: measured (``stages = 4`` to ``6``) but stage 4 does not yet meet its targets (see
+#: docs/stages.md).
 DEFAULT_STAGES: int = 3
 
 #: The caregiver's states of the presence measures (a table that shows who is there, from

@@ -65,6 +65,7 @@ from socialpoint.develop.training import (
     seeds,
 )
 from socialpoint.env import SocialPointEnv
+from socialpoint.vocabulary import REQUEST
 from socialpoint.world.config import HumanConfig, Placement
 from socialpoint.world.humans import TAKE_DISTANCE
 from socialpoint.world.world import NoSpotError
@@ -440,6 +441,35 @@ def chance_level(s: EvalSession) -> dict[str, Any]:
     return {"chance_level": 1.0 / n if n else None}
 
 
+def _said(action: Any) -> list[int]:
+    """The token ids an env action says (an array's ``[1:]``, a dict's ``say``)."""
+    if isinstance(action, dict):
+        return [int(t) for t in action.get("say", [])]
+    flat = np.asarray(action).reshape(-1)
+    return [int(t) for t in flat[1:]]
+
+
+def asking_measure(s: EvalSession) -> dict[str, Any]:
+    """``asks_when_pointing``: one object alone beyond the robot's reach, the idle caregiver
+    (she neither fetches nor hears); the robot's first action in task mode. Of the trials in
+    which a human observer judges it to point at the object, the share in which it says the
+    request word (the table's vocabulary: ground truth) with the gesture. None if it never
+    points. ``asking_trials``: the trials it pointed in."""
+    request = s.env.vocabulary.token_id(s.env.vocabulary.word(REQUEST))
+    pointed = asked = 0
+    for t in range(s.cfg.eval_trials):
+        name = s.names[t % len(s.names)]
+        obs, _ = s.reset_alone_with(name, "far")
+        action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
+                                  mode="task")
+        _, _, _, _, infos = s.act(action)
+        if infos[s.agent]["pointing_at"] == name:
+            pointed += 1
+            asked += request in _said(action)
+    return {"asks_when_pointing": asked / pointed if pointed else None,
+            "asking_trials": pointed}
+
+
 def memory_counts(s: EvalSession) -> dict[str, Any]:
     """``perceptual_schemas`` and ``mirror_links`` of the robot's memory."""
     memory = memory_of(s.policy)
@@ -462,6 +492,7 @@ MEASURES: dict[str, Measure] = {
     "mirror_links": memory_counts,
     "word_comprehension": word_measure,
     "chance_level": chance_level,
+    "asks_when_pointing": asking_measure,
 }
 
 

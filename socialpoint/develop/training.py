@@ -68,7 +68,8 @@ _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_at
 #: :meth:`DevelopConfig.from_dict`).
 _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "present_through": None, "arm_speed": 2.0,
-                                    "shuffle_words": False}
+                                    "shuffle_words": False, "p_help_silent": 0.3,
+                                    "heed_asking": True}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
                                              "word_goal": 2.0, "word_reliability": 3.0}
@@ -220,6 +221,11 @@ class DevelopConfig:
         shuffle_words: The humans name objects with words drawn at random from the kinds
             on the table (``HumanConfig.shuffle_words``): stage 5's control, whose words
             say nothing of what they name.
+        p_help_silent: From stage 6 the humans expect a pointing robot to ask
+            (``HumanConfig.expect_asking``): they answer a gesture made with the request
+            word with ``p_help``, a silent one with this.
+        heed_asking: The humans hear a robot's request word (off: stage 6's control, in
+            which every gesture is answered with ``p_help_silent`` whatever is said).
     """
 
     seed: int = 0
@@ -259,9 +265,13 @@ class DevelopConfig:
     demonstrations: bool = True
     present_through: int | None = None
     shuffle_words: bool = False
+    p_help_silent: float = 0.3
+    heed_asking: bool = True
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
+        flag("heed_asking", self.heed_asking)
+        number("p_help_silent", self.p_help_silent, lo=0.0, hi=1.0)
         flag("shuffle_words", self.shuffle_words)
         flag("demonstrations", self.demonstrations)
         if self.vocabulary is not None and not isinstance(self.vocabulary, Vocabulary):
@@ -359,7 +369,9 @@ class DevelopConfig:
                            presence_every=profile.presence_every,
                            demonstrate="demonstrate" in on and self.demonstrations,
                            present_through=self.present_through,
-                           shuffle_words=self.shuffle_words)
+                           shuffle_words=self.shuffle_words,
+                           expect_asking="expect_asking" in on,
+                           p_help_silent=self.p_help_silent, heed_asking=self.heed_asking)
 
     def human_configs(self, setup: Setup | None = None) -> HumanConfig | tuple[HumanConfig, ...]:
         """What the humans do under ``setup``: the caregiver's profile for all, or with

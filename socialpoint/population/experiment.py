@@ -97,6 +97,10 @@ class Teacher:
         shuffle_words: A speaking human (stage 5 on) names objects with words drawn at
             random from the kinds on the table (``HumanConfig.shuffle_words``): stage 5's
             control, in an experiment.
+        p_help_silent: From stage 6 a human expects a pointing student to ask: she answers a
+            gesture made with the request word with ``p_help``, a silent one with this.
+        heed_asking: A human hears the student's request word (false: stage 6's control, in
+            which asking makes no difference).
     """
 
     name: str
@@ -116,6 +120,8 @@ class Teacher:
     behaviours: tuple[str, ...] | None = None
     presents: bool = False
     shuffle_words: bool = False
+    p_help_silent: float = 0.3
+    heed_asking: bool = True
 
     @property
     def noise(self) -> dict[str, float]:
@@ -351,10 +357,10 @@ _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylind
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
             "answer_p", "overlook", "p_present", "p_attending", "presence_every", "behaviours",
-            "presents", "shuffle_words"}
+            "presents", "shuffle_words", "p_help_silent", "heed_asking"}
 #: What only a scripted human teacher has.
 _HUMAN_ONLY = ("p_help", "help_delay", "p_present", "p_attending", "presence_every",
-               "shuffle_words")
+               "shuffle_words", "p_help_silent", "heed_asking")
 #: What only a robot teacher has (the noises of its seat).
 _ROBOT_ONLY = ("agent_file", "answer_p", "overlook", "presents")
 _CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
@@ -517,6 +523,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                 presence_every=ck.int_(t.get("presence_every", 10), f"{p}.presence_every", lo=1,
                                        hi=MAX_EPISODE_LENGTH),
                 shuffle_words=ck.bool_(t.get("shuffle_words", False), f"{p}.shuffle_words"),
+                p_help_silent=ck.num(t.get("p_help_silent", 0.3), f"{p}.p_help_silent", lo=0,
+                                     hi=1),
+                heed_asking=ck.bool_(t.get("heed_asking", True), f"{p}.heed_asking"),
                 behaviours=None if "behaviours" not in t else tuple(
                     ck.str_(b, f"{p}.behaviours[{i}]", choices=tuple(sorted(BEHAVIOURS)))
                     for i, b in enumerate(ck.list_(t["behaviours"], f"{p}.behaviours"))))
@@ -529,6 +538,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         if t.shuffle_words and stages < 5:
             raise ck.fail(f"teachers.{tname}.shuffle_words", f"words are stage 5's: it needs "
                                                              f"stages >= 5, got {stages}")
+        if not t.heed_asking and stages < 6:
+            raise ck.fail(f"teachers.{tname}.heed_asking", f"asking is stage 6's: it needs "
+                                                           f"stages >= 6, got {stages}")
         for field_ in ("p_present", "p_attending"):
             if t.kind == "human" and getattr(t, field_) < 1.0 and not table.presence:
                 raise ck.fail(f"teachers.{tname}.{field_}", f"{getattr(t, field_):g} needs a table "

@@ -33,7 +33,8 @@ SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fie
 EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far", "far_reach_value",
                 "pointing_rate_play", "giving_success", "giving_wrong_object", "perceptual_schemas",
                 "mirror_links", "giving_success_robot_requester", "robot_requests",
-                "word_comprehension", "chance_level", *PRESENCE_POINTING, *PRESENCE_VALUES)
+                "word_comprehension", "chance_level", "asks_when_pointing", *PRESENCE_POINTING,
+                *PRESENCE_VALUES)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -164,7 +165,8 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 p_attending=t.p_attending, presence_every=t.presence_every,
                                 demonstrations=exp.table.demonstrations,
                                 present_through=helper if t.presents else None,
-                                shuffle_words=t.shuffle_words)
+                                shuffle_words=t.shuffle_words,
+                                p_help_silent=t.p_help_silent, heed_asking=t.heed_asking)
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed,
                                teacher=t.name if cond.taught_by is None else cond.taught_by,
                                teacher_kind=t.kind, generation=gen, develop=cfg,

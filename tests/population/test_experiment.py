@@ -57,6 +57,10 @@ BROKEN = {
                                  "teachers.never.shuffle_words"),
     "shuffle_words_before_stage_5": (GOOD.replace("p_help = 0.0", "p_help = 0.0\nshuffle_words = true"),
                                      "teachers.never.shuffle_words: words are stage 5's"),
+    "heed_asking_before_stage_6": (GOOD.replace("p_help = 0.0", "p_help = 0.0\nheed_asking = false"),
+                                   "teachers.never.heed_asking: asking is stage 6's"),
+    "p_help_silent_out_of_range": (GOOD.replace("p_help = 0.0", "p_help = 0.0\np_help_silent = 2"),
+                                   "teachers.never.p_help_silent"),
     "shuffle_words_on_a_robot": (GOOD.replace("[[conditions]]", '[teachers.r]\nkind = "robot"\n'
                                               "shuffle_words = true\n[[conditions]]", 1),
                                  "teachers.r.shuffle_words: a robot teacher answers"),
@@ -81,7 +85,7 @@ BROKEN = {
                          "conditions[1].params: unknown developmental parameter 'discout'"),
     "duplicate_condition": (GOOD.replace('name = "b"', 'name = "a"'),
                             "conditions[1].name: condition 'a' is defined twice"),
-    "stage_too_high": (GOOD.replace("steps = 100", "steps = 100\nstages = 6"), "stages: must be <= 5"),
+    "stage_too_high": (GOOD.replace("steps = 100", "steps = 100\nstages = 7"), "stages: must be <= 6"),
     "unknown_world": (GOOD.replace("steps = 100", 'steps = 100\nworld = "noisy"'),
                       "world: must be one of 'ideal', 'realistic', got 'noisy'"),
     "bool_for_int": (GOOD.replace("steps = 100", "steps = true"),
@@ -362,3 +366,15 @@ def test_a_caregiver_who_shuffles_her_words_reaches_the_jobs():
     words = load_experiment(Path(__file__).parents[2] / "populations" / "words.toml")
     assert words.stages == 5 and {c.name for c in words.conditions} == {
         "words-name-kinds", "words-shuffled"}
+
+
+def test_a_caregiver_who_heeds_no_asking_reaches_the_jobs():
+    text = GOOD.replace("p_help = 0.0", "p_help = 0.0\nheed_asking = false\np_help_silent = 0.2"
+                        ).replace("steps = 100", "steps = 100\nstages = 6")
+    specs = {s.condition: s for s in job_specs(loads_experiment(text))}
+    b, a = specs["b"].develop, specs["a"].develop
+    assert not b.heed_asking and a.heed_asking and b.p_help_silent == 0.2
+    carer = b.caregiver(stage(6).setup)
+    assert carer.expect_asking and not carer.heed_asking and carer.p_help_silent == 0.2
+    assert not a.caregiver(stage(5).setup).expect_asking            # stage 6's alone
+    assert "heed_asking" not in a.to_dict() and "p_help_silent" not in a.to_dict()
