@@ -198,7 +198,10 @@ class DevelopmentalConfig:
             (a two-proportion z over its activations): a word whose experience says nothing
             reliable of a kind is not acted on. 3, not 2: each heard word is tested against
             every kind (16 tests with four kinds), and at 2 about one robot in three whose
-            words were shuffled relied on a word by chance (docs/stages.md).
+            words were shuffled relied on a word by chance (docs/stages.md). From stage 6
+            the same evidence is asked of a word it says: in task mode it says a word only
+            where what that word brought beats silence's by this many standard errors
+            (``agents.voice``).
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -469,11 +472,14 @@ class DevelopmentalAgent(SocialValues):
             # what the last utterance brought: the step's reward and, discounted, what the
             # object it acted on is worth where it went (the action's post-condition: nothing
             # if it stayed where it was; 0 if it is gone or nothing can be done with it)
+            # (an episode's last utterance is not valued: nothing is chosen after it)
             kind, f = _object_of(state.choice.pre)
             moved = (kind, f) not in percept.objects
             after = self._next_values.get(kind, 0.0) if moved else 0.0
-            self.voice.record(self._voice_context(state.choice.motor), state.choice.words,
-                              reward + self.cfg.discount * after)
+            context = self._voice_context(state.choice.motor)
+            if context is not None:
+                self.voice.record(context, state.choice.words,
+                                  reward + self.cfg.discount * after)
         if learn:
             self.steps += 1
         return self._encode(choice), EpisodeState(percept, choice)
@@ -1223,6 +1229,9 @@ class DevelopmentalAgent(SocialValues):
         p = watched["pending"]
         self._watch_pending = None if p is None else (str(p[0]), int(p[1]), int(p[2]))
         self.voice = Voice.from_dict(state["voice"]) if "voice" in state else Voice()
+        if not self.voice.empty and "voice" in staging.constrained:
+            raise ValueError("voice: a lexicon and outcomes saved by a robot whose voice has "
+                             "not lifted")
         unknown = [w for w in self.voice.lexicon if w not in self.perception.words]
         if unknown:
             raise ValueError(f"voice: word {unknown[0]!r} of its lexicon is not a word of "

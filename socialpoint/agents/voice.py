@@ -6,9 +6,11 @@ utterance: silence, or one word it has heard others say since then (its *lexicon
 order first heard; it knows no meanings, only the words). In play it babbles: a word drawn
 at random from its lexicon, or silence. It remembers what each utterance brought, as the
 outcome of an utterance schema {the plane of its reach} -> say(words) -> what followed,
-valued by its own values: the reward of the step plus the discounted value of the best
-target action it saw next (a gesture answered by a fetch leaves the object in its reach,
-worth a touch; a gesture ignored leaves it where it was). The outcomes are pooled over
+valued by its own values (``DevelopmentalAgent``): the reward of the step plus, discounted,
+what the object it acted on is worth at the next look *if it moved* — the action's
+post-condition; an object that stayed where it was brings nothing new (a gesture answered
+by a fetch leaves the object in its reach, worth a touch; one ignored leaves it where it
+was, worth 0 here). The outcomes are pooled over
 every place (``$x`` over places) within a motor plane of the reach (the table plane or the
 raised one, from its own joints), so that what a word does for reaching on the table is
 not mixed with what it does for reaching beyond it.
@@ -65,21 +67,15 @@ class _Outcomes:
 
 @dataclass
 class Voice:
-    """The robot's lexicon and what each utterance brought, by context.
+    """The robot's lexicon and what each utterance brought, by context (the motor plane of
+    the reach it went with: True raised, False on the table).
 
     Attributes:
-        max_words: Most words in one utterance (1: one-word speech).
         lexicon: Words heard since the voice lifted, in the order first heard.
     """
 
-    max_words: int = 1
     lexicon: list[str] = field(default_factory=list)
-    _outcomes: dict[tuple[Any, Utterance], _Outcomes] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if isinstance(self.max_words, bool) or not isinstance(self.max_words, int) \
-                or self.max_words < 1:
-            raise ValueError(f"max_words must be a positive integer, got {self.max_words!r}")
+    _outcomes: dict[tuple[bool, Utterance], _Outcomes] = field(default_factory=dict)
 
     @property
     def empty(self) -> bool:
@@ -104,18 +100,24 @@ class Voice:
         options = self.utterances()
         return options[int(rng.integers(len(options)))]
 
-    def record(self, context: Any, utterance: Utterance, value: float) -> None:
-        """What saying ``utterance`` with an action in ``context`` brought (its value)."""
+    def record(self, context: bool, utterance: Utterance, value: float) -> None:
+        """What saying ``utterance`` (one word at most, of its lexicon, or silence) with an
+        action in ``context`` brought (its value)."""
+        if not isinstance(context, bool):
+            raise TypeError(f"an utterance's context must be a motor plane (bool), got {context!r}")
+        if tuple(utterance) not in self.utterances():
+            raise ValueError(f"{tuple(utterance)!r} is not something it can say "
+                             f"(silence or one word of {self.lexicon})")
         if not math.isfinite(value):
             raise ValueError(f"an utterance's outcome must be finite, got {value!r}")
         self._outcomes.setdefault((context, tuple(utterance)), _Outcomes()).add(float(value))
 
-    def outcome(self, context: Any, utterance: Utterance) -> tuple[float, int]:
+    def outcome(self, context: bool | None, utterance: Utterance) -> tuple[float, int]:
         """(mean value, times said) of ``utterance`` in ``context``."""
         o = self._outcomes.get((context, tuple(utterance)))
         return (0.0, 0) if o is None else (o.mean, o.n)
 
-    def reliability(self, context: Any, utterance: Utterance) -> float:
+    def reliability(self, context: bool | None, utterance: Utterance) -> float:
         """How many standard errors the outcomes of ``utterance`` in ``context`` lie above
         silence's: a z over the two means, their spread estimated from both sets together,
         as if saying it changed nothing (the null the test is against, as a two-proportion z
@@ -130,23 +132,24 @@ class Voice:
             return 0.0
         return (said.mean - quiet.mean) / se
 
-    def best(self, context: Any, *, reliability: float) -> Utterance:
+    def best(self, context: bool | None, *, reliability: float) -> Utterance:
         """What to say in task mode: the utterance whose outcomes in ``context`` are best
-        among those that beat silence's by at least ``reliability`` standard errors, else
-        silence."""
+        among those that beat silence's by at least ``reliability`` standard errors (and
+        by more than none), else silence."""
         best: Utterance = ()
         best_mean = -math.inf
         for u in self.utterances()[1:]:
-            mean, n = self.outcome(context, u)
-            if n and mean > best_mean and self.reliability(context, u) >= reliability:
+            mean, _ = self.outcome(context, u)
+            z = self.reliability(context, u)
+            if z > 0 and z >= reliability and mean > best_mean:
                 best, best_mean = u, mean
         return best
 
     # -- saving -------------------------------------------------------------------------
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready state (contexts must be JSON values: the planes are)."""
-        return {"max_words": self.max_words, "lexicon": list(self.lexicon),
+        """JSON-ready state."""
+        return {"lexicon": list(self.lexicon),
                 "outcomes": [[c, list(u), o.n, o.total, o.squares]
                              for (c, u), o in self._outcomes.items()]}
 
@@ -157,26 +160,37 @@ class Voice:
         Raises:
             ValueError: A damaged entry (the message names it).
         """
-        if not isinstance(data, Mapping) or set(data) != {"max_words", "lexicon", "outcomes"}:
-            raise ValueError(f"voice must hold max_words, lexicon and outcomes, got {data!r}")
-        voice = cls(max_words=data["max_words"])
-        voice.hear(data["lexicon"])
-        if voice.lexicon != list(data["lexicon"]):
-            raise ValueError(f"voice lexicon {data['lexicon']!r} repeats or misorders a word")
+        if not isinstance(data, Mapping) or set(data) != {"lexicon", "outcomes"}:
+            raise ValueError(f"voice must hold lexicon and outcomes, got {data!r}")
+        lexicon = data["lexicon"]
+        if not isinstance(lexicon, list):
+            raise ValueError(f"voice lexicon must be a list of words, got {lexicon!r}")
+        voice = cls()
+        voice.hear(lexicon)
+        if voice.lexicon != lexicon:
+            raise ValueError(f"voice lexicon {lexicon!r} repeats a word")
+        if not isinstance(data["outcomes"], list):
+            raise ValueError(f"voice outcomes must be a list, got {data['outcomes']!r}")
         for entry in data["outcomes"]:
             if not isinstance(entry, list | tuple) or len(entry) != 5:
                 raise ValueError(f"voice outcome {entry!r} is not [context, words, n, total, "
                                  "squares]")
             context, words, n, total, squares = entry
-            if context not in (True, False, None):
+            if not isinstance(context, bool):
                 raise ValueError(f"voice outcome context {context!r} is not a reach plane")
-            if not isinstance(words, list) or any(w not in voice.lexicon for w in words):
-                raise ValueError(f"voice outcome words {words!r} are not in its lexicon")
+            if not isinstance(words, list) or tuple(words) not in voice.utterances():
+                raise ValueError(f"voice outcome words {words!r} are not silence or one word "
+                                 "of its lexicon")
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
                 raise ValueError(f"voice outcome count {n!r} is not a positive integer")
             for name, x in (("total", total), ("squares", squares)):
                 if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
                     raise ValueError(f"voice outcome {name} {x!r} is not a finite number")
-            voice._outcomes[(context, tuple(words))] = _Outcomes(int(n), float(total),
-                                                                 float(squares))
+            if squares < total * total / n - 1e-9 * max(1.0, abs(squares)):
+                raise ValueError(f"voice outcome {entry!r}: its squares are less than its "
+                                 "total allows")
+            key = (context, tuple(words))
+            if key in voice._outcomes:
+                raise ValueError(f"voice outcome {entry!r} repeats an earlier one")
+            voice._outcomes[key] = _Outcomes(int(n), float(total), float(squares))
         return voice

@@ -324,7 +324,8 @@ class ScriptedHuman:
         Args:
             world: The world.
             step: Env step index within the episode.
-            heard: (robot index, words) said by each robot in the previous step.
+            heard: (robot index, words) said by each robot with its action of this step
+                (heard before the arms move).
         """
         st = self.state
         st.decided.clear()

@@ -53,23 +53,32 @@ def test_a_lucky_few_outcomes_are_not_relied_on():
     assert 0 < v.reliability(True, ("give",)) < 3.0
     assert v.best(True, reliability=3.0) == ()
     assert v.best(True, reliability=1.0) == ("give",)
-    v.record(True, ("give",), 0.3)                        # ... and one outcome alone says nothing
-    assert _voice({(): [0.3, 0.9], ("give",): [0.9]}).reliability(True, ("give",)) == 0.0
+    # one outcome alone says nothing, even with no reliability asked for
+    once = _voice({(): [0.3, 0.9], ("give",): [0.9]})
+    assert once.reliability(True, ("give",)) == 0.0
+    assert once.best(True, reliability=0.0) == ()
 
 
 def test_the_voice_survives_saving():
     v = _voice({(): [0.3, 0.9, 0.3], ("give",): [0.9, 0.9, 0.8]})
     w = Voice.from_dict(v.to_dict())
-    assert w.to_dict() == v.to_dict()
-    assert w.reliability(True, ("give",)) == v.reliability(True, ("give",))
+    assert w.to_dict() == v.to_dict() and w.lexicon == ["ball", "give"]
+    assert w.outcome(True, ("give",)) == v.outcome(True, ("give",))
+    assert w.reliability(True, ("give",)) == v.reliability(True, ("give",)) > 0
+    assert w.best(True, reliability=1.0) == v.best(True, reliability=1.0) == ("give",)
 
 
 @pytest.mark.parametrize("change, needle", [
-    (lambda d: d["outcomes"].append([True, ["dax"], 1, 0.5, 0.25]), "not in its lexicon"),
-    (lambda d: d["outcomes"].append(["up", [], 1, 0.5, 0.25]), "not a reach plane"),
-    (lambda d: d["outcomes"].append([True, [], 0, 0.5, 0.25]), "not a positive integer"),
-    (lambda d: d["outcomes"].append([True, [], 1, float("nan"), 0.25]), "finite"),
-    (lambda d: d.update(lexicon=["give", "give"]), "repeats"),
+    (lambda d: d["outcomes"].append([True, ["dax"], 1, 0.5, 0.25]), "not silence or one word"),
+    (lambda d: d["outcomes"].append([True, ["give", "ball"], 1, 0.5, 0.25]), "one word"),
+    (lambda d: d["outcomes"].append(["up", ["give"], 1, 0.5, 0.25]), "not a reach plane"),
+    (lambda d: d["outcomes"].append([1, ["give"], 1, 0.5, 0.25]), "not a reach plane"),
+    (lambda d: d["outcomes"].append([False, [], 0, 0.5, 0.25]), "not a positive integer"),
+    (lambda d: d["outcomes"].append([False, [], 1, float("nan"), 0.25]), "finite"),
+    (lambda d: d["outcomes"].append([False, [], 2, 1.0, -5.0]), "squares"),
+    (lambda d: d["outcomes"].append(list(d["outcomes"][0])), "repeats an earlier"),
+    (lambda d: d.update(lexicon=["give", "give"]), "repeats a word"),
+    (lambda d: d.update(lexicon="ab"), "must be a list"),
     (lambda d: d.pop("lexicon"), "must hold"),
 ])
 def test_a_damaged_voice_is_refused_by_name(change, needle):
@@ -79,6 +88,10 @@ def test_a_damaged_voice_is_refused_by_name(change, needle):
         Voice.from_dict(d)
 
 
-def test_an_outcome_must_be_finite():
+def test_an_outcome_must_be_finite_in_a_plane_and_of_something_it_can_say():
     with pytest.raises(ValueError, match="finite"):
         Voice().record(True, (), float("inf"))
+    with pytest.raises(TypeError, match="motor plane"):
+        Voice().record(None, (), 1.0)
+    with pytest.raises(ValueError, match="dax"):
+        Voice().record(True, ("dax",), 1.0)

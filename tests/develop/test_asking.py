@@ -60,9 +60,11 @@ def _give_id() -> int:
 def _develop(agent: DevelopmentalAgent, *, heeded: bool, episodes: int = 150) -> list[tuple]:
     """Two-step episodes in play: the ball beyond reach; a test harness (standing in for the
     caregiver) brings it near after a reach said with the request word when ``heeded``, and
-    otherwise leaves it; everyone around says "give" and "ball" now and then, so the robot
-    hears them. Returns what the robot said with each target action."""
+    otherwise one time in three whatever is said; everyone around says "give" and "ball"
+    now and then, so the robot hears them. Returns what the robot said with each target
+    action."""
     said = []
+    chance = np.random.default_rng(5)
     for i in range(episodes):
         words = ("give", "ball") if i % 5 == 0 else ()
         _, st = agent.step(_scene(FAR, words), 0.0, agent.initial_state())
@@ -70,7 +72,8 @@ def _develop(agent: DevelopmentalAgent, *, heeded: bool, episodes: int = 150) ->
         if c.kind == "target":
             said.append(c.words)
         asked = c.kind == "target" and _give_id() in c.say
-        agent.step(_scene(NEAR if heeded and asked else FAR), 0.0, st)
+        answered = asked if heeded else bool(chance.random() < 1 / 3)
+        agent.step(_scene(NEAR if answered else FAR), 0.0, st)
     return said
 
 
@@ -108,6 +111,12 @@ def test_it_asks_when_asking_is_answered_and_not_otherwise(heeded):
     raised = True                                   # the far ball is reached on the raised plane
     z = agent.voice.reliability(raised, ("give",))
     assert (z >= 3.0) is heeded
+    said, n = agent.voice.outcome(raised, ("give",))
+    quiet, m = agent.voice.outcome(raised, ())
+    assert n >= 10 and m >= 10 and (said > quiet + 0.3) is heeded   # (answered either way)
+    if not heeded:                                  # a z tested on outcomes that vary
+        assert agent.voice._outcomes[(raised, ())].variance > 0
+        assert agent.voice._outcomes[(raised, ("give",))].variance > 0
     _, st = agent.step(_scene(FAR), 0.0, agent.initial_state(), learn=False, mode="task")
     assert st.choice.kind == "target" and st.choice.motor == agent.resolve(fields["far"])
     assert (st.choice.words == ("give",)) is heeded

@@ -378,3 +378,7 @@ def test_a_caregiver_who_heeds_no_asking_reaches_the_jobs():
     assert carer.expect_asking and not carer.heed_asking and carer.p_help_silent == 0.2
     assert not a.caregiver(stage(5).setup).expect_asking            # stage 6's alone
     assert "heed_asking" not in a.to_dict() and "p_help_silent" not in a.to_dict()
+    asking = load_experiment(Path(__file__).parents[2] / "populations" / "asking.toml")
+    assert asking.stages == 6
+    deaf = {s.condition: s.develop for s in job_specs(asking)}
+    assert not deaf["asking-never-heeded"].heed_asking and deaf["asking-heeded"].heed_asking
