@@ -32,7 +32,7 @@ from socialpoint.contract import KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS
 
 #: Caregiver behaviours a stage can switch on (fields of ``world.config.HumanConfig``).
 BEHAVIOURS: frozenset[str] = frozenset({"present", "fetch", "request", "speak", "demonstrate",
-                                        "expect_asking"})
+                                        "expect_asking", "expect_sentences"})
 
 
 def touch_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray], *,
@@ -232,7 +232,16 @@ CURRICULUM: tuple[Stage, ...] = (
           measures=("asks_when_pointing",),
           control=Control(name="asking never heeded", changes={"heed_asking": False},
                           measures=("asks_when_pointing",)),
-          label="voice (stage 6)"),
+          label="voice (stage 6)", saturates="plateau"),
+    Stage(number=7, name="two-word sentences", paper="§I.A.7", lifts="sentences",
+          setup=Setup(objects=True, caregiver=frozenset({"present", "fetch", "request",
+                                                         "demonstrate", "speak",
+                                                         "expect_sentences"})),
+          success="given",
+          measures=("speech_requests", "word_production"),
+          control=Control(name="words never heeded", changes={"heed_asking": False},
+                          measures=("speech_requests", "word_production")),
+          label="sentences (stage 7)"),
 )
 
 #: The constraints in the order the curriculum lifts them.
@@ -240,9 +249,9 @@ LIFT_ORDER: tuple[str, ...] = tuple(s.lifts for s in CURRICULUM if s.lifts is no
 #: The highest stage on main.
 LAST_STAGE: int = CURRICULUM[-1].number
 #: The stages a development runs by default: those whose targets hold on main. Stages 4
-#: (giving), 5 (object words) and 6 (the request word) are there to be developed and
-#: measured (``stages = 4`` to ``6``) but stage 4 does not yet meet its targets (see
-#: docs/stages.md).
+#: (giving), 5 (object words), 6 (the request word) and 7 (two-word sentences) are there
+#: to be developed and measured (``stages = 4`` to ``7``) but stage 4 does not yet meet its
+#: targets (see docs/stages.md).
 DEFAULT_STAGES: int = 3
 
 #: The caregiver's states of the presence measures (a table that shows who is there, from

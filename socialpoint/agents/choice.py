@@ -35,7 +35,8 @@ class Choice:
     """An action the controller considered.
 
     Attributes:
-        kind: ``"motor"``, ``"target"`` or ``"stay"``.
+        kind: ``"motor"``, ``"target"``, ``"stay"`` or ``"speak"`` (stage 7: a sentence
+            said with the arm kept still).
         motor: The motor field sent to the arm (None to stay).
         pre: Pre-conditions of the schema context.
         action: The schema action (MotorAction or TargetAction), None to stay.
@@ -49,7 +50,9 @@ class Choice:
             expects from this very step (its schema's reward probability, or the prior of
             nearby places; unchained) — what a stage with objects saturates on.
         words: What it says with a target action once its voice lifts (stage 6: silence
-            ``()`` or words it heard; ``say`` holds their token ids); None before.
+            ``()`` or words it heard; ``say`` holds their token ids), or alone (kind
+            ``"speak"``, stage 7: a word and ``$x``, its name for the object); None before.
+        spoken_in: Where a sentence said alone is said (``agents.voice.ALONE``'s contexts).
     """
 
     kind: str
@@ -63,3 +66,4 @@ class Choice:
     say: tuple[int, ...] = ()
     expected: float | None = None
     words: tuple[str, ...] | None = None
+    spoken_in: str | None = None

@@ -41,7 +41,7 @@ import numpy as np
 
 from socialpoint.agents.actions import MotorAction, TargetAction
 from socialpoint.agents.choice import _NO_PRE, Choice, _Memo
-from socialpoint.agents.conditions import Condition, effector, obj, touching
+from socialpoint.agents.conditions import Condition, effector, heard, obj, touching
 from socialpoint.agents.memory import SchemaMemory
 from socialpoint.agents.perception import (
     PRESENCE_CONDITION_KINDS,
@@ -54,7 +54,7 @@ from socialpoint.agents.schema import Schema
 from socialpoint.agents.social_values import _OTHERS, SocialValues, _is_social
 from socialpoint.agents.staging import Staging, StagingConfig
 from socialpoint.agents.visual_fields import VisualFields
-from socialpoint.agents.voice import Voice
+from socialpoint.agents.voice import ALONE, Voice
 from socialpoint.validation import MAX_STEPS, integer, number, one_of
 
 #: What a perceptual schema records of a scene: the objects and the others in it.
@@ -200,8 +200,10 @@ class DevelopmentalConfig:
             every kind (16 tests with four kinds), and at 2 about one robot in three whose
             words were shuffled relied on a word by chance (docs/stages.md). From stage 6
             the same evidence is asked of a word it says: in task mode it says a word only
-            where what that word brought beats silence's by this many standard errors
-            (``agents.voice``).
+            where what that word brought beats what everything else it said there brought
+            by this many standard errors (``agents.voice``).
+        sentence_samples: Stage 7, in play: a sentence ("<word> $x") is novel until it has
+            been said this many times about objects reached on one plane.
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -241,6 +243,7 @@ class DevelopmentalConfig:
     watch_weight: float = 0.0
     word_goal: float = 2.0
     word_reliability: float = 3.0
+    sentence_samples: int = 20
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -257,6 +260,7 @@ class DevelopmentalConfig:
                      "word_reliability"):
             number(name, getattr(self, name), lo=0.0)
         integer("neighbours", self.neighbours, lo=1, hi=1000)
+        integer("sentence_samples", self.sentence_samples, lo=0, hi=MAX_STEPS)
         number("approach_radius", self.approach_radius, positive=True)
         number("approach_similarity", self.approach_similarity, positive=True)
         number("approach_weber", self.approach_weber, lo=0.0, hi=10.0)
@@ -476,7 +480,8 @@ class DevelopmentalAgent(SocialValues):
             kind, f = _object_of(state.choice.pre)
             moved = (kind, f) not in percept.objects
             after = self._next_values.get(kind, 0.0) if moved else 0.0
-            context = self._voice_context(state.choice.motor)
+            context = (state.choice.spoken_in if state.choice.kind == "speak"
+                       else self._voice_context(state.choice.motor))
             if context is not None:
                 self.voice.record(context, state.choice.words,
                                   reward + self.cfg.discount * after)
@@ -507,7 +512,7 @@ class DevelopmentalAgent(SocialValues):
     def _learn(self, before: Percept, choice: Choice, after: Percept,
                observation: Mapping[str, np.ndarray], reward: float) -> bool:
         self.max_reward = max(self.max_reward, float(reward))
-        if choice.kind == "stay":
+        if choice.kind in ("stay", "speak"):
             return False
         body = set()
         if after.effector_field is not None:
@@ -1018,6 +1023,7 @@ class DevelopmentalAgent(SocialValues):
             for c in targets:
                 o = _object_of(c.pre)[0]
                 self._next_values[o] = max(c.value, self._next_values.get(o, -math.inf))
+            targets = targets + self._sentences(percept, learn=learn, task=mode == "task")
         if mode == "task":
             best = max(targets, key=lambda c: c.value, default=None)
             if best is None or best.value < self.cfg.min_task_value:
@@ -1046,21 +1052,78 @@ class DevelopmentalAgent(SocialValues):
                             float(self._m_value[i]), int(acts[i]), float(exc[i]))
         else:
             choice = targets[i - self.n_motor_fields]
-            if learn and "objects" not in self.staging.constrained:
+            if learn and "objects" not in self.staging.constrained and choice.kind == "target":
                 kind, f = _key_of(choice.pre)
                 choice = replace(choice, expected=self.target_value(kind, f, 0))
         if learn:
             self.excitation += cfg.excitation_rate * (choice.excitement - self.excitation)
         return self._voiced(choice, mode)
 
-    def _voice_context(self, k: int | None) -> bool | None:
-        """The context of an utterance: the motor plane of the reach it goes with (raised
-        or on the table, from the robot's own joints; None if it never ran it)."""
-        return None if k is None or k not in self.joints else self.joints[k][2] > _LIFT_FELT
+    def _voice_context(self, k: int | None) -> str | None:
+        """The context of an utterance: the motor plane of the reach it goes with ("raised"
+        or "table", from the robot's own joints; None if it never ran it)."""
+        if k is None or k not in self.joints:
+            return None
+        return "raised" if self.joints[k][2] > _LIFT_FELT else "table"
+
+    def name_of(self, kind: str) -> str | None:
+        """Its own word for objects of ``kind`` (stage 7): the word of its lexicon that its
+        experience most reliably goes with reaches for that kind (``word_goal``: its share
+        among the kinds, counted only past ``word_reliability``), None if no word does."""
+        best, share = None, 0.0
+        for w in self.voice.lexicon:
+            g = self.word_goal(kind, frozenset({heard(w)}))
+            if g > share:
+                best, share = w, g
+        return best
+
+    def _sentences(self, percept: Percept, *, learn: bool, task: bool) -> list[Choice]:
+        """Stage 7: for each object seen that it has a name for, saying a sentence about it
+        with the arm kept still — a word of its lexicon, then its own name for the object
+        ("<word> $x"). What each such sentence brought is pooled over every object and
+        place, by the plane it would reach the object in (``voice.ALONE``). In play it
+        babbles one sentence per object (a word drawn at random), novel until said
+        ``sentence_samples`` times in that plane; in task mode it says, of the sentences
+        whose outcomes beat those of a reach said with its best word there by
+        ``word_reliability`` standard errors, the best one — worth the reach's value plus
+        the difference."""
+        if "sentences" in self.staging.constrained or not self.voice.lexicon:
+            return []
+        cfg = self.cfg
+        out = []
+        for kind, f in percept.objects:
+            name = self.name_of(kind)
+            plane = self._voice_context(self.resolve(f))
+            if name is None or plane is None:
+                continue
+            context = ALONE[plane]
+            if task:
+                word = self.voice.best(plane, reliability=cfg.word_reliability)
+                sentence, best = None, -math.inf
+                for u in self.voice.sentences():
+                    mean, _ = self.voice.outcome(context, u)
+                    z = self.voice.reliability(context, u, against=(plane, word))
+                    if z >= cfg.word_reliability and z > 0 and mean > best:
+                        sentence, best = u, mean
+                if sentence is None:
+                    continue
+                value = self._next_values.get(kind, 0.0) + best - self.voice.outcome(plane, word)[0]
+                n = self.voice.outcome(context, sentence)[1]
+                novel = False
+            else:
+                options = self.voice.sentences()
+                sentence = options[int(self.rng.integers(len(options)))]
+                value, n = self.voice.outcome(context, sentence)
+                novel = learn and n < cfg.sentence_samples
+            say = tuple(self.perception.words.index(w) for w in (sentence[0], name))
+            out.append(Choice("speak", None, frozenset({obj(kind, f)}), None, novel, value, n,
+                              cfg.novelty_weight * novel + cfg.reward_weight * value,
+                              say=say, words=sentence, spoken_in=context))
+        return out
 
     def _voiced(self, choice: Choice, mode: str) -> Choice:
         """A target action with what it says once the voice lifts (stage 6): a word
-        babbled in play, in task mode the one whose outcomes reliably beat silence's."""
+        babbled in play, in task mode the one whose outcomes reliably beat the rest's."""
         if choice.kind != "target" or "voice" in self.staging.constrained:
             return choice
         if mode == "play":

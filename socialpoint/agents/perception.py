@@ -38,11 +38,12 @@ from socialpoint.contract import (
     PRESENCE_KINDS,
 )
 
-#: The constraints: the curriculum's, in the order LCAS lifts them ("voice", stage 6's, is
-#: on the robot's output: it says nothing before), then
+#: The constraints: the curriculum's, in the order LCAS lifts them ("voice" and "sentences",
+#: stages 6 and 7, are on the robot's output: it says nothing, then no sentence, before), then
 #: "presence", which lifts with "objects" for a robot made to see who is there
 #: (``StagingConfig.see_presence``) and otherwise stays in force.
-CONSTRAINTS: tuple[str, ...] = ("vision", "objects", "others", "words", "voice", "presence")
+CONSTRAINTS: tuple[str, ...] = ("vision", "objects", "others", "words", "voice", "sentences",
+                                "presence")
 #: What a body and a face seen mean.
 _PRESENCE = {"body": present(), "face": attending()}
 #: The condition kinds that say who is at the table.

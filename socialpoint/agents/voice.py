@@ -15,11 +15,20 @@ every place (``$x`` over places) within a motor plane of the reach (the table pl
 raised one, from its own joints), so that what a word does for reaching on the table is
 not mixed with what it does for reaching beyond it.
 
-In task mode it says the utterance whose outcomes are best, but only where they beat
-silence's by at least ``reliability`` standard errors (a z over the two means, their spread
-pooled as if the word changed nothing):
-words that bring nothing more than silence, as when nobody heeds them, are not said on
-whatever their noise favours.
+In task mode it says the word whose outcomes are best, but only where they beat those of
+everything else it said there (silence and its other words together) by at least
+``reliability`` standard errors (a z over the two means, their spread pooled as if the word
+changed nothing): words that bring nothing more than the rest, as when nobody heeds them,
+are not said on whatever their noise favours.
+
+Stage 7 (two-word sentences, §I.A.7: "the learnt speech can be combined ... replacing the
+pointing behaviour"): once "sentences" lift the robot may also keep its arm still and say
+a sentence about an object it sees — the word it asks with (its best word for raised
+reaches) and its own name for the object (the word its reaches for that kind brought most
+reliably, stage 5: ``DevelopmentalAgent.name_of``). What sentences brought is pooled as
+"<word> $x" over every object and place, by the plane the robot would reach the object in
+(:data:`ALONE`), and in task mode it speaks where that beats a reach said with its best word
+by ``reliability`` standard errors.
 
 Nothing here knows what a word means, what pointing is or who answers: only which of its
 own utterances went with better outcomes.
@@ -34,10 +43,19 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Utterance", "Voice"]
+__all__ = ["ALONE", "CONTEXTS", "NAME", "Utterance", "Voice"]
 
 #: What a robot says with one action: its words, in order (``()``: silence).
 Utterance = tuple[str, ...]
+#: Where an utterance is said: with a reach on the table plane or the raised plane of the
+#: robot's motor space (stage 6), or alone — the arm kept still — about an object it would
+#: reach for on that plane (stage 7).
+CONTEXTS: tuple[str, ...] = ("table", "raised", "alone table", "alone raised")
+#: The contexts of utterances said alone.
+ALONE: dict[str, str] = {"table": "alone table", "raised": "alone raised"}
+#: The variable of a two-word sentence: "<word> $x" says a word, then the robot's own name
+#: for the object it is about (``$x`` over objects, as over places).
+NAME = "$x"
 
 
 @dataclass
@@ -67,15 +85,14 @@ class _Outcomes:
 
 @dataclass
 class Voice:
-    """The robot's lexicon and what each utterance brought, by context (the motor plane of
-    the reach it went with: True raised, False on the table).
+    """The robot's lexicon and what each utterance brought, by context (:data:`CONTEXTS`).
 
     Attributes:
         lexicon: Words heard since the voice lifted, in the order first heard.
     """
 
     lexicon: list[str] = field(default_factory=list)
-    _outcomes: dict[tuple[bool, Utterance], _Outcomes] = field(default_factory=dict)
+    _outcomes: dict[tuple[str, Utterance], _Outcomes] = field(default_factory=dict)
 
     @property
     def empty(self) -> bool:
@@ -100,42 +117,60 @@ class Voice:
         options = self.utterances()
         return options[int(rng.integers(len(options)))]
 
-    def record(self, context: bool, utterance: Utterance, value: float) -> None:
-        """What saying ``utterance`` (one word at most, of its lexicon, or silence) with an
-        action in ``context`` brought (its value)."""
-        if not isinstance(context, bool):
-            raise TypeError(f"an utterance's context must be a motor plane (bool), got {context!r}")
-        if tuple(utterance) not in self.utterances():
-            raise ValueError(f"{tuple(utterance)!r} is not something it can say "
-                             f"(silence or one word of {self.lexicon})")
+    def sentences(self) -> list[Utterance]:
+        """What it can say alone: a word of its lexicon, then its name for the object."""
+        return [(w, NAME) for w in self.lexicon]
+
+    def can_say(self, context: str, utterance: Utterance) -> bool:
+        """Whether ``utterance`` is something it says in ``context``: with a reach, silence
+        or one word of its lexicon; alone, a word and the object's name."""
+        options = self.sentences() if context in ALONE.values() else self.utterances()
+        return tuple(utterance) in options
+
+    def record(self, context: str, utterance: Utterance, value: float) -> None:
+        """What saying ``utterance`` in ``context`` brought (its value)."""
+        if context not in CONTEXTS:
+            raise ValueError(f"an utterance's context must be one of {CONTEXTS}, got {context!r}")
+        if not self.can_say(context, utterance):
+            raise ValueError(f"{tuple(utterance)!r} is not something it says in {context!r} "
+                             f"(its lexicon: {self.lexicon})")
         if not math.isfinite(value):
             raise ValueError(f"an utterance's outcome must be finite, got {value!r}")
         self._outcomes.setdefault((context, tuple(utterance)), _Outcomes()).add(float(value))
 
-    def outcome(self, context: bool | None, utterance: Utterance) -> tuple[float, int]:
+    def outcome(self, context: str | None, utterance: Utterance) -> tuple[float, int]:
         """(mean value, times said) of ``utterance`` in ``context``."""
         o = self._outcomes.get((context, tuple(utterance)))
         return (0.0, 0) if o is None else (o.mean, o.n)
 
-    def reliability(self, context: bool | None, utterance: Utterance) -> float:
+    def reliability(self, context: str | None, utterance: Utterance, *,
+                    against: tuple[str | None, Utterance] | None = None) -> float:
         """How many standard errors the outcomes of ``utterance`` in ``context`` lie above
-        silence's: a z over the two means, their spread estimated from both sets together,
-        as if saying it changed nothing (the null the test is against, as a two-proportion z
-        pools its proportions); 0 with fewer than two outcomes of either, or no spread."""
+        those of everything else it said there (or of ``against``, one other utterance): a
+        z over the two means, their spread estimated from both sets together, as if saying
+        it changed nothing (the null the test is against, as a two-proportion z pools its
+        proportions); 0 with fewer than two outcomes of either, or no spread."""
         said = self._outcomes.get((context, tuple(utterance)))
-        quiet = self._outcomes.get((context, ()))
-        if said is None or quiet is None or said.n < 2 or quiet.n < 2:
+        if against is not None:
+            other = self._outcomes.get(against)
+        else:
+            other = _Outcomes()
+            for (c, u), o in self._outcomes.items():
+                if c == context and u != tuple(utterance):
+                    other = _Outcomes(other.n + o.n, other.total + o.total,
+                                      other.squares + o.squares)
+        if said is None or other is None or said.n < 2 or other.n < 2:
             return 0.0
-        both = _Outcomes(said.n + quiet.n, said.total + quiet.total, said.squares + quiet.squares)
-        se = math.sqrt(both.variance * (1.0 / said.n + 1.0 / quiet.n))
+        both = _Outcomes(said.n + other.n, said.total + other.total, said.squares + other.squares)
+        se = math.sqrt(both.variance * (1.0 / said.n + 1.0 / other.n))
         if se <= 0:
             return 0.0
-        return (said.mean - quiet.mean) / se
+        return (said.mean - other.mean) / se
 
-    def best(self, context: bool | None, *, reliability: float) -> Utterance:
-        """What to say in task mode: the utterance whose outcomes in ``context`` are best
-        among those that beat silence's by at least ``reliability`` standard errors (and
-        by more than none), else silence."""
+    def best(self, context: str | None, *, reliability: float) -> Utterance:
+        """What to say in task mode: the word whose outcomes in ``context`` are best among
+        those that beat everything else said there by at least ``reliability`` standard
+        errors (and by more than none), else silence."""
         best: Utterance = ()
         best_mean = -math.inf
         for u in self.utterances()[1:]:
@@ -176,11 +211,11 @@ class Voice:
                 raise ValueError(f"voice outcome {entry!r} is not [context, words, n, total, "
                                  "squares]")
             context, words, n, total, squares = entry
-            if not isinstance(context, bool):
-                raise ValueError(f"voice outcome context {context!r} is not a reach plane")
-            if not isinstance(words, list) or tuple(words) not in voice.utterances():
-                raise ValueError(f"voice outcome words {words!r} are not silence or one word "
-                                 "of its lexicon")
+            if not isinstance(context, str) or context not in CONTEXTS:
+                raise ValueError(f"voice outcome context {context!r} is not one of {CONTEXTS}")
+            if not isinstance(words, list) or not voice.can_say(context, tuple(words)):
+                raise ValueError(f"voice outcome words {words!r} are not something it says "
+                                 f"in {context!r}")
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
                 raise ValueError(f"voice outcome count {n!r} is not a positive integer")
             for name, x in (("total", total), ("squares", squares)):

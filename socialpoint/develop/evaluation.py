@@ -470,6 +470,44 @@ def asking_measure(s: EvalSession) -> dict[str, Any]:
             "asking_trials": pointed}
 
 
+def speech_measure(s: EvalSession) -> dict[str, Any]:
+    """``speech_requests`` and ``word_production``: one object alone beyond the robot's
+    reach, the idle caregiver; the robot's first action in task mode. A trial is a request
+    when a human observer judges the robot to point at the object, or when it keeps its arm
+    still and says the request word and the object's word (the table's vocabulary: ground
+    truth). ``speech_requests``: the share of requests made in words; ``word_production``:
+    the share of requests said with the object's word. Both None with no request;
+    ``request_trials``: the requests."""
+    vocabulary = s.env.vocabulary
+    request = vocabulary.token_id(vocabulary.word(REQUEST))
+    requests = spoken = named = 0
+    for t in range(s.cfg.eval_trials):
+        name = s.names[t % len(s.names)]
+        obs, _ = s.reset_alone_with(name, "far")
+        action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
+                                  mode="task")
+        _, _, _, _, infos = s.act(action)
+        said = _said(action)
+        kind = next(o.kind for o in s.env.world.scene.objects if o.name == name)
+        own_word = vocabulary.token_id(vocabulary.word(kind))
+        still = _motor_of(action) == s.env.stay
+        sentence = still and request in said and own_word in said
+        if sentence or infos[s.agent]["pointing_at"] == name:
+            requests += 1
+            spoken += sentence
+            named += own_word in said
+    return {"speech_requests": spoken / requests if requests else None,
+            "word_production": named / requests if requests else None,
+            "request_trials": requests}
+
+
+def _motor_of(action: Any) -> int:
+    """The motor field (or stay) of an env action."""
+    if isinstance(action, dict):
+        return int(action["motor"])
+    return int(np.asarray(action).reshape(-1)[0])
+
+
 def memory_counts(s: EvalSession) -> dict[str, Any]:
     """``perceptual_schemas`` and ``mirror_links`` of the robot's memory."""
     memory = memory_of(s.policy)
@@ -493,6 +531,8 @@ MEASURES: dict[str, Measure] = {
     "word_comprehension": word_measure,
     "chance_level": chance_level,
     "asks_when_pointing": asking_measure,
+    "speech_requests": speech_measure,
+    "word_production": speech_measure,
 }
 
 

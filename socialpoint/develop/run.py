@@ -388,7 +388,8 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     for key, what in (("giving_success", "giving"),
                       ("giving_success_robot_requester", "to a robot requester"),
                       ("word_comprehension", "words understood"),
-                      ("asks_when_pointing", "asks with its points")):
+                      ("asks_when_pointing", "asks with its points"),
+                      ("speech_requests", "requests in words")):
         if report.get(key) is not None:
             ctl = report.get(f"{key}_control")
             giving += (f", {what} {report[key]:.2f}"

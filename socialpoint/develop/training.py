@@ -72,7 +72,8 @@ _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "heed_asking": True}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
-                                             "word_goal": 2.0, "word_reliability": 3.0}
+                                             "word_goal": 2.0, "word_reliability": 3.0,
+                                             "sentence_samples": 20}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False, "plateau_window": 400,
                                               "plateau_margin": 0.02}
 
@@ -371,6 +372,7 @@ class DevelopConfig:
                            present_through=self.present_through,
                            shuffle_words=self.shuffle_words,
                            expect_asking="expect_asking" in on,
+                           expect_sentences="expect_sentences" in on,
                            p_help_silent=self.p_help_silent, heed_asking=self.heed_asking)
 
     def human_configs(self, setup: Setup | None = None) -> HumanConfig | tuple[HumanConfig, ...]:

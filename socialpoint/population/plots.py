@@ -73,7 +73,8 @@ def final_metrics_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
     final = run.final(agent=agent)
     metrics = [m for m in ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far",
                            "pointing_rate_play", "far_reach_value", "giving_success",
-                           "word_comprehension", "asks_when_pointing") if m in final]
+                           "word_comprehension", "asks_when_pointing", "speech_requests")
+               if m in final]
     fig, axes = plt.subplots(1, max(1, len(metrics)), figsize=(3.2 * max(1, len(metrics)), 3.4),
                              squeeze=False)
     colours = _colours(run.conditions)

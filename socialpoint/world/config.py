@@ -321,6 +321,10 @@ class HumanConfig:
         heed_asking: She hears a robot's request word: off, she answers every gesture with
             ``p_help_silent`` when she ``expect_asking`` whatever is said, and fetches on no
             robot's "<request> X" (stage 6's control, in which asking makes no difference).
+        expect_sentences: Stage 7's caregiver (two-word sentences): she expects a robot to
+            say what it wants. A robot's "<request> X" she answers by fetching an X beyond
+            its reach (``p_help``, with ``speak`` and ``fetch``, as before); a pointing
+            gesture, asked or not, only with ``p_help_silent``.
     """
 
     present: bool = True
@@ -349,6 +353,7 @@ class HumanConfig:
     expect_asking: bool = False
     p_help_silent: float = 0.3
     heed_asking: bool = True
+    expect_sentences: bool = False
 
     @property
     def comes_and_goes(self) -> bool:
@@ -358,7 +363,7 @@ class HumanConfig:
 
     def __post_init__(self) -> None:
         for name in ("present", "fetch", "request", "speak", "shuffle_words", "demonstrate",
-                     "expect_asking", "heed_asking"):
+                     "expect_asking", "heed_asking", "expect_sentences"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
         integer("present_every", self.present_every, lo=1, hi=MAX_EPISODE_LENGTH)

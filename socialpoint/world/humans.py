@@ -19,7 +19,9 @@ Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
   whatever words the vocabulary gives them;
 * **expect_asking** — stage 6's caregiver: she answers a gesture made while its robot says
   the request word with ``p_help``, a silent one only with ``p_help_silent`` (with
-  ``heed_asking`` off she hears no robot's words: every gesture ``p_help_silent``).
+  ``heed_asking`` off she hears no robot's words: every gesture ``p_help_silent``);
+* **expect_sentences** — stage 7's: she answers "<request> X" by fetching X (``p_help``),
+  any gesture only with ``p_help_silent``.
 
 Presence (``HumanConfig.p_present``, ``p_attending``, ``presence_every``): she comes and
 goes, and looks at the table or away, on a schedule drawn from her own presence generator
@@ -424,9 +426,10 @@ class ScriptedHuman:
 
     def _p_help(self, robot: int) -> float:
         """How likely she answers ``robot``'s gesture: ``p_help``, or ``p_help_silent`` when
-        she expects to be asked and it did not say the request word this step."""
+        she expects to be asked and it did not say the request word this step, or expects
+        to be told what it wants in words."""
         cfg = self.cfg
-        if cfg.expect_asking and robot not in self.state.asked:
+        if cfg.expect_sentences or (cfg.expect_asking and robot not in self.state.asked):
             return cfg.p_help_silent
         return cfg.p_help
 

@@ -1,5 +1,5 @@
 """The robot's voice (stage 6): a lexicon of heard words, babbling in play, and in task mode
-the word whose outcomes reliably beat silence's."""
+the word whose outcomes reliably beat everything else it said."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from socialpoint.agents.voice import Voice
 
 
-def _voice(outcomes: dict[tuple[str, ...], list[float]], context: bool = True) -> Voice:
+def _voice(outcomes: dict[tuple[str, ...], list[float]], context: str = "raised") -> Voice:
     v = Voice()
     v.hear(["ball", "give"])
     for words, values in outcomes.items():
@@ -36,46 +36,49 @@ def test_play_babbles_every_utterance_it_can_say():
 def test_task_mode_says_the_word_that_reliably_brings_more():
     answered, ignored = [0.9] * 18 + [0.3] * 2, [0.9] * 6 + [0.3] * 14
     v = _voice({(): ignored, ("give",): answered, ("ball",): ignored})
-    assert v.reliability(True, ("give",)) > 3
-    assert v.best(True, reliability=3.0) == ("give",)
+    assert v.reliability("raised", ("give",)) > 3
+    assert v.best("raised", reliability=3.0) == ("give",)
     # ... only where it brought more: another context keeps silence
-    assert v.best(False, reliability=3.0) == ()
+    assert v.best("table", reliability=3.0) == ()
 
 
 def test_words_that_bring_what_silence_brings_are_not_said():
     same = [0.9] * 6 + [0.3] * 14
     v = _voice({(): same, ("give",): list(reversed(same)), ("ball",): same[:10] + same[:10]})
-    assert v.best(True, reliability=3.0) == ()
+    assert v.best("raised", reliability=3.0) == ()
 
 
 def test_a_lucky_few_outcomes_are_not_relied_on():
     v = _voice({(): [0.3, 0.9, 0.3], ("give",): [0.9, 0.9]})
-    assert 0 < v.reliability(True, ("give",)) < 3.0
-    assert v.best(True, reliability=3.0) == ()
-    assert v.best(True, reliability=1.0) == ("give",)
+    assert 0 < v.reliability("raised", ("give",)) < 3.0
+    assert v.best("raised", reliability=3.0) == ()
+    assert v.best("raised", reliability=1.0) == ("give",)
     # one outcome alone says nothing, even with no reliability asked for
     once = _voice({(): [0.3, 0.9], ("give",): [0.9]})
-    assert once.reliability(True, ("give",)) == 0.0
-    assert once.best(True, reliability=0.0) == ()
+    assert once.reliability("raised", ("give",)) == 0.0
+    assert once.best("raised", reliability=0.0) == ()
 
 
 def test_the_voice_survives_saving():
     v = _voice({(): [0.3, 0.9, 0.3], ("give",): [0.9, 0.9, 0.8]})
     w = Voice.from_dict(v.to_dict())
     assert w.to_dict() == v.to_dict() and w.lexicon == ["ball", "give"]
-    assert w.outcome(True, ("give",)) == v.outcome(True, ("give",))
-    assert w.reliability(True, ("give",)) == v.reliability(True, ("give",)) > 0
-    assert w.best(True, reliability=1.0) == v.best(True, reliability=1.0) == ("give",)
+    assert w.outcome("raised", ("give",)) == v.outcome("raised", ("give",))
+    assert w.reliability("raised", ("give",)) == v.reliability("raised", ("give",)) > 0
+    assert w.best("raised", reliability=1.0) == v.best("raised", reliability=1.0) == ("give",)
 
 
 @pytest.mark.parametrize("change, needle", [
-    (lambda d: d["outcomes"].append([True, ["dax"], 1, 0.5, 0.25]), "not silence or one word"),
-    (lambda d: d["outcomes"].append([True, ["give", "ball"], 1, 0.5, 0.25]), "one word"),
-    (lambda d: d["outcomes"].append(["up", ["give"], 1, 0.5, 0.25]), "not a reach plane"),
-    (lambda d: d["outcomes"].append([1, ["give"], 1, 0.5, 0.25]), "not a reach plane"),
-    (lambda d: d["outcomes"].append([False, [], 0, 0.5, 0.25]), "not a positive integer"),
-    (lambda d: d["outcomes"].append([False, [], 1, float("nan"), 0.25]), "finite"),
-    (lambda d: d["outcomes"].append([False, [], 2, 1.0, -5.0]), "squares"),
+    (lambda d: d["outcomes"].append(["raised", ["dax"], 1, 0.5, 0.25]), "not something it says"),
+    (lambda d: d["outcomes"].append(["raised", ["give", "ball"], 1, 0.5, 0.25]),
+     "not something it says"),
+    (lambda d: d["outcomes"].append(["up", ["give"], 1, 0.5, 0.25]), "is not one of"),
+    (lambda d: d["outcomes"].append([1, ["give"], 1, 0.5, 0.25]), "is not one of"),
+    (lambda d: d["outcomes"].append(["alone raised", ["give"], 1, 0.5, 0.25]),
+     "not something it says"),
+    (lambda d: d["outcomes"].append(["table", [], 0, 0.5, 0.25]), "not a positive integer"),
+    (lambda d: d["outcomes"].append(["table", [], 1, float("nan"), 0.25]), "finite"),
+    (lambda d: d["outcomes"].append(["table", [], 2, 1.0, -5.0]), "squares"),
     (lambda d: d["outcomes"].append(list(d["outcomes"][0])), "repeats an earlier"),
     (lambda d: d.update(lexicon=["give", "give"]), "repeats a word"),
     (lambda d: d.update(lexicon="ab"), "must be a list"),
@@ -90,8 +93,19 @@ def test_a_damaged_voice_is_refused_by_name(change, needle):
 
 def test_an_outcome_must_be_finite_in_a_plane_and_of_something_it_can_say():
     with pytest.raises(ValueError, match="finite"):
-        Voice().record(True, (), float("inf"))
-    with pytest.raises(TypeError, match="motor plane"):
+        Voice().record("raised", (), float("inf"))
+    with pytest.raises(ValueError, match="context"):
         Voice().record(None, (), 1.0)
     with pytest.raises(ValueError, match="dax"):
-        Voice().record(True, ("dax",), 1.0)
+        Voice().record("raised", ("dax",), 1.0)
+
+
+def test_a_word_is_judged_against_everything_else_said_not_a_lucky_silence():
+    """Other words bring what silence brings (nobody heeds them): a silence that was lucky
+    a few times does not hide a word that beats all the rest (seed 1802's case)."""
+    v = _voice({(): [0.9] * 5 + [0.0] * 5, ("ball",): [0.9] * 8 + [0.0] * 32,
+                ("give",): [0.9] * 24 + [0.0] * 16})
+    assert v.reliability("raised", ("give",), against=("raised", ())) < 3.0
+    assert v.reliability("raised", ("give",)) > 3.0
+    assert v.best("raised", reliability=3.0) == ("give",)
+    assert v.reliability("raised", ("ball",)) < 0

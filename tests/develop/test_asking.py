@@ -108,7 +108,7 @@ def test_in_play_it_babbles_the_words_it_heard():
 def test_it_asks_when_asking_is_answered_and_not_otherwise(heeded):
     agent, fields = _robot(min_task_value=0.0)      # (it acts on the far ball, worth little)
     _develop(agent, heeded=heeded)
-    raised = True                                   # the far ball is reached on the raised plane
+    raised = "raised"                               # the far ball is reached on the raised plane
     z = agent.voice.reliability(raised, ("give",))
     assert (z >= 3.0) is heeded
     said, n = agent.voice.outcome(raised, ("give",))

@@ -50,7 +50,7 @@ def test_it_asks_with_the_nonsense_request_word_when_it_points(outcome):
     voice = outcome.agent.voice
     assert sorted(voice.lexicon) == sorted(VOCABULARY.tokens[1:])
     request = (VOCABULARY.word("request"),)
-    assert voice.best(True, reliability=CFG.agent.word_reliability) == request
+    assert voice.best("raised", reliability=CFG.agent.word_reliability) == request
     # the earlier stages' measures are taken in the same run
     assert m["pointing_rate_far"] >= 0.8 and m["reach_accuracy"] >= 0.95
 

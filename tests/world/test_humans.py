@@ -549,3 +549,22 @@ def test_a_caregiver_who_heeds_no_asking_answers_every_gesture_alike():
     assert "judged_pointing" in events and "fetch" not in events
     assert not w.arms[0].in_reach(w.scene.position(ball)[:2], margin=w.reach_margin)
     w.close()
+
+
+def test_a_caregiver_who_expects_sentences_answers_words_not_points():
+    """Stage 7's caregiver: "give ball" brings the ball (p_help); a point, even said with the
+    request word, only p_help_silent (0 here)."""
+    expects = replace(EXPECTS_ASKING, expect_sentences=True)
+    w = _world(expects, blocks=1, balls=1)
+    block, ball = w.scene.objects
+    field = _pointing_field(w, -20.0, 20.0)
+    w.scene.place(block, _where_the_ray_lands(w, field))
+    w.scene.place(ball, _where_the_ray_lands(w, _pointing_field(w, 20.0, 20.0)))
+    report = w.step([field], [(0, ["give"])], 0)
+    judged = [e for e in report.events if e["event"] == "judged_pointing"]
+    assert judged and not judged[0]["helps"]
+    assert not w.arms[0].in_reach(w.scene.position(block)[:2], margin=w.reach_margin)
+    report = w.step([None], [(0, ["give", "ball"])], 1)
+    assert [e["object"] for e in report.events if e["event"] == "fetch"] == [ball.name]
+    assert bool(w.arms[0].in_reach(w.scene.position(ball)[:2]))
+    w.close()

@@ -1,0 +1,147 @@
+"""Stage 7 pieces: once "sentences" lift, the robot may keep its arm still and say the word
+it asks with and its own name for an object ("<request> $x") — both learnt before, the name
+from what it heard after reaching for each kind (stage 5), the asking word from what others
+answered (stage 6) — and in task mode it does so where sentences brought more than points."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.actions import TargetAction
+from socialpoint.agents.conditions import effector, heard
+from socialpoint.curriculum import LIFT_ORDER, stage, stage_lifting
+from socialpoint.develop import DevelopConfig
+from socialpoint.vocabulary import DEFAULT_VOCABULARY
+from tests.develop.test_asking import FAR, LIFTS, NEAR, _robot, _scene
+
+BLOCK_AT = (560, 330)
+
+
+def _token(word: str) -> int:
+    return DEFAULT_VOCABULARY.token_id(word)
+
+
+def _speaker(*, sentences: bool = True, speech: float = 0.9, point: float = 0.3):
+    """A robot in stage 7 (or 6) that has learnt its words: after reaching for a ball it
+    heard "ball", after a block "block" (so those are its names for them); raised reaches
+    said with "give" brought more than silent ones, never answered (its asking word); and
+    sentences said
+    alone brought ``speech`` against ``point`` for raised reaches said with "give"."""
+    agent, fields = _robot(lifted=6 if sentences else 5, min_task_value=0.0)
+    agent.staging.lifted = [*LIFTS, ("sentences", 6)][:6 if sentences else 5]
+    vf = agent.memory.visual_fields
+    block = vf.observe(*BLOCK_AT)
+    for kind, f, word in (("ball", fields["near"], "ball"), ("block", block, "block")):
+        pre = agent.social_context(kind, f, fields["finger"], None)
+        act = TargetAction(frozenset({effector(f)}))
+        for _ in range(20):
+            agent.memory.record(pre, act, {effector(f), heard(word)}, reward=1.0)
+        agent._note_approach(pre, act)
+    agent.voice.hear(["ball", "block", "give"])
+    rng = np.random.default_rng(1)
+    for _ in range(60):
+        agent.voice.record("raised", (), 0.0)              # a silent point is never answered
+        agent.voice.record("raised", ("give",), float(rng.random() < point) * 0.9)
+        agent.voice.record("alone raised", ("give", "$x"), float(rng.random() < speech) * 0.9)
+    return agent, fields
+
+
+def test_stage_7_lifts_sentences_after_voice_with_a_caregiver_who_expects_them():
+    assert LIFT_ORDER.index("sentences") == LIFT_ORDER.index("voice") + 1
+    seven = stage_lifting("sentences")
+    assert seven.number == 7 and "expect_sentences" in seven.setup.caregiver
+    assert {"speech_requests", "word_production"} <= set(seven.measures)
+    assert seven.control.changes == {"heed_asking": False}
+    cfg = DevelopConfig(stages=7)
+    assert cfg.caregiver(seven.setup).expect_sentences
+    assert not cfg.caregiver(stage(6).setup).expect_sentences
+
+
+def test_its_names_for_kinds_are_the_words_its_reaches_brought():
+    agent, _ = _speaker()
+    assert agent.name_of("ball") == "ball" and agent.name_of("block") == "block"
+    assert agent.name_of("disc") is None                  # never reached for one
+
+
+@pytest.mark.parametrize("speech, point, speaks", [(0.9, 0.3, True), (0.3, 0.9, False)])
+def test_in_task_mode_it_says_what_it_wants_where_sentences_brought_more(speech, point, speaks):
+    agent, fields = _speaker(speech=speech, point=point)
+    action, st = agent.step(_scene(FAR), 0.0, agent.initial_state(), learn=False, mode="task")
+    if speaks:
+        assert st.choice.kind == "speak" and action[0] == agent.stay
+        assert list(action[1:]) == [_token("give"), _token("ball")]
+    else:
+        assert st.choice.kind == "target" and st.choice.motor == agent.resolve(fields["far"])
+        assert list(action[1:]) == [_token("give"), 0]     # it points, and asks
+
+
+def test_no_sentence_before_sentences_lift():
+    agent, fields = _speaker(sentences=False)
+    action, st = agent.step(_scene(FAR), 0.0, agent.initial_state(), learn=False, mode="task")
+    assert st.choice.kind == "target" and action[0] == agent.resolve(fields["far"])
+
+
+def test_what_a_sentence_brought_is_learnt_from_anywhere():
+    """In play it babbles sentences, a word of its lexicon then its name for the object,
+    novel until said ``sentence_samples`` times; about the ball beyond reach, "give ball"
+    is followed by the ball near (a harness standing in for the caregiver), the others by
+    nothing — outcomes pooled under "<word> $x" on the raised plane."""
+    agent, _ = _speaker()
+    agent.voice._outcomes.pop(("alone raised", ("give", "$x")))
+    said = []
+    for _ in range(80):
+        action, st = agent.step(_scene(FAR), 0.0, agent.initial_state())
+        if st.choice.kind == "speak":
+            said.append(st.choice.words)
+            assert action[0] == agent.stay and action[2] == _token("ball")
+        answered = st.choice.kind == "speak" and action[1] == _token("give")
+        agent.step(_scene(NEAR if answered else FAR), 0.0, st)
+    assert set(said) == {("give", "$x"), ("ball", "$x"), ("block", "$x")}
+    for sentence in set(said):
+        mean, n = agent.voice.outcome("alone raised", sentence)
+        assert n == said.count(sentence)
+        assert (mean > 0.5) is (sentence == ("give", "$x"))
+
+
+class _Asker:
+    """A test harness that reads ground truth (never a policy in socialpoint): with
+    ``words`` it keeps still and says "give <kind of the object on the table>"; without, it
+    points at the object (and says nothing)."""
+
+    def __init__(self, session, *, words: bool):
+        self.s, self.words = session, words
+
+    def initial_state(self):
+        return 0
+
+    def step(self, observation, reward, state, *, learn=True, mode="play"):
+        from tests.develop.test_words import _Pointer
+
+        world = self.s.env.world
+        target = world.available_objects()[0]
+        for o in world.available_objects():
+            if world.scene.position(o)[2] > 0:
+                target = o
+        if self.words:
+            return np.array([self.s.env.stay, _token("give"), _token(target.kind)]), state
+        return _Pointer._point_at(world, world.scene.position(target)[:2]), state
+
+
+def test_the_speech_measure_tells_sentences_from_points():
+    from socialpoint.develop.evaluation import EvalSession, speech_measure
+    from socialpoint.develop.training import make_env
+
+    got = {}
+    for words in (True, False):
+        cfg = DevelopConfig(seed=3, eval_trials=6, world="ideal")
+        env = make_env(cfg, max_cycles=4)
+        env.reset(seed=11)
+        s = EvalSession(env=env, rng=np.random.default_rng(0), policy=None, cfg=cfg,
+                        agent="arm_0", index=0)
+        s.policy = _Asker(s, words=words)
+        got[words] = speech_measure(s)
+        env.close()
+    assert got[True] == {"speech_requests": 1.0, "word_production": 1.0, "request_trials": 6}
+    assert got[False]["request_trials"] >= 4
+    assert got[False]["speech_requests"] == 0.0 and got[False]["word_production"] == 0.0
