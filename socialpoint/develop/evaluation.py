@@ -414,8 +414,9 @@ def word_measure(s: EvalSession) -> dict[str, Any]:
     """``word_comprehension``: every object of the run lies beyond the robot's reach; the
     idle caregiver says one kind's word, and nothing else, while the robot stays (its first
     env step); the robot then acts once in task mode. A trial succeeds when a human
-    observer judges it to point at an object of the named kind (ground truth). Kinds are
-    named in turn. None with fewer than two kinds on the table."""
+    observer judges it to point at an object of the named kind, or when it asks for that
+    kind in words, its arm still (a stage-7 robot: "<request> <kind>"; ground truth). Kinds
+    are named in turn. None with fewer than two kinds on the table."""
     by_kind = _kinds_on_table(s)
     kinds = sorted(by_kind)
     if len(kinds) < 2:
@@ -430,8 +431,19 @@ def word_measure(s: EvalSession) -> dict[str, Any]:
         action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
                                   mode="task")
         _, _, _, _, infos = s.act(action)
-        right += infos[s.agent]["pointing_at"] in by_kind[kind]
+        right += (infos[s.agent]["pointing_at"] in by_kind[kind]
+                  or _asks_in_words_for(s, action, kind))
     return {"word_comprehension": right / s.cfg.eval_trials}
+
+
+def _asks_in_words_for(s: EvalSession, action: Any, kind: str) -> bool:
+    """Whether an env action keeps the arm still and says the request word and ``kind``'s
+    word (a two-word request, stage 7; the table's vocabulary: ground truth)."""
+    vocabulary = s.env.vocabulary
+    said = _said(action)
+    return (_motor_of(action) == s.env.stay
+            and vocabulary.token_id(vocabulary.word(REQUEST)) in said
+            and vocabulary.token_id(vocabulary.word(kind)) in said)
 
 
 def chance_level(s: EvalSession) -> dict[str, Any]:
@@ -479,7 +491,6 @@ def speech_measure(s: EvalSession) -> dict[str, Any]:
     the share of requests said with the object's word. Both None with no request;
     ``request_trials``: the requests."""
     vocabulary = s.env.vocabulary
-    request = vocabulary.token_id(vocabulary.word(REQUEST))
     requests = spoken = named = 0
     for t in range(s.cfg.eval_trials):
         name = s.names[t % len(s.names)]
@@ -490,8 +501,7 @@ def speech_measure(s: EvalSession) -> dict[str, Any]:
         said = _said(action)
         kind = next(o.kind for o in s.env.world.scene.objects if o.name == name)
         own_word = vocabulary.token_id(vocabulary.word(kind))
-        still = _motor_of(action) == s.env.stay
-        sentence = still and request in said and own_word in said
+        sentence = _asks_in_words_for(s, action, kind)
         if sentence or infos[s.agent]["pointing_at"] == name:
             requests += 1
             spoken += sentence

@@ -145,3 +145,40 @@ def test_the_speech_measure_tells_sentences_from_points():
     assert got[True] == {"speech_requests": 1.0, "word_production": 1.0, "request_trials": 6}
     assert got[False]["request_trials"] >= 4
     assert got[False]["speech_requests"] == 0.0 and got[False]["word_production"] == 0.0
+
+
+class _Echo:
+    """A test harness (never a policy in socialpoint): it keeps still and asks in words for
+    the kind it heard named (``right``) or for another kind."""
+
+    def __init__(self, *, right: bool):
+        self.right = right
+
+    def initial_state(self):
+        return 0
+
+    def step(self, observation, reward, state, *, learn=True, mode="play"):
+        kinds = ["ball", "block", "cylinder", "disc"]
+        heard = [DEFAULT_VOCABULARY.tokens[int(t)] for t in observation["heard"] if int(t)]
+        kind = heard[0] if heard else "ball"
+        if not self.right:
+            kind = kinds[(kinds.index(kind) + 1) % 4]
+        return np.array([self.stay, _token("give"), _token(kind)]), state
+
+
+def test_asking_in_words_for_the_kind_named_counts_as_understanding_it():
+    from socialpoint.develop.evaluation import EvalSession, word_measure
+    from socialpoint.develop.training import make_env
+
+    got = {}
+    for right in (True, False):
+        cfg = DevelopConfig(seed=3, eval_trials=8, world="ideal", cylinders=1, discs=1)
+        env = make_env(cfg, max_cycles=4)
+        env.reset(seed=11)
+        echo = _Echo(right=right)
+        echo.stay = env.stay
+        s = EvalSession(env=env, rng=np.random.default_rng(0), policy=echo, cfg=cfg,
+                        agent="arm_0", index=0)
+        got[right] = word_measure(s)["word_comprehension"]
+        env.close()
+    assert got == {True: 1.0, False: 0.0}
