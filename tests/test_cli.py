@@ -50,7 +50,7 @@ def test_episode_is_deterministic(tmp_path):
     (["develop", "--steps", "99999999999"], "99999999999"),
     (["develop", "--eval-trials", "10000001"], "10000001"),
     (["develop", "--width", "100000"], "100000"),
-    (["develop", "--stages", "7"], "7"),
+    (["develop", "--stages", "8"], "8"),
     (["develop", "--p-help-silent", "1.5"], "1.5"),
     (["develop", "--kinds", "5"], "5"),
     (["develop", "--stages", "0"], "0"),

@@ -15,7 +15,7 @@ def test_constraints_lift_in_order_when_novelty_stops():
     assert st.stage == 1 and st.constrained == frozenset(CONSTRAINTS)
     lifted = []
     step = 0
-    for phase_novel in (30, 25, 20, 12, 10)[:len(LIFT_ORDER)]:
+    for phase_novel in (30, 25, 20, 12, 10, 8)[:len(LIFT_ORDER)]:
         for _ in range(phase_novel):                 # a burst of learning: no lift
             assert st.observe(step, True) is None
             step += 1

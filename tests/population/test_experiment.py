@@ -85,7 +85,7 @@ BROKEN = {
                          "conditions[1].params: unknown developmental parameter 'discout'"),
     "duplicate_condition": (GOOD.replace('name = "b"', 'name = "a"'),
                             "conditions[1].name: condition 'a' is defined twice"),
-    "stage_too_high": (GOOD.replace("steps = 100", "steps = 100\nstages = 7"), "stages: must be <= 6"),
+    "stage_too_high": (GOOD.replace("steps = 100", "steps = 100\nstages = 8"), "stages: must be <= 7"),
     "unknown_world": (GOOD.replace("steps = 100", 'steps = 100\nworld = "noisy"'),
                       "world: must be one of 'ideal', 'realistic', got 'noisy'"),
     "bool_for_int": (GOOD.replace("steps = 100", "steps = true"),
