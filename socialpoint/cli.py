@@ -316,10 +316,11 @@ def build_parser() -> argparse.ArgumentParser:
     ep.set_defaults(func=cmd_episode)
 
     de = command("develop", "one robot through stages 1-3 (--stages 4: and giving; 5: and object "
-                 "words; 6: and the request word) with a helpful caregiver, and the control of "
-                 "its last stage (stage 3: a caregiver who never fetches; stage 4: 'others' "
-                 "never lifted; stage 5: words shuffled; stage 6: asking never heeded) (~1-2 "
-                 "min; stage 5 ~5 min; stage 6 ~7 min)",
+                 "words; 6: and the request word; 7: and two-word requests) with a helpful "
+                 "caregiver, and the control of its last stage (stage 3: a caregiver who never "
+                 "fetches; stage 4: 'others' never lifted; stage 5: words shuffled; stages 6-7: "
+                 "words never heeded) (~1-2 min; stage 5 ~5 min; stage 6 ~7 min; stage 7 ~9 "
+                 "min)",
                  "DIR/report.json, DIR/agent.json and DIR/agent_control.json (the whole trained "
                  "robots, for `socialpoint evaluate`), DIR/memory.json, DIR/memory_control.json, "
                  "DIR/schema_growth.png (Fig. 3), DIR/teaching.png, DIR/visual_fields.png (Fig. 4), "
@@ -350,7 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"last stage of the curriculum to develop (1-{LAST_STAGE}; 4 adds "
                          "giving, measured against a robot whose 'others' never lift; 5 "
                          "object words, against words shuffled; 6 the request word said with "
-                         "a point, against a caregiver who heeds no asking)")
+                         "a point, against a caregiver who heeds no asking; 7 two-word "
+                         "requests instead of points, against one who heeds no words)")
     de.add_argument("--kinds", type=_int_flag(1, 4), default=2,
                     help="kinds of object on the table, one of each: block, ball, cylinder, "
                          "disc in that order (stage 5's words are measured against "

@@ -238,7 +238,7 @@ CURRICULUM: tuple[Stage, ...] = (
                                                          "demonstrate", "speak",
                                                          "expect_sentences"})),
           success="given",
-          measures=("speech_requests", "word_production"),
+          measures=("speech_requests", "word_production", "give_comprehension"),
           control=Control(name="words never heeded", changes={"heed_asking": False},
                           measures=("speech_requests", "word_production")),
           label="sentences (stage 7)"),

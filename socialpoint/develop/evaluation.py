@@ -77,10 +77,11 @@ REQUESTER = HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
                         request_timeout=GIVE_STEPS + 1, speak=False)
 
 
-def requesting(humans: int) -> HumanConfig | tuple[HumanConfig, ...]:
+def requesting(humans: int, requester: HumanConfig = REQUESTER
+               ) -> HumanConfig | tuple[HumanConfig, ...]:
     """The humans of a giving trial at a table of ``humans``: the caregiver (the first)
-    requests (``REQUESTER``), any other sits idle — nobody shows the robot how to answer."""
-    return REQUESTER if humans <= 1 else (REQUESTER, *(IDLE,) * (humans - 1))
+    requests (``requester``), any other sits idle — nobody shows the robot how to answer."""
+    return requester if humans <= 1 else (requester, *(IDLE,) * (humans - 1))
 
 
 @dataclass
@@ -239,12 +240,13 @@ class RequestTrial:
 
 def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
                   layout: dict[str, Any], rng: np.random.Generator, *,
-                  before_action: Callable[[int, str], None] | None = None) -> RequestTrial:
-    """A caregiver (``REQUESTER``) asks for one of the objects of ``layout`` while the robot's
-    finger goes to a random motor field; the robot, frozen, then acts in task mode for up
-    to ``GIVE_STEPS`` steps. ``before_action(t, asked)`` is called before its action ``t``
-    (labels for pictures)."""
-    env.reset(options={"human": requesting(env.cfg.humans), "layout": layout})
+                  before_action: Callable[[int, str], None] | None = None,
+                  requester: HumanConfig = REQUESTER) -> RequestTrial:
+    """A caregiver (``requester``) asks for one of the objects of ``layout`` while the
+    robot's finger goes to a random motor field; the robot, frozen, then acts in task mode
+    for up to ``GIVE_STEPS`` steps. ``before_action(t, asked)`` is called before its action
+    ``t`` (labels for pictures)."""
+    env.reset(options={"human": requesting(env.cfg.humans, requester), "layout": layout})
     obs, _, _, _, infos = env.step({agent: int(rng.integers(env.n_motor_fields))})
     asked = next((e for e in infos[agent]["events"]
                   if e["event"] == "request" and e["robot"] == index), None)
@@ -279,23 +281,41 @@ def giving_measure(s: EvalSession) -> dict[str, Any]:
     """``giving_success`` and ``giving_wrong_object``: fresh requests from a caregiver for one
     of two objects in the robot's reach (ground truth: her ``request`` and ``took`` events and
     the objects' positions, read here only)."""
+    return _giving(s, REQUESTER, "giving_success", "giving_wrong_object", "giving_trials")
+
+
+#: The caregiver of the two-word requests: she says "<request> <kind>" and makes no gesture.
+WORD_REQUESTER = replace(REQUESTER, speak=True, request_in_words=True)
+
+
+def give_comprehension_measure(s: EvalSession) -> dict[str, Any]:
+    """``give_comprehension`` (and ``give_comprehension_wrong``): as ``giving_success``, but
+    the caregiver asks in words only — "<request> <kind>", her hand kept at her seat, no
+    pointing — so only the words say which object she wants."""
+    return _giving(s, WORD_REQUESTER, "give_comprehension", "give_comprehension_wrong",
+                   "give_comprehension_trials")
+
+
+def _giving(s: EvalSession, requester: HumanConfig, success: str, wrong_key: str,
+            trials_key: str) -> dict[str, Any]:
     if not s.env.world.humans:
-        return {"giving_success": None, "giving_wrong_object": None, "giving_trials": 0}
+        return {success: None, wrong_key: None, trials_key: 0}
     layout = dict.fromkeys(s.names, Placement("in_reach", robot=s.index))
     given = wrong = trials = 0
     for _ in range(4 * s.cfg.eval_trials):
         if trials == s.cfg.eval_trials:
             break
-        trial = request_trial(s.env, s.policy, s.agent, s.index, layout, s.rng)
+        trial = request_trial(s.env, s.policy, s.agent, s.index, layout, s.rng,
+                              requester=requester)
         if trial.asked is None:
             continue                                          # she asked another robot
         trials += 1
         given += trial.given
         if not trial.given:
             wrong += any(n != trial.asked for n in trial.moved_to_her())
-    return {"giving_success": given / trials if trials else None,
-            "giving_wrong_object": wrong / trials if trials else None,
-            "giving_trials": trials}
+    return {success: given / trials if trials else None,
+            wrong_key: wrong / trials if trials else None,
+            trials_key: trials}
 
 
 def requester_seating(env: SocialPointEnv, index: int) -> tuple[int, ...] | None:
@@ -543,6 +563,7 @@ MEASURES: dict[str, Measure] = {
     "asks_when_pointing": asking_measure,
     "speech_requests": speech_measure,
     "word_production": speech_measure,
+    "give_comprehension": give_comprehension_measure,
 }
 
 

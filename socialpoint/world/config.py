@@ -321,6 +321,10 @@ class HumanConfig:
         heed_asking: She hears a robot's request word: off, she answers every gesture with
             ``p_help_silent`` when she ``expect_asking`` whatever is said, and fetches on no
             robot's "<request> X" (stage 6's control, in which asking makes no difference).
+        request_in_words: She requests in words only (an evaluation's two-word request,
+            stage 7): she says "<request> <kind>" (needs ``speak``) and keeps her hand at her
+            seat instead of holding it out to the object; she takes the object once it has
+            come ``TAKE_DISTANCE`` nearer to her, as any request.
         expect_sentences: Stage 7's caregiver (two-word sentences): she expects a robot to
             say what it wants. A robot's "<request> X" she answers by fetching an X beyond
             its reach (``p_help``, with ``speak`` and ``fetch``, as before); a pointing
@@ -354,6 +358,7 @@ class HumanConfig:
     p_help_silent: float = 0.3
     heed_asking: bool = True
     expect_sentences: bool = False
+    request_in_words: bool = False
 
     @property
     def comes_and_goes(self) -> bool:
@@ -363,7 +368,8 @@ class HumanConfig:
 
     def __post_init__(self) -> None:
         for name in ("present", "fetch", "request", "speak", "shuffle_words", "demonstrate",
-                     "expect_asking", "heed_asking", "expect_sentences"):
+                     "expect_asking", "heed_asking", "expect_sentences",
+                     "request_in_words"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
         integer("present_every", self.present_every, lo=1, hi=MAX_EPISODE_LENGTH)
@@ -387,6 +393,8 @@ class HumanConfig:
             raise ValueError(f"say_first must be a tuple of meanings, got {self.say_first!r}")
         if self.say_first and not self.speak:
             raise ValueError(f"say_first {self.say_first!r} needs speak = true")
+        if self.request_in_words and not self.speak:
+            raise ValueError("request_in_words needs speak = true (she asks in words only)")
         integer("demonstrate_after", self.demonstrate_after, lo=0, hi=MAX_EPISODE_LENGTH)
         number("demonstrate_push (m)", self.demonstrate_push, lo=0.01, hi=0.5)
         if self.present_through is not None:

@@ -573,9 +573,14 @@ class ScriptedHuman:
         if not candidates:
             return
         robot, obj = candidates[int(self.rng.integers(len(candidates)))]
-        stop, _ = self._short_of(world.scene.position(obj))
-        self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
-        self.state.request = _Request(obj, robot, None, self.cfg.request_timeout, started=step)
+        stop, dist = self._short_of(world.scene.position(obj))
+        if self.cfg.request_in_words:           # no gesture: her hand stays at her seat
+            self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout,
+                                          started=step)
+        else:
+            self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
+            self.state.request = _Request(obj, robot, None, self.cfg.request_timeout,
+                                          started=step)
         self._say(world, REQUEST, obj.kind)
         world.log_event("request", human=self.index, robot=robot, object=obj.name)
 

@@ -182,3 +182,24 @@ def test_asking_in_words_for_the_kind_named_counts_as_understanding_it():
         got[right] = word_measure(s)["word_comprehension"]
         env.close()
     assert got == {True: 1.0, False: 0.0}
+
+
+def test_give_comprehension_counts_the_named_object_pushed_to_her_in_words_alone():
+    """A two-word request with no gesture: her hand stays at her seat. A harness pushing the
+    object she named towards her is credited; one keeping still is credited less."""
+    from socialpoint.develop.evaluation import give_comprehension_measure
+    from tests.develop.test_giving import _pusher, _Scripted, _session
+
+    still = _session(None, trials=8)
+    still.policy = _Scripted(lambda _t: still.env.stay)
+    kept = give_comprehension_measure(still)
+    still.env.close()
+    pushed_s = _session(None, trials=8)
+    pushed_s.policy = _pusher(pushed_s)
+    pushed = give_comprehension_measure(pushed_s)
+    hands = [h.hand_pos for h in pushed_s.env.world.humans]
+    rests = [h.rest for h in pushed_s.env.world.humans]
+    pushed_s.env.close()
+    assert kept["give_comprehension_trials"] == pushed["give_comprehension_trials"] == 8
+    assert pushed["give_comprehension"] > kept["give_comprehension"]
+    assert all(np.linalg.norm(h - r) < 0.05 for h, r in zip(hands, rests, strict=True))

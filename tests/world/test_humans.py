@@ -568,3 +568,26 @@ def test_a_caregiver_who_expects_sentences_answers_words_not_points():
     assert [e["object"] for e in report.events if e["event"] == "fetch"] == [ball.name]
     assert bool(w.arms[0].in_reach(w.scene.position(ball)[:2]))
     w.close()
+
+
+def test_a_request_in_words_keeps_her_hand_home_and_takes_what_comes_nearer():
+    """An evaluation's two-word request: she says "give block", her hand stays at her seat
+    (no gesture), and she takes the block once it has come 4 cm nearer to her."""
+    w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                           request_timeout=5, speak=True, request_in_words=True))
+    obj = w.scene.objects[0]
+    w.scene.place(obj, w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
+    human = w.humans[0]
+    report = w.step([None], [], 0)
+    assert any(e["event"] == "request" for e in report.events)
+    assert human.said == ["give", "block"]
+    assert np.linalg.norm(human.hand_pos - human.rest) < 1e-9          # no gesture
+    pos = w.scene.position(obj)[:2]
+    towards = (human.rest[:2] - pos) / np.linalg.norm(human.rest[:2] - pos)
+    w.scene.place(obj, pos + 0.02 * towards)                             # not near enough
+    assert "took" not in [e["event"] for e in w.step([None], [], 1).events]
+    w.scene.place(obj, pos + 0.045 * towards)
+    assert [e["event"] for e in w.step([None], [], 2).events].count("took") == 1
+    with pytest.raises(ValueError, match="request_in_words needs speak"):
+        HumanConfig(request_in_words=True)
+    w.close()
