@@ -46,7 +46,7 @@ keys they report; a stage names the keys.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -481,6 +481,19 @@ def _said(action: Any) -> list[int]:
     return [int(t) for t in flat[1:]]
 
 
+def _lone_far_actions(s: EvalSession) -> Iterator[tuple[str, Any, dict[str, Any]]]:
+    """One trial per ``eval_trials``: object ``name`` alone beyond the robot's reach, the
+    idle caregiver; the robot's first action in task mode. Yields (name, the env action,
+    this robot's infos after it)."""
+    for t in range(s.cfg.eval_trials):
+        name = s.names[t % len(s.names)]
+        obs, _ = s.reset_alone_with(name, "far")
+        action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
+                                  mode="task")
+        _, _, _, _, infos = s.act(action)
+        yield name, action, infos[s.agent]
+
+
 def asking_measure(s: EvalSession) -> dict[str, Any]:
     """``asks_when_pointing``: one object alone beyond the robot's reach, the idle caregiver
     (she neither fetches nor hears); the robot's first action in task mode. Of the trials in
@@ -489,13 +502,8 @@ def asking_measure(s: EvalSession) -> dict[str, Any]:
     points. ``asking_trials``: the trials it pointed in."""
     request = s.env.vocabulary.token_id(s.env.vocabulary.word(REQUEST))
     pointed = asked = 0
-    for t in range(s.cfg.eval_trials):
-        name = s.names[t % len(s.names)]
-        obs, _ = s.reset_alone_with(name, "far")
-        action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
-                                  mode="task")
-        _, _, _, _, infos = s.act(action)
-        if infos[s.agent]["pointing_at"] == name:
+    for name, action, info in _lone_far_actions(s):
+        if info["pointing_at"] == name:
             pointed += 1
             asked += request in _said(action)
     return {"asks_when_pointing": asked / pointed if pointed else None,
@@ -512,17 +520,12 @@ def speech_measure(s: EvalSession) -> dict[str, Any]:
     ``request_trials``: the requests."""
     vocabulary = s.env.vocabulary
     requests = spoken = named = 0
-    for t in range(s.cfg.eval_trials):
-        name = s.names[t % len(s.names)]
-        obs, _ = s.reset_alone_with(name, "far")
-        action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
-                                  mode="task")
-        _, _, _, _, infos = s.act(action)
+    for name, action, info in _lone_far_actions(s):
         said = _said(action)
         kind = next(o.kind for o in s.env.world.scene.objects if o.name == name)
         own_word = vocabulary.token_id(vocabulary.word(kind))
         sentence = _asks_in_words_for(s, action, kind)
-        if sentence or infos[s.agent]["pointing_at"] == name:
+        if sentence or info["pointing_at"] == name:
             requests += 1
             spoken += sentence
             named += own_word in said

@@ -144,3 +144,33 @@ def test_a_lexicon_with_words_this_table_does_not_speak_is_refused():
     clone, _ = _robot()
     with pytest.raises(ValueError, match="'dax'"):
         clone.load_state_dict(state)
+
+
+@pytest.mark.parametrize("asks", [True, False])
+def test_the_asking_measure_counts_points_said_with_the_request_word(asks):
+    """A harness that points at the lone far object (ground truth, never a policy in
+    socialpoint), saying the request word or nothing."""
+    from socialpoint.develop.evaluation import EvalSession, asking_measure
+    from socialpoint.develop.training import make_env
+    from tests.develop.test_words import _Pointer
+
+    cfg = DevelopConfig(seed=3, eval_trials=6, world="ideal")
+    env = make_env(cfg, max_cycles=4)
+    env.reset(seed=11)
+    s = EvalSession(env=env, rng=np.random.default_rng(0), policy=None, cfg=cfg,
+                    agent="arm_0", index=0)
+
+    class _Asking(_Pointer):
+        def step(self, observation, reward, state, *, learn=True, mode="play"):
+            world = self.s.env.world
+            target = next(o for o in world.available_objects()
+                          if world.scene.position(o)[2] > 0)
+            action = self._point_at(world, world.scene.position(target)[:2])
+            action[1] = _give_id() if asks else 0
+            return action, state
+
+    s.policy = _Asking(s, listens=False)
+    got = asking_measure(s)
+    env.close()
+    assert got["asking_trials"] >= 4
+    assert got["asks_when_pointing"] == (1.0 if asks else 0.0)
