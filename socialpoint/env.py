@@ -172,7 +172,11 @@ Version history
   (``HumanConfig(expect_asking=True)``, stage 6): a robot's gesture made while it says the
   request word in the same step is answered with ``p_help``, a silent one with
   ``p_help_silent``; with ``heed_asking=False`` she hears no robot's words (every gesture
-  ``p_help_silent``, no fetch on "<request> X"); off by default, bytes as before.
+  ``p_help_silent``, no fetch on "<request> X"); off by default, bytes as before. A
+  caregiver who expects sentences (``HumanConfig(expect_sentences=True)``, stage 7): any
+  gesture ``p_help_silent``, "<request> X" fetched as before; a request in words alone
+  (``HumanConfig(request_in_words=True)``, an evaluation's): she says "<request> <kind>"
+  and keeps her hand at her seat; both off by default, bytes as before.
 """
 
 from __future__ import annotations
