@@ -203,7 +203,8 @@ class DevelopmentalConfig:
             where what that word brought beats what everything else it said there brought
             by this many standard errors (``agents.voice``).
         sentence_samples: Stage 7, in play: a sentence ("<word> $x") is novel until it has
-            been said this many times about objects reached on one plane.
+            been said this many times about objects reached on one plane (at 20 the right
+            sentence stood only 2.6-3.5 standard errors clear on seeds 1802-1803).
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -243,7 +244,7 @@ class DevelopmentalConfig:
     watch_weight: float = 0.0
     word_goal: float = 2.0
     word_reliability: float = 3.0
-    sentence_samples: int = 20
+    sentence_samples: int = 60
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):

@@ -73,7 +73,7 @@ _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
                                              "word_goal": 2.0, "word_reliability": 3.0,
-                                             "sentence_samples": 20}
+                                             "sentence_samples": 60}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False, "plateau_window": 400,
                                               "plateau_margin": 0.02}
 
