@@ -427,15 +427,9 @@ class SocialValues:
         over the activations) — words that follow every kind alike, as shuffled ones do,
         say nothing, not whatever their noise favours. Memoised until the memory changes;
         0 if no reach was ever followed by them."""
-        memo = self._fresh_values()
-        key = ("heard", heard)
-        counts = memo.get(key)
-        if counts is None:
-            counts = {}
-            for k, rows in self._approaches.items():
-                found = [self._row_schema(k, i) for i in range(len(rows))]
-                counts[k] = _word_counts([x for x in found if x is not None], heard)
-            memo[key] = counts
+        words = [str(c.args[0]) for c in heard]
+        counts = {k: (sum(hits.get(w, 0.0) for w in words), acts)
+                  for k, (hits, acts) in self._heard_counts().items()}
         hits, acts = counts.get(kind, (0.0, 0.0))
         all_hits = sum(h for h, _ in counts.values())
         all_acts = sum(a for _, a in counts.values())
@@ -447,6 +441,31 @@ class SocialValues:
         if se <= 0 or (hits / acts - rest) / se < self.cfg.word_reliability:
             return 0.0
         return (hits / acts) / sum(h / a for h, a in counts.values() if a > 0)
+
+    def _heard_counts(self) -> dict[str, tuple[dict[str, float], float]]:
+        """Per kind, over every reach for it since others were seen: (per word heard after
+        them, its activation-weighted post-condition probability summed over the reaches;
+        their activations). One pass over the reaches per memory version, shared by every
+        word and set of words asked about (``word_goal``, ``name_of``)."""
+        memo = self._fresh_values()
+        got = memo.get(("heard counts",))
+        if got is None:
+            got = {}
+            for k, rows in self._approaches.items():
+                hits: dict[str, float] = {}
+                acts = 0.0
+                for i in range(len(rows)):
+                    s = self._row_schema(k, i)
+                    if s is None:
+                        continue
+                    acts += s.activations
+                    for st in s.post:
+                        if st.condition.kind == "heard":
+                            w = str(st.condition.args[0])
+                            hits[w] = hits.get(w, 0.0) + s.activations * st.probability
+                got[k] = (hits, acts)
+            memo[("heard counts",)] = got
+        return got
 
     def _beside(self, f: int) -> tuple[int, ...]:
         """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest
@@ -516,16 +535,6 @@ class SocialValues:
                                   0 if s is None else s.activations,
                                   discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)))
         return out
-
-
-def _word_counts(schemas: list[Schema], heard: frozenset[Condition]) -> tuple[float, float]:
-    """(times the words of ``heard`` followed, activations) over ``schemas``: each
-    schema's activations times the probability of each word (summed over the words)."""
-    acts = hits = 0.0
-    for s in schemas:
-        acts += s.activations
-        hits += s.activations * sum(s.probability(c) for c in heard)
-    return hits, acts
 
 
 def _plane_code(plane: bool | None) -> float:
