@@ -51,7 +51,13 @@ from socialpoint.validation import (
     one_of,
 )
 from socialpoint.vocabulary import Vocabulary
-from socialpoint.world.config import NOISE_PROFILES, ArmConfig, HumanConfig, ObjectsConfig
+from socialpoint.world.config import (
+    NOISE_PROFILES,
+    ArmConfig,
+    HumanConfig,
+    ObjectsConfig,
+    PhysicsConfig,
+)
 
 IDLE = HumanConfig(present=False, fetch=False, request=False, speak=False)
 
@@ -69,7 +75,7 @@ _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_at
 _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "present_through": None, "arm_speed": 2.0,
                                     "shuffle_words": False, "p_help_silent": 0.3,
-                                    "heed_asking": True}
+                                    "heed_asking": True, "sleep_at_rest": False}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
                                              "word_goal": 2.0, "word_reliability": 3.0,
@@ -227,6 +233,10 @@ class DevelopConfig:
             word with ``p_help``, a silent one with this.
         heed_asking: The humans hear a robot's request word (off: stage 6's control, in
             which every gesture is answered with ``p_help_silent`` whatever is said).
+        sleep_at_rest: Objects at rest sleep in the physics (``PhysicsConfig.sleep_at_rest``:
+            frozen where they lie until touched or moved, nearly free to simulate); off: every
+            object simulated at every step, the physics of runs made before 2026-12-23 (a
+            config or agent file from then, which does not name this field, runs so).
     """
 
     seed: int = 0
@@ -268,9 +278,11 @@ class DevelopConfig:
     shuffle_words: bool = False
     p_help_silent: float = 0.3
     heed_asking: bool = True
+    sleep_at_rest: bool = True
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
+        flag("sleep_at_rest", self.sleep_at_rest)
         flag("heed_asking", self.heed_asking)
         number("p_help_silent", self.p_help_silent, lo=0.0, hi=1.0)
         flag("shuffle_words", self.shuffle_words)
@@ -471,6 +483,7 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
                         human=cfg.caregiver() if human is None else human,
                         noise=cfg.world,
                         arm=ArmConfig(joint_sync=cfg.joint_sync, max_joint_speed=cfg.arm_speed),
+                        physics=PhysicsConfig(sleep_at_rest=cfg.sleep_at_rest),
                         vocabulary=cfg.vocabulary, presence_cues=cfg.presence)
 
 

@@ -416,6 +416,11 @@ class PhysicsConfig:
         max_step_time: Longest simulated duration of one env step (s).
         settle_tolerance: Joint error below which an arm has reached its target (rad).
         check_every: Physics steps between two controller/observer checks.
+        sleep_at_rest: Objects that have lain at rest for 2 s of simulated time sleep
+            (pybullet's sleeping: frozen where they lie, nearly free to simulate, woken by a
+            touch or a move). An object at rest on the table otherwise costs about as much
+            to simulate as the arm; False: every object is simulated at every step (the
+            physics of runs before 2026-12-23).
     """
 
     timestep: float = 1.0 / 240.0
@@ -423,6 +428,7 @@ class PhysicsConfig:
     max_step_time: float = 4.0
     settle_tolerance: float = 0.02
     check_every: int = 6
+    sleep_at_rest: bool = True
 
     def __post_init__(self) -> None:
         for name in ("timestep", "min_step_time", "max_step_time", "settle_tolerance"):
@@ -431,6 +437,7 @@ class PhysicsConfig:
             raise ValueError(
                 f"min_step_time ({self.min_step_time}) exceeds max_step_time ({self.max_step_time})")
         integer("check_every", self.check_every, lo=1, hi=10_000)
+        flag("sleep_at_rest", self.sleep_at_rest)
         if self.max_step_time / self.timestep > 1_000_000:
             raise ValueError(f"max_step_time / timestep must be at most 1,000,000 physics steps, got "
                              f"{self.max_step_time} / {self.timestep}")

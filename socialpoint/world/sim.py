@@ -64,10 +64,16 @@ class Sim:
 
     Args:
         timestep: Physics timestep (s).
+        sleep_at_rest: Dynamic bodies (``add_body`` with a mass) may fall asleep once at rest
+            (pybullet's sleeping: below its velocity threshold for 2 s of simulated time); a
+            sleeping body is frozen, costs almost nothing to simulate, and wakes when an
+            active body touches it or it is moved (``move_body``, a new mass).
     """
 
-    def __init__(self, *, timestep: float) -> None:
+    def __init__(self, *, timestep: float, sleep_at_rest: bool = False) -> None:
         self._timestep = float(timestep)
+        self.sleep_at_rest = bool(sleep_at_rest)
+        self._sleepers: set[int] = set()
         self._client: BulletClient | None = None
         self._cid = -1
         self.steps_taken = 0
@@ -118,6 +124,7 @@ class Sim:
         c.setGravity(0.0, 0.0, -9.81)
         c.setTimeStep(self._timestep)
         c.setPhysicsEngineParameter(numSolverIterations=30, deterministicOverlappingPairs=1)
+        self._sleepers = set()
         self.steps_taken = 0
         self.epoch += 1
 
@@ -175,6 +182,9 @@ class Sim:
         if collide:
             c.setCollisionFilterGroupMask(body, -1, group, mask)
             c.changeDynamics(body, -1, lateralFriction=friction)
+        if mass > 0.0 and self.sleep_at_rest:
+            c.changeDynamics(body, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING)
+            self._sleepers.add(body)
         return body
 
     def add_arm(self, *, base_position: Vec3, base_yaw: float, shoulder_height: float,
@@ -244,8 +254,17 @@ class Sim:
         return body
 
     def set_dynamics(self, body: int, **kwargs: float) -> None:
-        """Change dynamics of a body's base (pybullet ``changeDynamics`` keywords)."""
+        """Change dynamics of a body's base (pybullet ``changeDynamics`` keywords); a body
+        that may sleep is woken."""
         self.client.changeDynamics(body, -1, **kwargs)
+        self._wake(body)
+
+    def _wake(self, body: int) -> None:
+        # pybullet does not wake a sleeping body it teleports or re-weighs: without this a
+        # body put in the air would hang there.
+        if body in self._sleepers:
+            pybullet.changeDynamics(body, -1, activationState=pybullet.ACTIVATION_STATE_WAKE_UP,
+                                    physicsClientId=self.cid)
 
     def dynamics(self, body: int) -> dict[str, float]:
         """Mass (kg) and lateral, rolling and spinning friction of a body's base, as the
@@ -331,6 +350,8 @@ class Sim:
         pybullet.resetBasePositionAndOrientation(body, list(position), list(orientation),
                                                  physicsClientId=cid)
         pybullet.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
+        if body in self._sleepers:
+            self._wake(body)
 
     def base_velocity(self, body: int) -> np.ndarray:
         """Linear velocity of a body's base (m/s)."""

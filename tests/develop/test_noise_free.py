@@ -27,7 +27,8 @@ OLD_METRICS = ("reach_accuracy", "reach_trials", "touch_success_in_reach", "poin
 
 def test_noise_off_reproduces_the_figures_from_before_noise_exactly():
     out = develop_one(DevelopConfig(seed=7, steps=1200, eval_trials=10, world="ideal",
-                                    agent=DevelopmentalConfig.noise_free(), reach_trials=10))
+                                    agent=DevelopmentalConfig.noise_free(), reach_trials=10,
+                                    sleep_at_rest=False))
     record = {"m": {k: out.metrics[k] for k in OLD_METRICS}, "lifts": out.training.lifts,
               "mem": memory_to_dict(out.agent.memory), "timeline": list(out.training.timeline)}
     digest = hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()

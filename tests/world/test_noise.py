@@ -23,6 +23,7 @@ from socialpoint.world.config import (
     NOISE_PROFILES,
     HumanConfig,
     NoiseConfig,
+    PhysicsConfig,
     Placement,
     WorldConfig,
 )
@@ -168,14 +169,20 @@ def digest_of_rollout(socialpoint, steps=60, seed=3):
 """
 
 
+#: The physics of that commit: every object simulated at every step (no sleeping at rest).
+AWAKE = PhysicsConfig(sleep_at_rest=False)
+
+
 def test_ideal_profile_reproduces_the_noise_free_world_to_the_byte(tmp_path):
     reference = _pre_noise_digest(tmp_path)
-    default = _rollout(noise="ideal")
+    default = _rollout(noise="ideal", physics=AWAKE)
     assert _digest(default) in reference, (
         f"the ideal world no longer reproduces the noise-free bytes of {PRE_NOISE_COMMIT} "
         f"(pybullet {metadata.version('pybullet')}, numpy {np.__version__})")
-    assert _digest(_rollout(noise=NoiseConfig.ideal())) in reference
-    assert _digest(_rollout()) not in reference                    # the default world is noisy
+    assert _digest(_rollout(noise=NoiseConfig.ideal(), physics=AWAKE)) in reference
+    assert _digest(_rollout(physics=AWAKE)) not in reference       # the default world is noisy
+    # objects asleep at rest are frozen where they lie: not the same floats
+    assert _digest(_rollout(noise="ideal")) not in reference
     events = {e["event"] for step in default[1:] for e in step[4]["arm_0"]["events"]}
     assert {"present", "fetch", "judged_pointing"} <= events   # the rollout compared something
     judged = [e for step in default[1:] for e in step[4]["arm_0"]["events"]
