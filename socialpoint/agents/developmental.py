@@ -404,6 +404,8 @@ class DevelopmentalAgent(SocialValues):
         self._pool_rows = _Memo()                  # candidate -> nearest reaches, per map version
         self._gotos: dict[int, TargetAction] = {}
         self._near_fields: dict[int, tuple[int, ...]] = {}
+        #: per kind, per reach: (its schema, the words heard after it with their weights)
+        self._heard_rows: dict[str, list[tuple[Schema, tuple[tuple[str, float], ...]] | None]] = {}
 
     def _refresh_motor(self, k: int) -> Schema | None:
         s = self.memory.find(_NO_PRE, MotorAction(k))

@@ -446,23 +446,30 @@ class SocialValues:
         """Per kind, over every reach for it since others were seen: (per word heard after
         them, its activation-weighted post-condition probability summed over the reaches;
         their activations). One pass over the reaches per memory version, shared by every
-        word and set of words asked about (``word_goal``, ``name_of``)."""
+        word and set of words asked about (``word_goal``, ``name_of``); what a reach's schema
+        adds is kept until the schema changes (schemas are replaced, never mutated), so a
+        pass sums kept numbers, in the same order."""
         memo = self._fresh_values()
         got = memo.get(("heard counts",))
         if got is None:
             got = {}
             for k, rows in self._approaches.items():
+                kept = self._heard_rows.setdefault(k, [])
+                kept.extend([None] * (len(rows) - len(kept)))
                 hits: dict[str, float] = {}
                 acts = 0.0
                 for i in range(len(rows)):
                     s = self._row_schema(k, i)
                     if s is None:
                         continue
+                    row = kept[i]
+                    if row is None or row[0] is not s:
+                        row = kept[i] = (s, tuple((str(st.condition.args[0]),
+                                                   s.activations * st.probability)
+                                                  for st in s.post if st.condition.kind == "heard"))
                     acts += s.activations
-                    for st in s.post:
-                        if st.condition.kind == "heard":
-                            w = str(st.condition.args[0])
-                            hits[w] = hits.get(w, 0.0) + s.activations * st.probability
+                    for w, x in row[1]:
+                        hits[w] = hits.get(w, 0.0) + x
                 got[k] = (hits, acts)
             memo[("heard counts",)] = got
         return got
