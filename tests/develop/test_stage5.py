@@ -11,11 +11,13 @@ import pytest
 from socialpoint.agents.agent_file import restore_agent
 from socialpoint.agents.conditions import heard
 from socialpoint.develop import DevelopConfig, develop_one, evaluate
+from socialpoint.develop.run import stage3_requester
 
 pytestmark = pytest.mark.slow
 
-#: Stage 5 from step ~2,800-3,700 on the seeds measured (docs/stages.md).
-CFG = DevelopConfig(seed=71, steps=4500, stages=5, eval_trials=20, cylinders=1, discs=1)
+#: Stage 5 from step ~2,200-3,800 on the seeds measured (docs/stages.md): 5000 steps (the
+#: README's protocol) leave it 1,200 steps at least.
+CFG = DevelopConfig(seed=71, steps=5000, stages=5, eval_trials=20, cylinders=1, discs=1)
 
 
 @pytest.fixture(scope="module")
@@ -55,8 +57,10 @@ def test_it_points_at_the_kind_a_word_names_and_not_with_words_shuffled(outcome,
 
 def test_a_saved_stage_5_robot_understands_as_it_did(outcome):
     saved = restore_agent(outcome.agent_document)
-    again = evaluate(saved.policy, CFG, stages=5)
-    assert again["word_comprehension"] == outcome.metrics["word_comprehension"]
+    # as develop evaluated it: with its stage-3 self as the robot requester (whose trials the
+    # robot answers in task mode, drawing on its generator before the words are measured)
+    again = evaluate(saved.policy, CFG, stages=5, requester=stage3_requester(outcome.training))
+    assert again == {k: outcome.metrics[k] for k in again}      # every frozen measure
     b = saved.policy
     assert b.word_goal("ball", frozenset({heard("ball")})) > b.word_goal(
         "block", frozenset({heard("ball")}))

@@ -11,6 +11,7 @@ import pytest
 
 from socialpoint.agents.agent_file import restore_agent
 from socialpoint.develop import DevelopConfig, develop_one, evaluate
+from socialpoint.develop.run import stage3_requester
 from socialpoint.vocabulary import load_vocabulary
 
 pytestmark = pytest.mark.slow
@@ -58,5 +59,6 @@ def test_it_asks_with_the_nonsense_request_word_when_it_points(outcome):
 def test_a_saved_stage_6_robot_asks_as_it_did(outcome):
     saved = restore_agent(outcome.agent_document)
     assert saved.policy.voice.to_dict() == outcome.agent.voice.to_dict()
-    again = evaluate(saved.policy, CFG, stages=6)
-    assert again["asks_when_pointing"] == outcome.metrics["asks_when_pointing"]
+    # as develop evaluated it: with its stage-3 self as the robot requester
+    again = evaluate(saved.policy, CFG, stages=6, requester=stage3_requester(outcome.training))
+    assert again == {k: outcome.metrics[k] for k in again}      # every frozen measure
