@@ -585,6 +585,12 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
 
     Returns:
         Measure key -> value, plus ``eval_trials``.
+
+    The policy acts with its own generator, which the trials advance: evaluating the same
+    live policy twice, or with and without a requester (whose trials it answers before the
+    later measures), gives other trials. To reproduce a run's figures evaluate the robot as
+    saved (:func:`~socialpoint.agents.agent_file.restore_agent` of its agent file) with the
+    same requester, as ``socialpoint evaluate --agent FILE --requester FILE`` does.
     """
     agent = agent or cfg.student_id
     rng = np.random.Generator(np.random.PCG64(seeds(cfg)["eval"]))
