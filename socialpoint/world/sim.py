@@ -70,7 +70,7 @@ class Sim:
             active body touches it or it is moved (``move_body``, a new mass).
     """
 
-    def __init__(self, *, timestep: float, sleep_at_rest: bool = False) -> None:
+    def __init__(self, *, timestep: float, sleep_at_rest: bool) -> None:
         self._timestep = float(timestep)
         self.sleep_at_rest = bool(sleep_at_rest)
         self._sleepers: set[int] = set()
@@ -350,8 +350,7 @@ class Sim:
         pybullet.resetBasePositionAndOrientation(body, list(position), list(orientation),
                                                  physicsClientId=cid)
         pybullet.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
-        if body in self._sleepers:
-            self._wake(body)
+        self._wake(body)
 
     def base_velocity(self, body: int) -> np.ndarray:
         """Linear velocity of a body's base (m/s)."""

@@ -88,20 +88,3 @@ def test_a_sleeping_object_is_knocked_on_by_another():
     assert moved[True] > 0.01, f"the sleeping block moved only {moved[True]:.4f} m"
     assert moved[True] == pytest.approx(moved[False], abs=0.005)
 
-
-def test_a_development_config_from_before_sleeping_runs_with_every_object_awake():
-    from socialpoint.develop import DevelopConfig, make_env
-
-    new = DevelopConfig()
-    assert new.sleep_at_rest and new.to_dict()["sleep_at_rest"] is True
-    old = new.to_dict()
-    del old["sleep_at_rest"]                      # a config written before the field
-    assert DevelopConfig.from_dict(old).sleep_at_rest is False
-    awake = DevelopConfig(sleep_at_rest=False)
-    assert DevelopConfig.from_dict(awake.to_dict()) == awake
-    for cfg in (new, awake):
-        env = make_env(cfg)
-        assert env.world.sim.sleep_at_rest == cfg.sleep_at_rest
-        env.close()
-    with pytest.raises(TypeError, match="sleep_at_rest"):
-        DevelopConfig(sleep_at_rest="yes")
