@@ -75,7 +75,8 @@ _PRESENCE_DEFAULTS: dict[str, Any] = {"presence": False, "p_present": 1.0, "p_at
 _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "present_through": None, "arm_speed": 2.0,
                                     "shuffle_words": False, "p_help_silent": 0.3,
-                                    "heed_asking": True, "sleep_at_rest": False}
+                                    "heed_asking": True, "sleep_at_rest": False,
+                                    "humans_speak": True}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
                                              "word_goal": 2.0, "word_reliability": 3.0,
@@ -237,6 +238,10 @@ class DevelopConfig:
             frozen where they lie until touched or moved, nearly free to simulate); off: every
             object simulated at every step, the physics of runs made before 2026-12-23 (a
             config or agent file from then, which does not name this field, runs so).
+        humans_speak: The humans say words where a stage has them speak (stage 5 on: the
+            object's word as they fetch, "<request> <kind>" as they ask); off: they are
+            silent, and the only words at the table are the robots' (a saved robot's that
+            names what it acts on: ``("saved", {..., "names": True})``).
     """
 
     seed: int = 0
@@ -279,9 +284,11 @@ class DevelopConfig:
     p_help_silent: float = 0.3
     heed_asking: bool = True
     sleep_at_rest: bool = True
+    humans_speak: bool = True
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
+        flag("humans_speak", self.humans_speak)
         flag("sleep_at_rest", self.sleep_at_rest)
         flag("heed_asking", self.heed_asking)
         number("p_help_silent", self.p_help_silent, lo=0.0, hi=1.0)
@@ -376,7 +383,7 @@ class DevelopConfig:
         return HumanConfig(present="present" in on, present_every=profile.present_every,
                            fetch="fetch" in on, p_help=profile.p_help,
                            help_delay=profile.help_delay, request="request" in on,
-                           p_request=self.p_request, speak="speak" in on,
+                           p_request=self.p_request, speak="speak" in on and self.humans_speak,
                            placement_noise=profile.placement_noise, p_present=profile.p_present,
                            p_attending=profile.p_attending,
                            presence_every=profile.presence_every,
