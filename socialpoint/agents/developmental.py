@@ -369,6 +369,10 @@ class DevelopmentalAgent(SocialValues):
         #: Stage 6 on: its lexicon and what its utterances brought (``agents.voice``).
         self.voice = Voice()
         self._next_values: dict[str, float] = {}   # object -> its best target value, last look
+        #: A seat's role, not something learnt (``saved`` seats' ``names``): with its voice
+        #: lifted, every target action also says the robot's own name for the kind of
+        #: object it is about (:meth:`name_of`), where it has one and does not say it already.
+        self.names_objects = False
         self._init_caches()
 
     def _init_caches(self) -> None:
@@ -1135,7 +1139,12 @@ class DevelopmentalAgent(SocialValues):
             words = self.voice.best(self._voice_context(choice.motor),
                                     reliability=self.cfg.word_reliability)
         words = words[:self.utterance_slots]
-        say = tuple(self.perception.words.index(w) for w in words)
+        said = words
+        if self.names_objects:                 # (what it learns about is still ``words``)
+            name = self.name_of(_object_of(choice.pre)[0])
+            if name is not None and name not in words and len(words) < self.utterance_slots:
+                said = (*words, name)
+        say = tuple(self.perception.words.index(w) for w in said)
         return replace(choice, say=say, words=words)
 
     # -- the policy protocol's optional members ----------------------------------------------

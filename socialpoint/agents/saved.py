@@ -22,6 +22,15 @@ Params (``DevelopConfig.policies``, experiment files' ``[[table.robots]]``)::
   drawn at random (default 0.0): that detection is taken out of its observation, so it
   acts on what is left — another object, or nothing (a teacher who gives the wrong object).
 
+* ``names`` — a teacher who names what it acts on (default False): a developmental robot
+  whose voice has lifted (stage 6 on) also says, with every target action, its own word for
+  the kind of object the action is about (``DevelopmentalAgent.name_of``: the word its own
+  experience ties to that kind; nothing where it has none). That it speaks is the seat's
+  role, as the scripted caregiver's naming is hers; what it calls things is its own, so a
+  lineage of robot teachers can carry words and drift from them;
+* ``silent`` — it says nothing at all (default False): its motor action only (the control
+  of a naming teacher).
+
 The two noises are perceptual and motor slips, blind to what the robot is doing: they know
 nothing of pointing or giving. Their draws come from the seat's generator (the job's seed
 tree), and only when a noise is on, so a noise-free seat makes no draw.
@@ -46,7 +55,7 @@ from socialpoint.contract import OWNERS
 from socialpoint.validation import flag, one_of, probability
 
 #: The params of a saved robot's seat.
-PARAMS = frozenset({"agent_file", "learn", "mode", "answer_p", "overlook"})
+PARAMS = frozenset({"agent_file", "learn", "mode", "answer_p", "overlook", "names", "silent"})
 #: ``det_owner`` of an object's detection.
 _OBJECT_OWNER = 1 + OWNERS.index("object")
 #: How a saved robot acts.
@@ -70,12 +79,14 @@ class SavedRobot:
         overlook: Probability of overlooking one object it sees at a step.
         rng: The seat's generator (drawn from only when a noise is on).
         stay: The action value of keeping still (the seat's motor fields).
+        names: It names what it acts on (a developmental robot with a voice).
+        silent: It says nothing.
     """
 
     def __init__(self, *, policy: Any, name: str, params: Mapping[str, Any], agent_file: str,
                  learn: bool = False, mode: str = "task", answer_p: float = 1.0,
                  overlook: float = 0.0, rng: np.random.Generator | None = None,
-                 stay: int | None = None) -> None:
+                 stay: int | None = None, names: bool = False, silent: bool = False) -> None:
         if (answer_p < 1.0 or overlook > 0.0) and (rng is None or stay is None):
             raise ValueError("a noisy saved robot needs the seat's generator and stay action")
         self.policy = policy
@@ -88,6 +99,12 @@ class SavedRobot:
         self.overlook = float(overlook)
         self.rng = rng
         self.stay = stay
+        self.silent = bool(silent)
+        if names:
+            if not hasattr(policy, "names_objects") or not hasattr(policy, "name_of"):
+                raise ValueError(f"saved parameter 'names': a {name!r} robot has no words of "
+                                 f"its own to name objects with")
+            policy.names_objects = True
 
     def initial_state(self) -> Any:
         """The restored robot's episode state."""
@@ -104,6 +121,9 @@ class SavedRobot:
         if self.answer_p < 1.0 and self.rng.random() >= self.answer_p:
             action = np.zeros_like(np.asarray(action))
             action[0] = self.stay
+        elif self.silent:
+            action = np.array(action, copy=True)
+            action[1:] = 0
         return action, state
 
     def observe_outcome(self, observation: Mapping[str, np.ndarray], reward: float,
@@ -181,11 +201,16 @@ def make_saved(*, context: PolicyContext, rng: np.random.Generator,
     one_of("saved parameter 'mode'", mode, MODES)
     answer_p = probability("saved parameter 'answer_p'", params.get("answer_p", 1.0))
     overlook = probability("saved parameter 'overlook'", params.get("overlook", 0.0))
+    names = flag("saved parameter 'names'", params.get("names", False))
+    silent = flag("saved parameter 'silent'", params.get("silent", False))
+    if names and silent:
+        raise ValueError("saved parameters 'names' and 'silent' exclude each other, got both true")
     saved = load_agent(path)                  # AgentFileError is a ValueError naming the file
     check_seat(saved.context, context, where=str(path))
     return SavedRobot(policy=saved.policy, name=saved.name, params=saved.params,
                       agent_file=str(path), learn=learn, mode=mode, answer_p=answer_p,
-                      overlook=overlook, rng=rng, stay=context.n_motor_fields)
+                      overlook=overlook, rng=rng, stay=context.n_motor_fields, names=names,
+                      silent=silent)
 
 
 __all__ = ["MODES", "PARAMS", "SEAT_SIZES", "SavedRobot", "check_seat", "make_saved"]
