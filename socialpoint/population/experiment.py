@@ -59,8 +59,8 @@ class Teacher:
     --stages 4`` or an earlier run) takes the seat beside the student and teaches only
     with what it learnt: frozen, seeking reward, it sees the student's raised finger like
     anything else and may push the object into the student's reach, or not. The human at
-    the table then only presents objects (``present_every``, ``placement_noise``) and never
-    fetches.
+    the table then only presents objects (``present_every``, ``placement_noise``), never
+    fetches and never speaks (from stage 5 the only words at the table are the robots').
 
     Attributes:
         name: The profile's name (the ``[teachers.NAME]`` table).
@@ -101,6 +101,9 @@ class Teacher:
             gesture made with the request word with ``p_help``, a silent one with this.
         heed_asking: A human hears the student's request word (false: stage 6's control, in
             which asking makes no difference).
+        names: A robot teacher names what it acts on with its own words (the ``saved``
+            seat's ``names``: a robot whose voice has lifted, stage 6 on).
+        silent: A robot teacher says nothing (the ``saved`` seat's ``silent``).
     """
 
     name: str
@@ -122,16 +125,23 @@ class Teacher:
     shuffle_words: bool = False
     p_help_silent: float = 0.3
     heed_asking: bool = True
+    names: bool = False
+    silent: bool = False
 
     @property
-    def noise(self) -> dict[str, float]:
-        """A robot teacher's seat noises that are on (``answer_p`` < 1, ``overlook`` > 0),
-        as params of its ``"saved"`` seat."""
-        out = {}
+    def noise(self) -> dict[str, float | bool]:
+        """A robot teacher's seat noises that are on (``answer_p`` < 1, ``overlook`` > 0)
+        and its voice (``names``, ``silent``, where true), as params of its ``"saved"``
+        seat."""
+        out: dict[str, float | bool] = {}
         if self.answer_p < 1.0:
             out["answer_p"] = self.answer_p
         if self.overlook > 0.0:
             out["overlook"] = self.overlook
+        if self.names:
+            out["names"] = True
+        if self.silent:
+            out["silent"] = True
         return out
 
 
@@ -357,12 +367,12 @@ _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylind
 _ROBOT = {"policy", "params", "seat"}
 _TEACHER = {"kind", "p_help", "help_delay", "placement_noise", "present_every", "agent_file",
             "answer_p", "overlook", "p_present", "p_attending", "presence_every", "behaviours",
-            "presents", "shuffle_words", "p_help_silent", "heed_asking"}
+            "presents", "shuffle_words", "p_help_silent", "heed_asking", "names", "silent"}
 #: What only a scripted human teacher has.
 _HUMAN_ONLY = ("p_help", "help_delay", "p_present", "p_attending", "presence_every",
                "shuffle_words", "p_help_silent", "heed_asking")
 #: What only a robot teacher has (the noises of its seat).
-_ROBOT_ONLY = ("agent_file", "answer_p", "overlook", "presents")
+_ROBOT_ONLY = ("agent_file", "answer_p", "overlook", "presents", "names", "silent")
 _CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
 
 
@@ -626,7 +636,11 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
                                         f"{key} is a scripted human's")
     noise = {"answer_p": ck.num(t.get("answer_p", 1.0), f"{p}.answer_p", lo=0, hi=1),
              "overlook": ck.num(t.get("overlook", 0.0), f"{p}.overlook", lo=0, hi=1),
-             "presents": ck.bool_(t.get("presents", False), f"{p}.presents")}
+             "presents": ck.bool_(t.get("presents", False), f"{p}.presents"),
+             "names": ck.bool_(t.get("names", False), f"{p}.names"),
+             "silent": ck.bool_(t.get("silent", False), f"{p}.silent")}
+    if noise["names"] and noise["silent"]:
+        raise ck.fail(f"{p}.names", "a robot teacher that names cannot be silent too")
     if "agent_file" not in t:                 # a noise for conditions taught_by another
         return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=0,
                        seat=_teacher_seat(ck, p, table), **common, **noise)
@@ -675,7 +689,7 @@ def _lineage_teacher(ck: _Checker, path: str, name: str, table: Table,
     extra = {} if noise is None else {
         "answer_p": noise.answer_p, "overlook": noise.overlook,
         "placement_noise": noise.placement_noise, "present_every": noise.present_every,
-        "presents": noise.presents}
+        "presents": noise.presents, "names": noise.names, "silent": noise.silent}
     return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2,
                    seat=_teacher_seat(ck, path, table), **extra)
 

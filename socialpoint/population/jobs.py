@@ -167,7 +167,10 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 demonstrations=exp.table.demonstrations,
                                 present_through=helper if t.presents else None,
                                 shuffle_words=t.shuffle_words,
-                                p_help_silent=t.p_help_silent, heed_asking=t.heed_asking)
+                                p_help_silent=t.p_help_silent, heed_asking=t.heed_asking,
+                                # (humans speak only from stage 5: an experiment
+                                # that stops before keeps its config as it was)
+                                humans_speak=t.kind != "robot" or (cond.stages or exp.stages) < 5)
             out.append(JobSpec(run=exp.name, condition=cond.name, seed=seed,
                                teacher=t.name if cond.taught_by is None else cond.taught_by,
                                teacher_kind=t.kind, generation=gen, develop=cfg,

@@ -144,3 +144,24 @@ def test_a_condition_taught_by_another_takes_its_noise_from_a_robot_profile():
 def test_bad_noise_profiles_are_refused_by_name(change, fragment):
     with pytest.raises(ExperimentError, match=fragment.replace(".", r"\.").replace("[", r"\[")):
         loads_experiment(LINEAGE.replace(*change))
+
+
+def test_a_naming_robot_teacher_names_in_its_seat_and_the_humans_fall_silent(teacher_file):
+    exp = loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"\n'
+                                       f'names = true').replace("eval_trials = 1",
+                                                                "eval_trials = 1\nstages = 5"))
+    human, robot = job_specs(exp)
+    assert robot.policies[-1] == ("saved", {"agent_file": str(teacher_file), "names": True})
+    assert human.develop.humans_speak and not robot.develop.humans_speak   # words: the robot's
+    silent = loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"\n'
+                                          f'silent = true'))
+    robot3 = job_specs(silent)[1]
+    assert robot3.policies[-1] == ("saved", {"agent_file": str(teacher_file), "silent": True})
+    assert robot3.develop.humans_speak              # stage 3: nobody speaks anyway, as before
+    with pytest.raises(ExperimentError, match=re.escape("teachers.robot.names: a robot teacher "
+                                                        "that names cannot be silent too")):
+        loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"\n'
+                                     f'names = true\nsilent = true'))
+    with pytest.raises(ExperimentError, match=re.escape("teachers.robot.names: only a robot "
+                                                        "teacher has names")):
+        loads_experiment(_experiment("names = true"))
