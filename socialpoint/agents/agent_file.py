@@ -7,7 +7,7 @@ name, its parameters and the seat's sizes) and free-form metadata from whoever s
 (e.g. the development run that trained it)::
 
     {
-      "format_version": 3,
+      "format_version": 4,
       "kind": "socialpoint.agent",
       "policy": "developmental",
       "params": {...},                       # the factory's params
@@ -27,9 +27,10 @@ file and the problem.
 
 Version history: 2 added the developmental robot's ``kind_weight``, ``landing_surprise``
 and ``landing_resolution_deg`` (and its state's ``landings``); 3 its ``approach_anywhere``
-(on by default since). An older file still loads: a developmental parameter it does not
-name, among those added since its version, takes the value that switches its feature off
-(:data:`ADDED_SINCE`), so the robot acts as it did when it was saved.
+(on by default since); 4 its ``sweep_radius`` (25 px by default since). An older file
+still loads: a developmental parameter it does not name, among those added since its
+version, takes the value that switches its feature off (:data:`ADDED_SINCE`), so the robot
+acts as it did when it was saved.
 """
 
 from __future__ import annotations
@@ -50,16 +51,20 @@ __all__ = ["AGENT_FORMAT_VERSION", "AgentFileError", "SavedAgent", "agent_docume
            "restore_agent", "save_agent"]
 
 #: Version of the agent-file format written by :func:`save_agent`.
-AGENT_FORMAT_VERSION = 3
+AGENT_FORMAT_VERSION = 4
 #: Developmental parameters added since format version 1, each with the value that switches
 #: its feature off (what a robot saved without it did).
 ADDED_SINCE_VERSION_1: dict[str, Any] = {"plane_weight": 0.0, "neighbour_evidence": 0.0,
                                          "kind_weight": 0.0, "landing_surprise": 0.0}
 #: Developmental parameters added since format version 2, likewise.
 ADDED_SINCE_VERSION_2: dict[str, Any] = {"approach_anywhere": False}
+#: Developmental parameters added since format version 3, likewise.
+ADDED_SINCE_VERSION_3: dict[str, Any] = {"sweep_radius": 0.0}
 #: Format version -> the developmental parameters a file of it may lack, with their "off".
-ADDED_SINCE: dict[int, dict[str, Any]] = {1: {**ADDED_SINCE_VERSION_1, **ADDED_SINCE_VERSION_2},
-                                          2: ADDED_SINCE_VERSION_2}
+ADDED_SINCE: dict[int, dict[str, Any]] = {
+    1: {**ADDED_SINCE_VERSION_1, **ADDED_SINCE_VERSION_2, **ADDED_SINCE_VERSION_3},
+    2: {**ADDED_SINCE_VERSION_2, **ADDED_SINCE_VERSION_3},
+    3: ADDED_SINCE_VERSION_3}
 _KIND = "socialpoint.agent"
 _KEYS = ("format_version", "kind", "policy", "params", "context", "state", "meta")
 
@@ -151,7 +156,7 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     if doc.get("kind") != _KIND:
         raise fail(f"not an agent file ('kind' is {doc.get('kind')!r}, expected {_KIND!r})")
     version = doc.get("format_version")
-    if version not in (1, 2, AGENT_FORMAT_VERSION) or isinstance(version, bool):
+    if version not in range(1, AGENT_FORMAT_VERSION + 1) or isinstance(version, bool):
         raise fail(f"unsupported agent format_version {version!r} (this version reads 1 to "
                    f"{AGENT_FORMAT_VERSION})")
     missing = [k for k in _KEYS if k not in doc]

@@ -205,6 +205,13 @@ class DevelopmentalConfig:
         sentence_samples: Stage 7, in play: a sentence ("<word> $x") is novel until it has
             been said this many times about objects reached on one plane (at 20 the right
             sentence stood only 2.6-3.5 standard errors clear on seeds 1802-1803).
+        sweep_radius: Stage 4: a move beside an object is not offered when the robot's own
+            body says its way would pass within this many pixels (at 780 px width) of the
+            object, on the way or at its end — from the joint angles of the motor fields it
+            ran and where each put its effector in its image, every joint moving at one
+            speed (lowered and straightened first when leaving the raised plane): a move
+            that knocks the object on its way is a push, not a move beside it. 0: every
+            move beside is offered (robots saved before 2026-12-23).
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -245,6 +252,7 @@ class DevelopmentalConfig:
     word_goal: float = 2.0
     word_reliability: float = 3.0
     sentence_samples: int = 60
+    sweep_radius: float = 25.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -267,6 +275,7 @@ class DevelopmentalConfig:
         number("approach_weber", self.approach_weber, lo=0.0, hi=10.0)
         number("approach_shrinkage", self.approach_shrinkage, lo=0.0)
         number("caution", self.caution, lo=0.0)
+        number("sweep_radius", self.sweep_radius, lo=0.0, hi=1000.0)
         integer("approach_fields", self.approach_fields, lo=0, hi=1000)
         integer("generalise_every", self.generalise_every, lo=1, hi=MAX_STEPS)
         integer("plane_every", self.plane_every, lo=1, hi=MAX_STEPS)
@@ -291,7 +300,8 @@ class DevelopmentalConfig:
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
                     neighbour_evidence=0.0, kind_weight=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
-                    approach_anywhere=False, staging=StagingConfig(probability_change=None))
+                    approach_anywhere=False, sweep_radius=0.0,
+                    staging=StagingConfig(probability_change=None))
         return cls(**{**base, **changes})
 
     @property

@@ -31,6 +31,8 @@ from socialpoint.agents.schema import Schema
 if TYPE_CHECKING:                                   # the agent this is a part of
     from socialpoint.agents.developmental import DevelopmentalAgent  # noqa: F401
 
+#: Lift (rad) above which a pose is on the raised plane (as the agent feels it).
+_RAISED = 0.05
 #: Condition kinds of others (their hands and effectors), seen once "others" lifts.
 _OTHERS = frozenset({"hand", "other_effector"})
 
@@ -515,6 +517,7 @@ class SocialValues:
             return v - cfg.caution * math.sqrt(max(v * (top - v), 0.0) / max(evidence, 1.0))
 
         heard_now = percept.heard_conditions() if task else frozenset()
+        start = current if current is not None else (None if eff is None else self.resolve(eff))
         for kind, f in percept.objects:
             # a word heard is a goal: acting on a kind that brought those words counts more
             said = cfg.word_goal * self.word_goal(kind, heard_now) if heard_now else 0.0
@@ -526,10 +529,14 @@ class SocialValues:
                 v, familiar, evidence = self._approach(kind, f, g, h)
                 moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
             reach = self.resolve(f)
-            for g, v, novel, discount in moves:
-                k = reach if g == f else self.resolve(g)
+            ks = [reach if g == f else self.resolve(g) for g, _, _, _ in moves]
+            swept = (self._sweeping(start, ks, f) if cfg.sweep_radius > 0
+                     else np.zeros(len(ks), dtype=bool))
+            for (g, v, novel, discount), k, through in zip(moves, ks, swept, strict=True):
                 if k is None or k == current or (g != f and k == reach):
                     continue                  # (a "move beside" that is the reach itself)
+                if g != f and through:
+                    continue                  # its way would pass through the object
                 act = self._goto(g)
                 s = self.memory.find(pre, act)
                 value = discount * v
@@ -542,6 +549,65 @@ class SocialValues:
                                   0 if s is None else s.activations,
                                   discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)))
         return out
+
+
+    def _body_arrays(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Joint angles (paper order) of every motor field it has run whose effector it has
+        seen, and the mean image position it put the effector at (kept per map version)."""
+        memo = self._planes.fresh(self._map_version)
+        got = memo.get(("body",))
+        if got is None:
+            ks = [k for k in self.joints if self._uv_n[k] > 0]
+            if not ks:
+                got = (np.zeros((0, 3)), np.zeros((0, 2)))
+            else:
+                got = (np.array([self.joints[k] for k in ks]),
+                       self._uv_sum[ks] / self._uv_n[ks][:, None])
+            memo[("body",)] = got
+        return got if len(got[0]) else None
+
+    def _sweeping(self, start: int | None, goals: list[int | None], f: int) -> np.ndarray:
+        """For each motor field in ``goals``: whether moving the finger there from motor field
+        ``start`` would, by its own body's reckoning, pass within ``sweep_radius`` px of
+        visual field ``f`` on its way or at its end — every joint at one speed (lowered and
+        straightened first when leaving the raised plane), each point of the way where the
+        nearest motor field it ran put its effector. False where it cannot tell."""
+        out = np.zeros(len(goals), dtype=bool)
+        body = self._body_arrays()
+        if start is None or start not in self.joints or body is None:
+            return out
+        joints, uv = body
+        idx = [i for i, k in enumerate(goals) if k is not None and k in self.joints]
+        if not idx:
+            return out
+        q1 = np.asarray(self.joints[start])
+        q2 = np.array([self.joints[goals[i]] for i in idx])
+        t = np.linspace(0.0, 1.0, 9)[1:]
+        lower = (q1[2] > _RAISED) & (q2[:, 2] <= _RAISED)
+        via = np.where(lower[:, None], np.array([q1[0], 0.0, 0.0]), q1)
+        pts = np.concatenate([_leg(q1, via, t), _leg(via, q2, t)], axis=1)   # (goals, points, 3)
+        # the way down counts only where there is one (else it is the start, where it is)
+        valid = np.concatenate([np.repeat(lower[:, None], len(t), axis=1),
+                                np.ones((len(idx), len(t)), dtype=bool)], axis=1)
+        flat = pts.reshape(-1, 3)                             # nearest motor field run
+        near = np.argmin(np.sum(joints ** 2, axis=1)[None, :] - 2.0 * flat @ joints.T,
+                         axis=1).reshape(pts.shape[:2])
+        c = np.asarray(self.memory.visual_fields.centre(f))
+        r = self.cfg.sweep_radius * self.scale
+        hit = np.any(valid & (np.sum((uv[near] - c) ** 2, axis=2) <= r * r), axis=1)
+        out[idx] = hit
+        return out
+
+
+def _leg(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Points of a joint-space move from ``a`` (a row, or one per row of ``b``) to each row of
+    ``b`` at fractions ``t`` of its longest joint change, every joint at the same speed (each
+    stops when it arrives)."""
+    a = np.broadcast_to(a, b.shape)
+    d = b - a
+    span = np.max(np.abs(d), axis=1)
+    step = t[None, :, None] * span[:, None, None]
+    return a[:, None, :] + np.sign(d)[:, None, :] * np.minimum(np.abs(d)[:, None, :], step)
 
 
 def _plane_code(plane: bool | None) -> float:

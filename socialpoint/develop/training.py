@@ -81,6 +81,10 @@ _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
                                              "word_goal": 2.0, "word_reliability": 3.0,
                                              "sentence_samples": 60}
+#: The developmental agent's fields a config written before them does not name, at the
+#: values such a config ran with (read so by :meth:`DevelopConfig.from_dict`; written
+#: always).
+_AGENT_LATER_DEFAULTS: dict[str, Any] = {"sweep_radius": 0.0}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False, "plateau_window": 400,
                                               "plateau_margin": 0.02}
 
@@ -454,7 +458,10 @@ class DevelopConfig:
             raise ValueError(f"unknown development config field {unknown[0]!r}")
         d = {**_LATER_DEFAULTS, **data}     # a config from before a field runs as it did then
         if "agent" in d:
-            d["agent"] = developmental_config(d["agent"])
+            agent = d["agent"]
+            if isinstance(agent, Mapping):
+                agent = {**_AGENT_LATER_DEFAULTS, **agent}
+            d["agent"] = developmental_config(agent)
         for key in ("camera", "seating"):
             if d.get(key) is not None:
                 d[key] = tuple(d[key])

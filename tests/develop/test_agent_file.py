@@ -199,10 +199,10 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     from socialpoint.agents.agent_file import ADDED_SINCE_VERSION_1
 
     doc = outcome.training.agent_document()
-    assert doc["format_version"] == 3
+    assert doc["format_version"] == 4
     params = {k: v for k, v in doc["params"].items()
               if k not in ("kind_weight", "landing_surprise", "landing_resolution_deg",
-                           "approach_anywhere")}
+                           "approach_anywhere", "sweep_radius")}
     state = {k: v for k, v in doc["state"].items() if k != "landings"}
     old = restore_agent(dict(doc, format_version=1, params=params, state=state)).policy
     assert old.cfg.kind_weight == 0.0 and old.cfg.landing_surprise == 0.0
@@ -216,3 +216,8 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     v2 = {k: v for k, v in doc["params"].items() if k != "approach_anywhere"}
     assert restore_agent(dict(doc, format_version=2, params=v2)).policy.cfg.approach_anywhere is False
     assert restore_agent(dict(doc, format_version=2)).policy.cfg.approach_anywhere is True
+    # a version-3 file (before sweep_radius) offers every move beside an object, as it did
+    assert old.cfg.sweep_radius == 0.0 and now.cfg.sweep_radius == doc["params"]["sweep_radius"] > 0
+    v3 = {k: v for k, v in doc["params"].items() if k != "sweep_radius"}
+    assert restore_agent(dict(doc, format_version=3, params=v3)).policy.cfg.sweep_radius == 0.0
+    assert restore_agent(dict(doc, format_version=3)).policy.cfg.sweep_radius == 25.0
