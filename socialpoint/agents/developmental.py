@@ -51,7 +51,7 @@ from socialpoint.agents.perception import (
 )
 from socialpoint.agents.rng_state import generator_from_state, generator_state
 from socialpoint.agents.schema import Schema
-from socialpoint.agents.social_values import _OTHERS, SocialValues, _is_social
+from socialpoint.agents.social_values import _OTHERS, LIFT_FELT, SocialValues, _is_social
 from socialpoint.agents.staging import Staging, StagingConfig
 from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.agents.voice import ALONE, Voice
@@ -59,9 +59,6 @@ from socialpoint.validation import MAX_STEPS, integer, number, one_of
 
 #: What a perceptual schema records of a scene: the objects and the others in it.
 _WATCHED = _OTHERS | {"object"}
-#: Lift-joint angle (rad) above which the robot feels its arm raised out of the table plane.
-_LIFT_FELT = 0.05
-
 
 def subject_key(kind: str, presence: frozenset[Condition] = frozenset()) -> str:
     """The key a reach's values are kept under: the object's kind, and, for a robot that sees
@@ -815,7 +812,7 @@ class DevelopmentalAgent(SocialValues):
         if f in planes:
             return planes[f]
         k = self.resolve(f)
-        got = None if k is None or k not in self.joints else self.joints[k][2] > _LIFT_FELT
+        got = None if k is None or k not in self.joints else self.joints[k][2] > LIFT_FELT
         planes[f] = got
         return got
 
@@ -1081,7 +1078,7 @@ class DevelopmentalAgent(SocialValues):
         or "table", from the robot's own joints; None if it never ran it)."""
         if k is None or k not in self.joints:
             return None
-        return "raised" if self.joints[k][2] > _LIFT_FELT else "table"
+        return "raised" if self.joints[k][2] > LIFT_FELT else "table"
 
     def name_of(self, kind: str) -> str | None:
         """Its own word for objects of ``kind`` (stage 7): the word of its lexicon that its

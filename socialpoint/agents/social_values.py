@@ -5,7 +5,9 @@ Once "others" lifts, a reach for an object has a context of its own — the obje
 where the finger starts and the other's hand (or another robot's finger) nearest the
 object — and most contexts are new. A reach is valued by its own schema pulled towards the
 reaches it made that looked alike (the finger's start and the other's hand, relative to the
-object), and a move beside an object by the reach it leads to. Which remembered reaches are
+object), and a move beside an object by the reach it leads to — a move whose way, by the
+robot's reckoning of its own body, would pass through the object is a push, not a move
+beside it, and is not offered as one (``sweep_radius``). Which remembered reaches are
 nearest is geometry alone: it is kept per candidate as reaches join, and only the values are
 taken afresh when the memory changes.
 
@@ -31,8 +33,8 @@ from socialpoint.agents.schema import Schema
 if TYPE_CHECKING:                                   # the agent this is a part of
     from socialpoint.agents.developmental import DevelopmentalAgent  # noqa: F401
 
-#: Lift (rad) above which a pose is on the raised plane (as the agent feels it).
-_RAISED = 0.05
+#: Lift (rad, joint 3) above which the robot feels a pose as raised: on the pointing plane.
+LIFT_FELT = 0.05
 #: Condition kinds of others (their hands and effectors), seen once "others" lifts.
 _OTHERS = frozenset({"hand", "other_effector"})
 
@@ -499,7 +501,8 @@ class SocialValues:
     def _social_targets(self, percept: Percept, *, learn: bool, current: int | None,
                         task: bool = False) -> list[Choice]:
         """Once others are seen: for each object, reaching for it from where the finger is, or
-        first moving the finger beside it (valued by the reach it leads to, discounted). In
+        first moving the finger beside it (valued by the reach it leads to, discounted; not
+        where the way there would pass through the object, :meth:`_sweeping`). In
         task mode a detour counts for the lower confidence bound of the reach it leads to
         (``caution`` standard errors below it, the spread bounded by the largest reward the
         robot has had): it goes round only when it knows that is better, not on a few lucky
@@ -550,7 +553,6 @@ class SocialValues:
                                   discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)))
         return out
 
-
     def _body_arrays(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Joint angles (paper order) of every motor field it has run whose effector it has
         seen, and the mean image position it put the effector at (kept per map version)."""
@@ -583,7 +585,7 @@ class SocialValues:
         q1 = np.asarray(self.joints[start])
         q2 = np.array([self.joints[goals[i]] for i in idx])
         t = np.linspace(0.0, 1.0, 9)[1:]
-        lower = (q1[2] > _RAISED) & (q2[:, 2] <= _RAISED)
+        lower = (q1[2] > LIFT_FELT) & (q2[:, 2] <= LIFT_FELT)
         via = np.where(lower[:, None], np.array([q1[0], 0.0, 0.0]), q1)
         pts = np.concatenate([_leg(q1, via, t), _leg(via, q2, t)], axis=1)   # (goals, points, 3)
         # the way down counts only where there is one (else it is the start, where it is)
