@@ -60,6 +60,7 @@ from socialpoint.validation import MAX_STEPS, integer, number, one_of
 #: What a perceptual schema records of a scene: the objects and the others in it.
 _WATCHED = _OTHERS | {"object"}
 
+
 def subject_key(kind: str, presence: frozenset[Condition] = frozenset()) -> str:
     """The key a reach's values are kept under: the object's kind, and, for a robot that sees
     who is there, who is (``"block@attending+present"``): a reach for a block with someone
