@@ -407,6 +407,7 @@ class DevelopmentalAgent(SocialValues):
         self._map_version = 0                  # counts changes of the motor-vision map
         self._plane_values = _Memo()           # while learning, per plane_every epoch
         self._planes = _Memo()                 # field -> its reach plane, per map version
+        self._body = _Memo()                   # its joints and effector places, per map version
         self._planes_of_rows = _Memo()         # kind -> its reaches' planes, per map version
         self._learning = False                 # inside a learning step (see _plane_value)
         self._approach_arrays: dict[str, tuple[np.ndarray, ...]] = {}

@@ -27,7 +27,8 @@ Params (``DevelopConfig.policies``, experiment files' ``[[table.robots]]``)::
   the kind of object the action is about (``DevelopmentalAgent.name_of``: the word its own
   experience ties to that kind; nothing where it has none). That it speaks is the seat's
   role, as the scripted caregiver's naming is hers; what it calls things is its own, so a
-  lineage of robot teachers can carry words and drift from them;
+  lineage of robot teachers can carry words and drift from them. A robot whose voice has
+  not lifted is refused, naming its stage;
 * ``silent`` — it says nothing at all (default False): its motor action only (the control
   of a naming teacher).
 
@@ -104,6 +105,10 @@ class SavedRobot:
             if not hasattr(policy, "names_objects") or not hasattr(policy, "name_of"):
                 raise ValueError(f"saved parameter 'names': a {name!r} robot has no words of "
                                  f"its own to name objects with")
+            if "voice" in policy.constrained:
+                raise ValueError(f"saved parameter 'names': the robot in {agent_file} is in "
+                                 f"stage {policy.stage}; it names objects only once its voice "
+                                 f"has lifted (stage 6 on)")
             policy.names_objects = True
 
     def initial_state(self) -> Any:

@@ -532,9 +532,10 @@ class SocialValues:
                 v, familiar, evidence = self._approach(kind, f, g, h)
                 moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
             reach = self.resolve(f)
-            ks = [reach if g == f else self.resolve(g) for g, _, _, _ in moves]
-            swept = (self._sweeping(start, ks, f) if cfg.sweep_radius > 0
-                     else np.zeros(len(ks), dtype=bool))
+            ks = [reach, *(self.resolve(g) for g, _, _, _ in moves[1:])]
+            swept = np.zeros(len(ks), dtype=bool)     # (moves[0] is the reach itself)
+            if cfg.sweep_radius > 0 and len(ks) > 1:
+                swept[1:] = self._sweeping(start, ks[1:], f)
             for (g, v, novel, discount), k, through in zip(moves, ks, swept, strict=True):
                 if k is None or k == current or (g != f and k == reach):
                     continue                  # (a "move beside" that is the reach itself)
@@ -556,8 +557,8 @@ class SocialValues:
     def _body_arrays(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Joint angles (paper order) of every motor field it has run whose effector it has
         seen, and the mean image position it put the effector at (kept per map version)."""
-        memo = self._planes.fresh(self._map_version)
-        got = memo.get(("body",))
+        memo = self._body.fresh(self._map_version)
+        got = memo.get("body")
         if got is None:
             ks = [k for k in self.joints if self._uv_n[k] > 0]
             if not ks:
@@ -565,7 +566,7 @@ class SocialValues:
             else:
                 got = (np.array([self.joints[k] for k in ks]),
                        self._uv_sum[ks] / self._uv_n[ks][:, None])
-            memo[("body",)] = got
+            memo["body"] = got
         return got if len(got[0]) else None
 
     def _sweeping(self, start: int | None, goals: list[int | None], f: int) -> np.ndarray:

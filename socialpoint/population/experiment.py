@@ -129,7 +129,7 @@ class Teacher:
     silent: bool = False
 
     @property
-    def noise(self) -> dict[str, float | bool]:
+    def seat_params(self) -> dict[str, float | bool]:
         """A robot teacher's seat noises that are on (``answer_p`` < 1, ``overlook`` > 0)
         and its voice (``names``, ``silent``, where true), as params of its ``"saved"``
         seat."""
@@ -645,8 +645,9 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
         return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=0,
                        seat=_teacher_seat(ck, p, table), **common, **noise)
     path = ck.str_(t["agent_file"], f"{p}.agent_file")
-    _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path}, f"{p}.agent_file", stages,
-            camera)
+    voice = {k: True for k in ("names", "silent") if noise[k]}
+    _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path, **voice}, f"{p}.agent_file",
+            stages, camera)
     meta = load_agent(path).meta
     generation = meta.get("generation", 0)
     if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:

@@ -145,7 +145,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
         agent_cfg = developmental_config(params if student == "developmental" else {})
         robots, seating, helper = len(seats), exp.table.seating, None
         if t.kind == "robot":                 # the teacher robot beside the student, frozen
-            policies.append(("saved", {"agent_file": t.agent_file or TEACHER_TO_COME, **t.noise}))
+            policies.append(("saved", {"agent_file": t.agent_file or TEACHER_TO_COME, **t.seat_params}))
             robot_seats, human_seats = _seat_assignment(exp)
             robots, seating = robots + 1, (*robot_seats, t.seat, *human_seats)
             helper = robots - 1               # far objects lie where the teacher can push them

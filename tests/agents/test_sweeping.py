@@ -45,7 +45,7 @@ def test_leaving_the_raised_plane_it_lowers_first():
     # from the raised pose 4 to 3: down to the straight pose at its yaw (motor 2), then
     # back along the table through motor 1's pose
     assert agent._sweeping(4, [3], f).tolist() == [True]
-    far, g = _robot(25.0)
+    far, _ = _robot(25.0)
     g_far = far.memory.visual_fields.observe(100, 100)
     assert far._sweeping(4, [3], g_far).tolist() == [False]
 

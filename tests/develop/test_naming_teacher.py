@@ -17,7 +17,7 @@ from socialpoint.agents.policy import PolicyContext, make_policy
 from socialpoint.develop import DevelopConfig
 from socialpoint.develop.training import agent_params
 from socialpoint.vocabulary import DEFAULT_VOCABULARY
-from tests.develop.test_asking import FAR, NEAR, _scene
+from tests.develop.test_asking import FAR, NEAR, _robot, _scene
 from tests.develop.test_sentences import _speaker
 
 CTX = PolicyContext(n_motor_fields=10, image_width=780, image_height=580, utterance_slots=2)
@@ -99,6 +99,12 @@ def test_naming_seats_are_checked(speaker_file, tmp_path):
         _seat(speaker_file, names="yes")
     with pytest.raises(TypeError, match="'silent' must be true or false"):
         _seat(speaker_file, silent=1)
+    mute, _ = _robot(lifted=4)                        # stage 5: its voice has not lifted
+    path = tmp_path / "mute.json"
+    save_agent(mute, path, name="developmental", params=agent_params(mute.cfg), context=CTX)
+    with pytest.raises(ValueError, match="is in stage 5; it names objects only once its voice"):
+        _seat(path, names=True)
+    assert _seat(path, silent=True).silent            # a silent seat needs no voice
 
 
 def test_silent_humans_say_nothing_and_old_configs_speak():

@@ -147,17 +147,22 @@ def test_bad_noise_profiles_are_refused_by_name(change, fragment):
 
 
 def test_a_naming_robot_teacher_names_in_its_seat_and_the_humans_fall_silent(teacher_file):
-    exp = loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"\n'
-                                       f'names = true').replace("eval_trials = 1",
-                                                                "eval_trials = 1\nstages = 5"))
-    human, robot = job_specs(exp)
-    assert robot.policies[-1] == ("saved", {"agent_file": str(teacher_file), "names": True})
-    assert human.develop.humans_speak and not robot.develop.humans_speak   # words: the robot's
+    named = LINEAGE.replace("answer_p = 0.5", "names = true").replace(
+        "steps = 30", "steps = 30\nstages = 5")
+    g0, clean, noisy = job_specs(loads_experiment(named))
+    assert noisy.policies[-1] == ("saved", {"agent_file": "<the teacher job's agent file>",
+                                            "names": True})
+    assert g0.develop.humans_speak and not noisy.develop.humans_speak   # words: the robot's
     silent = loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"\n'
                                           f'silent = true'))
     robot3 = job_specs(silent)[1]
     assert robot3.policies[-1] == ("saved", {"agent_file": str(teacher_file), "silent": True})
     assert robot3.develop.humans_speak              # stage 3: nobody speaks anyway, as before
+    # a teacher saved before its voice lifted has no words to name with: refused on load
+    with pytest.raises(ExperimentError, match="teachers.robot.agent_file: saved parameter "
+                                              "'names': the robot in .* is in stage [12];"):
+        loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"\n'
+                                     f'names = true'))
     with pytest.raises(ExperimentError, match=re.escape("teachers.robot.names: a robot teacher "
                                                         "that names cannot be silent too")):
         loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"\n'
