@@ -64,6 +64,8 @@ class MirrorIndex:
         self._own_by_goal: dict[frozenset[Condition], set[int]] = {}
         self._percept_by_goal: dict[frozenset[Condition], set[int]] = {}
         self.links: set[tuple[int, int]] = set()
+        # schema id -> the links it is a side of (so a schema's links drop without a scan)
+        self._links_of: dict[int, set[tuple[int, int]]] = {}
 
     def add_perceptual(self, s: Schema) -> None:
         """Index a new perceptual schema by its conditions."""
@@ -102,25 +104,34 @@ class MirrorIndex:
                 ids.discard(s.id)
                 if not ids:
                     del index[old]
-        # drop old links of s
+        # drop old links of s (a schema is a link's perceptual side or its own, never both)
         if old:
-            self.links = {
-                (p, o) for (p, o) in self.links if (p if perceptual else o) != s.id
-            }
+            for link in self._links_of.pop(s.id, ()):
+                self.links.discard(link)
+                other = self._links_of.get(link[1] if perceptual else link[0])
+                if other is not None:
+                    other.discard(link)
         if not goal:
             return
         index.setdefault(goal, set()).add(s.id)
         if perceptual:
             for oid in self.own_for_goal(goal):
-                self.links.add((s.id, oid))
+                self._link(s.id, oid)
         else:
             if s.is_general:
                 for pgoal, pids in self._percept_by_goal.items():
                     if len(pgoal) == len(goal) and match(goal, pgoal):
-                        self.links.update((pid, s.id) for pid in pids)
+                        for pid in pids:
+                            self._link(pid, s.id)
             else:
                 for pid in self._percept_by_goal.get(goal, ()):
-                    self.links.add((pid, s.id))
+                    self._link(pid, s.id)
+
+    def _link(self, perceptual_id: int, own_id: int) -> None:
+        link = (perceptual_id, own_id)
+        self.links.add(link)
+        self._links_of.setdefault(perceptual_id, set()).add(link)
+        self._links_of.setdefault(own_id, set()).add(link)
 
     def own_for_goal(self, goal: frozenset[Condition]) -> list[int]:
         """Own schemas with goal ``goal``: specific ones (id order), then matching general ones."""
@@ -133,4 +144,4 @@ class MirrorIndex:
 
     def linked(self, schema_id: int) -> set[int]:
         """Ids joined to ``schema_id`` by a link (either side)."""
-        return {o for p, o in self.links if p == schema_id} | {p for p, o in self.links if o == schema_id}
+        return {o if p == schema_id else p for p, o in self._links_of.get(schema_id, ())}

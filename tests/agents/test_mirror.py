@@ -103,3 +103,35 @@ def test_repeated_observation_updates_one_perceptual_schema():
     assert len(m.perceptual_schemas()) == 1
     assert m.applicable(pre) == []  # perceptual schemas are not executable
     assert not m.would_be_new(pre, None) and m.would_be_new([hand(1)], None)
+
+
+def test_links_kept_by_schema_agree_with_the_links_after_goals_come_and_go():
+    """Each schema's links are indexed so that a changed goal drops its links without a scan:
+    after goals are made, lost and made again on both sides, every schema's ``linked`` ids
+    are those the set of links names, and lost links are gone from both."""
+    import numpy as np
+
+    rng = np.random.default_rng(7)
+    m = SchemaMemory()
+    fields = (10, 20, 30)
+    for step in range(400):
+        # the ball goes where the finger or hand went, then (from step 200) one field on,
+        # now and then elsewhere: goals are made, lost and made anew
+        i = int(rng.integers(3))
+        a = fields[i]
+        b = fields[(i + (step >= 200)) % 3] if rng.random() < 0.85 else int(rng.choice(fields))
+        if rng.random() < 0.5:
+            m.record_observation([obj("ball", 200), hand(a)], [obj("ball", b), hand(b)])
+        else:
+            m.record([obj("ball", 200)], TargetAction({effector(a)}), [effector(a), obj("ball", b)])
+    links = m.mirror_links()
+    assert links and len({o for _, o in links}) > 1
+    # the rule: a perceptual and an own (specific) schema are linked iff their goals are
+    # the same and not empty
+    schemas = list(m)
+    want = {(p.id, o.id) for p in schemas if p.action is None for o in schemas
+            if o.action is not None and m.goal_of(p.id) and m.goal_of(p.id) == m.goal_of(o.id)}
+    assert links == want
+    for s in schemas:
+        partners = sorted({o if p == s.id else p for p, o in links if s.id in (p, o)})
+        assert [x.id for x in m.linked_schemas(s.id)] == partners
