@@ -134,6 +134,7 @@ class SchemaMemory:
         self._next_id = 0
         self._version = 0
         self._version_beyond_motor = 0
+        self._changes: list[int] = []          # the id of the schema each version changed
         self._schemas: dict[int, Schema] = {}
         # condition -> the one object of it stored in the memory (see _intern)
         self._canon: dict[Condition, Condition] = {}
@@ -188,8 +189,21 @@ class SchemaMemory:
         pre-conditions, a ground motor action): for caches of what only those decide."""
         return self._version_beyond_motor
 
+    def changed_since(self, version: int) -> list[int]:
+        """Ids of the schemas added or changed since ``version`` (one per version, in order;
+        an id appears once per change): for caches that can keep what the changes leave
+        alone.
+
+        Raises:
+            ValueError: ``version`` is not a version this memory has had.
+        """
+        if isinstance(version, bool) or not isinstance(version, int) or not 0 <= version <= self._version:
+            raise ValueError(f"version must be an int in [0, {self._version}], got {version!r}")
+        return self._changes[version:]
+
     def _changed(self, s: Schema) -> None:
         self._version += 1
+        self._changes.append(s.id)
         if s.pre or s.is_general or not isinstance(s.action, MotorAction):
             self._version_beyond_motor += 1
 

@@ -168,3 +168,25 @@ def test_snapshots_are_immutable_and_not_changed_by_learning():
     assert s1.activations == 1 and s2.activations == 2 and s1.id == s2.id
     with pytest.raises(AttributeError):
         s2.activations = 5  # type: ignore[misc]
+
+
+def test_changed_since_names_each_change_in_order():
+    """Every version of the memory is one change of one schema: ``changed_since`` lists
+    the ids changed after a version, in order (for caches that keep what changes leave
+    alone), and refuses a version the memory never had."""
+    import pytest
+
+    from socialpoint.agents import MotorAction, SchemaMemory, effector
+
+    m = SchemaMemory()
+    v0 = m.version
+    a = m.record([], MotorAction(1), [effector(3)]).schema
+    b = m.record([], MotorAction(2), [effector(4)]).schema
+    v2 = m.version
+    m.record([], MotorAction(1), [effector(3)])
+    assert m.changed_since(v0) == [a.id, b.id, a.id]
+    assert m.changed_since(v2) == [a.id]
+    assert m.changed_since(m.version) == []
+    for bad in (-1, m.version + 1, 1.0, True):
+        with pytest.raises(ValueError, match="version must be"):
+            m.changed_since(bad)
