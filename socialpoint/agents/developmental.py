@@ -402,7 +402,14 @@ class DevelopmentalAgent(SocialValues):
         self._contexts: dict[tuple[str, int], tuple[frozenset[Condition], TargetAction]] = {}
         self._reach_ids: dict[tuple[str, int], int] = {}   # (kind, field) -> its reach's schema id
         self._near: dict[tuple[str, int], tuple[int, ...]] = {}
-        self._values = _Memo()                 # stage-4 values, per memory version
+        #: per kind: its stage-4 values, kept while they hold (``SocialValues._sync_values``)
+        self._kind_values: dict[str, dict] = {}
+        #: kind -> the kinds whose values read its values near places -> those places
+        self._value_users: dict[str, dict[str, set[int]]] = {}
+        self._values_dirty: set[str] = set()           # kinds whose reaches joined or were watched
+        self._values_sync: list = [None, 0]            # (epoch, memory version) they are of
+        self._heard_of: dict[str, tuple[dict[str, float], float]] = {}
+        self._heard_all: dict[str, tuple[dict[str, float], float]] | None = None
         self._target_values = _Memo()          # per (non-motor version, map version, learning)
         self._map_version = 0                  # counts changes of the motor-vision map
         self._plane_values = _Memo()           # while learning, per plane_every epoch
@@ -415,10 +422,12 @@ class DevelopmentalAgent(SocialValues):
         self._approach_keys: dict[str, list[tuple[frozenset[Condition], TargetAction] | int]] = {}
         self._near_rows: dict[tuple, list] = {}    # (kind, field) -> nearest reaches, as they join
         self._pool_rows = _Memo()                  # candidate -> nearest reaches, per map version
+        self._alike_store = _Memo()                # (kind, field, other, finger) -> alike reaches
         self._gotos: dict[int, TargetAction] = {}
         self._near_fields: dict[int, tuple[int, ...]] = {}
-        #: per kind, per reach: (its schema, the words heard after it with their weights)
-        self._heard_rows: dict[str, list[tuple[Schema, tuple[tuple[str, float], ...]] | None]] = {}
+        #: per kind: what each of its reaches adds to the words heard after them
+        self._heard_kept: dict[str, Any] = {}
+        self._row_by_id: dict[int, tuple[str, int]] = {}   # schema id -> (kind, its reach)
 
     def _refresh_motor(self, k: int) -> Schema | None:
         s = self.memory.find(_NO_PRE, MotorAction(k))
@@ -740,10 +749,6 @@ class DevelopmentalAgent(SocialValues):
         if s is not None:
             self._reach_ids[key] = s.id
         return s
-
-    def _fresh_values(self) -> dict[tuple[str, int, int], float]:
-        """The memo of target values, emptied whenever the memory has changed."""
-        return self._values.fresh(self.memory.version)
 
     def _specific_value(self, s: Schema, depth: int) -> float:
         r = s.mean_reward

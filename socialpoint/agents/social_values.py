@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from socialpoint.agents.actions import TargetAction
+from socialpoint.agents.actions import MotorAction, TargetAction
 from socialpoint.agents.choice import Choice
 from socialpoint.agents.conditions import Condition, effector, obj
 from socialpoint.agents.perception import Percept
@@ -92,6 +92,7 @@ class SocialValues:
             rows = self._approaches.setdefault(kind, [])
             i = self._approach_seen[(kind, row)] = len(rows)
             rows.append(row)
+            self._values_dirty.add(kind)
         return i
 
     def watch_outcome(self, before: Percept, after: Percept) -> None:
@@ -110,6 +111,7 @@ class SocialValues:
             got = self._watched.setdefault((kind, i), [0.0, 0.0])
             got[0] += w * (2.0 if gone else 1.0)
             got[1] += w
+            self._values_dirty.add(kind)
         if after.touching:
             return
         for kind, a in before.objects:
@@ -152,6 +154,88 @@ class SocialValues:
                 add if got is None else tuple(np.concatenate([a, b]) for a, b in zip(got, add, strict=True)))
         return got
 
+    def _values_of(self, kind: str) -> dict:
+        """The memo of ``kind``'s stage-4 values (its reaches' values, their pools, the
+        values near its places), kept while they hold (:meth:`_sync_values`)."""
+        self._sync_values()
+        got = self._kind_values.get(kind)
+        if got is None:
+            got = self._kind_values[kind] = {}
+        return got
+
+    def _sync_values(self) -> None:
+        """Forget the kept stage-4 values that the memory's changes since they were kept
+        may have moved, keep the rest.
+
+        A kind's values are made of its remembered reaches (which only join), what was
+        watched of them, the schemas of reaching for it from a context of its own
+        (:func:`_is_social`), the values near the places of the kinds its reaches moved, and
+        the target values of the stages before (made of plain reaches and general schemas,
+        and of the pool of a plane, refreshed every ``plane_every`` steps while learning).
+        So a changed stage-4 schema forgets its object's kind's values, and those of every
+        kind whose values read a value near a place of it that is not the same now; motor
+        schemas and perceptual ones forget nothing; any
+        other change, the motor-vision map changing, a constraint lifting, a new
+        ``plane_every`` epoch or learning starting or stopping forgets them all."""
+        mem = self.memory
+        epoch = (id(mem), self._map_version, self._learning, len(self.staging.lifted),
+                 self.steps // self.cfg.plane_every if self._learning else None)
+        sync = self._values_sync
+        version = mem.version
+        if sync[0] is None or sync[0][0] != id(mem) or sync[1] > version:
+            self._heard_kept.clear()            # another memory: count every reach afresh
+            self._forget_values()
+            sync[0], sync[1] = epoch, version
+            return
+        dirty = self._values_dirty
+        if sync[0] == epoch and sync[1] == version and not dirty:
+            return
+        every = sync[0] != epoch
+        for sid in mem.changed_since(sync[1]):
+            kind = _kind_changed(mem[sid])
+            if kind is _EVERY_KIND:
+                every = True
+            elif kind is not None:
+                dirty.add(kind)
+                row = self._row_by_id.get(sid)          # its reach's words to count again
+                if row is not None and row[0] in self._heard_kept:
+                    self._heard_kept[row[0]].stale.add(row[1])
+        sync[0], sync[1] = epoch, version
+        if every:
+            self._forget_values()
+            return
+        if not dirty:
+            return
+        changed = set(dirty)
+        dirty.clear()
+        was = {}                               # the values near places they had
+        for k in changed:
+            memo = self._kind_values.pop(k, None) or {}
+            was[k] = {key[1]: v for key, v in memo.items() if key[0] == "near"}
+            self._heard_of.pop(k, None)
+        self._heard_all = None
+        # a kind whose values read values near places of a changed kind keeps them if
+        # those are the same now
+        for k in changed:
+            users = self._value_users.get(k)
+            if not users:
+                continue
+            for user in list(users):
+                if user in changed:
+                    del users[user]
+                    continue
+                if any(was[k].get(f) != self._reward_near(k, f) for f in users[user]):
+                    self._kind_values.pop(user, None)
+                    del users[user]
+
+    def _forget_values(self) -> None:
+        """Forget every kept stage-4 value."""
+        self._kind_values.clear()
+        self._value_users.clear()
+        self._heard_of.clear()
+        self._heard_all = None
+        self._values_dirty.clear()
+
     def approach_value(self, kind: str, f: int, eff: int | None, other: Condition | None) -> float:
         """Predicted (chained) reward of reaching for an object of ``kind`` in field ``f`` with
         the finger in ``eff`` and ``other`` (hand or effector) nearest: that context's own
@@ -168,8 +252,8 @@ class SocialValues:
                   ) -> tuple[float, bool, float]:
         """(value, familiar, evidence): the estimate, whether any reach alike was made, and
         how many activations (real and pseudo) stand behind the estimate."""
-        memo = self._fresh_values()
-        key = ("approach", kind, f, eff, other)
+        memo = self._values_of(kind)
+        key = ("approach", f, eff, other)
         hit = memo.get(key)
         if hit is not None:
             return hit
@@ -179,30 +263,34 @@ class SocialValues:
             value = prior
         else:
             n, n0 = s.activations, self.cfg.prior_weight
-            value = (n * self._social_value(s) + n0 * prior) / (n + n0)
+            value = (n * self._social_value(s, kind) + n0 * prior) / (n + n0)
             familiar = True
             evidence += n
         memo[key] = got = (value, familiar, evidence)
         return got
 
-    def _social_value(self, s: Schema) -> float:
+    def _social_value(self, s: Schema, owner: str | None = None) -> float:
         """A stage-4 schema's value: its mean reward, or the discounted value of reaching
         again for the objects it moved, where they went (from what the robot's reaches for
-        objects near there have brought since others were seen)."""
+        objects near there have brought since others were seen). ``owner``: the kind whose
+        kept values this one joins (they then hold only while the moved kinds' do)."""
         r = s.mean_reward
         chain = 0.0
         for st in s.post:
             c = st.condition
             if c.kind == "object" and c not in s.pre:
-                chain += st.probability * self._reward_near(str(c.args[0]), int(c.args[1]))
+                moved, where = str(c.args[0]), int(c.args[1])
+                if owner is not None and moved != owner:
+                    self._value_users.setdefault(moved, {}).setdefault(owner, set()).add(where)
+                chain += st.probability * self._reward_near(moved, where)
         return max(r, self.cfg.discount * min(1.0, chain))
 
     def _reward_near(self, kind: str, f: int) -> float:
         """Mean reward of the robot's reaches (since others were seen) for objects of ``kind``
         within ``neighbour_radius`` of field ``f``, activation-weighted over the nearest
         ``neighbours``; with none, what it knew of reaching there before (unchained)."""
-        memo = self._fresh_values()
-        key = ("near", kind, f)
+        memo = self._values_of(kind)
+        key = ("near", f)
         hit = memo.get(key)
         if hit is not None:
             return hit
@@ -240,54 +328,91 @@ class SocialValues:
         k = self.cfg.approach_shrinkage
         if not self._approaches.get(kind):
             return self.target_value(kind, f), False, k
-        own = (f, -1 if eff is None else eff, other)
+        own = self._approach_seen.get((kind, (f, -1 if eff is None else eff, other)))
         g = None if other is None else int(other.args[0])
-        rows = self._pool_rows.fresh(self._map_version)
         wide = 4 * self.cfg.neighbours
-        # the baseline: reaches for objects near here with the other where it is, from
-        # anywhere; failing that, every reach for objects near here
-        base = (self._pool(kind, self._nearest(
-                    rows, ("with", kind, f, g), kind, wide + 1,
-                    lambda start: np.maximum(self._distance_near(kind, f, start),
-                                             self._distance_offset(kind, 2, f, g, start))),
-                    own, wide)
-                or self._pool(kind, self._nearest(
-                    rows, ("near", kind, f), kind, wide + 1,
-                    lambda start: self._distance_near(kind, f, start)), own, wide))
+        base = (self._pool(self._baseline_rows(kind, f, g), own, wide)
+                or self._pool(self._baseline_rows(kind, f, None, near=True), own, wide))
         baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
-
-        memo = self._fresh_values()
-        key = ("alike", kind, f, eff, g)
-        if key not in memo:
-            self._alike_rows(memo, kind, f, g, [eff, *(e for e in self._beside(f) if e != eff)])
-        alike = self._pool(kind, memo[key], own)
+        alike = self._pool(self._valued(kind, self._alike_rows(kind, f, g, eff)), own,
+                           self.cfg.neighbours)
         if alike is None:
             return baseline, False, k
         # a few lucky reaches say little: they are pulled towards the baseline
         return (alike[0] + k * baseline) / (alike[1] + k), True, alike[1] + k
 
-    def _alike_rows(self, memo: dict, kind: str, f: int, g: int | None,
-                    effs: list[int | None]) -> None:
+    def _baseline_rows(self, kind: str, f: int, g: int | None, *, near: bool = False
+                       ) -> list[tuple[int, float, int]]:
+        """The reaches behind the baseline of :meth:`_approach_prior`, valued
+        (:meth:`_valued`): for objects near field ``f`` with the other in ``g``, from
+        anywhere (``near``: every reach for objects near ``f``). Kept with ``kind``'s
+        values: every candidate for the object shares them."""
+        memo = self._values_of(kind)
+        key = ("baseline", f, g, near)
+        got = memo.get(key)
+        if got is None:
+            rows = self._pool_rows.fresh(self._map_version)
+            wide = 4 * self.cfg.neighbours
+            if near:
+                nearest = self._nearest(rows, ("near", kind, f), kind, wide + 1,
+                                        lambda start: self._distance_near(kind, f, start))
+            else:
+                nearest = self._nearest(
+                    rows, ("with", kind, f, g), kind, wide + 1,
+                    lambda start: np.maximum(self._distance_near(kind, f, start),
+                                             self._distance_offset(kind, 2, f, g, start)))
+            got = memo[key] = self._valued(kind, nearest)
+        return got
+
+    def _valued(self, kind: str, nearest: list[int]) -> list[tuple[int, float, int]]:
+        """(index, value, activations) of each of the ``nearest`` reaches for ``kind`` whose
+        schema is there (:meth:`_row_stats`), in order."""
+        memo = self._values_of(kind)
+        out = []
+        for i in nearest:
+            stats = memo.get(("row", i), _UNKNOWN)
+            if stats is _UNKNOWN:
+                stats = self._row_stats(kind, i)
+            if stats is not None:
+                out.append((i, stats[0], stats[1]))
+        return out
+
+    def _alike_rows(self, kind: str, f: int, g: int | None, eff: int | None) -> list[int]:
         """The (at most ``neighbours`` + 1) reaches for ``kind`` most alike a reach for field
-        ``f`` with the other in ``g``, for each finger field in ``effs`` at once (the moves
-        beside an object are valued together): put in ``memo`` under ``("alike", kind, f,
-        eff, g)`` for this memory version (the finger's and the other's places are rarely
-        alike twice)."""
+        ``f`` with the finger in ``eff`` and the other in ``g``, nearest first (see
+        :meth:`_approach_prior`). Geometry alone: kept per map version and extended as
+        reaches join, for the moves beside the object (:meth:`_beside`) together with it."""
+        store = self._alike_store.fresh(self._map_version)
+        n = len(self._approaches[kind])
+        key = (kind, f, g, eff)
+        got = store.get(key)
+        if got is not None and got[0] == n:
+            return got[1]
+        effs = [eff, *(e for e in self._beside(f) if e != eff)]
+        # per finger field: [reaches measured, the nearest's indices, (distance, index) of each]
+        kept = [store.setdefault((kind, f, g, e), [0, [], []]) for e in effs]
+        stale = [j for j, x in enumerate(kept) if x[0] < n]
+        effs, kept = [effs[j] for j in stale], [kept[j] for j in stale]
+        start = min(x[0] for x in kept)                 # measure the reaches joined since
         if self.cfg.approach_anywhere:          # alike wherever, in the same plane of reach
-            where = np.where(self._row_planes(kind) == _plane_code(self._reach_plane(f)),
-                             self._distance_offset(kind, 2, f, g, 0), np.inf)
+            where = np.where(self._row_planes(kind)[start:] == _plane_code(self._reach_plane(f)),
+                             self._distance_offset(kind, 2, f, g, start), np.inf)
         else:
-            where = np.maximum(self._distance_near(kind, f, 0),
-                               self._distance_offset(kind, 2, f, g, 0))
-        dist = np.maximum(where[:, None], self._distance_offsets(kind, 1, f, effs))
-        rows, cols = np.nonzero(dist <= 1.0)
-        order = np.lexsort((rows, dist[rows, cols], cols))   # by column, distance, row
-        rows, cols = rows[order], cols[order]
-        starts = np.searchsorted(cols, np.arange(len(effs) + 1))
+            where = np.maximum(self._distance_near(kind, f, start),
+                               self._distance_offset(kind, 2, f, g, start))
+        dist = np.maximum(where[:, None], self._distance_offsets(kind, 1, f, effs, start))
         cap = self.cfg.neighbours + 1
-        for j, eff in enumerate(effs):
-            memo[("alike", kind, f, eff, g)] = rows[starts[j]:min(starts[j + 1],
-                                                                 starts[j] + cap)].tolist()
+        for j, x in enumerate(kept):
+            d = dist[x[0] - start:, j]
+            idx = np.flatnonzero(d <= 1.0)
+            if len(idx):
+                idx = idx[np.argsort(d[idx], kind="stable")][:cap]
+                items = x[2] + [(float(d[i]), x[0] + int(i)) for i in idx]
+                items.sort()
+                x[2] = items[:cap]
+                x[1] = [i for _, i in x[2]]
+            x[0] = n
+        return store[key][1]
 
     def _distance_offsets(self, kind: str, column: int, f: int, gs: list[int | None],
                           start: int = 0) -> np.ndarray:
@@ -362,36 +487,33 @@ class SocialValues:
         missing one matches only a missing one."""
         return self._distance_offsets(kind, column, f, [g], start)[:, 0]
 
-    def _pool(self, kind: str, nearest: list[int], own: tuple[int, int, Condition | None],
-              limit: int | None = None) -> tuple[float, float] | None:
-        """(sum of value x activations, activations) over the ``limit`` (default
-        ``neighbours``) first of the ``nearest`` reaches (not ``own``, not those whose
-        schema is gone), or None if there are none."""
-        rows = self._approaches[kind]
-        limit = self.cfg.neighbours if limit is None else limit
+    @staticmethod
+    def _pool(valued: list[tuple[int, float, int]], own: int | None, limit: int
+              ) -> tuple[float, float] | None:
+        """(sum of value x activations, activations) over the ``limit`` first of the
+        ``valued`` reaches (:meth:`_valued`) other than the ``own``-th, or None if there are
+        none."""
         total = acts = 0.0
         found = 0
-        for i in nearest:
+        for i, v, n in valued:
             if found >= limit:
                 break
-            if rows[i] == own:
+            if i == own:
                 continue
-            stats = self._row_stats(kind, i)
-            if stats is not None:
-                total += stats[0] * stats[1]
-                acts += stats[1]
-                found += 1
+            total += v * n
+            acts += n
+            found += 1
         return (total, acts) if found else None
 
     def _row_stats(self, kind: str, i: int) -> tuple[float, int] | None:
         """(value, activations) of the ``i``-th reach remembered for ``kind`` (memoised until
-        the memory next changes), or None if its schema is gone."""
-        memo = self._fresh_values()
-        key = ("row", kind, i)
+        ``kind``'s values next change), or None if its schema is gone."""
+        memo = self._values_of(kind)
+        key = ("row", i)
         if key in memo:
             return memo[key]
         n = self._row_schema(kind, i)
-        got = None if n is None else (self._social_value(n), n.activations)
+        got = None if n is None else (self._social_value(n, kind), n.activations)
         seen = self._watched.get((kind, i))
         if seen is not None:                       # watched, valued by its outcome
             own_v, own_n = got if got is not None else (0.0, 0)
@@ -414,6 +536,7 @@ class SocialValues:
         s = self.memory.find(*key)
         if s is not None:
             keys[i] = s.id
+            self._row_by_id[s.id] = (kind, i)
         return s
 
     def word_goal(self, kind: str, heard: frozenset[Condition]) -> float:
@@ -449,34 +572,59 @@ class SocialValues:
     def _heard_counts(self) -> dict[str, tuple[dict[str, float], float]]:
         """Per kind, over every reach for it since others were seen: (per word heard after
         them, its activation-weighted post-condition probability summed over the reaches;
-        their activations). One pass over the reaches per memory version, shared by every
-        word and set of words asked about (``word_goal``, ``name_of``); what a reach's schema
-        adds is kept until the schema changes (schemas are replaced, never mutated), so a
-        pass sums kept numbers, in the same order."""
-        memo = self._fresh_values()
-        got = memo.get(("heard counts",))
+        their activations). A kind's pass over its reaches is kept until its values change
+        (:meth:`_sync_values`), shared by every word and set of words asked about
+        (``word_goal``, ``name_of``); what a reach's schema adds is kept until the schema
+        changes (schemas are replaced, never mutated), so a pass sums kept numbers, in the
+        same order."""
+        self._sync_values()
+        got = self._heard_all
         if got is None:
             got = {}
             for k, rows in self._approaches.items():
-                kept = self._heard_rows.setdefault(k, [])
-                kept.extend([None] * (len(rows) - len(kept)))
-                hits: dict[str, float] = {}
-                acts = 0.0
-                for i in range(len(rows)):
-                    s = self._row_schema(k, i)
-                    if s is None:
-                        continue
-                    row = kept[i]
-                    if row is None or row[0] is not s:
-                        row = kept[i] = (s, tuple((str(st.condition.args[0]),
-                                                   s.activations * st.probability)
-                                                  for st in s.post if st.condition.kind == "heard"))
-                    acts += s.activations
-                    for w, x in row[1]:
-                        hits[w] = hits.get(w, 0.0) + x
-                got[k] = (hits, acts)
-            memo[("heard counts",)] = got
+                counted = self._heard_of.get(k)
+                if counted is None:
+                    counted = self._heard_of[k] = self._count_heard(k, rows)
+                got[k] = counted
+            self._heard_all = got
         return got
+
+    def _count_heard(self, k: str, rows: list) -> tuple[dict[str, float], float]:
+        """:meth:`_heard_counts` of kind ``k`` (its reaches ``rows``): what each reach's
+        schema adds is kept by reach (:class:`_HeardCount`), and only the reaches that
+        joined, whose schema changed or that have none yet are looked at again; the sums run
+        over the reaches in order (a cumulative sum adds one after another, as a loop
+        would)."""
+        kept = self._heard_kept.get(k)
+        if kept is None:
+            kept = self._heard_kept[k] = _HeardCount()
+        n = len(rows)
+        look = sorted(kept.stale | kept.unresolved | set(range(kept.n, n)))
+        kept.grow(n)
+        for i in look:
+            s = self._row_schema(k, i)
+            if s is None:
+                kept.unresolved.add(i)
+                continue
+            kept.unresolved.discard(i)
+            if s is kept.schemas[i]:
+                continue
+            old = kept.schemas[i]
+            if old is not None:
+                for st in old.post:
+                    if st.condition.kind == "heard":
+                        kept.words[str(st.condition.args[0])][i] = 0.0
+            kept.schemas[i] = s
+            kept.acts[i] = s.activations
+            for st in s.post:
+                if st.condition.kind == "heard":
+                    w = str(st.condition.args[0])
+                    if w not in kept.words:
+                        kept.words[w] = np.zeros(len(kept.acts))
+                    kept.words[w][i] = s.activations * st.probability
+        kept.stale.clear()
+        hits = {w: float(np.cumsum(a[:n])[-1]) for w, a in kept.words.items()} if n else {}
+        return hits, float(int(kept.acts[:n].sum()))
 
     def _beside(self, f: int) -> tuple[int, ...]:
         """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest
@@ -574,11 +722,17 @@ class SocialValues:
         ``start`` would, by its own body's reckoning, pass within ``sweep_radius`` px of
         visual field ``f`` on its way or at its end — every joint at one speed (lowered and
         straightened first when leaving the raised plane), each point of the way where the
-        nearest motor field it ran put its effector. False where it cannot tell."""
+        nearest motor field it ran put its effector. False where it cannot tell. Kept, as
+        the body it reckons from is, per motor-vision map (and motor fields it has run)."""
         out = np.zeros(len(goals), dtype=bool)
         body = self._body_arrays()
         if start is None or start not in self.joints or body is None:
             return out
+        memo = self._body.fresh(self._map_version)
+        key = ("sweeping", start, tuple(goals), f, len(self.joints))
+        got = memo.get(key)
+        if got is not None:
+            return got.copy()
         joints, uv = body
         idx = [i for i, k in enumerate(goals) if k is not None and k in self.joints]
         if not idx:
@@ -599,6 +753,7 @@ class SocialValues:
         r = self.cfg.sweep_radius * self.scale
         hit = np.any(valid & (np.sum((uv[near] - c) ** 2, axis=2) <= r * r), axis=1)
         out[idx] = hit
+        memo[key] = out.copy()
         return out
 
 
@@ -616,6 +771,51 @@ def _leg(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
 def _plane_code(plane: bool | None) -> float:
     """A reach plane as a number: 1 the raised plane, 0 the table plane, -1 not reachable."""
     return -1.0 if plane is None else float(plane)
+
+
+class _HeardCount:
+    """Per remembered reach for one kind (by index): its schema when counted, its
+    activations, and per word heard after it its activation-weighted probability (0 where
+    not heard); ``stale``: reaches whose schema has changed since; ``unresolved``: reaches
+    with no schema yet."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.schemas: list[Schema | None] = []
+        self.acts = np.zeros(0, dtype=np.int64)
+        self.words: dict[str, np.ndarray] = {}
+        self.stale: set[int] = set()
+        self.unresolved: set[int] = set()
+
+    def grow(self, n: int) -> None:
+        """Make room for ``n`` reaches."""
+        if n > len(self.acts):
+            size = max(n, 2 * len(self.acts), 64)
+            self.acts = np.concatenate([self.acts, np.zeros(size - len(self.acts), dtype=np.int64)])
+            self.words = {w: np.concatenate([a, np.zeros(size - len(a))])
+                          for w, a in self.words.items()}
+        self.schemas.extend([None] * (n - len(self.schemas)))
+        self.n = max(self.n, n)
+
+
+#: Not yet known (a memo's miss, where None is a value).
+_UNKNOWN = object()
+#: :func:`_kind_changed` of a change that may move every kind's values.
+_EVERY_KIND = "<every kind>"
+
+
+def _kind_changed(s: Schema) -> str | None:
+    """Whose stage-4 values a change of schema ``s`` may move: the object kind of a
+    specific stage-4 target schema, None for a motor schema without pre-conditions or a
+    perceptual one (they move none), :data:`_EVERY_KIND` for any other."""
+    action = s.action
+    if action is None or (isinstance(action, MotorAction) and not s.pre and not s.is_general):
+        return None
+    if not s.is_general and isinstance(action, TargetAction) and _is_social(s.pre):
+        for c in s.pre:
+            if c.kind == "object":
+                return str(c.args[0])
+    return _EVERY_KIND
 
 
 def _is_social(pre: frozenset[Condition]) -> bool:

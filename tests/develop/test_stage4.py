@@ -259,3 +259,42 @@ def test_the_reward_near_a_place_pools_the_nearest_reaches_a_full_sort_finds(out
             assert agent._reward_near(kind, f) == want
             checked += 1
     assert checked > 30
+
+
+class _Forgetful:
+    """A robot that forgets its kept stage-4 values before every step: what it decides is
+    what values taken afresh at every step decide."""
+
+    def __init__(self, policy):
+        self.policy = policy
+
+    def initial_state(self):
+        return self.policy.initial_state()
+
+    def step(self, *args, **kwargs):
+        self.policy._forget_values()
+        return self.policy.step(*args, **kwargs)
+
+
+def test_kept_stage_4_values_decide_as_values_taken_afresh(outcome):
+    """Stage-4 values are kept per kind of object across memory changes that leave them
+    alone (``SocialValues._sync_values``): a robot keeping them acts, learns and ends in the
+    same state as its clone taking every value afresh at every step — and it did keep
+    values across changes."""
+    doc = outcome.training.agent_document()
+    keeping, afresh = restore_agent(doc).policy, restore_agent(doc).policy
+    kept = []
+    step = keeping.step
+
+    def counting(*args, **kwargs):
+        before = dict(keeping._kind_values)
+        got = step(*args, **kwargs)
+        kept.append(sum(keeping._kind_values.get(k) is v for k, v in before.items()))
+        return got
+
+    keeping.step = counting
+    differ = _drive_both_with_requests(keeping, _Forgetful(afresh), steps=150, seed=11,
+                                       modes=lambda t: "play" if t < 110 else "task")
+    assert differ == 0
+    assert keeping.state_dict() == afresh.state_dict()
+    assert sum(kept) > 50                   # values of some kinds outlived a step
