@@ -424,6 +424,7 @@ class DevelopmentalAgent(SocialValues):
         self._pool_rows = _Memo()                  # candidate -> nearest reaches, per map version
         self._alike_store = _Memo()                # (kind, field, other, finger) -> alike reaches
         self._gotos: dict[int, TargetAction] = {}
+        self._made_conditions: dict = {}           # (kind, field) or field -> its condition
         self._near_fields: dict[int, tuple[int, ...]] = {}
         #: per kind: what each of its reaches adds to the words heard after them
         self._heard_kept: dict[str, Any] = {}

@@ -48,9 +48,16 @@ class SocialValues:
         """Pre-conditions of acting on an object once others are seen: {Object kind in field
         f, End effector in field eff, the other's hand (or effector) nearest the object}, each
         where it is seen."""
-        conds = {obj(kind, f)}
+        made = self._made_conditions
+        o = made.get((kind, f))
+        if o is None:
+            o = made[(kind, f)] = obj(kind, f)
+        conds = {o}
         if eff is not None:
-            conds.add(effector(eff))
+            e = made.get(eff)
+            if e is None:
+                e = made[eff] = effector(eff)
+            conds.add(e)
         if other is not None:
             conds.add(other)
         return frozenset(conds)
@@ -394,13 +401,18 @@ class SocialValues:
         stale = [j for j, x in enumerate(kept) if x[0] < n]
         effs, kept = [effs[j] for j in stale], [kept[j] for j in stale]
         start = min(x[0] for x in kept)                 # measure the reaches joined since
-        if self.cfg.approach_anywhere:          # alike wherever, in the same plane of reach
-            where = np.where(self._row_planes(kind)[start:] == _plane_code(self._reach_plane(f)),
-                             self._distance_offset(kind, 2, f, g, start), np.inf)
-        else:
-            where = np.maximum(self._distance_near(kind, f, start),
-                               self._distance_offset(kind, 2, f, g, start))
-        dist = np.maximum(where[:, None], self._distance_offsets(kind, 1, f, effs, start))
+        # how unlike each reach is in its object's place and the other's (kept, extended)
+        seen = store.get((kind, f, g))
+        if seen is None or len(seen) < n:
+            done = 0 if seen is None else len(seen)
+            if self.cfg.approach_anywhere:      # alike wherever, in the same plane of reach
+                more = np.where(self._row_planes(kind)[done:] == _plane_code(self._reach_plane(f)),
+                                self._distance_offset(kind, 2, f, g, done), np.inf)
+            else:
+                more = np.maximum(self._distance_near(kind, f, done),
+                                  self._distance_offset(kind, 2, f, g, done))
+            seen = store[(kind, f, g)] = more if seen is None else np.concatenate([seen, more])
+        dist = np.maximum(seen[start:, None], self._distance_offsets(kind, 1, f, effs, start))
         cap = self.cfg.neighbours + 1
         for j, x in enumerate(kept):
             d = dist[x[0] - start:, j]
