@@ -51,7 +51,13 @@ from socialpoint.agents.perception import (
 )
 from socialpoint.agents.rng_state import generator_from_state, generator_state
 from socialpoint.agents.schema import Schema
-from socialpoint.agents.social_values import _OTHERS, LIFT_FELT, SocialValues, _is_social
+from socialpoint.agents.social_values import (
+    _OTHERS,
+    LIFT_FELT,
+    SocialValues,
+    _HeardCount,
+    _is_social,
+)
 from socialpoint.agents.staging import Staging, StagingConfig
 from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.agents.voice import ALONE, Voice
@@ -408,8 +414,7 @@ class DevelopmentalAgent(SocialValues):
         self._value_users: dict[str, dict[str, set[int]]] = {}
         self._values_dirty: set[str] = set()           # kinds whose reaches joined or were watched
         self._values_sync: list = [None, 0]            # (epoch, memory version) they are of
-        self._heard_of: dict[str, tuple[dict[str, float], float]] = {}
-        self._heard_all: dict[str, tuple[dict[str, float], float]] | None = None
+        self._heard_all: dict[str, tuple[dict[str, float], float]] | None = None  # per kind
         self._target_values = _Memo()          # per (non-motor version, map version, learning)
         self._map_version = 0                  # counts changes of the motor-vision map
         self._plane_values = _Memo()           # while learning, per plane_every epoch
@@ -424,10 +429,10 @@ class DevelopmentalAgent(SocialValues):
         self._pool_rows = _Memo()                  # candidate -> nearest reaches, per map version
         self._alike_store = _Memo()                # (kind, field, other, finger) -> alike reaches
         self._gotos: dict[int, TargetAction] = {}
-        self._made_conditions: dict = {}           # (kind, field) or field -> its condition
+        self._made_conditions: dict[Any, Condition] = {}   # (kind, field) or field -> its condition
         self._near_fields: dict[int, tuple[int, ...]] = {}
         #: per kind: what each of its reaches adds to the words heard after them
-        self._heard_kept: dict[str, Any] = {}
+        self._heard_kept: dict[str, _HeardCount] = {}
         self._row_by_id: dict[int, tuple[str, int]] = {}   # schema id -> (kind, its reach)
 
     def _refresh_motor(self, k: int) -> Schema | None:

@@ -8,8 +8,8 @@ reaches it made that looked alike (the finger's start and the other's hand, rela
 object), and a move beside an object by the reach it leads to — a move whose way, by the
 robot's reckoning of its own body, would pass through the object is a push, not a move
 beside it, and is not offered as one (``sweep_radius``). Which remembered reaches are
-nearest is geometry alone: it is kept per candidate as reaches join, and only the values are
-taken afresh when the memory changes.
+nearest is geometry alone: it is kept per candidate as reaches join. The values are kept
+per kind of object until a change of the memory may have moved them (``_sync_values``).
 
 :class:`SocialValues` is a part of :class:`~socialpoint.agents.developmental.DevelopmentalAgent`
 (a mixin over its memory, motor-vision map and caches); it knows nothing of pointing or
@@ -181,9 +181,11 @@ class SocialValues:
         and of the pool of a plane, refreshed every ``plane_every`` steps while learning).
         So a changed stage-4 schema forgets its object's kind's values, and those of every
         kind whose values read a value near a place of it that is not the same now; motor
-        schemas and perceptual ones forget nothing; any
-        other change, the motor-vision map changing, a constraint lifting, a new
-        ``plane_every`` epoch or learning starting or stopping forgets them all."""
+        schemas and perceptual ones forget nothing; any other change, the motor-vision map
+        changing, a constraint lifting, a new ``plane_every`` epoch or learning starting or
+        stopping forgets them all. The words heard after a kind's reaches
+        (:meth:`_heard_counts`) are counted again when its reaches join or their schemas
+        change, whatever else changes."""
         mem = self.memory
         epoch = (id(mem), self._map_version, self._learning, len(self.staging.lifted),
                  self.steps // self.cfg.plane_every if self._learning else None)
@@ -191,6 +193,7 @@ class SocialValues:
         version = mem.version
         if sync[0] is None or sync[0][0] != id(mem) or sync[1] > version:
             self._heard_kept.clear()            # another memory: count every reach afresh
+            self._heard_all = None
             self._forget_values()
             sync[0], sync[1] = epoch, version
             return
@@ -208,6 +211,11 @@ class SocialValues:
                 if row is not None and row[0] in self._heard_kept:
                     self._heard_kept[row[0]].stale.add(row[1])
         sync[0], sync[1] = epoch, version
+        if dirty:                       # their reaches joined or their schemas changed
+            self._heard_all = None
+            for k in dirty:
+                if k in self._heard_kept:
+                    self._heard_kept[k].counted = None
         if every:
             self._forget_values()
             return
@@ -219,8 +227,6 @@ class SocialValues:
         for k in changed:
             memo = self._kind_values.pop(k, None) or {}
             was[k] = {key[1]: v for key, v in memo.items() if key[0] == "near"}
-            self._heard_of.pop(k, None)
-        self._heard_all = None
         # a kind whose values read values near places of a changed kind keeps them if
         # those are the same now
         for k in changed:
@@ -239,8 +245,6 @@ class SocialValues:
         """Forget every kept stage-4 value."""
         self._kind_values.clear()
         self._value_users.clear()
-        self._heard_of.clear()
-        self._heard_all = None
         self._values_dirty.clear()
 
     def approach_value(self, kind: str, f: int, eff: int | None, other: Condition | None) -> float:
@@ -331,7 +335,7 @@ class SocialValues:
         activations behind the estimate (with ``approach_shrinkage`` pseudo-activations).
 
         Which reaches are nearest is geometry alone: it is kept per candidate as reaches join
-        (and redone when the motor-vision map changes), only the values are taken afresh."""
+        (and redone when the motor-vision map changes); the values with ``kind``'s."""
         k = self.cfg.approach_shrinkage
         if not self._approaches.get(kind):
             return self.target_value(kind, f), False, k
@@ -364,10 +368,8 @@ class SocialValues:
                 nearest = self._nearest(rows, ("near", kind, f), kind, wide + 1,
                                         lambda start: self._distance_near(kind, f, start))
             else:
-                nearest = self._nearest(
-                    rows, ("with", kind, f, g), kind, wide + 1,
-                    lambda start: np.maximum(self._distance_near(kind, f, start),
-                                             self._distance_offset(kind, 2, f, g, start)))
+                nearest = self._nearest(rows, ("with", kind, f, g), kind, wide + 1,
+                                        lambda start: self._distance_with(kind, f, g, start))
             got = memo[key] = self._valued(kind, nearest)
         return got
 
@@ -396,8 +398,7 @@ class SocialValues:
         if got is not None and got[0] == n:
             return got[1]
         effs = [eff, *(e for e in self._beside(f) if e != eff)]
-        # per finger field: [reaches measured, the nearest's indices, (distance, index) of each]
-        kept = [store.setdefault((kind, f, g, e), [0, [], []]) for e in effs]
+        kept = [store.setdefault((kind, f, g, e), _nearest_entry()) for e in effs]
         stale = [j for j, x in enumerate(kept) if x[0] < n]
         effs, kept = [effs[j] for j in stale], [kept[j] for j in stale]
         start = min(x[0] for x in kept)                 # measure the reaches joined since
@@ -409,21 +410,11 @@ class SocialValues:
                 more = np.where(self._row_planes(kind)[done:] == _plane_code(self._reach_plane(f)),
                                 self._distance_offset(kind, 2, f, g, done), np.inf)
             else:
-                more = np.maximum(self._distance_near(kind, f, done),
-                                  self._distance_offset(kind, 2, f, g, done))
+                more = self._distance_with(kind, f, g, done)
             seen = store[(kind, f, g)] = more if seen is None else np.concatenate([seen, more])
         dist = np.maximum(seen[start:, None], self._distance_offsets(kind, 1, f, effs, start))
-        cap = self.cfg.neighbours + 1
         for j, x in enumerate(kept):
-            d = dist[x[0] - start:, j]
-            idx = np.flatnonzero(d <= 1.0)
-            if len(idx):
-                idx = idx[np.argsort(d[idx], kind="stable")][:cap]
-                items = x[2] + [(float(d[i]), x[0] + int(i)) for i in idx]
-                items.sort()
-                x[2] = items[:cap]
-                x[1] = [i for _, i in x[2]]
-            x[0] = n
+            _extend_nearest(x, dist[x[0] - start:, j], n, self.cfg.neighbours + 1)
         return store[key][1]
 
     def _distance_offsets(self, kind: str, column: int, f: int, gs: list[int | None],
@@ -458,18 +449,10 @@ class SocialValues:
         n = len(self._approaches[kind])
         got = store.get(key)
         if got is None:
-            got = store[key] = [0, []]
+            got = store[key] = _nearest_entry()
         if got[0] < n:
-            start = got[0]
-            d = distance(start)
-            idx = np.flatnonzero(d <= 1.0)
-            if len(idx):
-                idx = idx[np.argsort(d[idx], kind="stable")][:cap]
-                items = got[1] + [(float(d[j]), start + int(j)) for j in idx]
-                items.sort()
-                got[1] = items[:cap]
-            got[0] = n
-        return [i for _, i in got[1]]
+            _extend_nearest(got, distance(got[0]), n, cap)
+        return got[1]
 
     def _row_planes(self, kind: str) -> np.ndarray:
         """For every remembered reach for ``kind``: the plane of the robot's motor space its
@@ -490,6 +473,13 @@ class SocialValues:
         here = np.asarray(self.memory.visual_fields.centre(f))
         return np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
                                                              * self.scale)
+
+    def _distance_with(self, kind: str, f: int, g: int | None, start: int) -> np.ndarray:
+        """How unlike each remembered reach for ``kind`` (from the ``start``-th on) is in
+        where its object was (against field ``f``) and its other (against field ``g``
+        relative to ``f``), whichever is further, in units of each's tolerance."""
+        return np.maximum(self._distance_near(kind, f, start),
+                          self._distance_offset(kind, 2, f, g, start))
 
     def _distance_offset(self, kind: str, column: int, f: int, g: int | None, start: int
                          ) -> np.ndarray:
@@ -584,21 +574,14 @@ class SocialValues:
     def _heard_counts(self) -> dict[str, tuple[dict[str, float], float]]:
         """Per kind, over every reach for it since others were seen: (per word heard after
         them, its activation-weighted post-condition probability summed over the reaches;
-        their activations). A kind's pass over its reaches is kept until its values change
-        (:meth:`_sync_values`), shared by every word and set of words asked about
-        (``word_goal``, ``name_of``); what a reach's schema adds is kept until the schema
-        changes (schemas are replaced, never mutated), so a pass sums kept numbers, in the
-        same order."""
+        their activations). A kind's count is kept until its reaches join or their schemas
+        change (:meth:`_sync_values`), shared by every word and set of words asked about
+        (``word_goal``, ``name_of``)."""
         self._sync_values()
         got = self._heard_all
         if got is None:
-            got = {}
-            for k, rows in self._approaches.items():
-                counted = self._heard_of.get(k)
-                if counted is None:
-                    counted = self._heard_of[k] = self._count_heard(k, rows)
-                got[k] = counted
-            self._heard_all = got
+            got = self._heard_all = {k: self._count_heard(k, rows)
+                                     for k, rows in self._approaches.items()}
         return got
 
     def _count_heard(self, k: str, rows: list) -> tuple[dict[str, float], float]:
@@ -610,6 +593,8 @@ class SocialValues:
         kept = self._heard_kept.get(k)
         if kept is None:
             kept = self._heard_kept[k] = _HeardCount()
+        if kept.counted is not None:
+            return kept.counted
         n = len(rows)
         look = sorted(kept.stale | kept.unresolved | set(range(kept.n, n)))
         kept.grow(n)
@@ -636,7 +621,8 @@ class SocialValues:
                     kept.words[w][i] = s.activations * st.probability
         kept.stale.clear()
         hits = {w: float(np.cumsum(a[:n])[-1]) for w, a in kept.words.items()} if n else {}
-        return hits, float(int(kept.acts[:n].sum()))
+        kept.counted = (hits, float(int(kept.acts[:n].sum())))
+        return kept.counted
 
     def _beside(self, f: int) -> tuple[int, ...]:
         """Mapped table-plane fields within ``approach_radius`` of field ``f`` (nearest
@@ -735,7 +721,8 @@ class SocialValues:
         visual field ``f`` on its way or at its end — every joint at one speed (lowered and
         straightened first when leaving the raised plane), each point of the way where the
         nearest motor field it ran put its effector. False where it cannot tell. Kept, as
-        the body it reckons from is, per motor-vision map (and motor fields it has run)."""
+        the body it reckons from is, per motor-vision map (and motor fields it has run);
+        read-only."""
         out = np.zeros(len(goals), dtype=bool)
         body = self._body_arrays()
         if start is None or start not in self.joints or body is None:
@@ -744,7 +731,7 @@ class SocialValues:
         key = ("sweeping", start, tuple(goals), f, len(self.joints))
         got = memo.get(key)
         if got is not None:
-            return got.copy()
+            return got
         joints, uv = body
         idx = [i for i, k in enumerate(goals) if k is not None and k in self.joints]
         if not idx:
@@ -765,7 +752,8 @@ class SocialValues:
         r = self.cfg.sweep_radius * self.scale
         hit = np.any(valid & (np.sum((uv[near] - c) ** 2, axis=2) <= r * r), axis=1)
         out[idx] = hit
-        memo[key] = out.copy()
+        out.flags.writeable = False                          # kept: read, never written
+        memo[key] = out
         return out
 
 
@@ -780,6 +768,27 @@ def _leg(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     return a[:, None, :] + np.sign(d)[:, None, :] * np.minimum(np.abs(d)[:, None, :], step)
 
 
+def _nearest_entry() -> list:
+    """A kept selection of nearest reaches: [reaches measured, the nearest's indices,
+    (distance, index) of each] (see :func:`_extend_nearest`)."""
+    return [0, [], []]
+
+
+def _extend_nearest(entry: list, d: np.ndarray, n: int, cap: int) -> None:
+    """Extend a kept selection (:func:`_nearest_entry`) with ``d``, the distances of the
+    reaches from its measured-th on, to ``n`` reaches measured: the (at most ``cap``) nearest
+    within distance 1, ties by the order they joined (a reach beyond the ``cap`` nearest
+    never enters again: reaches only join)."""
+    idx = np.flatnonzero(d <= 1.0)
+    if len(idx):
+        idx = idx[np.argsort(d[idx], kind="stable")][:cap]
+        items = entry[2] + [(float(d[j]), entry[0] + int(j)) for j in idx]
+        items.sort()
+        entry[2] = items[:cap]
+        entry[1] = [i for _, i in entry[2]]
+    entry[0] = n
+
+
 def _plane_code(plane: bool | None) -> float:
     """A reach plane as a number: 1 the raised plane, 0 the table plane, -1 not reachable."""
     return -1.0 if plane is None else float(plane)
@@ -789,7 +798,8 @@ class _HeardCount:
     """Per remembered reach for one kind (by index): its schema when counted, its
     activations, and per word heard after it its activation-weighted probability (0 where
     not heard); ``stale``: reaches whose schema has changed since; ``unresolved``: reaches
-    with no schema yet."""
+    with no schema yet; ``counted``: the count (:meth:`SocialValues._heard_counts`), None
+    until taken again."""
 
     def __init__(self) -> None:
         self.n = 0
@@ -798,6 +808,7 @@ class _HeardCount:
         self.words: dict[str, np.ndarray] = {}
         self.stale: set[int] = set()
         self.unresolved: set[int] = set()
+        self.counted: tuple[dict[str, float], float] | None = None
 
     def grow(self, n: int) -> None:
         """Make room for ``n`` reaches."""

@@ -174,10 +174,6 @@ def test_changed_since_names_each_change_in_order():
     """Every version of the memory is one change of one schema: ``changed_since`` lists
     the ids changed after a version, in order (for caches that keep what changes leave
     alone), and refuses a version the memory never had."""
-    import pytest
-
-    from socialpoint.agents import MotorAction, SchemaMemory, effector
-
     m = SchemaMemory()
     v0 = m.version
     a = m.record([], MotorAction(1), [effector(3)]).schema

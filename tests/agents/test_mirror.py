@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from socialpoint.agents import (
     MotorAction,
     SchemaMemory,
@@ -109,8 +111,6 @@ def test_links_kept_by_schema_agree_with_the_links_after_goals_come_and_go():
     """Each schema's links are indexed so that a changed goal drops its links without a scan:
     after goals are made, lost and made again on both sides, every schema's ``linked`` ids
     are those the set of links names, and lost links are gone from both."""
-    import numpy as np
-
     rng = np.random.default_rng(7)
     m = SchemaMemory()
     fields = (10, 20, 30)
