@@ -542,28 +542,32 @@ class SocialValues:
         return s
 
     def word_goal(self, kind: str, heard: frozenset[Condition]) -> float:
-        """What the words in ``heard`` say of ``kind``, from the robot's own experience: of
-        how often its reaches for each kind of object were followed by hearing them, the
-        share that falls to ``kind`` — an estimate of "which kind brings these words", 1
-        when only reaches for ``kind`` ever did, 1 / kinds when the words follow every
-        kind alike. How often is counted over every reach it made since others were seen,
-        from anywhere and for the object anywhere (``$x`` over places): its schemas'
-        post-condition probabilities, activation-weighted (summed over the words).
+        """What the words in ``heard`` say of ``kind``, from the robot's own experience: each
+        word is a goal of its own (:meth:`_word_share`), and what they say is the sum — so
+        a word that follows every kind alike (a request word said with every request) adds
+        nothing, and does not drown the one beside it that names a kind."""
+        return sum(self._word_share(kind, str(c.args[0]))
+                   for c in sorted(heard, key=lambda c: str(c.args[0])))
+
+    def _word_share(self, kind: str, word: str) -> float:
+        """What hearing ``word`` says of ``kind``: of how often its reaches for each kind of
+        object were followed by hearing it, the share that falls to ``kind`` — an estimate
+        of "which kind brings this word", 1 when only reaches for ``kind`` ever did, 1 /
+        kinds when it follows every kind alike. How often is counted over every reach it
+        made since others were seen, from anywhere and for the object anywhere (``$x`` over
+        places): its schemas' post-condition probabilities, activation-weighted.
 
         A word is relied on only where its experience says it goes with that kind: 0 unless
-        reaches for ``kind`` were followed by the words more often than reaches for the
-        other kinds by at least ``word_reliability`` standard errors (a two-proportion z
-        over the activations) — words that follow every kind alike, as shuffled ones do,
-        say nothing, not whatever their noise favours. Memoised until the memory changes;
-        0 if no reach was ever followed by them."""
-        words = [str(c.args[0]) for c in heard]
-        counts = {k: (sum(hits.get(w, 0.0) for w in words), acts)
-                  for k, (hits, acts) in self._heard_counts().items()}
+        reaches for ``kind`` were followed by it more often than reaches for the other kinds
+        by at least ``word_reliability`` standard errors (a two-proportion z over the
+        activations) — words that follow every kind alike, as shuffled ones do, say
+        nothing, not whatever their noise favours. 0 if no reach was ever followed by it."""
+        counts = {k: (hits.get(word, 0.0), acts) for k, (hits, acts) in self._heard_counts().items()}
         hits, acts = counts.get(kind, (0.0, 0.0))
         all_hits = sum(h for h, _ in counts.values())
         all_acts = sum(a for _, a in counts.values())
         if not hits or all_acts <= acts:
-            return 0.0                      # never followed by them, or no other kind
+            return 0.0                      # never followed by it, or no other kind
         rest = (all_hits - hits) / (all_acts - acts)
         pooled = all_hits / all_acts
         se = math.sqrt(max(pooled * (1.0 - pooled), 0.0) * (1.0 / acts + 1.0 / (all_acts - acts)))

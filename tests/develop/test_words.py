@@ -109,6 +109,27 @@ def test_a_word_goes_with_the_kind_whose_reaches_brought_it_from_anywhere():
     assert shuffled.word_goal("ball", ball_word) == pytest.approx(0.6)
 
 
+def test_a_word_that_follows_every_kind_does_not_drown_the_one_that_names_a_kind():
+    """She says "give ball": the request word followed reaches for every kind alike (it
+    says nothing), the object word only the ball's — together they say what the object
+    word says alone, where pooling their counts would have thinned it below reliance."""
+    agent = _robot_in_stage_5()
+    a, b, e, a2, b2 = _map(agent, BALL, BLOCK, FINGER, (420, 330), (600, 330))
+    _reached(agent, "ball", a, e, ("give", "ball"), times=10)
+    _reached(agent, "ball", a2, e, ("give",), times=10)
+    _reached(agent, "block", b, e, ("give", "block"), times=10)
+    _reached(agent, "block", b2, e, ("give",), times=10)
+    ball_word, give = frozenset({heard("ball")}), frozenset({heard("give")})
+    both = frozenset({heard("give"), heard("ball")})
+    assert agent.word_goal("ball", give) == 0.0 and agent.word_goal("block", give) == 0.0
+    assert agent.word_goal("ball", ball_word) == pytest.approx(1.0)
+    assert agent.word_goal("ball", both) == pytest.approx(agent.word_goal("ball", ball_word))
+    assert agent.word_goal("block", both) == 0.0
+    # two words that each name a kind each say theirs
+    two = frozenset({heard("ball"), heard("block")})
+    assert agent.word_goal("ball", two) == agent.word_goal("block", two) == pytest.approx(1.0)
+
+
 @pytest.mark.parametrize("word", ["ball", "block"])
 def test_in_task_mode_a_heard_word_turns_the_robot_to_its_kind(word):
     """The other kind is worth more, so unasked the robot goes there; hearing the word of
