@@ -175,8 +175,10 @@ Version history
   ``p_help_silent``, no fetch on "<request> X"); off by default, bytes as before. A
   caregiver who expects sentences (``HumanConfig(expect_sentences=True)``, stage 7): any
   gesture ``p_help_silent``, "<request> X" fetched as before; a request in words alone
-  (``HumanConfig(request_in_words=True)``, an evaluation's): she says "<request> <kind>"
-  and keeps her hand at her seat; both off by default, bytes as before. Objects at rest
+  (``HumanConfig(p_words_only=1.0)``, an evaluation's; 0.5, stage 7's): she says
+  "<request> <kind>" and holds her hand out open to the objects in the robot's reach,
+  pointing at none (the ``request`` event says ``in_words``); off by default, bytes as
+  before. Objects at rest
   sleep in the physics (``PhysicsConfig(sleep_at_rest=True)``, the default since
   2026-12-23): frozen where they lie until touched or moved, which changes the floats of
   every episode with objects; ``PhysicsConfig(sleep_at_rest=False)`` gives the bytes of

@@ -321,10 +321,15 @@ class HumanConfig:
         heed_asking: She hears a robot's request word: off, she answers every gesture with
             ``p_help_silent`` when she ``expect_asking`` whatever is said, and fetches on no
             robot's "<request> X" (stage 6's control, in which asking makes no difference).
-        request_in_words: She requests in words only (an evaluation's two-word request,
-            stage 7): she says "<request> <kind>" (needs ``speak``) and keeps her hand at her
-            seat instead of holding it out to the object; she takes the object once it has
-            come ``TAKE_DISTANCE`` nearer to her, as any request.
+        p_words_only: The probability that a request she makes is in words only (stage 7's
+            caregiver, 0.5; an evaluation's two-word request, 1): she says "<request>
+            <kind>" (needs ``speak``) and, instead of holding her hand out to the object,
+            holds it out open to the objects in that robot's reach (``REQUEST_STOP`` short
+            of their centre, on the line from her seat), pointing at none of them, and says
+            it again at every step she waits; she takes the object once it has come
+            ``TAKE_DISTANCE`` nearer her open hand (a gesture's request: nearer her seat,
+            along the line her hand is held out on). A draw is made only when it is
+            strictly between 0 and 1.
         expect_sentences: Stage 7's caregiver (two-word sentences): she expects a robot to
             say what it wants. A robot's "<request> X" she answers by fetching an X beyond
             its reach (``p_help``, with ``speak`` and ``fetch``, as before); a pointing
@@ -358,7 +363,7 @@ class HumanConfig:
     p_help_silent: float = 0.3
     heed_asking: bool = True
     expect_sentences: bool = False
-    request_in_words: bool = False
+    p_words_only: float = 0.0
 
     @property
     def comes_and_goes(self) -> bool:
@@ -368,8 +373,7 @@ class HumanConfig:
 
     def __post_init__(self) -> None:
         for name in ("present", "fetch", "request", "speak", "shuffle_words", "demonstrate",
-                     "expect_asking", "heed_asking", "expect_sentences",
-                     "request_in_words"):
+                     "expect_asking", "heed_asking", "expect_sentences"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
         integer("present_every", self.present_every, lo=1, hi=MAX_EPISODE_LENGTH)
@@ -393,8 +397,10 @@ class HumanConfig:
             raise ValueError(f"say_first must be a tuple of meanings, got {self.say_first!r}")
         if self.say_first and not self.speak:
             raise ValueError(f"say_first {self.say_first!r} needs speak = true")
-        if self.request_in_words and not self.speak:
-            raise ValueError("request_in_words needs speak = true (she asks in words only)")
+        _probability("p_words_only", self.p_words_only)
+        if self.p_words_only > 0 and not self.speak:
+            raise ValueError(f"p_words_only {self.p_words_only!r} needs speak = true "
+                             "(she asks in words only)")
         integer("demonstrate_after", self.demonstrate_after, lo=0, hi=MAX_EPISODE_LENGTH)
         number("demonstrate_push (m)", self.demonstrate_push, lo=0.01, hi=0.5)
         if self.present_through is not None:

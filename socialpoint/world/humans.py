@@ -21,7 +21,13 @@ Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
   the request word with ``p_help``, a silent one only with ``p_help_silent`` (with
   ``heed_asking`` off she hears no robot's words: every gesture ``p_help_silent``);
 * **expect_sentences** — stage 7's: she answers "<request> X" by fetching X (``p_help``),
-  any gesture only with ``p_help_silent``.
+  any gesture only with ``p_help_silent``;
+* **words only** (``p_words_only``, the share of her requests; 1 for an evaluation's) — she
+  requests in words alone, "<request> <kind>", her open hand held out to the objects in
+  the robot's reach (short of their centre), pointing at none: only the words say which
+  she wants, and she says them again at every step she waits (a gesture stays; words
+  are gone once said); she takes it once it has come ``TAKE_DISTANCE`` nearer her open
+  hand.
 
 Presence (``HumanConfig.p_present``, ``p_attending``, ``presence_every``): she comes and
 goes, and looks at the table or away, on a schedule drawn from her own presence generator
@@ -137,6 +143,8 @@ class _Request:
     shown_by: int | None = None        # the human showing how it is answered
     towards: np.ndarray | None = None  # asked for another robot: where her hand waits (xy)
     for_robot: int | None = None       # asked for another robot: that robot
+    open_hand: bool = False            # asked in words only: her hand held out to no object
+    said: tuple[str, ...] = ()         # the words she asked with (repeated while she waits)
 
 
 @dataclass
@@ -452,18 +460,20 @@ class ScriptedHuman:
 
     # -- behaviours -------------------------------------------------------------------
 
-    def _say(self, world: World, *meanings: str) -> None:
+    def _say(self, world: World, *meanings: str) -> tuple[str, ...]:
         """Say the words of ``meanings`` (object kinds, :data:`REQUEST`) in the table's
-        vocabulary."""
-        if self.cfg.speak:
-            if self.cfg.shuffle_words:              # the control: words name nothing
-                kinds = sorted({o.kind for o in world.scene.objects})
-                meanings = tuple(m if m == REQUEST
-                                 else kinds[int(self.words_rng.integers(len(kinds)))]
-                                 for m in meanings)
-            words = [world.cfg.vocabulary.word(m) for m in meanings]
-            self.said.extend(words)
-            world.log_event("said", human=self.index, words=words)
+        vocabulary; the words said (none if she does not speak)."""
+        if not self.cfg.speak:
+            return ()
+        if self.cfg.shuffle_words:                  # the control: words name nothing
+            kinds = sorted({o.kind for o in world.scene.objects})
+            meanings = tuple(m if m == REQUEST
+                             else kinds[int(self.words_rng.integers(len(kinds)))]
+                             for m in meanings)
+        words = [world.cfg.vocabulary.word(m) for m in meanings]
+        self.said.extend(words)
+        world.log_event("said", human=self.index, words=words)
+        return tuple(words)
 
     def _drop_point(self, world: World, robot: int) -> np.ndarray:
         """Where to put a fetched object: ``drop_at`` in front of robot ``robot``, or the
@@ -573,16 +583,21 @@ class ScriptedHuman:
         if not candidates:
             return
         robot, obj = candidates[int(self.rng.integers(len(candidates)))]
-        stop, dist = self._short_of(world.scene.position(obj))
-        if self.cfg.request_in_words:           # no gesture: her hand stays at her seat
-            self.state.request = _Request(obj, robot, dist, self.cfg.request_timeout,
-                                          started=step)
+        p = self.cfg.p_words_only
+        words_only = p >= 1.0 or (p > 0.0 and bool(self.rng.random() < p))
+        if words_only:
+            # an open hand held out to the robot's objects, pointing at none of them: short
+            # of the centre of every object she could ask it for
+            mine = [world.scene.position(o)[:2] for r, o in candidates if r == robot]
+            stop, _ = self._short_of(np.mean(mine, axis=0))
         else:
-            self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
-            self.state.request = _Request(obj, robot, None, self.cfg.request_timeout,
-                                          started=step)
-        self._say(world, REQUEST, obj.kind)
-        world.log_event("request", human=self.index, robot=robot, object=obj.name)
+            stop, _ = self._short_of(world.scene.position(obj))
+        self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
+        self.state.request = _Request(obj, robot, None, self.cfg.request_timeout,
+                                      started=step, open_hand=words_only)
+        self.state.request.said = self._say(world, REQUEST, obj.kind)
+        world.log_event("request", human=self.index, robot=robot, object=obj.name,
+                        **({"in_words": True} if words_only else {}))
 
     def _demonstrate(self, world: World, step: int) -> bool:
         """Show a give to the robots watching (``cfg.demonstrate``): for the first other
@@ -650,7 +665,7 @@ class ScriptedHuman:
         if req.start_distance is None:
             self._arrive(world, req, pos)
             return False
-        dist = float(np.linalg.norm(pos[:2] - self.rest[:2]))
+        dist = float(np.linalg.norm(pos[:2] - self._receiver(req)))
         if dist > req.start_distance - TAKE_DISTANCE:
             return False
         world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
@@ -669,9 +684,17 @@ class ScriptedHuman:
         measured from where the object lies now (a robot may have moved it while her hand
         was on its way), and if it no longer lies ``REQUEST_STOP`` from her hand she holds
         her hand out to it again, that far short of where it is."""
+        if req.open_hand:                      # her open hand stays where it is
+            req.start_distance = float(np.linalg.norm(pos[:2] - self._receiver(req)))
+            return
         stop, req.start_distance = self._short_of(pos)
         if float(np.linalg.norm(stop - self.hand_pos[:2])) > REAIM_DISTANCE:
             self.state.motions.append(_Motion(np.array([stop[0], stop[1], 0.10]), blocking=True))
+
+    def _receiver(self, req: _Request) -> np.ndarray:
+        """Where "nearer to her" is measured from (table plane): her seat, or for a request
+        in words alone the open hand she holds out to receive it."""
+        return self.hand_pos[:2] if req.open_hand else self.rest[:2]
 
     def _short_of(self, pos: np.ndarray) -> tuple[np.ndarray, float]:
         """Where her hand waits for an object at ``pos`` (``REQUEST_STOP`` short of it on the
@@ -738,6 +761,9 @@ class ScriptedHuman:
         if req.steps_left <= 0:               # not settled last step (it timed out)
             self._end_request(world, req)
             self.state.motions.append(_Motion(self.rest.copy(), blocking=False))
+        elif req.open_hand and req.said:      # asked in words alone: she says it again
+            self.said.extend(req.said)
+            world.log_event("said", human=self.index, words=list(req.said))
 
     def _move(self, world: World, dt: float) -> None:
         motions = self.state.motions

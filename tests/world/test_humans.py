@@ -570,24 +570,75 @@ def test_a_caregiver_who_expects_sentences_answers_words_not_points():
     w.close()
 
 
-def test_a_request_in_words_keeps_her_hand_home_and_takes_what_comes_nearer():
-    """An evaluation's two-word request: she says "give block", her hand stays at her seat
-    (no gesture), and she takes the block once it has come 4 cm nearer to her."""
+def test_a_request_in_words_holds_an_open_hand_to_no_object_and_takes_what_comes_nearer():
+    """An evaluation's two-word request: she says "give <kind>" and holds her hand out open
+    to the objects in the robot's reach, short of their centre — as far from either object
+    as from the other, so the hand says not which — and takes the one she asked for once it
+    has come 4 cm nearer her open hand."""
     w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
-                           request_timeout=5, speak=True, request_in_words=True))
-    obj = w.scene.objects[0]
-    w.scene.place(obj, w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
+                           request_timeout=5, speak=True, p_words_only=1.0),
+               blocks=1, balls=1)
+    block, ball = w.scene.objects
+    w.scene.place(block, w.arms[0].to_world(np.array([0.3, 0.08, 0.0]))[:2])
+    w.scene.place(ball, w.arms[0].to_world(np.array([0.3, -0.08, 0.0]))[:2])
     human = w.humans[0]
     report = w.step([None], [], 0)
-    assert any(e["event"] == "request" for e in report.events)
-    assert human.said == ["give", "block"]
-    assert np.linalg.norm(human.hand_pos - human.rest) < 1e-9          # no gesture
-    pos = w.scene.position(obj)[:2]
-    towards = (human.rest[:2] - pos) / np.linalg.norm(human.rest[:2] - pos)
-    w.scene.place(obj, pos + 0.02 * towards)                             # not near enough
+    (req,) = [e for e in report.events if e["event"] == "request"]
+    asked = block if req["object"] == block.name else ball
+    other = ball if asked is block else block
+    assert human.said == ["give", asked.kind]
+    hand = human.hand_pos[:2]
+    centre = (w.scene.position(block)[:2] + w.scene.position(ball)[:2]) / 2
+    assert np.linalg.norm(hand - human.rest[:2]) > 0.1                # held out, not at home
+    assert np.linalg.norm(centre - hand) == pytest.approx(0.12, abs=0.01)
+    d_asked = np.linalg.norm(w.scene.position(asked)[:2] - hand)
+    d_other = np.linalg.norm(w.scene.position(other)[:2] - hand)
+    assert d_asked == pytest.approx(d_other, abs=0.01)                # pointing at neither
+    def towards(obj):
+        pos = w.scene.position(obj)[:2]
+        return pos, (hand - pos) / np.linalg.norm(hand - pos)
+
+    start = w.scene.position(asked)[:2].copy()
+    for obj in (other, asked):
+        pos, d = towards(obj)
+        w.scene.place(obj, pos + 0.02 * d)                            # not near enough
     assert "took" not in [e["event"] for e in w.step([None], [], 1).events]
-    w.scene.place(obj, pos + 0.045 * towards)
-    assert [e["event"] for e in w.step([None], [], 2).events].count("took") == 1
-    with pytest.raises(ValueError, match="request_in_words needs speak"):
-        HumanConfig(request_in_words=True)
+    assert np.linalg.norm(human.hand_pos[:2] - hand) < 1e-6           # nor held out anew
+    assert human.said == ["give", asked.kind]                         # said again, waiting
+    pos, d = towards(other)
+    w.scene.place(other, pos + 0.03 * d)                              # the other: not taken
+    assert "took" not in [e["event"] for e in w.step([None], [], 2).events]
+    pos, d = towards(asked)
+    w.scene.place(asked, pos + 0.025 * d)          # 4.5 cm nearer her hand in all ...
+    seat = human.rest[:2]
+    came = np.linalg.norm(start - seat) - np.linalg.norm(w.scene.position(asked)[:2] - seat)
+    assert came < 0.04                             # ... but less than 4 cm nearer her seat
+    took = [e for e in w.step([None], [], 3).events if e["event"] == "took"]
+    assert [e["object"] for e in took] == [asked.name]
+    with pytest.raises(ValueError, match="p_words_only 1.0 needs speak"):
+        HumanConfig(p_words_only=1.0)
     w.close()
+
+
+def test_stage_7s_caregiver_asks_in_words_alone_as_often_as_she_is_told_to():
+    """``p_words_only``: the share of her requests made with an open hand (words alone);
+    0 and 1 are all gestures and all words, and it needs her to speak."""
+    def hands(p: float) -> list[bool]:
+        w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                               request_timeout=1, speak=True, p_words_only=p))
+        obj = w.scene.objects[0]
+        out = []
+        for step in range(40):
+            w.scene.place(obj, w.arms[0].to_world(np.array([0.3, 0.0, 0.0]))[:2])
+            report = w.step([None], [], step)
+            out += [e.get("in_words", False) for e in report.events if e["event"] == "request"]
+        w.close()
+        return out
+    for p, lo, hi in ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.5, 0.2, 0.8)):
+        got = hands(p)
+        assert len(got) >= 10
+        assert lo <= np.mean(got) <= hi
+    with pytest.raises(ValueError, match="p_words_only 0.5 needs speak"):
+        HumanConfig(p_words_only=0.5)
+    with pytest.raises(ValueError, match="p_words_only"):
+        HumanConfig(speak=True, p_words_only=1.5)
