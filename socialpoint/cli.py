@@ -319,10 +319,11 @@ def build_parser() -> argparse.ArgumentParser:
                  "words; 6: and the request word; 7: and two-word requests) with a helpful "
                  "caregiver, and the control of its last stage (stage 3: a caregiver who never "
                  "fetches; stage 4: 'others' never lifted; stage 5: words shuffled; stages 6-7: "
-                 "words never heeded) (~1-2 min; stage 5 ~5 min; stage 6 ~7 min; stage 7 ~9 "
-                 "min)",
+                 "words never heeded, and for stage 7's give_comprehension words shuffled too) "
+                 "(~1-2 min; stage 5 ~5 min; stage 6 ~7 min; stage 7 ~11 min)",
                  "DIR/report.json, DIR/agent.json and DIR/agent_control.json (the whole trained "
-                 "robots, for `socialpoint evaluate`), DIR/memory.json, DIR/memory_control.json, "
+                 "robots, for `socialpoint evaluate`; stage 7 also DIR/agent_control_2.json, words "
+                 "shuffled), DIR/memory.json, DIR/memory_control.json, "
                  "DIR/schema_growth.png (Fig. 3), DIR/teaching.png, DIR/visual_fields.png (Fig. 4), "
                  "DIR/schemas.txt (paper §V tables), DIR/episodes.gif.")
     de.add_argument("--seed", type=SEED, default=0, help="root seed of training and evaluation")

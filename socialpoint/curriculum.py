@@ -32,7 +32,11 @@ from socialpoint.contract import KINDS, NOMINAL_WIDTH, OBJECT_KINDS, OWNERS
 
 #: Caregiver behaviours a stage can switch on (fields of ``world.config.HumanConfig``).
 BEHAVIOURS: frozenset[str] = frozenset({"present", "fetch", "request", "speak", "demonstrate",
-                                        "expect_asking", "expect_sentences"})
+                                        "expect_asking", "expect_sentences", "words_only"})
+#: Stage 7's caregiver (behaviour ``words_only``): the share of her requests made in words
+#: alone ("<request> <kind>", an open hand held out to the robot's objects, pointing at
+#: none; ``HumanConfig.p_words_only``) — the words replacing the gesture (paper §I.A.7).
+WORDS_ONLY_SHARE: float = 0.5
 
 
 def touch_success(before: Mapping[str, np.ndarray] | None, after: Mapping[str, np.ndarray], *,
@@ -159,6 +163,8 @@ class Stage:
         training_measures: Measures taken from the training record (not re-evaluable
             from a saved robot), e.g. behaviour during play.
         control: The stage's control, or None.
+        more_controls: Further controls, each removing another social ingredient of the
+            stage (a measure is reported for one control only).
         saturates: How the robot's LCAS staging decides the stage is over: ``"novelty"``
             (few of the last steps learnt something) or ``"plateau"`` (its rate of
             surprises stopped falling; ``agents.staging``).
@@ -173,6 +179,7 @@ class Stage:
     measures: tuple[str, ...] = ()
     training_measures: tuple[str, ...] = ()
     control: Control | None = None
+    more_controls: tuple[Control, ...] = ()
     label: str = field(default="")
     saturates: str = "novelty"
 
@@ -182,9 +189,20 @@ class Stage:
                              f"got {self.saturates!r}")
         if self.success not in SUCCESS:
             raise ValueError(f"stage {self.number}: unknown success signal {self.success!r}")
+        if self.more_controls and self.control is None:
+            raise ValueError(f"stage {self.number}: more_controls without a control")
+        reported = [m for c in self.controls for m in c.measures]
+        if len(set(reported)) < len(reported):
+            raise ValueError(f"stage {self.number}: a measure is reported for two controls "
+                             f"({sorted(m for m in set(reported) if reported.count(m) > 1)})")
         if not self.label:
             what = self.lifts if self.lifts is not None else "start"
             object.__setattr__(self, "label", f"{what} (stage {self.number})")
+
+    @property
+    def controls(self) -> tuple[Control, ...]:
+        """Every control of the stage, its ``control`` first (empty if none)."""
+        return () if self.control is None else (self.control, *self.more_controls)
 
 
 #: The stages on main, in order. Stage k + 1 begins when the robot's controller lifts
@@ -236,11 +254,15 @@ CURRICULUM: tuple[Stage, ...] = (
     Stage(number=7, name="two-word sentences", paper="§I.A.7", lifts="sentences",
           setup=Setup(objects=True, caregiver=frozenset({"present", "fetch", "request",
                                                          "demonstrate", "speak",
-                                                         "expect_sentences"})),
+                                                         "expect_sentences", "words_only"})),
           success="given",
-          measures=("speech_requests", "word_production", "give_comprehension"),
+          measures=("speech_requests", "word_production", "give_comprehension",
+                    "give_comprehension_named_first"),
           control=Control(name="words never heeded", changes={"heed_asking": False},
                           measures=("speech_requests", "word_production")),
+          more_controls=(Control(name="words shuffled", changes={"shuffle_words": True},
+                                 measures=("give_comprehension",
+                                           "give_comprehension_named_first")),),
           label="sentences (stage 7)"),
 )
 

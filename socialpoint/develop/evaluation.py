@@ -214,8 +214,9 @@ class RequestTrial:
     Attributes:
         asked: The object she asked for; None if she asked another robot.
         given: She took it.
-        start: Each object's distance (m, table plane) from her seat when she asked.
-        rest: Her hand's resting place (world, m).
+        start: Each object's distance (m, table plane) from ``rest`` when she asked.
+        rest: Where "nearer to her" is measured from (world, m, table plane): her hand's
+            resting place, or for a request in words alone her open hand held out.
         infos: The robot's ``infos`` after its last action.
         touched: The objects the robot's finger touched while answering, in the order it
             first touched them.
@@ -255,7 +256,9 @@ def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
         asked = None                 # the random start itself gave it: not an answer to judge
     if asked is None:
         return RequestTrial(None, False, {}, np.zeros(2), infos[agent])
-    rest = env.world.humans[asked["human"]].rest[:2].copy()
+    her = env.world.humans[asked["human"]]
+    # "nearer to her": to her seat, or for a request in words alone to her open hand
+    rest = (her.hand_pos if asked.get("in_words") else her.rest)[:2].copy()
     start = {n: float(np.linalg.norm(np.asarray(p[:2]) - rest))
              for n, p in infos[agent]["object_positions"].items()}
     state, given = policy.initial_state(), False
@@ -285,23 +288,27 @@ def giving_measure(s: EvalSession) -> dict[str, Any]:
 
 
 #: The caregiver of the two-word requests: she says "<request> <kind>" and makes no gesture.
-WORD_REQUESTER = replace(REQUESTER, speak=True, request_in_words=True)
+WORD_REQUESTER = replace(REQUESTER, speak=True, p_words_only=1.0)
 
 
 def give_comprehension_measure(s: EvalSession) -> dict[str, Any]:
     """``give_comprehension`` (and ``give_comprehension_wrong``): as ``giving_success``, but
-    the caregiver asks in words only — "<request> <kind>", her hand kept at her seat, no
-    pointing — so only the words say which object she wants."""
+    the caregiver asks in words only — "<request> <kind>", her open hand held out to all the
+    objects in the robot's reach, pointing at none — so only the words say which object
+    she wants. ``give_comprehension_named_first``: the share of those trials in which the
+    first object the robot's finger touched was the one she named (what it understood,
+    given or not; chance is about 1 / kinds)."""
     return _giving(s, WORD_REQUESTER, "give_comprehension", "give_comprehension_wrong",
-                   "give_comprehension_trials")
+                   "give_comprehension_trials", first_key="give_comprehension_named_first")
 
 
 def _giving(s: EvalSession, requester: HumanConfig, success: str, wrong_key: str,
-            trials_key: str) -> dict[str, Any]:
+            trials_key: str, *, first_key: str | None = None) -> dict[str, Any]:
     if not s.env.world.humans:
-        return {success: None, wrong_key: None, trials_key: 0}
+        return {success: None, wrong_key: None, trials_key: 0,
+                **({first_key: None} if first_key else {})}
     layout = dict.fromkeys(s.names, Placement("in_reach", robot=s.index))
-    given = wrong = trials = 0
+    given = wrong = trials = first = 0
     for _ in range(4 * s.cfg.eval_trials):
         if trials == s.cfg.eval_trials:
             break
@@ -311,11 +318,15 @@ def _giving(s: EvalSession, requester: HumanConfig, success: str, wrong_key: str
             continue                                          # she asked another robot
         trials += 1
         given += trial.given
+        first += bool(trial.touched) and trial.touched[0] == trial.asked
         if not trial.given:
             wrong += any(n != trial.asked for n in trial.moved_to_her())
-    return {success: given / trials if trials else None,
-            wrong_key: wrong / trials if trials else None,
-            trials_key: trials}
+    out = {success: given / trials if trials else None,
+           wrong_key: wrong / trials if trials else None,
+           trials_key: trials}
+    if first_key:
+        out[first_key] = first / trials if trials else None
+    return out
 
 
 def requester_seating(env: SocialPointEnv, index: int) -> tuple[int, ...] | None:
@@ -567,6 +578,7 @@ MEASURES: dict[str, Measure] = {
     "speech_requests": speech_measure,
     "word_production": speech_measure,
     "give_comprehension": give_comprehension_measure,
+    "give_comprehension_named_first": give_comprehension_measure,
 }
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import copy
 import json
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -19,7 +19,7 @@ from socialpoint.agents.agent_file import SavedAgent, load_agent
 from socialpoint.agents.persistence import save_memory
 from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of, with_last_stage
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
-from socialpoint.curriculum import PRESENCE_POINTING, PRESENCE_VALUES, stage
+from socialpoint.curriculum import PRESENCE_POINTING, PRESENCE_VALUES, Control, stage
 from socialpoint.develop.evaluation import evaluate, training_metrics
 from socialpoint.develop.report import (
     fields_panels,
@@ -43,7 +43,7 @@ from socialpoint.io import write_bytes_atomic, write_json_atomic, write_text_ato
 from socialpoint.world.config import HumanConfig, Placement
 
 #: What ``socialpoint develop`` and ``socialpoint evaluate`` write.
-AGENT_FILE, CONTROL_AGENT_FILE = "agent.json", "agent_control.json"
+AGENT_FILE = "agent.json"
 #: The saved stage-3 robot that asked in ``giving_success_robot_requester`` (stage-4 runs).
 REQUESTER_FILE = "requester.json"
 
@@ -173,10 +173,13 @@ def always_present(cfg: DevelopConfig) -> DevelopConfig | None:
 
 
 def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, wall: float,
-                 present: DevelopmentOutcome | None = None) -> dict[str, Any]:
+                 present: DevelopmentOutcome | None = None,
+                 more: Sequence[DevelopmentOutcome | None] = ()) -> dict[str, Any]:
     """The ``report.json`` content: the student's keys, then ``<measure>_control`` for the
-    control's measures (the curriculum's control of the last stage), then, for a caregiver
-    who comes and goes, ``<presence measure>_always_present`` (:func:`always_present`)."""
+    control's measures (the curriculum's control of the last stage) and for those of its
+    further controls (``more``, in ``Stage.more_controls`` order; each described under
+    ``more_controls``), then, for a caregiver who comes and goes, ``<presence
+    measure>_always_present`` (:func:`always_present`)."""
     cfg = main.config
     n_fields = main.training.contexts[main.training.student].n_motor_fields
     report: dict[str, Any] = {"seed": cfg.seed, "steps": cfg.steps, "vision": cfg.vision,
@@ -185,12 +188,14 @@ def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, w
     report.update(robot_report(main.agent, main.metrics, main.training.lifts, n_fields))
     ctl = stage(cfg.stages).control
     if control is not None and ctl is not None:
-        for key in ctl.measures:
-            report[f"{key}_control"] = control.metrics.get(key)
-        report["control"] = {"removes": ctl.name, "changes": dict(ctl.changes),
-                             "stage_lifted_at_step": stage_lifts(control.training.lifts),
-                             "schemas": summary_of(control.agent).get("schemas"),
-                             "counter_examples": summary_of(control.agent).get("counter_examples")}
+        report.update(_control_keys(ctl, control))
+        report["control"] = _control_summary(ctl, control)
+    extra = [(c, o) for c, o in zip(stage(cfg.stages).more_controls[:len(more)], more,
+                                    strict=True) if o is not None]
+    for c, o in extra:
+        report.update(_control_keys(c, o))
+    if extra:
+        report["more_controls"] = [_control_summary(c, o) for c, o in extra]
     if present is not None:
         for k in PRESENCE_POINTING + PRESENCE_VALUES:
             report[f"{k}_always_present"] = present.metrics.get(k)
@@ -199,6 +204,17 @@ def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, w
     report.update({"p_help": cfg.p_help, "train_seconds": round(main.training.wall_seconds, 2),
                    "wall_seconds": round(wall, 2), "config": cfg.to_dict()})
     return report
+
+
+def _control_keys(ctl: Control, outcome: DevelopmentOutcome) -> dict[str, Any]:
+    return {f"{key}_control": outcome.metrics.get(key) for key in ctl.measures}
+
+
+def _control_summary(ctl: Control, outcome: DevelopmentOutcome) -> dict[str, Any]:
+    return {"removes": ctl.name, "changes": dict(ctl.changes),
+            "stage_lifted_at_step": stage_lifts(outcome.training.lifts),
+            "schemas": summary_of(outcome.agent).get("schemas"),
+            "counter_examples": summary_of(outcome.agent).get("counter_examples")}
 
 
 def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
@@ -338,26 +354,31 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
 
     t0 = time.perf_counter()
     runs = [("main", cfg)]
-    if stage(cfg.stages).control is not None:
-        runs.append(("control", cfg.control()))
+    # run label -> what its control removes: "control", then "control_2", ...
+    names = {"control" if i == 0 else f"control_{i + 1}": ctl.name
+             for i, ctl in enumerate(stage(cfg.stages).controls)}
+    runs += [(label, cfg.control(i)) for i, label in enumerate(names)]
     if always_present(cfg) is not None:
         runs.append(("always_present", always_present(cfg)))
     outcomes: dict[str, DevelopmentOutcome] = {}
     requester = None                  # the control is asked by the main run's stage-3 robot
     for label, c in runs:
         title = {"main": "develop", "always_present": "caregiver always there"}.get(
-            label, f"control: {stage(cfg.stages).control.name}")
+            label, f"control: {names.get(label)}")
         with Progress(total=c.steps, label=title, enabled=progress) as bar:
             outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
                                           measure_stages=cfg.stages, requester=requester)
         if label == "main":
             requester = stage3_requester(outcomes[label].training)
     main, control = outcomes["main"], outcomes.get("control")
-    report = build_report(main, control, time.perf_counter() - t0, outcomes.get("always_present"))
+    more = [outcomes[label] for label in list(names)[1:]]
+    report = build_report(main, control, time.perf_counter() - t0, outcomes.get("always_present"),
+                          more)
     if requester is not None:
         write_doc(out / REQUESTER_FILE, requester)
-    for outcome, agent_file, memory_file in ((main, AGENT_FILE, "memory.json"),
-                                             (control, CONTROL_AGENT_FILE, "memory_control.json")):
+    files = [(main, AGENT_FILE, "memory.json")]          # a control's: agent_control.json, ...
+    files += [(outcomes[label], f"agent_{label}.json", f"memory_{label}.json") for label in names]
+    for outcome, agent_file, memory_file in files:
         if outcome is None:
             continue
         if outcome.agent_document is not None:
@@ -365,8 +386,7 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
         memory = memory_of(outcome.agent)
         if memory is not None:
             save_memory(memory, out / memory_file)
-    labels = {"main": caregiver_label(cfg), "control": stage(cfg.stages).control.name
-              if control is not None else "", "always_present": "caregiver always there"}
+    labels = {"main": caregiver_label(cfg), "always_present": "caregiver always there", **names}
     write_bytes_atomic(out / "schema_growth.png", schema_growth_png(
         {labels[k]: o.training for k, o in outcomes.items()}))
     write_bytes_atomic(out / "teaching.png", teaching_png(report, main_label=labels["main"]))
@@ -389,7 +409,8 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
                       ("giving_success_robot_requester", "to a robot requester"),
                       ("word_comprehension", "words understood"),
                       ("asks_when_pointing", "asks with its points"),
-                      ("speech_requests", "requests in words")):
+                      ("speech_requests", "requests in words"),
+                      ("give_comprehension", "gives on two-word requests")):
         if report.get(key) is not None:
             ctl = report.get(f"{key}_control")
             giving += (f", {what} {report[key]:.2f}"

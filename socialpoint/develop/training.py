@@ -36,7 +36,16 @@ from socialpoint.agents.policy import (
     with_last_stage,
 )
 from socialpoint.contract import OBJECT_KINDS
-from socialpoint.curriculum import BEHAVIOURS, DEFAULT_STAGES, LAST_STAGE, SUCCESS, Setup, Stage, stage
+from socialpoint.curriculum import (
+    BEHAVIOURS,
+    DEFAULT_STAGES,
+    LAST_STAGE,
+    SUCCESS,
+    WORDS_ONLY_SHARE,
+    Setup,
+    Stage,
+    stage,
+)
 from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
 from socialpoint.seating import seat_beside, table_seats  # noqa: F401 (re-exported)
@@ -384,10 +393,12 @@ class DevelopConfig:
         on = setup.caregiver if setup is not None else stage(3).setup.caregiver
         if profile.behaviours is not None:
             on = on & frozenset(profile.behaviours)
+        speak = "speak" in on and self.humans_speak
         return HumanConfig(present="present" in on, present_every=profile.present_every,
                            fetch="fetch" in on, p_help=profile.p_help,
                            help_delay=profile.help_delay, request="request" in on,
-                           p_request=self.p_request, speak="speak" in on and self.humans_speak,
+                           p_request=self.p_request, speak=speak,
+                           p_words_only=WORDS_ONLY_SHARE if speak and "words_only" in on else 0.0,
                            placement_noise=profile.placement_noise, p_present=profile.p_present,
                            p_attending=profile.p_attending,
                            presence_every=profile.presence_every,
@@ -413,17 +424,24 @@ class DevelopConfig:
         return tuple((name, with_last_stage(name, params, self.stages, see_presence=self.presence))
                      for name, params in seats)
 
-    def control(self) -> DevelopConfig:
+    def control(self, which: int = 0) -> DevelopConfig:
         """The same run without the social ingredient of its last stage (the curriculum's
         control; for stage 3 a caregiver who never fetches, the paper's claim, §I).
 
+        Args:
+            which: Which of the last stage's controls (``Stage.controls``; 0: its
+                ``control``).
+
         Raises:
-            ValueError: The last stage has no control.
+            ValueError: The last stage has no control, or no control ``which``.
         """
-        ctl = stage(self.stages).control
-        if ctl is None:
+        ctls = stage(self.stages).controls
+        if not ctls:
             raise ValueError(f"stage {self.stages} has no control")
-        return replace(self, **dict(ctl.changes))
+        if isinstance(which, bool) or not isinstance(which, int) or not 0 <= which < len(ctls):
+            raise ValueError(f"stage {self.stages} has controls 0-{len(ctls) - 1}, "
+                             f"got {which!r}")
+        return replace(self, **dict(ctls[which].changes))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields (inverse: :meth:`from_dict`)."""

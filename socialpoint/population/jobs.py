@@ -34,7 +34,8 @@ EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far",
                 "pointing_rate_play", "giving_success", "giving_wrong_object", "perceptual_schemas",
                 "mirror_links", "giving_success_robot_requester", "robot_requests",
                 "word_comprehension", "chance_level", "asks_when_pointing", "speech_requests",
-                "word_production", "give_comprehension", *PRESENCE_POINTING,
+                "word_production", "give_comprehension", "give_comprehension_named_first",
+                *PRESENCE_POINTING,
                 *PRESENCE_VALUES)
 
 

@@ -12,7 +12,7 @@ import pytest
 
 from socialpoint.agents.developmental import Choice, DevelopmentalConfig
 from socialpoint.agents.policy import make_policy, register_policy
-from socialpoint.curriculum import CURRICULUM, LAST_STAGE, SUCCESS, stage, stage_lifting
+from socialpoint.curriculum import CURRICULUM, LAST_STAGE, SUCCESS, Control, stage, stage_lifting
 from socialpoint.develop import DevelopConfig, develop_one, evaluate, train
 from socialpoint.develop.evaluation import MEASURES, TRAINING_MEASURES
 from socialpoint.develop.training import make_env
@@ -27,14 +27,31 @@ def test_every_stage_names_measures_that_exist_and_controls_that_fit():
         assert set(st.measures) <= set(MEASURES), st.name
         assert set(st.training_measures) <= set(TRAINING_MEASURES), st.name
         assert st.success in SUCCESS
-        if st.control is not None:
-            assert set(st.control.changes) <= fields
-            assert set(st.control.measures) <= set(st.measures) | set(st.training_measures)
+        for ctl in st.controls:
+            assert set(ctl.changes) <= fields
+            assert set(ctl.measures) <= set(st.measures) | set(st.training_measures)
     assert stage_lifting("objects").setup.objects and not stage(2).setup.objects
     with pytest.raises(ValueError, match="no stage 9"):
         stage(9)
     with pytest.raises(ValueError, match="stages"):
         DevelopConfig(stages=LAST_STAGE + 1)
+
+
+def test_a_stage_may_have_more_controls_each_reporting_its_own_measures():
+    seven = stage(7)
+    assert [c.name for c in seven.controls] == ["words never heeded", "words shuffled"]
+    assert seven.controls[0] is seven.control
+    cfg = DevelopConfig(stages=7)
+    assert cfg.control(0) == cfg.control() and not cfg.control(0).shuffle_words
+    assert cfg.control(1).shuffle_words and cfg.control(1).heed_asking
+    with pytest.raises(ValueError, match="controls 0-1, got 2"):
+        cfg.control(2)
+    assert stage(3).controls == (stage(3).control,) and stage(1).controls == ()
+    one = Control(name="a", changes={"p_help": 0.0}, measures=("pointing_rate_far",))
+    with pytest.raises(ValueError, match="reported for two controls"):
+        replace(stage(3), control=one, more_controls=(one,))
+    with pytest.raises(ValueError, match="more_controls without a control"):
+        replace(stage(3), control=None, more_controls=(one,))
 
 
 def test_success_is_read_from_the_robots_own_touch_sensors():

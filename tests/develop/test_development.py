@@ -11,6 +11,7 @@ import pytest
 
 from socialpoint.agents.persistence import memory_to_dict
 from socialpoint.develop import DevelopConfig, develop_one, evaluate, train
+from socialpoint.develop.run import DevelopmentOutcome, build_report
 
 SEED = 11
 #: Stage 3 starts near step 1,100 in the default (noisy) world.
@@ -170,3 +171,49 @@ def test_develop_bad_options_exit_2_with_one_line(args, needle, tmp_path):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_the_report_takes_each_controls_measures_from_that_control():
+    """Stage 7 has two controls: a measure is reported from the control that lists it (the
+    words-shuffled robot's give_comprehension, the unheeded one's speech_requests), and each
+    is described."""
+    cfg = DevelopConfig(steps=3, stages=7, cylinders=1, discs=1)
+
+    def outcome(c: DevelopConfig, **metrics: float) -> DevelopmentOutcome:
+        return DevelopmentOutcome(c, train(c), dict(metrics))
+
+    main = outcome(cfg, give_comprehension=0.5, speech_requests=0.9)
+    unheeded = outcome(cfg.control(0), give_comprehension=0.45, speech_requests=0.1)
+    shuffled = outcome(cfg.control(1), give_comprehension=0.05, speech_requests=0.8)
+    report = build_report(main, unheeded, 1.0, None, [shuffled])
+    assert report["speech_requests_control"] == 0.1
+    assert report["give_comprehension_control"] == 0.05
+    assert report["control"]["removes"] == "words never heeded"
+    assert [c["removes"] for c in report["more_controls"]] == ["words shuffled"]
+    assert report["more_controls"][0]["changes"] == {"shuffle_words": True}
+    alone = build_report(main, unheeded, 1.0)                 # no further control run
+    assert "give_comprehension_control" not in alone and "more_controls" not in alone
+
+
+def test_develop_at_stage_7_writes_each_controls_robot(tmp_path):
+    """A stage with two controls: develop trains both beside the robot, writes each one's
+    agent and memory files, and reports each's measures and what it removes (a tiny run:
+    the figures are not the point)."""
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", "develop", "--stages", "7",
+                           "--kinds", "4", "--steps", "30", "--eval-trials", "1", "--out",
+                           str(out), "--quiet"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    for name in ("agent.json", "agent_control.json", "agent_control_2.json", "memory.json",
+                 "memory_control.json", "memory_control_2.json"):
+        assert (out / name).stat().st_size > 0, name
+    report = json.loads((out / "report.json").read_text())
+    assert report["control"]["removes"] == "words never heeded"
+    assert [c["removes"] for c in report["more_controls"]] == ["words shuffled"]
+    assert json.loads((out / "agent_control_2.json").read_text())["meta"]["develop"][
+        "shuffle_words"] is True
+    assert json.loads((out / "agent_control.json").read_text())["meta"]["develop"][
+        "heed_asking"] is False
+    for key in ("speech_requests_control", "give_comprehension_control",
+                "give_comprehension_named_first_control"):
+        assert key in report, key

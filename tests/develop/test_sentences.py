@@ -10,7 +10,7 @@ import pytest
 
 from socialpoint.agents.actions import TargetAction
 from socialpoint.agents.conditions import effector, heard
-from socialpoint.curriculum import LIFT_ORDER, stage, stage_lifting
+from socialpoint.curriculum import LIFT_ORDER, WORDS_ONLY_SHARE, stage, stage_lifting
 from socialpoint.develop import DevelopConfig
 from socialpoint.vocabulary import DEFAULT_VOCABULARY
 from tests.develop.test_asking import FAR, LIFTS, NEAR, _robot, _scene
@@ -56,6 +56,11 @@ def test_stage_7_lifts_sentences_after_voice_with_a_caregiver_who_expects_them()
     cfg = DevelopConfig(stages=7)
     assert cfg.caregiver(seven.setup).expect_sentences
     assert not cfg.caregiver(stage(6).setup).expect_sentences
+    # she also asks in words alone, a share of her requests; never before stage 7, nor
+    # where the humans say no words
+    assert cfg.caregiver(seven.setup).p_words_only == WORDS_ONLY_SHARE > 0
+    assert cfg.caregiver(stage(6).setup).p_words_only == 0.0
+    assert DevelopConfig(stages=7, humans_speak=False).caregiver(seven.setup).p_words_only == 0.0
 
 
 def test_its_names_for_kinds_are_the_words_its_reaches_brought():
@@ -185,8 +190,9 @@ def test_asking_in_words_for_the_kind_named_counts_as_understanding_it():
 
 
 def test_give_comprehension_counts_the_named_object_pushed_to_her_in_words_alone():
-    """A two-word request with no gesture: her hand stays at her seat. A harness pushing the
-    object she named towards her is credited; one keeping still is credited less."""
+    """A two-word request with no gesture at the object (her open hand held out to them all,
+    tests/world/test_humans.py). A harness pushing the object she named towards her is
+    credited; one keeping still is credited less."""
     from socialpoint.develop.evaluation import give_comprehension_measure
     from tests.develop.test_giving import _pusher, _Scripted, _session
 
@@ -197,9 +203,9 @@ def test_give_comprehension_counts_the_named_object_pushed_to_her_in_words_alone
     pushed_s = _session(None, trials=8)
     pushed_s.policy = _pusher(pushed_s)
     pushed = give_comprehension_measure(pushed_s)
-    hands = [h.hand_pos for h in pushed_s.env.world.humans]
-    rests = [h.rest for h in pushed_s.env.world.humans]
     pushed_s.env.close()
     assert kept["give_comprehension_trials"] == pushed["give_comprehension_trials"] == 8
     assert pushed["give_comprehension"] > kept["give_comprehension"]
-    assert all(np.linalg.norm(h - r) < 0.05 for h, r in zip(hands, rests, strict=True))
+    # what it understood, given or not: the first object its finger touched was the named one
+    assert kept["give_comprehension_named_first"] == 0.0                 # it touched nothing
+    assert pushed["give_comprehension_named_first"] >= pushed["give_comprehension"] > 0
