@@ -168,6 +168,12 @@ class DevelopmentalConfig:
             other (giving about half as often; docs/stages.md).
         approach_shrinkage: Pseudo-activations with which the value of reaches alike is
             pulled towards that of every reach for objects near there.
+        approach_task_prior: ... in task mode, pulled instead towards ``"before_others"``:
+            what reaching for the object there was worth before others were seen (the
+            default since 2026-12-24); ``"pooled"``: as in play (robots saved before). The
+            reaches near there are mostly the ones the robot chose to make, after moving
+            its finger where reaching had given, so their pool holds a reach from wherever
+            the finger is at what its chosen starts brought (docs/stages.md).
         caution: In task mode a move beside an object counts for the value of the reach it
             leads to this many standard errors below its estimate (0.5; 0.25 before
             2026-12-22, which went round objects nobody asked for: docs/stages.md).
@@ -249,6 +255,7 @@ class DevelopmentalConfig:
     approach_weber: float = 0.3
     approach_anywhere: bool = True
     approach_shrinkage: float = 3.0
+    approach_task_prior: str = "before_others"
     caution: float = 0.5
     landing_surprise: float = 3.0
     landing_resolution_deg: float = 0.2
@@ -289,6 +296,7 @@ class DevelopmentalConfig:
         number("landing_surprise", self.landing_surprise, lo=0.0, hi=100.0)
         number("landing_resolution_deg", self.landing_resolution_deg, lo=0.0, hi=90.0)
         one_of("neighbour_weighting", self.neighbour_weighting, ("uniform", "activations"))
+        one_of("approach_task_prior", self.approach_task_prior, ("before_others", "pooled"))
         for name in ("same_motor_plane", "approach_anywhere"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
@@ -304,7 +312,7 @@ class DevelopmentalConfig:
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
                     neighbour_evidence=0.0, kind_weight=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
-                    approach_anywhere=False, sweep_radius=0.0,
+                    approach_anywhere=False, sweep_radius=0.0, approach_task_prior="pooled",
                     staging=StagingConfig(probability_change=None))
         return cls(**{**base, **changes})
 

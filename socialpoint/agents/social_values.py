@@ -259,16 +259,18 @@ class SocialValues:
         a reach unlike any it made is novel."""
         return self._approach(kind, f, eff, other)[1]
 
-    def _approach(self, kind: str, f: int, eff: int | None, other: Condition | None
-                  ) -> tuple[float, bool, float]:
+    def _approach(self, kind: str, f: int, eff: int | None, other: Condition | None, *,
+                  task: bool = False) -> tuple[float, bool, float]:
         """(value, familiar, evidence): the estimate, whether any reach alike was made, and
-        how many activations (real and pseudo) stand behind the estimate."""
+        how many activations (real and pseudo) stand behind the estimate. ``task``: as
+        valued in task mode (the reaches alike pulled towards ``approach_task_prior``)."""
         memo = self._values_of(kind)
-        key = ("approach", f, eff, other)
+        task = task and self.cfg.approach_task_prior == "before_others"
+        key = ("approach_task" if task else "approach", f, eff, other)
         hit = memo.get(key)
         if hit is not None:
             return hit
-        prior, familiar, evidence = self._approach_prior(kind, f, eff, other)
+        prior, familiar, evidence = self._approach_prior(kind, f, eff, other, task=task)
         s = self.memory.find(self.social_context(kind, f, eff, other), self._goto(f))
         if s is None:
             value = prior
@@ -321,8 +323,8 @@ class SocialValues:
         memo[key] = value
         return value
 
-    def _approach_prior(self, kind: str, f: int, eff: int | None, other: Condition | None
-                        ) -> tuple[float, bool, float]:
+    def _approach_prior(self, kind: str, f: int, eff: int | None, other: Condition | None, *,
+                        task: bool = False) -> tuple[float, bool, float]:
         """The pooled value of the most similar reaches the robot made, and whether there were
         any: similar in how they looked from the object — where the finger started and where
         the other's hand was, relative to the object in the image, each within
@@ -333,6 +335,9 @@ class SocialValues:
         else all its reaches for objects near there, else what it knew of reaching for the
         object there before others were seen. Returned with whether there were reaches alike and the
         activations behind the estimate (with ``approach_shrinkage`` pseudo-activations).
+        ``task``: the baseline is what it knew of reaching for the object there before
+        others were seen (``approach_task_prior``): the reaches near there are mostly those
+        it chose to make, from where reaching had given.
 
         Which reaches are nearest is geometry alone: it is kept per candidate as reaches join
         (and redone when the motor-vision map changes); the values with ``kind``'s."""
@@ -342,8 +347,9 @@ class SocialValues:
         own = self._approach_seen.get((kind, (f, -1 if eff is None else eff, other)))
         g = None if other is None else int(other.args[0])
         wide = 4 * self.cfg.neighbours
-        base = (self._pool(self._baseline_rows(kind, f, g), own, wide)
-                or self._pool(self._baseline_rows(kind, f, None, near=True), own, wide))
+        base = None if task else (
+            self._pool(self._baseline_rows(kind, f, g), own, wide)
+            or self._pool(self._baseline_rows(kind, f, None, near=True), own, wide))
         baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
         alike = self._pool(self._valued(kind, self._alike_rows(kind, f, g, eff)), own,
                            self.cfg.neighbours)
@@ -656,7 +662,8 @@ class SocialValues:
         task mode a detour counts for the lower confidence bound of the reach it leads to
         (``caution`` standard errors below it, the spread bounded by the largest reward the
         robot has had): it goes round only when it knows that is better, not on a few lucky
-        reaches."""
+        reaches; and every reach's reaches alike are pulled towards what it knew of
+        reaching there before others were seen (``approach_task_prior``)."""
         cfg = self.cfg
         eff = percept.effector_field
         out = []
@@ -676,10 +683,10 @@ class SocialValues:
             said = cfg.word_goal * self.word_goal(kind, heard_now) if heard_now else 0.0
             h = self._nearest_other(percept, f)
             pre = self.social_context(kind, f, eff, h)
-            v, familiar, evidence = self._approach(kind, f, eff, h)
+            v, familiar, evidence = self._approach(kind, f, eff, h, task=task)
             moves = [(f, v, learn and not familiar, 1.0)]
             for g in self._beside(f):
-                v, familiar, evidence = self._approach(kind, f, g, h)
+                v, familiar, evidence = self._approach(kind, f, g, h, task=task)
                 moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
             reach = self.resolve(f)
             ks = [reach, *(self.resolve(g) for g, _, _, _ in moves[1:])]

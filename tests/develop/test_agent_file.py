@@ -199,10 +199,10 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     from socialpoint.agents.agent_file import ADDED_SINCE_VERSION_1
 
     doc = outcome.training.agent_document()
-    assert doc["format_version"] == 4
+    assert doc["format_version"] == 5
     params = {k: v for k, v in doc["params"].items()
               if k not in ("kind_weight", "landing_surprise", "landing_resolution_deg",
-                           "approach_anywhere", "sweep_radius")}
+                           "approach_anywhere", "sweep_radius", "approach_task_prior")}
     state = {k: v for k, v in doc["state"].items() if k != "landings"}
     old = restore_agent(dict(doc, format_version=1, params=params, state=state)).policy
     assert old.cfg.kind_weight == 0.0 and old.cfg.landing_surprise == 0.0
@@ -221,3 +221,10 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     v3 = {k: v for k, v in doc["params"].items() if k != "sweep_radius"}
     assert restore_agent(dict(doc, format_version=3, params=v3)).policy.cfg.sweep_radius == 0.0
     assert restore_agent(dict(doc, format_version=3)).policy.cfg.sweep_radius == 25.0
+    # a version-4 file (before approach_task_prior) values reaches in task mode as in play
+    assert old.cfg.approach_task_prior == "pooled"
+    assert now.cfg.approach_task_prior == doc["params"]["approach_task_prior"] == "before_others"
+    v4 = {k: v for k, v in doc["params"].items() if k != "approach_task_prior"}
+    assert restore_agent(dict(doc, format_version=4, params=v4)).policy.cfg.approach_task_prior == "pooled"
+    assert (restore_agent(dict(doc, format_version=4)).policy.cfg.approach_task_prior
+            == "before_others")

@@ -165,9 +165,10 @@ def test_episodes_show_a_request_from_stage_4_on(outcome):
     assert all(np.array_equal(a, b) for a, b in zip(without, with_request, strict=False))
 
 
-def _approach_prior_by_sorting_all(agent, kind, f, eff, other):
+def _approach_prior_by_sorting_all(agent, kind, f, eff, other, task=False):
     """The pooled prior of a reach as first written: every remembered reach measured afresh
-    and sorted, per candidate (the reference the kept selections must equal)."""
+    and sorted, per candidate (the reference the kept selections must equal). ``task``: the
+    reaches alike pulled towards what reaching there was worth before others were seen."""
     cfg, vf, rows = agent.cfg, agent.memory.visual_fields, agent._approaches[kind]
 
     def centres(col):
@@ -205,7 +206,7 @@ def _approach_prior_by_sorting_all(agent, kind, f, eff, other):
     hand = offset_distance(o_c, None if other is None else int(other.args[0]))
     own = (f, -1 if eff is None else eff, other)
     wide = 4 * cfg.neighbours
-    base = pool(np.maximum(near, hand), own, wide) or pool(near, own, wide)
+    base = None if task else pool(np.maximum(near, hand), own, wide) or pool(near, own, wide)
     baseline = agent.target_value(kind, f) if base is None else base[0] / base[1]
     plane = -1.0 if agent._reach_plane(f) is None else float(agent._reach_plane(f))
     planes = np.array([-1.0 if agent._reach_plane(r[0]) is None else float(agent._reach_plane(r[0]))
@@ -235,6 +236,41 @@ def test_the_pooled_reaches_are_those_a_full_sort_finds(outcome):
                 checked += 1
                 familiar += got[1]
     assert checked > 200 and 0 < familiar < checked
+
+
+def test_in_task_mode_reaches_alike_are_pulled_towards_what_reaching_there_was_worth(outcome):
+    """``approach_task_prior``: in task mode the pool of reaches alike is pulled towards the
+    value of reaching for the object there before others were seen, not towards the reaches
+    near there from anywhere (most of them made from where the robot chose to start); in
+    play, and for a robot saved before (``"pooled"``), as before."""
+    import dataclasses
+
+    agent = outcome.agent
+    assert agent.cfg.approach_task_prior == "before_others"
+    rng = np.random.default_rng(5)
+    differ = 0
+    for kind, rows in sorted(agent._approaches.items()):
+        for r in rng.choice(len(rows), size=25, replace=False):
+            f, _, other = rows[int(r)]
+            for eff in [None, *agent._beside(f)][:4]:
+                task = agent._approach_prior(kind, f, eff, other, task=True)
+                assert task == _approach_prior_by_sorting_all(agent, kind, f, eff, other, task=True)
+                play = agent._approach_prior(kind, f, eff, other)
+                assert play == _approach_prior_by_sorting_all(agent, kind, f, eff, other)
+                differ += task != play
+                value, familiar, evidence = agent._approach(kind, f, eff, other, task=True)
+                assert (familiar, evidence) == agent._approach(kind, f, eff, other)[1:]
+    assert differ > 20
+    before = dataclasses.replace(agent.cfg, approach_task_prior="pooled")
+    agent.cfg, cfg = before, agent.cfg
+    try:
+        for kind, rows in sorted(agent._approaches.items()):
+            f, eff, other = rows[0]
+            eff = None if eff < 0 else eff
+            assert (agent._approach(kind, f, eff, other, task=True)
+                    == agent._approach(kind, f, eff, other))
+    finally:
+        agent.cfg = cfg
 
 
 def test_the_reward_near_a_place_pools_the_nearest_reaches_a_full_sort_finds(outcome):
