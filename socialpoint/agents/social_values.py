@@ -5,7 +5,9 @@ Once "others" lifts, a reach for an object has a context of its own — the obje
 where the finger starts and the other's hand (or another robot's finger) nearest the
 object — and most contexts are new. A reach is valued by its own schema pulled towards the
 reaches it made that looked alike (the finger's start and the other's hand, relative to the
-object), and a move beside an object by the reach it leads to — a move whose way, by the
+object), those pulled in turn towards its reaches for objects near there (in task mode:
+towards what reaching there was worth before others were seen, ``approach_task_prior``),
+and a move beside an object by the reach it leads to — a move whose way, by the
 robot's reckoning of its own body, would pass through the object is a push, not a move
 beside it, and is not offered as one (``sweep_radius``). Which remembered reaches are
 nearest is geometry alone: it is kept per candidate as reaches join. The values are kept
