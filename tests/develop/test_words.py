@@ -74,6 +74,9 @@ def test_words_heard_after_a_reach_become_its_post_conditions():
         agent.staging.lifted = agent.staging.lifted[:lifted]
         ball, finger, elsewhere = _map(agent, BALL, FINGER, (600, 450))
         _reached(agent, "ball", ball, elsewhere, ())      # a touch it knows from elsewhere
+        # and from before others were seen (stage 3), what task mode values a reach from
+        # an unfamiliar start by
+        agent.memory.record(*agent.reach_context("ball", ball), {effector(ball)}, reward=1.0)
         _, state = agent.step(before, 0.0, agent.initial_state(), mode="task")
         assert state.choice.kind == "target" and state.choice.motor == agent.resolve(ball)
         agent.step(after, 1.0, state)
