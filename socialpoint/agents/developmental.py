@@ -168,12 +168,15 @@ class DevelopmentalConfig:
             other (giving about half as often; docs/stages.md).
         approach_shrinkage: Pseudo-activations with which the value of reaches alike is
             pulled towards that of every reach for objects near there.
-        approach_task_prior: ... in task mode, pulled instead towards ``"before_others"``:
-            what reaching for the object there was worth before others were seen (the
-            default since 2026-12-24); ``"pooled"``: as in play (robots saved before). The
-            reaches near there are mostly the ones the robot chose to make, after moving
-            its finger where reaching had given, so their pool holds a reach from wherever
-            the finger is at what its chosen starts brought (docs/stages.md).
+        approach_task_prior: ... in task mode: ``"pooled"``, as in play (the default);
+            ``"before_others"``, towards what reaching for the object there was worth
+            before others were seen instead. The reaches near there are mostly the ones the
+            robot chose to make, after moving its finger where reaching had given, so their
+            pool holds a reach from wherever the finger is at what its chosen starts
+            brought: ``"before_others"`` answers more requests (giving 0.44 -> 0.52 on ten
+            seeds) but, as a robot teacher, answers its students' points far less often
+            (their pointing 0.63 -> 0.09 on six seeds), so it is not the default
+            (docs/stages.md).
         caution: In task mode a move beside an object counts for the value of the reach it
             leads to this many standard errors below its estimate (0.5; 0.25 before
             2026-12-22, which went round objects nobody asked for: docs/stages.md).
@@ -255,7 +258,7 @@ class DevelopmentalConfig:
     approach_weber: float = 0.3
     approach_anywhere: bool = True
     approach_shrinkage: float = 3.0
-    approach_task_prior: str = "before_others"
+    approach_task_prior: str = "pooled"
     caution: float = 0.5
     landing_surprise: float = 3.0
     landing_resolution_deg: float = 0.2

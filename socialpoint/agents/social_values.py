@@ -5,8 +5,9 @@ Once "others" lifts, a reach for an object has a context of its own — the obje
 where the finger starts and the other's hand (or another robot's finger) nearest the
 object — and most contexts are new. A reach is valued by its own schema pulled towards the
 reaches it made that looked alike (the finger's start and the other's hand, relative to the
-object), those pulled in turn towards its reaches for objects near there (in task mode:
-towards what reaching there was worth before others were seen, ``approach_task_prior``),
+object), those pulled in turn towards its reaches for objects near there (or, in task mode
+with ``approach_task_prior = "before_others"``, towards what reaching there was worth
+before others were seen),
 and a move beside an object by the reach it leads to — a move whose way, by the
 robot's reckoning of its own body, would pass through the object is a push, not a move
 beside it, and is not offered as one (``sweep_radius``). Which remembered reaches are
@@ -664,8 +665,8 @@ class SocialValues:
         task mode a detour counts for the lower confidence bound of the reach it leads to
         (``caution`` standard errors below it, the spread bounded by the largest reward the
         robot has had): it goes round only when it knows that is better, not on a few lucky
-        reaches; and every reach's reaches alike are pulled towards what it knew of
-        reaching there before others were seen (``approach_task_prior``)."""
+        reaches; with ``approach_task_prior = "before_others"`` every reach's reaches alike
+        are pulled towards what it knew of reaching there before others were seen."""
         cfg = self.cfg
         eff = percept.effector_field
         out = []

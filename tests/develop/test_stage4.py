@@ -239,14 +239,14 @@ def test_the_pooled_reaches_are_those_a_full_sort_finds(outcome):
 
 
 def test_in_task_mode_reaches_alike_are_pulled_towards_what_reaching_there_was_worth(outcome):
-    """``approach_task_prior``: in task mode the pool of reaches alike is pulled towards the
-    value of reaching for the object there before others were seen, not towards the reaches
-    near there from anywhere (most of them made from where the robot chose to start); in
-    play, and for a robot saved before (``"pooled"``), as before."""
+    """``approach_task_prior = "before_others"``: in task mode the pool of reaches alike is
+    pulled towards the value of reaching for the object there before others were seen, not
+    towards the reaches near there from anywhere (most of them made from where the robot
+    chose to start); in play, and with ``"pooled"`` (the default), as before."""
     import dataclasses
 
     agent = outcome.agent
-    assert agent.cfg.approach_task_prior == "before_others"
+    assert agent.cfg.approach_task_prior == "pooled"
     rng = np.random.default_rng(5)
     differ = 0
     for kind, rows in sorted(agent._approaches.items()):
@@ -258,17 +258,22 @@ def test_in_task_mode_reaches_alike_are_pulled_towards_what_reaching_there_was_w
                 play = agent._approach_prior(kind, f, eff, other)
                 assert play == _approach_prior_by_sorting_all(agent, kind, f, eff, other)
                 differ += task != play
-                value, familiar, evidence = agent._approach(kind, f, eff, other, task=True)
-                assert (familiar, evidence) == agent._approach(kind, f, eff, other)[1:]
     assert differ > 20
-    before = dataclasses.replace(agent.cfg, approach_task_prior="pooled")
-    agent.cfg, cfg = before, agent.cfg
-    try:
-        for kind, rows in sorted(agent._approaches.items()):
-            f, eff, other = rows[0]
+    for kind, rows in sorted(agent._approaches.items()):   # "pooled": task mode as play
+        for f, eff, other in rows[:40]:
             eff = None if eff < 0 else eff
             assert (agent._approach(kind, f, eff, other, task=True)
                     == agent._approach(kind, f, eff, other))
+    agent.cfg, cfg = dataclasses.replace(agent.cfg, approach_task_prior="before_others"), agent.cfg
+    try:
+        changed = 0
+        for kind, rows in sorted(agent._approaches.items()):
+            for f, eff, other in rows[:40]:
+                eff = None if eff < 0 else eff
+                task = agent._approach(kind, f, eff, other, task=True)
+                assert task[1:] == agent._approach(kind, f, eff, other)[1:]
+                changed += task[0] != agent._approach(kind, f, eff, other)[0]
+        assert changed > 5
     finally:
         agent.cfg = cfg
 
