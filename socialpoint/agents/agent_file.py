@@ -28,7 +28,7 @@ file and the problem.
 Version history: 2 added the developmental robot's ``kind_weight``, ``landing_surprise``
 and ``landing_resolution_deg`` (and its state's ``landings``); 3 its ``approach_anywhere``
 (on by default since); 4 its ``sweep_radius`` (25 px by default since); 5 its
-``approach_task_prior`` (``"pooled"`` by default, as before). An older file
+``approach_task_prior`` (``"per_object"`` by default since). An older file
 still loads: a developmental parameter it does not name, among those added since its
 version, takes the value that switches its feature off (:data:`ADDED_SINCE`), so the robot
 acts as it did when it was saved.

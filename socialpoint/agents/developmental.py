@@ -168,15 +168,17 @@ class DevelopmentalConfig:
             other (giving about half as often; docs/stages.md).
         approach_shrinkage: Pseudo-activations with which the value of reaches alike is
             pulled towards that of every reach for objects near there.
-        approach_task_prior: ... in task mode: ``"pooled"``, as in play (the default);
-            ``"before_others"``, towards what reaching for the object there was worth
-            before others were seen instead. The reaches near there are mostly the ones the
-            robot chose to make, after moving its finger where reaching had given, so their
-            pool holds a reach from wherever the finger is at what its chosen starts
-            brought: ``"before_others"`` answers more requests (giving 0.44 -> 0.52 on ten
-            seeds) but, as a robot teacher, answers its students' points far less often
-            (their pointing 0.63 -> 0.09 on six seeds), so it is not the default
-            (docs/stages.md).
+        approach_task_prior: ... in task mode: ``"pooled"``, as in play (robots saved
+            before 2026-12-24); ``"before_others"``, towards what reaching for the object
+            there was worth before others were seen instead. The reaches near there are
+            mostly the ones the robot chose to make, after moving its finger where reaching
+            had given, so their pool holds a reach from wherever the finger is at what its
+            chosen starts brought; but it is also what draws the robot to objects near
+            someone's hand. ``"per_object"`` (the default): which object it acts on is
+            what acting on it is worth as pooled, and how it acts on it — which reach or
+            move beside — as ``"before_others"`` values the ways. Giving 0.44 / 0.52 / 0.50
+            on ten seeds; as a robot teacher its clean students point at 0.63 / 0.09 / 0.74
+            of far objects (docs/stages.md).
         caution: In task mode a move beside an object counts for the value of the reach it
             leads to this many standard errors below its estimate (0.5; 0.25 before
             2026-12-22, which went round objects nobody asked for: docs/stages.md).
@@ -258,7 +260,7 @@ class DevelopmentalConfig:
     approach_weber: float = 0.3
     approach_anywhere: bool = True
     approach_shrinkage: float = 3.0
-    approach_task_prior: str = "pooled"
+    approach_task_prior: str = "per_object"
     caution: float = 0.5
     landing_surprise: float = 3.0
     landing_resolution_deg: float = 0.2
@@ -299,7 +301,8 @@ class DevelopmentalConfig:
         number("landing_surprise", self.landing_surprise, lo=0.0, hi=100.0)
         number("landing_resolution_deg", self.landing_resolution_deg, lo=0.0, hi=90.0)
         one_of("neighbour_weighting", self.neighbour_weighting, ("uniform", "activations"))
-        one_of("approach_task_prior", self.approach_task_prior, ("before_others", "pooled"))
+        one_of("approach_task_prior", self.approach_task_prior,
+               ("pooled", "before_others", "per_object"))
         for name in ("same_motor_plane", "approach_anywhere"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")

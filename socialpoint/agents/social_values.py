@@ -5,9 +5,9 @@ Once "others" lifts, a reach for an object has a context of its own — the obje
 where the finger starts and the other's hand (or another robot's finger) nearest the
 object — and most contexts are new. A reach is valued by its own schema pulled towards the
 reaches it made that looked alike (the finger's start and the other's hand, relative to the
-object), those pulled in turn towards its reaches for objects near there (or, in task mode
-with ``approach_task_prior = "before_others"``, towards what reaching there was worth
-before others were seen),
+object), those pulled in turn towards its reaches for objects near there (in task mode,
+which way to act on an object is valued with them pulled towards what reaching there was
+worth before others were seen instead: ``approach_task_prior``),
 and a move beside an object by the reach it leads to — a move whose way, by the
 robot's reckoning of its own body, would pass through the object is a push, not a move
 beside it, and is not offered as one (``sweep_radius``). Which remembered reaches are
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -265,10 +266,10 @@ class SocialValues:
     def _approach(self, kind: str, f: int, eff: int | None, other: Condition | None, *,
                   task: bool = False) -> tuple[float, bool, float]:
         """(value, familiar, evidence): the estimate, whether any reach alike was made, and
-        how many activations (real and pseudo) stand behind the estimate. ``task``: as
-        valued in task mode (the reaches alike pulled towards ``approach_task_prior``)."""
+        how many activations (real and pseudo) stand behind the estimate. ``task``: the
+        reaches alike pulled towards what reaching there was worth before others were seen
+        (:meth:`_approach_prior`)."""
         memo = self._values_of(kind)
-        task = task and self.cfg.approach_task_prior == "before_others"
         key = ("approach_task" if task else "approach", f, eff, other)
         hit = memo.get(key)
         if hit is not None:
@@ -665,11 +666,14 @@ class SocialValues:
         task mode a detour counts for the lower confidence bound of the reach it leads to
         (``caution`` standard errors below it, the spread bounded by the largest reward the
         robot has had): it goes round only when it knows that is better, not on a few lucky
-        reaches; with ``approach_task_prior = "before_others"`` every reach's reaches alike
-        are pulled towards what it knew of reaching there before others were seen."""
+        reaches. ``approach_task_prior`` (task mode): with ``"before_others"`` every
+        reach's reaches alike are pulled towards what it knew of reaching there before
+        others were seen; with ``"per_object"`` which object is acted on is what acting on
+        it is worth as in play, and how, among the ways to act on it, by those values."""
         cfg = self.cfg
         eff = percept.effector_field
         out = []
+        rule = cfg.approach_task_prior if task else "pooled"
 
         top = max(self.max_reward, 1.0)
 
@@ -686,17 +690,25 @@ class SocialValues:
             said = cfg.word_goal * self.word_goal(kind, heard_now) if heard_now else 0.0
             h = self._nearest_other(percept, f)
             pre = self.social_context(kind, f, eff, h)
-            v, familiar, evidence = self._approach(kind, f, eff, h, task=task)
+            v, familiar, evidence = self._approach(kind, f, eff, h, task=rule == "before_others")
             moves = [(f, v, learn and not familiar, 1.0)]
             for g in self._beside(f):
-                v, familiar, evidence = self._approach(kind, f, g, h, task=task)
+                v, familiar, evidence = self._approach(kind, f, g, h, task=rule == "before_others")
                 moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
+            ways = None                      # "per_object": each way's value, before others
+            if rule == "per_object":
+                ways = [self._approach(kind, f, eff, h, task=True)[0]]
+                for g in self._beside(f):
+                    w, _, evidence = self._approach(kind, f, g, h, task=True)
+                    ways.append(sure(w, evidence))
             reach = self.resolve(f)
             ks = [reach, *(self.resolve(g) for g, _, _, _ in moves[1:])]
             swept = np.zeros(len(ks), dtype=bool)     # (moves[0] is the reach itself)
             if cfg.sweep_radius > 0 and len(ks) > 1:
                 swept[1:] = self._sweeping(start, ks[1:], f)
-            for (g, v, novel, discount), k, through in zip(moves, ks, swept, strict=True):
+            mine = []
+            for j, ((g, v, novel, discount), k, through) in enumerate(
+                    zip(moves, ks, swept, strict=True)):
                 if k is None or k == current or (g != f and k == reach):
                     continue                  # (a "move beside" that is the reach itself)
                 if g != f and through:
@@ -704,14 +716,25 @@ class SocialValues:
                 act = self._goto(g)
                 s = self.memory.find(pre, act)
                 value = discount * v
+                way = None if ways is None else discount * ways[j]
                 if s is not None and g != f:
                     value = max(value, self._social_value(s))
+                    way = None if way is None else max(way, self._social_value(s))
                 value += discount * said
+                way = None if way is None else way + discount * said
                 # a move beside the object is as exciting as the reach it leads to, one step
                 # later: its novelty is that reach's
-                out.append(Choice("target", k, pre, act, novel, value,
-                                  0 if s is None else s.activations,
-                                  discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)))
+                mine.append((Choice("target", k, pre, act, novel, value,
+                                    0 if s is None else s.activations,
+                                    discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)),
+                             way))
+            if ways is not None and mine:
+                # the object is worth its best value; each way falls short of it by as much
+                # as it falls short of the best way, before others
+                best = max(c.value for c, _ in mine)
+                best_way = max(w for _, w in mine)
+                mine = [(replace(c, value=best - (best_way - w)), w) for c, w in mine]
+            out += [c for c, _ in mine]
         return out
 
     def _body_arrays(self) -> tuple[np.ndarray, np.ndarray] | None:

@@ -72,14 +72,14 @@ def test_configs_and_agent_files_from_before_offer_every_move():
 
 
 def test_configs_from_before_value_task_reaches_as_in_play():
-    """``approach_task_prior``: "pooled" by default, for a config written before it and for
-    the noise-free controller; "before_others" is kept where a config names it; anything
-    else is refused by name."""
+    """``approach_task_prior``: "per_object" by default, "pooled" for a config written before
+    it and for the noise-free controller; one a config names is kept; anything else is
+    refused by name."""
     import pytest
 
     from socialpoint.develop import DevelopConfig
 
-    assert DevelopConfig().agent.approach_task_prior == "pooled"
+    assert DevelopConfig().agent.approach_task_prior == "per_object"
     cfg = DevelopConfig(agent=DevelopmentalConfig(approach_task_prior="before_others"))
     assert DevelopConfig.from_dict(cfg.to_dict()) == cfg
     old = cfg.to_dict()

@@ -224,8 +224,8 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     # a version-4 file (before approach_task_prior) values reaches in task mode as in play;
     # a file that names it keeps it
     assert old.cfg.approach_task_prior == "pooled"
-    assert now.cfg.approach_task_prior == doc["params"]["approach_task_prior"] == "pooled"
+    assert now.cfg.approach_task_prior == doc["params"]["approach_task_prior"] == "per_object"
     v4 = {k: v for k, v in doc["params"].items() if k != "approach_task_prior"}
     assert restore_agent(dict(doc, format_version=4, params=v4)).policy.cfg.approach_task_prior == "pooled"
-    named = dict(doc, params={**doc["params"], "approach_task_prior": "before_others"})
-    assert restore_agent(named).policy.cfg.approach_task_prior == "before_others"
+    assert (restore_agent(dict(doc, format_version=4)).policy.cfg.approach_task_prior
+            == "per_object")

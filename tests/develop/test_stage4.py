@@ -239,14 +239,12 @@ def test_the_pooled_reaches_are_those_a_full_sort_finds(outcome):
 
 
 def test_in_task_mode_reaches_alike_are_pulled_towards_what_reaching_there_was_worth(outcome):
-    """``approach_task_prior = "before_others"``: in task mode the pool of reaches alike is
-    pulled towards the value of reaching for the object there before others were seen, not
-    towards the reaches near there from anywhere (most of them made from where the robot
-    chose to start); in play, and with ``"pooled"`` (the default), as before."""
-    import dataclasses
-
+    """The task-mode prior (``approach_task_prior`` other than ``"pooled"``): the pool of
+    reaches alike is pulled towards the value of reaching for the object there before
+    others were seen, not towards the reaches near there from anywhere (most of them made
+    from where the robot chose to start)."""
     agent = outcome.agent
-    assert agent.cfg.approach_task_prior == "pooled"
+    assert agent.cfg.approach_task_prior == "per_object"
     rng = np.random.default_rng(5)
     differ = 0
     for kind, rows in sorted(agent._approaches.items()):
@@ -259,23 +257,64 @@ def test_in_task_mode_reaches_alike_are_pulled_towards_what_reaching_there_was_w
                 assert play == _approach_prior_by_sorting_all(agent, kind, f, eff, other)
                 differ += task != play
     assert differ > 20
-    for kind, rows in sorted(agent._approaches.items()):   # "pooled": task mode as play
+    changed = 0
+    for kind, rows in sorted(agent._approaches.items()):
         for f, eff, other in rows[:40]:
             eff = None if eff < 0 else eff
-            assert (agent._approach(kind, f, eff, other, task=True)
-                    == agent._approach(kind, f, eff, other))
-    agent.cfg, cfg = dataclasses.replace(agent.cfg, approach_task_prior="before_others"), agent.cfg
+            task = agent._approach(kind, f, eff, other, task=True)
+            assert task[1:] == agent._approach(kind, f, eff, other)[1:]    # familiar, evidence
+            changed += task[0] != agent._approach(kind, f, eff, other)[0]
+    assert changed > 5
+
+
+def test_task_rules_choose_the_object_and_the_way_to_act_on_it(outcome):
+    """In task mode, over the percepts of stage-4 episodes with requests: the same candidates
+    under every ``approach_task_prior``; with ``"per_object"`` each object is worth what its
+    best candidate is worth as in play (``"pooled"``), and its candidates differ from one
+    another as they do under ``"before_others"``; in play every rule values alike."""
+    from dataclasses import replace
+
+    from socialpoint.agents.social_values import _social_parts
+
+    agent = outcome.agent
+    cfg0 = agent.cfg
+    env = make_env(CFG)
+    options = episode_options(CFG, stage(4).setup)
+    obs, _ = env.reset(seed=11, options=options)
+    state, groups, reordered = agent.initial_state(), 0, 0
     try:
-        changed = 0
-        for kind, rows in sorted(agent._approaches.items()):
-            for f, eff, other in rows[:40]:
-                eff = None if eff < 0 else eff
-                task = agent._approach(kind, f, eff, other, task=True)
-                assert task[1:] == agent._approach(kind, f, eff, other)[1:]
-                changed += task[0] != agent._approach(kind, f, eff, other)[0]
-        assert changed > 5
+        for _ in range(80):
+            percept = agent.perception.perceive(obs["arm_0"], constrained=agent.staging.constrained)
+            got, play = {}, {}
+            for rule in ("pooled", "before_others", "per_object"):
+                agent.cfg = replace(cfg0, approach_task_prior=rule)
+                got[rule] = agent._social_targets(percept, learn=False, current=None, task=True)
+                play[rule] = [c.value for c in agent._social_targets(percept, learn=False,
+                                                                     current=None)]
+            assert play["pooled"] == play["before_others"] == play["per_object"]
+            assert ([c.motor for c in got["pooled"]] == [c.motor for c in got["before_others"]]
+                    == [c.motor for c in got["per_object"]])
+            by_object: dict = {}
+            for i, c in enumerate(got["pooled"]):
+                by_object.setdefault(_social_parts(c.pre)[:2], []).append(i)
+            for idx in by_object.values():
+                p = [got["pooled"][i].value for i in idx]
+                b = [got["before_others"][i].value for i in idx]
+                o = [got["per_object"][i].value for i in idx]
+                assert max(o) == pytest.approx(max(p))
+                assert [x - o[0] for x in o] == pytest.approx([x - b[0] for x in b])
+                groups += len(idx) > 1
+                reordered += int(np.argmax(o)) != int(np.argmax(p))
+            agent.cfg = cfg0
+            action, state = agent.step(obs["arm_0"], 0.0, state, learn=False, mode="task")
+            obs, _, _, _, _ = env.step({"arm_0": action})
+            if not env.agents:
+                obs, _ = env.reset(options=options)
+                state = agent.initial_state()
     finally:
-        agent.cfg = cfg
+        agent.cfg = cfg0
+        env.close()
+    assert groups > 50 and reordered > 0
 
 
 def test_the_reward_near_a_place_pools_the_nearest_reaches_a_full_sort_finds(outcome):
