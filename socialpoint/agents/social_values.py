@@ -264,17 +264,18 @@ class SocialValues:
         return self._approach(kind, f, eff, other)[1]
 
     def _approach(self, kind: str, f: int, eff: int | None, other: Condition | None, *,
-                  task: bool = False) -> tuple[float, bool, float]:
+                  before_others: bool = False) -> tuple[float, bool, float]:
         """(value, familiar, evidence): the estimate, whether any reach alike was made, and
-        how many activations (real and pseudo) stand behind the estimate. ``task``: the
-        reaches alike pulled towards what reaching there was worth before others were seen
-        (:meth:`_approach_prior`)."""
+        how many activations (real and pseudo) stand behind the estimate. ``before_others``:
+        the reaches alike pulled towards what reaching there was worth before others were
+        seen (:meth:`_approach_prior`)."""
         memo = self._values_of(kind)
-        key = ("approach_task" if task else "approach", f, eff, other)
+        key = ("approach_before_others" if before_others else "approach", f, eff, other)
         hit = memo.get(key)
         if hit is not None:
             return hit
-        prior, familiar, evidence = self._approach_prior(kind, f, eff, other, task=task)
+        prior, familiar, evidence = self._approach_prior(kind, f, eff, other,
+                                                         before_others=before_others)
         s = self.memory.find(self.social_context(kind, f, eff, other), self._goto(f))
         if s is None:
             value = prior
@@ -328,7 +329,7 @@ class SocialValues:
         return value
 
     def _approach_prior(self, kind: str, f: int, eff: int | None, other: Condition | None, *,
-                        task: bool = False) -> tuple[float, bool, float]:
+                        before_others: bool = False) -> tuple[float, bool, float]:
         """The pooled value of the most similar reaches the robot made, and whether there were
         any: similar in how they looked from the object — where the finger started and where
         the other's hand was, relative to the object in the image, each within
@@ -339,9 +340,9 @@ class SocialValues:
         else all its reaches for objects near there, else what it knew of reaching for the
         object there before others were seen. Returned with whether there were reaches alike and the
         activations behind the estimate (with ``approach_shrinkage`` pseudo-activations).
-        ``task``: the baseline is what it knew of reaching for the object there before
-        others were seen (``approach_task_prior``): the reaches near there are mostly those
-        it chose to make, from where reaching had given.
+        ``before_others``: the baseline is what it knew of reaching for the object there
+        before others were seen (task mode, ``approach_task_prior``): the reaches near there
+        are mostly those it chose to make, from where reaching had given.
 
         Which reaches are nearest is geometry alone: it is kept per candidate as reaches join
         (and redone when the motor-vision map changes); the values with ``kind``'s."""
@@ -351,7 +352,7 @@ class SocialValues:
         own = self._approach_seen.get((kind, (f, -1 if eff is None else eff, other)))
         g = None if other is None else int(other.args[0])
         wide = 4 * self.cfg.neighbours
-        base = None if task else (
+        base = None if before_others else (
             self._pool(self._baseline_rows(kind, f, g), own, wide)
             or self._pool(self._baseline_rows(kind, f, None, near=True), own, wide))
         baseline = self.target_value(kind, f) if base is None else base[0] / base[1]
@@ -683,6 +684,11 @@ class SocialValues:
                 return v
             return v - cfg.caution * math.sqrt(max(v * (top - v), 0.0) / max(evidence, 1.0))
 
+        def worth(x: float, discount: float, own: float | None, said: float) -> float:
+            # a candidate's value: the reach it is (or leads to, discounted), or what its own
+            # schema brought if more, and the words heard
+            return (discount * x if own is None else max(discount * x, own)) + discount * said
+
         heard_now = percept.heard_conditions() if task else frozenset()
         start = current if current is not None else (None if eff is None else self.resolve(eff))
         for kind, f in percept.objects:
@@ -690,45 +696,40 @@ class SocialValues:
             said = cfg.word_goal * self.word_goal(kind, heard_now) if heard_now else 0.0
             h = self._nearest_other(percept, f)
             pre = self.social_context(kind, f, eff, h)
-            v, familiar, evidence = self._approach(kind, f, eff, h, task=rule == "before_others")
-            moves = [(f, v, learn and not familiar, 1.0)]
-            for g in self._beside(f):
-                v, familiar, evidence = self._approach(kind, f, g, h, task=rule == "before_others")
-                moves.append((g, sure(v, evidence), learn and not familiar, cfg.discount))
-            ways = None                      # "per_object": each way's value, before others
-            if rule == "per_object":
-                ways = [self._approach(kind, f, eff, h, task=True)[0]]
-                for g in self._beside(f):
-                    w, _, evidence = self._approach(kind, f, g, h, task=True)
-                    ways.append(sure(w, evidence))
+            # the reach from where the finger is, then each move beside the object first:
+            # (goal field, value, novel, discount, the way's value before others or None)
+            moves = []
+            for g, start_at in ((f, eff), *((g, g) for g in self._beside(f))):
+                v, familiar, evidence = self._approach(kind, f, start_at, h,
+                                                       before_others=rule == "before_others")
+                way = None
+                if rule == "per_object":
+                    way, _, way_evidence = self._approach(kind, f, start_at, h, before_others=True)
+                if g != f:                    # a detour counts for its lower bound
+                    v = sure(v, evidence)
+                    way = None if way is None else sure(way, way_evidence)
+                moves.append((g, v, learn and not familiar, 1.0 if g == f else cfg.discount, way))
             reach = self.resolve(f)
-            ks = [reach, *(self.resolve(g) for g, _, _, _ in moves[1:])]
+            ks = [reach, *(self.resolve(m[0]) for m in moves[1:])]
             swept = np.zeros(len(ks), dtype=bool)     # (moves[0] is the reach itself)
             if cfg.sweep_radius > 0 and len(ks) > 1:
                 swept[1:] = self._sweeping(start, ks[1:], f)
             mine = []
-            for j, ((g, v, novel, discount), k, through) in enumerate(
-                    zip(moves, ks, swept, strict=True)):
+            for (g, v, novel, discount, way), k, through in zip(moves, ks, swept, strict=True):
                 if k is None or k == current or (g != f and k == reach):
                     continue                  # (a "move beside" that is the reach itself)
                 if g != f and through:
                     continue                  # its way would pass through the object
                 act = self._goto(g)
                 s = self.memory.find(pre, act)
-                value = discount * v
-                way = None if ways is None else discount * ways[j]
-                if s is not None and g != f:
-                    value = max(value, self._social_value(s))
-                    way = None if way is None else max(way, self._social_value(s))
-                value += discount * said
-                way = None if way is None else way + discount * said
+                own = self._social_value(s) if s is not None and g != f else None
                 # a move beside the object is as exciting as the reach it leads to, one step
                 # later: its novelty is that reach's
-                mine.append((Choice("target", k, pre, act, novel, value,
+                mine.append((Choice("target", k, pre, act, novel, worth(v, discount, own, said),
                                     0 if s is None else s.activations,
                                     discount * (cfg.novelty_weight * novel + cfg.reward_weight * v)),
-                             way))
-            if ways is not None and mine:
+                             None if way is None else worth(way, discount, own, said)))
+            if rule == "per_object" and mine:
                 # the object is worth its best value; each way falls short of it by as much
                 # as it falls short of the best way, before others
                 best = max(c.value for c, _ in mine)

@@ -251,7 +251,7 @@ def test_in_task_mode_reaches_alike_are_pulled_towards_what_reaching_there_was_w
         for r in rng.choice(len(rows), size=25, replace=False):
             f, _, other = rows[int(r)]
             for eff in [None, *agent._beside(f)][:4]:
-                task = agent._approach_prior(kind, f, eff, other, task=True)
+                task = agent._approach_prior(kind, f, eff, other, before_others=True)
                 assert task == _approach_prior_by_sorting_all(agent, kind, f, eff, other, task=True)
                 play = agent._approach_prior(kind, f, eff, other)
                 assert play == _approach_prior_by_sorting_all(agent, kind, f, eff, other)
@@ -261,7 +261,7 @@ def test_in_task_mode_reaches_alike_are_pulled_towards_what_reaching_there_was_w
     for kind, rows in sorted(agent._approaches.items()):
         for f, eff, other in rows[:40]:
             eff = None if eff < 0 else eff
-            task = agent._approach(kind, f, eff, other, task=True)
+            task = agent._approach(kind, f, eff, other, before_others=True)
             assert task[1:] == agent._approach(kind, f, eff, other)[1:]    # familiar, evidence
             changed += task[0] != agent._approach(kind, f, eff, other)[0]
     assert changed > 5
