@@ -225,6 +225,23 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_replay(args: argparse.Namespace) -> int:
+    """A saved robot's answers to fresh requests, each replayed with every first action it
+    could have taken; writes replay.json and replays.csv."""
+    from socialpoint.agents.agent_file import AgentFileError
+    from socialpoint.develop.run import run_replay
+
+    out = _out_dir(args.out)
+    try:
+        run_replay(args.agent, out, seed=args.seed, trials=args.trials, words=args.words,
+                   progress=not args.quiet, echo=(lambda _m: None) if args.quiet else print)
+    except AgentFileError as exc:
+        raise UsageError(str(exc)) from None
+    except (TypeError, ValueError) as exc:
+        raise UsageError(f"{args.agent}: {exc}") from None
+    return 0
+
+
 # -- run ------------------------------------------------------------------------------
 
 
@@ -404,6 +421,20 @@ def build_parser() -> argparse.ArgumentParser:
                          "giving_success_robot_requester (stage 4; default: not measured)")
     ev.add_argument("--quiet", action="store_true", help="no summary line")
     ev.set_defaults(func=cmd_evaluate)
+
+    rp = command("replay", "a saved robot's answers to fresh requests, each replayed with every "
+                 "first action it could have taken (how good could its first answer be?)",
+                 "DIR/replay.json (own: share answered; hindsight: share some first action "
+                 "answered; agreement: share whose replay ended alike), DIR/replays.csv (trial, "
+                 "asked, first: motor field or -1 for its own answer, given).")
+    rp.add_argument("--agent", required=True, help="agent file of a robot developed to stage 4+")
+    rp.add_argument("--seed", type=SEED, default=0, help="seeds the requests")
+    rp.add_argument("--out", default="runs/replay", help="output directory")
+    rp.add_argument("--trials", type=TRIALS, default=40, help="requests to replay")
+    rp.add_argument("--words", action="store_true",
+                    help="ask in words alone, as give_comprehension does (stage 7)")
+    rp.add_argument("--quiet", action="store_true", help="no progress, no summary line")
+    rp.set_defaults(func=cmd_replay)
 
     ru = command("run", "every (condition, seed) job of a population experiment (TOML) into a "
                  "run directory, resumably",

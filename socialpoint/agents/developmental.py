@@ -1216,6 +1216,16 @@ class DevelopmentalAgent(SocialValues):
         return float(np.mean([self.target_value(subject_key(kind, presence), f)
                               for kind, f in percept.objects]))
 
+    def candidate_actions(self, observation: Mapping[str, np.ndarray]) -> list[int]:
+        """The motor fields of the target actions it would weigh in task mode at an episode's
+        start, seeing ``observation`` (reaching for each object it sees, or once others are
+        seen also moving beside one first), sorted. Read-only: no memory, field or
+        generator changes."""
+        percept = self.perception.perceive(observation, constrained=self.staging.constrained,
+                                           learn=False)
+        choices = self._targets(percept, learn=False, current=None, task=True)
+        return sorted({c.motor for c in choices if c.motor is not None})
+
     def reach_fields(self) -> list[int]:
         """Visual fields its motor-vision map can put the effector in (sorted)."""
         return sorted(self._eff_map)

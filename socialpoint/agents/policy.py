@@ -238,6 +238,13 @@ def object_value_of(policy: Any, observation: Mapping[str, np.ndarray]) -> float
     return None if f is None else f(observation)
 
 
+def candidate_actions_of(policy: Any, observation: Mapping[str, np.ndarray]) -> list[int] | None:
+    """The motor fields a policy would weigh as its next action in task mode, seeing
+    ``observation`` at an episode's start (None if it does not say)."""
+    f = getattr(policy, "candidate_actions", None)
+    return None if f is None else [int(k) for k in f(observation)]
+
+
 def can_save(policy: Any) -> bool:
     """Whether the policy can be written to an agent file."""
     return callable(getattr(policy, "state_dict", None)) and callable(

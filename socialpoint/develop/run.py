@@ -430,6 +430,44 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     return report
 
 
+def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bool = False,
+               progress: bool = True, echo: Callable[[str], None] = print) -> dict[str, Any]:
+    """``socialpoint replay``: load an agent file, replay ``trials`` requests at the table it
+    was trained at, each with every first action it could have taken
+    (:func:`socialpoint.develop.replays.replay_requests`); write ``replay.json`` (the
+    figures, the run) and ``replays.csv`` (one row per run of a request).
+
+    Raises:
+        AgentFileError: The file cannot be loaded (one line naming it and the problem).
+        ValueError: The file names no development run, or a bad value.
+    """
+    from socialpoint.develop.replays import COLUMNS, replay_requests
+    from socialpoint.progress import Progress
+
+    saved = load_agent(path)
+    meta = saved.meta
+    if "develop" not in meta:
+        raise ValueError("the agent file names no development run (meta.develop) to replay at")
+    cfg = DevelopConfig.from_dict(meta["develop"])
+    t0 = time.perf_counter()
+    with Progress(total=trials, label="replay", enabled=progress) as bar:
+        result = replay_requests(saved.policy, cfg, trials=trials, seed=seed, words=words,
+                                 agent=meta.get("agent", cfg.student_id),
+                                 on_trial=lambda done: bar.update(done - bar.done))
+    report = {"agent_file": str(path), "seed": seed, "words": words, **result.summary(),
+              "wall_seconds": round(time.perf_counter() - t0, 2), "config": cfg.to_dict()}
+    lines = [",".join(COLUMNS)]
+    lines += [",".join(str(int(r[c]) if isinstance(r[c], bool) else r[c]) for c in COLUMNS)
+              for r in result.rows]
+    write_text_atomic(out / "replays.csv", "\n".join(lines) + "\n")
+    write_json_atomic(out / "replay.json", report)
+    echo(f"{path}: {result.trials} requests{' in words' if words else ''}, answered "
+         f"{result.own:.3f}, by some first action {result.hindsight:.3f} "
+         f"({result.candidates:.1f} tried each; replays agree {result.agreement:.2f}); "
+         f"wrote {out / 'replay.json'} and {out / 'replays.csv'}")
+    return report
+
+
 def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None = None,
                  requester: str | Path | None = None,
                  echo: Callable[[str], None] = print) -> dict[str, Any]:

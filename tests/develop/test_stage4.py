@@ -378,3 +378,42 @@ def test_kept_stage_4_values_decide_as_values_taken_afresh(outcome):
     assert differ == 0
     assert keeping.state_dict() == afresh.state_dict()
     assert sum(kept) > 50                   # values of some kinds outlived a step
+
+
+def test_a_stage_4_robot_names_its_first_actions_and_is_replayed_with_them(outcome, tmp_path):
+    """``candidate_actions`` is read-only and holds the first action the robot takes in task
+    mode; ``socialpoint replay`` replays requests with each of them and writes its files."""
+    from socialpoint.develop.run import run_replay
+
+    agent = restore_agent(outcome.agent_document).policy
+    env = make_env(CFG)
+    options = episode_options(CFG, stage(4).setup)
+    obs, _ = env.reset(seed=13, options=options)
+    checked = social = 0
+    try:
+        for _ in range(30):
+            version, rng = agent.memory.version, agent.rng.bit_generator.state
+            offered = agent.candidate_actions(obs["arm_0"])
+            assert agent.memory.version == version and agent.rng.bit_generator.state == rng
+            action, _ = agent.step(obs["arm_0"], 0.0, agent.initial_state(), learn=False,
+                                   mode="task")
+            if int(action[0]) != env.stay:
+                assert int(action[0]) in offered
+                checked += 1
+            social += len(offered) > len({n for n, _ in agent.perception.perceive(
+                obs["arm_0"], constrained=agent.staging.constrained, learn=False).objects})
+            obs, _, _, _, _ = env.step({"arm_0": action})
+            if not env.agents:
+                obs, _ = env.reset(options=options)
+    finally:
+        env.close()
+    assert checked > 10 and social > 0           # moves beside objects among them
+    path = tmp_path / "agent.json"
+    path.write_text(json.dumps(outcome.agent_document))
+    report = run_replay(path, tmp_path, seed=1, trials=2, progress=False, echo=lambda _m: None)
+    assert report["trials"] == 2 and report["own"] <= report["hindsight"]
+    assert report["candidates"] > 2
+    rows = (tmp_path / "replays.csv").read_text().splitlines()
+    assert rows[0] == "trial,asked,first,given"
+    assert len(rows) == 1 + 2 + report["replays"]
+    assert json.loads((tmp_path / "replay.json").read_text())["replays"] == report["replays"]

@@ -1,0 +1,115 @@
+"""Replayed requests (``socialpoint replay``): a request replays exactly from its seeded
+reset, the first action is the one asked for, and a better first action shows in
+``hindsight`` and not in ``own``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from socialpoint.agents.policy import candidate_actions_of
+from socialpoint.cli import main
+from socialpoint.develop import DevelopConfig
+from socialpoint.develop.replays import COLUMNS, replay_requests
+from socialpoint.develop.training import make_env
+from socialpoint.world.arm import fingertip_local, motor_fields
+
+CFG = DevelopConfig(seed=3, world="ideal", blocks=1, balls=1)
+
+
+class _Harness:
+    """A test harness that reads ground truth (never a policy in socialpoint): it keeps
+    still first, then pushes the asked-for object towards her from wherever its finger is;
+    as its first actions it offers the field behind the object, seen from her."""
+
+    def __init__(self, env):
+        world = env.world
+        self.env, self.world = env, world
+        arm = world.arms[0]
+        fields = motor_fields(world.cfg.arm)
+        self.planar = [i for i, f in enumerate(fields) if not f.lifted]
+        self.tips = np.array([arm.to_world(fingertip_local(world.cfg.arm, fields[i].joint1,
+                                                           fields[i].joint2, fields[i].joint3))[:2]
+                              for i in self.planar])
+        self.rng = np.random.default_rng(0)
+        self.first_draws = []
+
+    def _nearest(self, xy):
+        return self.planar[int(np.argmin(np.sum((self.tips - xy) ** 2, axis=1)))]
+
+    def _towards_her(self, step):
+        h = self.world.humans[0]
+        req = h.state.request
+        if req is None:
+            return None
+        o = self.world.scene.position(req.obj)[:2]
+        d = (h.rest[:2] - o) / np.linalg.norm(h.rest[:2] - o)
+        return self._nearest(o + step * d)
+
+    def initial_state(self):
+        return 0
+
+    def step(self, observation, reward, state, *, learn=True, mode="play"):
+        draw = self.rng.random()                     # it draws, as a policy may
+        if state == 0:
+            self.first_draws.append(draw)
+        k = self._towards_her(0.10) if state > 0 else None
+        return (self.env.stay if k is None else k), state + 1
+
+    def candidate_actions(self, observation):
+        k = self._towards_her(-0.06)
+        return [] if k is None else [k]
+
+
+def _replay(trials=4, seed=0):
+    env = make_env(CFG, max_cycles=4)
+    harness = _Harness(env)
+    return replay_requests(harness, CFG, trials=trials, seed=seed, env=env), harness
+
+
+def test_a_better_first_action_shows_in_hindsight_not_in_the_own_answers():
+    got, harness = _replay()
+    assert got.trials == 4 and got.agreement == 1.0
+    assert got.candidates == 1.0 and got.replays == 4
+    assert 0.0 <= got.own < got.hindsight <= 1.0
+    own = [r for r in got.rows if r["first"] == -1]
+    tried = [r for r in got.rows if r["first"] != -1]
+    assert len(own) == len(tried) == 4 and set(got.rows[0]) == set(COLUMNS)
+    assert got.own == np.mean([r["given"] for r in own])
+    assert got.hindsight == np.mean([a["given"] or b["given"] for a, b in zip(own, tried, strict=True)])
+    # its generator was put back before every run: every run drew the same first number
+    assert len(harness.first_draws) == 4 * 3 and len(set(harness.first_draws)) == 1
+
+
+def test_the_same_seed_replays_the_same_requests():
+    a, _ = _replay(trials=2, seed=5)
+    b, _ = _replay(trials=2, seed=5)
+    assert a.rows == b.rows and a.summary() == b.summary()
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.5, True])
+def test_bad_trials_are_refused_by_name(bad):
+    with pytest.raises(ValueError, match="trials"):
+        replay_requests(object(), CFG, trials=bad)
+
+
+def test_a_policy_names_its_candidates_or_says_nothing():
+    class Plain:
+        pass
+
+    class Offers:
+        def candidate_actions(self, observation):
+            return (np.int64(3), 7)
+
+    assert candidate_actions_of(Plain(), {}) is None
+    got = candidate_actions_of(Offers(), {})
+    assert got == [3, 7] and all(type(k) is int for k in got)
+
+
+def test_the_command_refuses_a_missing_agent_file_in_one_line(tmp_path, capsys):
+    assert main(["replay", "--agent", str(tmp_path / "none.json"), "--out",
+                 str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "none.json" in err[0]
+    assert main(["replay", "--agent", "x.json", "--trials", "0", "--out", str(tmp_path)]) == 2
+    assert not (tmp_path / "out" / "replay.json").exists()
