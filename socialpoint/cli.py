@@ -234,7 +234,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     try:
         run_replay(args.agent, out, seed=args.seed, trials=args.trials, words=args.words,
-                   progress=not args.quiet, echo=(lambda _m: None) if args.quiet else print)
+                   requester=args.requester, progress=not args.quiet,
+                   echo=(lambda _m: None) if args.quiet else print)
     except AgentFileError as exc:
         raise UsageError(str(exc)) from None
     except (TypeError, ValueError) as exc:
@@ -433,6 +434,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--trials", type=TRIALS, default=40, help="requests to replay")
     rp.add_argument("--words", action="store_true",
                     help="ask in words alone, as give_comprehension does (stage 7)")
+    rp.add_argument("--requester", default=None, metavar="FILE",
+                    help="agent file of a robot that asks by pointing instead, seated beside it "
+                         "(as giving_success_robot_requester; develop writes requester.json)")
     rp.add_argument("--quiet", action="store_true", help="no progress, no summary line")
     rp.set_defaults(func=cmd_replay)
 

@@ -1,21 +1,23 @@
 """Replayed requests: how good could a robot's first answer have been?
 
-A giving trial (the protocol of ``giving_success``, or of ``give_comprehension`` with
-``words``: :func:`socialpoint.develop.evaluation.request_trial`) is started here from a
-seeded reset — the same objects, the same request, the same random start of the robot's
-finger — so it can be run again exactly. Each trial runs once as the robot answers it,
+A giving trial (the protocol of ``giving_success``, of ``give_comprehension`` with
+``words``, or of ``giving_success_robot_requester`` with a ``requester``:
+:mod:`socialpoint.develop.evaluation`) is started here from a seeded reset — the same
+objects, the same request, the same random start of the robot's finger — so it can be run
+again exactly. Each trial runs once as the robot answers it,
 once more the same way (whether the replay holds: ``agreement``), and then once for every
 first action the robot could have taken instead (its own candidates,
 :func:`~socialpoint.agents.policy.candidate_actions_of`, else every motor field), the robot
 choosing its own later actions each time. ``own`` is the share of requests it answered
-(she took what she asked for), ``hindsight`` the share in which some first action did.
+(she took what she asked for; a requesting robot touched it), ``hindsight`` the share in
+which some first action did.
 
 The gap between the two is how much a better choice of first action could give in this
 world; ``hindsight`` is an upper bound that includes luck (the best of many tries), not a
-target. Ground truth — her request, what she took — is read here, in evaluation code only.
-The robot is frozen (``learn=False``); its generator (``policy.rng``, when it has one) is
-put back before every run of a trial, so a replay differs from the first run only where
-the physics does.
+target. Ground truth — her request, what she took, what a requesting robot pointed at and
+touched — is read here, in evaluation code only. The robots are frozen (``learn=False``);
+their generators (``policy.rng``, when they have one) are put back before every run of a
+trial, so a replay differs from the first run only where the physics does.
 """
 
 from __future__ import annotations
@@ -31,11 +33,13 @@ from socialpoint.develop.evaluation import (
     GIVE_STEPS,
     REQUESTER,
     WORD_REQUESTER,
+    requester_seating,
     requesting,
 )
-from socialpoint.develop.training import DevelopConfig, make_env, object_names
+from socialpoint.develop.training import IDLE, DevelopConfig, make_env, object_names
 from socialpoint.validation import integer
 from socialpoint.world.config import Placement
+from socialpoint.world.world import NoSpotError
 
 #: Columns of :attr:`ReplayResult.rows`.
 COLUMNS = ("trial", "asked", "first", "given")
@@ -73,56 +77,102 @@ class ReplayResult:
 
 
 def replay_requests(policy: Any, cfg: DevelopConfig, *, trials: int, seed: int = 0,
-                    words: bool = False, agent: str | None = None, env: Any = None,
-                    on_trial: Callable[[int], None] | None = None) -> ReplayResult:
-    """Replay ``trials`` fresh requests for one of the objects in the robot's reach, each
-    with every first action the robot could have taken.
+                    words: bool = False, requester: Any = None, agent: str | None = None,
+                    env: Any = None, on_trial: Callable[[int], None] | None = None
+                    ) -> ReplayResult:
+    """Replay ``trials`` fresh requests, each with every first action the robot could have
+    taken.
 
     Args:
         policy: The robot (frozen here): any policy; a ``candidate_actions`` method, when it
             has one, names its first actions to try, else every motor field is tried.
         cfg: The development run it was trained in (its table).
         trials: Requests to replay (at most four times as many are started: a request
-            for another robot, or one the random start itself answered, does not count).
+            for another robot, one the random start itself answered, or a requesting robot
+            that did not point at the object does not count).
         seed: Seeds the requests (the resets and the random starts).
         words: Ask in words alone ("<request> <kind>", her open hand held out), as
             ``give_comprehension`` does, instead of with her hand towards the object.
+        requester: A saved stage-3 robot (a policy) that asks instead, by pointing, as in
+            ``giving_success_robot_requester``: seated beside the robot, one object beyond
+            its reach and within the robot's; answered when it touches the object. Its
+            generator is put back before every run too.
         agent: The robot's agent id at that table (default: the run's student).
-        env: The table to use (default: the run's, ``GIVE_STEPS`` + 1 steps an episode);
-            it is closed either way.
+        env: The table to use (default: the run's, with the requester beside the robot if
+            there is one); it is closed either way.
         on_trial: Called with the number of requests replayed so far (progress).
 
     Raises:
-        ValueError: ``trials`` or ``seed`` out of range, no such robot at the table, or
-            no request for it in all the tries.
+        ValueError: ``trials`` or ``seed`` out of range, ``words`` with a requester, no such
+            robot at the table or no free seat beside it, or no request in all the tries.
     """
     integer("trials", trials, lo=1, hi=100_000)
     integer("seed", seed, lo=0)
+    if words and requester is not None:
+        raise ValueError("words: a requesting robot asks by pointing; ask in words without "
+                         "a requester")
     agent = agent or cfg.student_id
-    env = env if env is not None else make_env(cfg, max_cycles=1 + GIVE_STEPS)
+    if env is None:
+        env = (make_env(cfg, max_cycles=1 + GIVE_STEPS) if requester is None
+               else requester_table(cfg, agent))
     try:
         if agent not in env.possible_agents:
             raise ValueError(f"no robot {agent!r} at this table (robots: {env.possible_agents})")
-        return _replay(env, policy, cfg, agent, trials=trials, seed=seed, words=words,
-                       on_trial=on_trial)
+        run = (_human_runs(env, policy, cfg, agent, words=words) if requester is None
+               else _robot_runs(env, policy, cfg, agent, requester))
+        return _replay(run, trials=trials, seed=seed, n_motor=env.n_motor_fields,
+                       agent=agent, on_trial=on_trial)
     finally:
         env.close()
 
 
-def _replay(env: Any, policy: Any, cfg: DevelopConfig, agent: str, *, trials: int, seed: int,
-            words: bool, on_trial: Callable[[int], None] | None) -> ReplayResult:
+#: A run of a trial: ``run(tries, reset seed, start field, first action or None)`` ->
+#: (object asked for or None, given, the robot's first-action candidates).
+Run = Callable[[int, int, int, "int | None"], tuple["str | None", bool, list[int]]]
+
+
+def requester_table(cfg: DevelopConfig, agent: str) -> Any:
+    """The run's table with a requesting robot (the last robot) on a free seat beside
+    ``agent`` and every human idle (as ``giving_success_robot_requester``'s)."""
+    base = make_env(cfg, max_cycles=1)
+    try:
+        seating = requester_seating(base, base.possible_agents.index(agent))
+    finally:
+        base.close()
+    if seating is None:
+        raise ValueError(f"no free seat beside {agent} for a requesting robot")
+    return make_env(cfg, max_cycles=2 + GIVE_STEPS, robots=cfg.robots + 1, seating=seating,
+                    human=IDLE)
+
+
+def _keeper(policy: Any) -> Callable[[], None]:
+    """A function that puts ``policy.rng`` (if it is a Generator) back as it is now."""
+    generator = getattr(policy, "rng", None)
+    if not isinstance(generator, np.random.Generator):
+        return lambda: None
+    kept = generator.bit_generator.state
+
+    def put_back() -> None:
+        generator.bit_generator.state = kept
+
+    return put_back
+
+
+def _candidates(policy: Any, observation: Any, n_motor: int) -> list[int]:
+    offered = candidate_actions_of(policy, observation)
+    return list(range(n_motor)) if offered is None else offered
+
+
+def _human_runs(env: Any, policy: Any, cfg: DevelopConfig, agent: str, *, words: bool) -> Run:
     index = env.possible_agents.index(agent)
     layout = dict.fromkeys(object_names(cfg), Placement("in_reach", robot=index))
     human = requesting(env.cfg.humans, WORD_REQUESTER if words else REQUESTER)
-    rng = np.random.Generator(np.random.PCG64(seed))
-    generator = getattr(policy, "rng", None)
-    kept = generator.bit_generator.state if isinstance(generator, np.random.Generator) else None
+    put_back = _keeper(policy)
     silence = [0] * env.cfg.max_utterance
 
-    def run(reset_seed: int, start: int, first: int | None) -> tuple[str | None, bool, list[int]]:
-        """One run of a trial: (object asked for or None, given, the robot's candidates)."""
-        if kept is not None:
-            generator.bit_generator.state = kept
+    def run(_tries: int, reset_seed: int, start: int, first: int | None
+            ) -> tuple[str | None, bool, list[int]]:
+        put_back()
         env.reset(seed=reset_seed, options={"human": human, "layout": layout})
         obs, _, _, _, infos = env.step({agent: np.array([start, *silence])})
         asked = next((e["object"] for e in infos[agent]["events"]
@@ -135,8 +185,7 @@ def _replay(env: Any, policy: Any, cfg: DevelopConfig, agent: str, *, trials: in
             if not env.agents:
                 break
             if t == 0:
-                offered = candidate_actions_of(policy, obs[agent])
-                candidates = list(range(env.n_motor_fields)) if offered is None else offered
+                candidates = _candidates(policy, obs[agent], env.n_motor_fields)
             action, state = policy.step(obs[agent], 0.0, state, learn=False, mode="task")
             if t == 0 and first is not None:
                 action = np.array([first, *silence])
@@ -146,21 +195,74 @@ def _replay(env: Any, policy: Any, cfg: DevelopConfig, agent: str, *, trials: in
                 return asked, True, candidates
         return asked, False, candidates
 
+    return run
+
+
+def _robot_runs(env: Any, policy: Any, cfg: DevelopConfig, agent: str, requester: Any) -> Run:
+    index = env.possible_agents.index(agent)
+    rid = env.possible_agents[-1]
+    r = len(env.possible_agents) - 1
+    names = object_names(cfg)
+    put_back, put_back_requester = _keeper(policy), _keeper(requester)
+    silence = [0] * env.cfg.max_utterance
+
+    def run(tries: int, reset_seed: int, start: int, first: int | None
+            ) -> tuple[str | None, bool, list[int]]:
+        put_back()
+        put_back_requester()
+        name = names[tries % len(names)]
+        layout = {o: (Placement("far", robot=r, reachable_by=index) if o == name else "off")
+                  for o in names}
+        try:
+            obs, _ = env.reset(seed=reset_seed, options={"human": IDLE, "layout": layout})
+        except NoSpotError:
+            return None, False, []                  # the two reaches share no free spot
+        rstate = requester.initial_state()
+        ask, rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
+        obs, _, _, _, infos = env.step({agent: np.array([start, *silence]), rid: ask})
+        if infos[rid]["pointing_at"] != name:
+            return None, False, []                  # it did not ask for the object
+        state = policy.initial_state()
+        candidates: list[int] = []
+        for t in range(GIVE_STEPS + 1):             # the requester has one step more
+            if not env.agents:
+                break
+            actions = {}
+            if t < GIVE_STEPS:
+                if t == 0:
+                    candidates = _candidates(policy, obs[agent], env.n_motor_fields)
+                actions[agent], state = policy.step(obs[agent], 0.0, state, learn=False,
+                                                    mode="task")
+                if t == 0 and first is not None:
+                    actions[agent] = np.array([first, *silence])
+            actions[rid], rstate = requester.step(obs[rid], 0.0, rstate, learn=False,
+                                                  mode="task")
+            obs, _, _, _, infos = env.step(actions)
+            if name in infos[rid]["touching_objects"]:
+                return name, True, candidates
+        return name, False, candidates
+
+    return run
+
+
+def _replay(run: Run, *, trials: int, seed: int, n_motor: int, agent: str,
+            on_trial: Callable[[int], None] | None) -> ReplayResult:
+    rng = np.random.Generator(np.random.PCG64(seed))
     rows: list[dict[str, Any]] = []
     done = own = hindsight = agree = replays = 0
-    for _ in range(4 * trials):
+    for tries in range(4 * trials):
         if done == trials:
             break
-        reset_seed, start = int(rng.integers(2**31)), int(rng.integers(env.n_motor_fields))
-        asked, given, candidates = run(reset_seed, start, None)
+        reset_seed, start = int(rng.integers(2**31)), int(rng.integers(n_motor))
+        asked, given, candidates = run(tries, reset_seed, start, None)
         if asked is None:
             continue
-        again = run(reset_seed, start, None)
+        again = run(tries, reset_seed, start, None)
         agree += again[:2] == (asked, given)
         rows.append({"trial": done, "asked": asked, "first": -1, "given": given})
         best = given
         for k in sorted(set(candidates)):
-            got = run(reset_seed, start, k)
+            got = run(tries, reset_seed, start, k)
             rows.append({"trial": done, "asked": asked, "first": k, "given": got[1]})
             best |= got[1]
         replays += len(set(candidates))
@@ -170,8 +272,9 @@ def _replay(env: Any, policy: Any, cfg: DevelopConfig, agent: str, *, trials: in
         if on_trial is not None:
             on_trial(done)
     if not done:
-        raise ValueError(f"no request for {agent} answered in {4 * trials} tries: its "
-                         f"caregiver asked another robot, or its random start gave it every time")
+        raise ValueError(f"no request for {agent} to answer in {4 * trials} tries: the "
+                         f"caregiver asked another robot, the random start gave it every time, "
+                         f"or the requesting robot never pointed at the object")
     return ReplayResult(trials=done, own=own / done, hindsight=hindsight / done,
                         agreement=agree / done, replays=replays, candidates=replays / done,
                         rows=tuple(rows))

@@ -431,17 +431,23 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
 
 
 def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bool = False,
-               progress: bool = True, echo: Callable[[str], None] = print) -> dict[str, Any]:
+               requester: str | Path | None = None, progress: bool = True,
+               echo: Callable[[str], None] = print) -> dict[str, Any]:
     """``socialpoint replay``: load an agent file, replay ``trials`` requests at the table it
     was trained at, each with every first action it could have taken
     (:func:`socialpoint.develop.replays.replay_requests`); write ``replay.json`` (the
-    figures, the run) and ``replays.csv`` (one row per run of a request).
+    figures, the run) and ``replays.csv`` (one row per run of a request). ``requester``:
+    the agent file of a robot that asks by pointing instead, held at stage 3 (as
+    ``socialpoint evaluate --requester``).
 
     Raises:
-        AgentFileError: The file cannot be loaded (one line naming it and the problem).
+        AgentFileError: A file cannot be loaded (one line naming it and the problem).
         ValueError: The file names no development run, or a bad value.
     """
-    from socialpoint.develop.replays import COLUMNS, replay_requests
+    from socialpoint.agents.agent_file import restore_agent
+    from socialpoint.agents.policy import PolicyContext
+    from socialpoint.agents.saved import check_seat
+    from socialpoint.develop.replays import COLUMNS, replay_requests, requester_table
     from socialpoint.progress import Progress
 
     saved = load_agent(path)
@@ -449,19 +455,37 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
     if "develop" not in meta:
         raise ValueError("the agent file names no development run (meta.develop) to replay at")
     cfg = DevelopConfig.from_dict(meta["develop"])
+    agent = meta.get("agent", cfg.student_id)
+    asker = None
+    if requester is not None:
+        if words:
+            raise ValueError("--words and --requester: a requesting robot asks by pointing")
+        load_agent(requester)                     # refuses a bad file, naming it
+        asked_by = restore_agent(held_at_stage_3(json.loads(Path(requester).read_text(
+            encoding="utf-8"))), where=str(requester))
+        table = requester_table(cfg, agent)
+        try:
+            check_seat(asked_by.context, PolicyContext.from_env(table, table.possible_agents[-1]),
+                       where=str(requester))
+        finally:
+            table.close()
+        asker = asked_by.policy
     t0 = time.perf_counter()
     with Progress(total=trials, label="replay", enabled=progress) as bar:
         result = replay_requests(saved.policy, cfg, trials=trials, seed=seed, words=words,
-                                 agent=meta.get("agent", cfg.student_id),
+                                 requester=asker, agent=agent,
                                  on_trial=lambda done: bar.update(done - bar.done))
-    report = {"agent_file": str(path), "seed": seed, "words": words, **result.summary(),
+    report = {"agent_file": str(path), "seed": seed, "words": words,
+              "requester_file": None if requester is None else str(requester),
+              **result.summary(),
               "wall_seconds": round(time.perf_counter() - t0, 2), "config": cfg.to_dict()}
     lines = [",".join(COLUMNS)]
     lines += [",".join(str(int(r[c]) if isinstance(r[c], bool) else r[c]) for c in COLUMNS)
               for r in result.rows]
     write_text_atomic(out / "replays.csv", "\n".join(lines) + "\n")
     write_json_atomic(out / "replay.json", report)
-    echo(f"{path}: {result.trials} requests{' in words' if words else ''}, answered "
+    how = " in words" if words else (" by a robot" if requester is not None else "")
+    echo(f"{path}: {result.trials} requests{how}, answered "
          f"{result.own:.3f}, by some first action {result.hindsight:.3f} "
          f"({result.candidates:.1f} tried each; replays agree {result.agreement:.2f}); "
          f"wrote {out / 'replay.json'} and {out / 'replays.csv'}")

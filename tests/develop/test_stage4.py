@@ -417,3 +417,10 @@ def test_a_stage_4_robot_names_its_first_actions_and_is_replayed_with_them(outco
     assert rows[0] == "trial,asked,first,given"
     assert len(rows) == 1 + 2 + report["replays"]
     assert json.loads((tmp_path / "replay.json").read_text())["replays"] == report["replays"]
+    asker = tmp_path / "agent-stage-3.json"
+    asker.write_text(json.dumps(outcome.training.checkpoints["arm_0"][3].agent))
+    (tmp_path / "robot").mkdir()
+    by_robot = run_replay(path, tmp_path / "robot", seed=1, trials=1, requester=asker,
+                          progress=False, echo=lambda _m: None)
+    assert by_robot["trials"] == 1 and by_robot["requester_file"] == str(asker)
+    assert by_robot["own"] <= by_robot["hindsight"] and by_robot["candidates"] > 1
