@@ -4,9 +4,9 @@ A giving trial (the protocol of ``giving_success``, of ``give_comprehension`` wi
 ``words``, or of ``giving_success_robot_requester`` with a ``requester``:
 :mod:`socialpoint.develop.evaluation`) is started here from a seeded reset — the same
 objects, the same request, the same random start of the robot's finger — so it can be run
-again exactly. Each trial runs once as the robot answers it,
-once more the same way (whether the replay holds: ``agreement``), and then once for every
-first action the robot could have taken instead (its own candidates,
+again exactly. Each trial runs once as the robot answers it, once more the same way
+(whether the replay holds: ``agreement``), and then once for every first action the robot
+could have taken instead (its own candidates,
 :func:`~socialpoint.agents.policy.candidate_actions_of`, else every motor field), the robot
 choosing its own later actions each time. ``own`` is the share of requests it answered
 (she took what she asked for; a requesting robot touched it), ``hindsight`` the share in
@@ -51,7 +51,8 @@ class ReplayResult:
 
     Attributes:
         trials: Requests replayed.
-        own: Share of them the robot answered (she took what she asked for).
+        own: Share of them the robot answered (she took what she asked for; a requesting
+            robot touched the object).
         hindsight: Share in which some first action, then the robot's own, answered.
         agreement: Share of requests whose second run of the robot's own answer ended as the
             first did (1.0: the replays are exact).
