@@ -28,7 +28,9 @@ file and the problem.
 Version history: 2 added the developmental robot's ``kind_weight``, ``landing_surprise``
 and ``landing_resolution_deg`` (and its state's ``landings``); 3 its ``approach_anywhere``
 (on by default since); 4 its ``sweep_radius`` (25 px by default since); 5 its
-``approach_task_prior`` (``"per_object"`` by default since). An older file
+``approach_task_prior`` (``"per_object"`` by default since); 6 its ``word_goal_discounted``
+(off by default since: a heard word counts the same for every way of acting on the kind it
+names). An older file
 still loads: a developmental parameter it does not name, among those added since its
 version, takes the value that switches its feature off (:data:`ADDED_SINCE`), so the robot
 acts as it did when it was saved.
@@ -52,7 +54,7 @@ __all__ = ["AGENT_FORMAT_VERSION", "AgentFileError", "SavedAgent", "agent_docume
            "restore_agent", "save_agent"]
 
 #: Version of the agent-file format written by :func:`save_agent`.
-AGENT_FORMAT_VERSION = 5
+AGENT_FORMAT_VERSION = 6
 #: Developmental parameters added since format version 1, each with the value that switches
 #: its feature off (what a robot saved without it did).
 ADDED_SINCE_VERSION_1: dict[str, Any] = {"plane_weight": 0.0, "neighbour_evidence": 0.0,
@@ -63,13 +65,18 @@ ADDED_SINCE_VERSION_2: dict[str, Any] = {"approach_anywhere": False}
 ADDED_SINCE_VERSION_3: dict[str, Any] = {"sweep_radius": 0.0}
 #: Developmental parameters added since format version 4, likewise.
 ADDED_SINCE_VERSION_4: dict[str, Any] = {"approach_task_prior": "pooled"}
+#: Developmental parameters added since format version 5, likewise (what a robot saved
+#: before did: a heard word discounted on a move beside).
+ADDED_SINCE_VERSION_5: dict[str, Any] = {"word_goal_discounted": True}
 #: Format version -> the developmental parameters a file of it may lack, with their "off".
 ADDED_SINCE: dict[int, dict[str, Any]] = {
     1: {**ADDED_SINCE_VERSION_1, **ADDED_SINCE_VERSION_2, **ADDED_SINCE_VERSION_3,
-        **ADDED_SINCE_VERSION_4},
-    2: {**ADDED_SINCE_VERSION_2, **ADDED_SINCE_VERSION_3, **ADDED_SINCE_VERSION_4},
-    3: {**ADDED_SINCE_VERSION_3, **ADDED_SINCE_VERSION_4},
-    4: ADDED_SINCE_VERSION_4}
+        **ADDED_SINCE_VERSION_4, **ADDED_SINCE_VERSION_5},
+    2: {**ADDED_SINCE_VERSION_2, **ADDED_SINCE_VERSION_3, **ADDED_SINCE_VERSION_4,
+        **ADDED_SINCE_VERSION_5},
+    3: {**ADDED_SINCE_VERSION_3, **ADDED_SINCE_VERSION_4, **ADDED_SINCE_VERSION_5},
+    4: {**ADDED_SINCE_VERSION_4, **ADDED_SINCE_VERSION_5},
+    5: ADDED_SINCE_VERSION_5}
 _KIND = "socialpoint.agent"
 _KEYS = ("format_version", "kind", "policy", "params", "context", "state", "meta")
 

@@ -208,6 +208,11 @@ class DevelopmentalConfig:
             goal, not movement). Acting on an object of a kind counts for this many units
             of reward times how often the robot's own reaches for that kind, from anywhere
             (``$x`` over places), have been followed by hearing the words it hears now.
+        word_goal_discounted: ... and on a move beside the object counts discounted, as the
+            reach it leads to does (robots saved before 2026-12-24, agent files of format
+            <= 5). False (the default): a word says which object is wanted, not how to act
+            on it, so it counts the same for every way of acting on the named kind (the
+            reach from where the finger is and every move beside the object first).
         word_reliability: ... counted only for a kind whose reaches were followed by those
             words more often than the other kinds' by at least this many standard errors
             (a two-proportion z over its activations): a word whose experience says nothing
@@ -266,6 +271,7 @@ class DevelopmentalConfig:
     landing_resolution_deg: float = 0.2
     watch_weight: float = 0.0
     word_goal: float = 2.0
+    word_goal_discounted: bool = False
     word_reliability: float = 3.0
     sentence_samples: int = 60
     sweep_radius: float = 25.0
@@ -303,7 +309,7 @@ class DevelopmentalConfig:
         one_of("neighbour_weighting", self.neighbour_weighting, ("uniform", "activations"))
         one_of("approach_task_prior", self.approach_task_prior,
                ("pooled", "before_others", "per_object"))
-        for name in ("same_motor_plane", "approach_anywhere"):
+        for name in ("same_motor_plane", "approach_anywhere", "word_goal_discounted"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
 

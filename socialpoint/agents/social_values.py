@@ -686,8 +686,10 @@ class SocialValues:
 
         def worth(x: float, discount: float, own: float | None, said: float) -> float:
             # a candidate's value: the reach it is (or leads to, discounted), or what its own
-            # schema brought if more, and the words heard
-            return (discount * x if own is None else max(discount * x, own)) + discount * said
+            # schema brought if more, and the words heard (which say which object, not how:
+            # the same for every way, unless word_goal_discounted)
+            spoken = discount * said if cfg.word_goal_discounted else said
+            return (discount * x if own is None else max(discount * x, own)) + spoken
 
         heard_now = percept.heard_conditions() if task else frozenset()
         start = current if current is not None else (None if eff is None else self.resolve(eff))

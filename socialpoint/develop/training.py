@@ -21,7 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from socialpoint.agents.agent_file import ADDED_SINCE_VERSION_3, ADDED_SINCE_VERSION_4, agent_document
+from socialpoint.agents.agent_file import (
+    ADDED_SINCE_VERSION_3,
+    ADDED_SINCE_VERSION_4,
+    ADDED_SINCE_VERSION_5,
+    agent_document,
+)
 from socialpoint.agents.developmental import DevelopmentalConfig
 from socialpoint.agents.persistence import memory_to_dict
 from socialpoint.agents.policy import (
@@ -93,7 +98,8 @@ _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0
 #: The developmental agent's fields a config written before them does not name, at the
 #: values such a config ran with (read so by :meth:`DevelopConfig.from_dict`; written
 #: always): those an agent file of format 3 may lack (``ADDED_SINCE[3]``).
-_AGENT_LATER_DEFAULTS: Mapping[str, Any] = {**ADDED_SINCE_VERSION_3, **ADDED_SINCE_VERSION_4}
+_AGENT_LATER_DEFAULTS: Mapping[str, Any] = {**ADDED_SINCE_VERSION_3, **ADDED_SINCE_VERSION_4,
+                                             **ADDED_SINCE_VERSION_5}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False, "plateau_window": 400,
                                               "plateau_margin": 0.02}
 

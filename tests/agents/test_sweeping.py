@@ -90,6 +90,23 @@ def test_configs_from_before_value_task_reaches_as_in_play():
         DevelopmentalConfig(approach_task_prior="baseline")
 
 
+def test_configs_from_before_discount_a_heard_word_on_a_move_beside():
+    """``word_goal_discounted``: off by default, on for a config written before it; one a
+    config names is kept; anything but true or false is refused by name."""
+    import pytest
+
+    from socialpoint.develop import DevelopConfig
+
+    assert DevelopConfig().agent.word_goal_discounted is False
+    cfg = DevelopConfig(agent=DevelopmentalConfig(word_goal_discounted=True))
+    assert DevelopConfig.from_dict(cfg.to_dict()) == cfg
+    old = DevelopConfig().to_dict()
+    del old["agent"]["word_goal_discounted"]
+    assert DevelopConfig.from_dict(old).agent.word_goal_discounted is True
+    with pytest.raises(TypeError, match="word_goal_discounted"):
+        DevelopmentalConfig(word_goal_discounted="yes")
+
+
 def test_a_bad_radius_is_refused_by_name():
     import pytest
 

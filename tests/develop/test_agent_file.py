@@ -199,10 +199,11 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     from socialpoint.agents.agent_file import ADDED_SINCE_VERSION_1
 
     doc = outcome.training.agent_document()
-    assert doc["format_version"] == 5
+    assert doc["format_version"] == 6
     params = {k: v for k, v in doc["params"].items()
               if k not in ("kind_weight", "landing_surprise", "landing_resolution_deg",
-                           "approach_anywhere", "sweep_radius", "approach_task_prior")}
+                           "approach_anywhere", "sweep_radius", "approach_task_prior",
+                           "word_goal_discounted")}
     state = {k: v for k, v in doc["state"].items() if k != "landings"}
     old = restore_agent(dict(doc, format_version=1, params=params, state=state)).policy
     assert old.cfg.kind_weight == 0.0 and old.cfg.landing_surprise == 0.0
@@ -229,3 +230,9 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     assert restore_agent(dict(doc, format_version=4, params=v4)).policy.cfg.approach_task_prior == "pooled"
     assert (restore_agent(dict(doc, format_version=4)).policy.cfg.approach_task_prior
             == "per_object")
+    # a version-5 file (before word_goal_discounted) discounts a heard word on a move beside
+    assert old.cfg.word_goal_discounted is True
+    assert now.cfg.word_goal_discounted is doc["params"]["word_goal_discounted"] is False
+    v5 = {k: v for k, v in doc["params"].items() if k != "word_goal_discounted"}
+    assert restore_agent(dict(doc, format_version=5, params=v5)).policy.cfg.word_goal_discounted
+    assert restore_agent(dict(doc, format_version=5)).policy.cfg.word_goal_discounted is False

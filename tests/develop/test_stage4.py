@@ -424,3 +424,55 @@ def test_a_stage_4_robot_names_its_first_actions_and_is_replayed_with_them(outco
                           progress=False, echo=lambda _m: None)
     assert by_robot["trials"] == 1 and by_robot["requester_file"] == str(asker)
     assert by_robot["own"] <= by_robot["hindsight"] and by_robot["candidates"] > 1
+
+
+def test_a_heard_word_counts_the_same_for_every_way_of_acting_on_its_kind(outcome):
+    """A word says which object is wanted, not how to act on it: hearing one lifts every
+    candidate for the kind it names by the same ``word_goal`` (the reach and every move
+    beside the object), the other kinds' not at all; with ``word_goal_discounted`` (robots
+    saved before it) a move beside gains less than the reach."""
+    from dataclasses import replace
+
+    from socialpoint.agents.conditions import heard
+    from socialpoint.agents.social_values import _social_parts
+
+    agent = outcome.agent
+    cfg0 = agent.cfg
+    env = make_env(CFG)
+    options = episode_options(CFG, stage(4).setup)
+    obs, _ = env.reset(seed=11, options=options)
+    state = agent.initial_state()
+    rises: dict[bool, dict[bool, set]] = {}
+    try:
+        for _ in range(60):
+            percept = agent.perception.perceive(obs["arm_0"], constrained=agent.staging.constrained,
+                                                learn=False)
+            quiet = agent._social_targets(percept, learn=False, current=None, task=True)
+            kinds = {_social_parts(c.pre)[0] for c in quiet}
+            named = percept.objects[0][0] if percept.objects else None
+            ways = [c for c in quiet if _social_parts(c.pre)[0] == named]
+            if len(kinds) == 2 and len(ways) > 2:
+                break
+            action, state = agent.step(obs["arm_0"], 0.0, state, learn=False, mode="task")
+            obs, _, _, _, _ = env.step({"arm_0": action})
+            if not env.agents:
+                obs, _ = env.reset(options=options)
+                state = agent.initial_state()
+        else:
+            pytest.fail("no scene with two kinds and ways round one")
+        spoken = replace(percept, conditions=percept.conditions | {heard("zog")})
+        agent.word_goal = lambda kind, words: 1.0 if kind == named and words else 0.0
+        for discounted in (False, True):
+            agent.cfg = replace(cfg0, word_goal_discounted=discounted)
+            quiet = agent._social_targets(percept, learn=False, current=None, task=True)
+            loud = agent._social_targets(spoken, learn=False, current=None, task=True)
+            assert [c.motor for c in quiet] == [c.motor for c in loud]
+            rises[discounted] = {True: set(), False: set()}
+            for a, b in zip(quiet, loud, strict=True):
+                rises[discounted][_social_parts(a.pre)[0] == named].add(round(b.value - a.value, 9))
+    finally:
+        del agent.word_goal
+        agent.cfg = cfg0
+        env.close()
+    assert rises[False][True] == {cfg0.word_goal} and rises[False][False] == {0.0}
+    assert len(rises[True][True]) > 1 and rises[True][False] == {0.0}
