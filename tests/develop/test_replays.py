@@ -120,31 +120,20 @@ def test_a_requesting_robot_is_replayed_too_and_a_push_towards_it_shows_in_hinds
     within its reach): a robot that keeps still first and then pushes towards the requester
     answers less often than one whose first action is the field behind the object."""
     from socialpoint.develop.replays import requester_table
-    from tests.develop.test_giving import _planar_fields, _scripted_requester
+    from tests.develop.test_giving import _scripted_giver, _scripted_requester
 
     env = requester_table(CFG, "arm_0")
-    world = env.world
-    me, them = world.arms[0], world.arms[-1]
-    _, planar, tips = _planar_fields(world, me)
-
-    def nearest(xy):
-        return planar[int(np.argmin(np.sum((tips - xy) ** 2, axis=1)))]
-
-    def towards_them(step):
-        o = next(np.asarray(world.scene.position(x)[:2]) for x in world.scene.objects
-                 if world.scene.position(x)[2] > -0.2)
-        d = np.asarray(them.base_xy) - o
-        return nearest(o + step * d / np.linalg.norm(d))
+    plan = _scripted_giver(env, True).plan        # 0: behind the object; then: push it on
 
     class Giver:
         def initial_state(self):
             return 0
 
         def step(self, observation, reward, state, *, learn=True, mode="play"):
-            return (env.stay if state == 0 else towards_them(0.10)), state + 1
+            return (env.stay if state == 0 else plan(1)), state + 1
 
         def candidate_actions(self, observation):
-            return [towards_them(-0.06)]
+            return [plan(0)]
 
     got = replay_requests(Giver(), CFG, trials=3, requester=_scripted_requester(env), env=env)
     assert got.trials == 3 and got.agreement == 1.0 and got.replays == 3
