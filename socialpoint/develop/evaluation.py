@@ -242,13 +242,18 @@ class RequestTrial:
 def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
                   layout: dict[str, Any], rng: np.random.Generator, *,
                   before_action: Callable[[int, str], None] | None = None,
-                  requester: HumanConfig = REQUESTER) -> RequestTrial:
+                  requester: HumanConfig = REQUESTER, seed: int | None = None,
+                  start: int | None = None) -> RequestTrial:
     """A caregiver (``requester``) asks for one of the objects of ``layout`` while the
     robot's finger goes to a random motor field; the robot, frozen, then acts in task mode
     for up to ``GIVE_STEPS`` steps. ``before_action(t, asked)`` is called before its action
-    ``t`` (labels for pictures)."""
-    env.reset(options={"human": requesting(env.cfg.humans, requester), "layout": layout})
-    obs, _, _, _, infos = env.step({agent: int(rng.integers(env.n_motor_fields))})
+    ``t`` (labels for pictures). ``seed`` seeds the reset and ``start`` is the motor field
+    the finger goes to (default: the env's own generator goes on; one drawn from ``rng``):
+    given both, the trial can be run again exactly (:mod:`socialpoint.develop.replays`)."""
+    env.reset(seed=seed, options={"human": requesting(env.cfg.humans, requester),
+                                  "layout": layout})
+    k0 = int(rng.integers(env.n_motor_fields)) if start is None else start
+    obs, _, _, _, infos = env.step({agent: k0})
     asked = next((e for e in infos[agent]["events"]
                   if e["event"] == "request" and e["robot"] == index), None)
     if asked is not None and any(e["event"] == "took" and e["object"] == asked["object"]
@@ -395,39 +400,55 @@ def robot_request_measure(s: EvalSession, *, env: SocialPointEnv | None = None
         env.close()
 
 
+def robot_request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
+                        requester: Any, r: int, name: str, names: list[str],
+                        rng: np.random.Generator, *, seed: int | None = None,
+                        start: int | None = None) -> bool | None:
+    """One try of ``giving_success_robot_requester``: object ``name`` alone beyond the reach
+    of the requesting robot (robot index ``r``), within that of robot ``index`` (``agent``);
+    the requester acts first while the robot's finger goes to a random motor field (drawn
+    from ``rng``, or ``start``), then the robot acts for ``GIVE_STEPS`` steps and the
+    requester for one more. True when the requester touches the object (ground truth), False
+    if not, None if it did not point at it (no request). ``seed`` seeds the reset (default:
+    the env's own generator goes on)."""
+    rid = f"arm_{r}"
+    layout = {o: (Placement("far", robot=r, reachable_by=index) if o == name else "off")
+              for o in names}
+    obs, _ = env.reset(seed=seed, options={"human": IDLE, "layout": layout})
+    rstate = requester.initial_state()
+    ask, rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
+    k0 = int(rng.integers(env.n_motor_fields)) if start is None else start
+    obs, _, _, _, infos = env.step({agent: k0, rid: ask})
+    if infos[rid]["pointing_at"] != name:
+        return None                                  # it did not ask for the object
+    state = policy.initial_state()
+    for k in range(GIVE_STEPS + 1):
+        if not env.agents:
+            break
+        actions = {}
+        if k < GIVE_STEPS:
+            actions[agent], state = policy.step(obs[agent], 0.0, state, learn=False,
+                                                mode="task")
+        actions[rid], rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
+        obs, _, _, _, infos = env.step(actions)
+        if name in infos[rid]["touching_objects"]:
+            return True
+    return False
+
+
 def _robot_requests(s: EvalSession, env: SocialPointEnv, requester: Any, r: int
                     ) -> dict[str, Any]:
-    cfg, rid = s.cfg, f"arm_{r}"
     given = trials = tries = 0
-    for t in range(4 * cfg.eval_trials):
-        if trials == cfg.eval_trials:
+    for t in range(4 * s.cfg.eval_trials):
+        if trials == s.cfg.eval_trials:
             break
         tries += 1
-        name = s.names[t % len(s.names)]
-        layout = {o: (Placement("far", robot=r, reachable_by=s.index) if o == name else "off")
-                  for o in s.names}
-        obs, _ = env.reset(options={"human": IDLE, "layout": layout})
-        rstate = requester.initial_state()
-        ask, rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
-        obs, _, _, _, infos = env.step({s.agent: int(s.rng.integers(env.n_motor_fields)),
-                                        rid: ask})
-        if infos[rid]["pointing_at"] != name:
-            continue                                 # it did not ask for the object
+        got = robot_request_trial(env, s.policy, s.agent, s.index, requester, r,
+                                  s.names[t % len(s.names)], s.names, s.rng)
+        if got is None:
+            continue
         trials += 1
-        state = s.policy.initial_state()
-        for k in range(GIVE_STEPS + 1):
-            if not env.agents:
-                break
-            actions = {}
-            if k < GIVE_STEPS:
-                actions[s.agent], state = s.policy.step(obs[s.agent], 0.0, state,
-                                                        learn=False, mode="task")
-            actions[rid], rstate = requester.step(obs[rid], 0.0, rstate, learn=False,
-                                                  mode="task")
-            obs, _, _, _, infos = env.step(actions)
-            if name in infos[rid]["touching_objects"]:
-                given += 1
-                break
+        given += got
     return {"giving_success_robot_requester": given / trials if trials else None,
             "robot_requests": trials / tries if tries else None,
             "robot_request_trials": trials}

@@ -33,8 +33,9 @@ from socialpoint.develop.evaluation import (
     GIVE_STEPS,
     REQUESTER,
     WORD_REQUESTER,
+    request_trial,
     requester_seating,
-    requesting,
+    robot_request_trial,
 )
 from socialpoint.develop.training import IDLE, DevelopConfig, make_env, object_names
 from socialpoint.validation import integer
@@ -159,89 +160,72 @@ def _keeper(policy: Any) -> Callable[[], None]:
     return put_back
 
 
-def _candidates(policy: Any, observation: Any, n_motor: int) -> list[int]:
-    offered = candidate_actions_of(policy, observation)
-    return list(range(n_motor)) if offered is None else offered
+class _Answering:
+    """The robot as a trial sees it: its first action replaced by motor field ``first``
+    (None: its own; the robot still chooses it, so its generator moves as it would), and
+    the first actions it could have taken noted (:attr:`candidates`)."""
+
+    def __init__(self, policy: Any, first: int | None, *, n_motor: int, silence: list[int]
+                 ) -> None:
+        self.policy, self.first, self.n_motor, self.silence = policy, first, n_motor, silence
+        self.candidates: list[int] = []
+
+    def initial_state(self) -> tuple[Any, bool]:
+        return self.policy.initial_state(), True
+
+    def step(self, observation: Any, reward: float, state: tuple[Any, bool], **kw: Any
+             ) -> tuple[Any, tuple[Any, bool]]:
+        inner, opening = state
+        if opening:
+            offered = candidate_actions_of(self.policy, observation)
+            self.candidates = list(range(self.n_motor)) if offered is None else offered
+        action, inner = self.policy.step(observation, reward, inner, **kw)
+        if opening and self.first is not None:
+            action = np.array([self.first, *self.silence])
+        return action, (inner, False)
 
 
 def _human_runs(env: Any, policy: Any, cfg: DevelopConfig, agent: str, *, words: bool) -> Run:
+    """Runs of :func:`~socialpoint.develop.evaluation.request_trial`."""
     index = env.possible_agents.index(agent)
     layout = dict.fromkeys(object_names(cfg), Placement("in_reach", robot=index))
-    human = requesting(env.cfg.humans, WORD_REQUESTER if words else REQUESTER)
+    requester = WORD_REQUESTER if words else REQUESTER
     put_back = _keeper(policy)
-    silence = [0] * env.cfg.max_utterance
+    unused = np.random.default_rng(0)             # (the start is given: nothing is drawn)
 
     def run(_tries: int, reset_seed: int, start: int, first: int | None
             ) -> tuple[str | None, bool, list[int]]:
         put_back()
-        env.reset(seed=reset_seed, options={"human": human, "layout": layout})
-        obs, _, _, _, infos = env.step({agent: np.array([start, *silence])})
-        asked = next((e["object"] for e in infos[agent]["events"]
-                      if e["event"] == "request" and e["robot"] == index), None)
-        if asked is None or any(e["event"] == "took" for e in infos[agent]["events"]):
-            return None, False, []
-        state = policy.initial_state()
-        candidates: list[int] = []
-        for t in range(GIVE_STEPS):
-            if not env.agents:
-                break
-            if t == 0:
-                candidates = _candidates(policy, obs[agent], env.n_motor_fields)
-            action, state = policy.step(obs[agent], 0.0, state, learn=False, mode="task")
-            if t == 0 and first is not None:
-                action = np.array([first, *silence])
-            obs, _, _, _, infos = env.step({agent: action})
-            if any(e["event"] == "took" and e["object"] == asked
-                   for e in infos[agent]["events"]):
-                return asked, True, candidates
-        return asked, False, candidates
+        answering = _Answering(policy, first, n_motor=env.n_motor_fields,
+                               silence=[0] * env.cfg.max_utterance)
+        trial = request_trial(env, answering, agent, index, layout, unused,
+                              requester=requester, seed=reset_seed, start=start)
+        return trial.asked, trial.given, answering.candidates
 
     return run
 
 
 def _robot_runs(env: Any, policy: Any, cfg: DevelopConfig, agent: str, requester: Any) -> Run:
+    """Runs of :func:`~socialpoint.develop.evaluation.robot_request_trial`."""
     index = env.possible_agents.index(agent)
-    rid = env.possible_agents[-1]
-    r = len(env.possible_agents) - 1
+    r = len(env.possible_agents) - 1                # the requester: the last robot
     names = object_names(cfg)
     put_back, put_back_requester = _keeper(policy), _keeper(requester)
-    silence = [0] * env.cfg.max_utterance
+    unused = np.random.default_rng(0)
 
     def run(tries: int, reset_seed: int, start: int, first: int | None
             ) -> tuple[str | None, bool, list[int]]:
         put_back()
         put_back_requester()
+        answering = _Answering(policy, first, n_motor=env.n_motor_fields,
+                               silence=[0] * env.cfg.max_utterance)
         name = names[tries % len(names)]
-        layout = {o: (Placement("far", robot=r, reachable_by=index) if o == name else "off")
-                  for o in names}
         try:
-            obs, _ = env.reset(seed=reset_seed, options={"human": IDLE, "layout": layout})
+            given = robot_request_trial(env, answering, agent, index, requester, r, name,
+                                        names, unused, seed=reset_seed, start=start)
         except NoSpotError:
             return None, False, []                  # the two reaches share no free spot
-        rstate = requester.initial_state()
-        ask, rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
-        obs, _, _, _, infos = env.step({agent: np.array([start, *silence]), rid: ask})
-        if infos[rid]["pointing_at"] != name:
-            return None, False, []                  # it did not ask for the object
-        state = policy.initial_state()
-        candidates: list[int] = []
-        for t in range(GIVE_STEPS + 1):             # the requester has one step more
-            if not env.agents:
-                break
-            actions = {}
-            if t < GIVE_STEPS:
-                if t == 0:
-                    candidates = _candidates(policy, obs[agent], env.n_motor_fields)
-                actions[agent], state = policy.step(obs[agent], 0.0, state, learn=False,
-                                                    mode="task")
-                if t == 0 and first is not None:
-                    actions[agent] = np.array([first, *silence])
-            actions[rid], rstate = requester.step(obs[rid], 0.0, rstate, learn=False,
-                                                  mode="task")
-            obs, _, _, _, infos = env.step(actions)
-            if name in infos[rid]["touching_objects"]:
-                return name, True, candidates
-        return name, False, candidates
+        return (None, False, []) if given is None else (name, given, answering.candidates)
 
     return run
 

@@ -430,6 +430,17 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     return report
 
 
+def _held_requester(path: str | Path) -> dict[str, Any]:
+    """The agent document of a requesting robot's file, held at stage 3
+    (:func:`held_at_stage_3`).
+
+    Raises:
+        AgentFileError: The file cannot be loaded (one line naming it and the problem).
+    """
+    load_agent(path)                              # refuses a bad file, naming it
+    return held_at_stage_3(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
 def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bool = False,
                requester: str | Path | None = None, progress: bool = True,
                echo: Callable[[str], None] = print) -> dict[str, Any]:
@@ -460,9 +471,7 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
     if requester is not None:
         if words:
             raise ValueError("--words and --requester: a requesting robot asks by pointing")
-        load_agent(requester)                     # refuses a bad file, naming it
-        asked_by = restore_agent(held_at_stage_3(json.loads(Path(requester).read_text(
-            encoding="utf-8"))), where=str(requester))
+        asked_by = restore_agent(_held_requester(requester), where=str(requester))
         table = requester_table(cfg, agent)
         try:
             check_seat(asked_by.context, PolicyContext.from_env(table, table.possible_agents[-1]),
@@ -506,11 +515,10 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
     saved = load_agent(path)
     asker = None
     if requester is not None:
-        load_agent(requester)                     # refuses a bad file, naming it
+        asker = _held_requester(requester)        # a bad file is named first
         if int(saved.meta.get("develop", {}).get("stages", 0)) < 4:
             raise ValueError(f"--requester needs a robot developed to stage 4 (giving); this "
                              f"one was developed to stage {saved.meta.get('develop', {}).get('stages')}")
-        asker = held_at_stage_3(json.loads(Path(requester).read_text(encoding="utf-8")))
     t0 = time.perf_counter()
     report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker)
     report["agent_file"] = str(path)

@@ -267,6 +267,26 @@ def test_in_task_mode_reaches_alike_are_pulled_towards_what_reaching_there_was_w
     assert changed > 5
 
 
+def _task_mode_scenes(agent, *, seed, steps):
+    """The robot's observations of ``steps`` steps of stage-4 episodes (the caregiver
+    presents, fetches and requests), each yielded (with the env) before the robot, frozen,
+    acts on it in task mode with its config as it stands then."""
+    env = make_env(CFG)
+    options = episode_options(CFG, stage(4).setup)
+    obs, _ = env.reset(seed=seed, options=options)
+    state = agent.initial_state()
+    try:
+        for _ in range(steps):
+            yield obs["arm_0"], env
+            action, state = agent.step(obs["arm_0"], 0.0, state, learn=False, mode="task")
+            obs, _, _, _, _ = env.step({"arm_0": action})
+            if not env.agents:
+                obs, _ = env.reset(options=options)
+                state = agent.initial_state()
+    finally:
+        env.close()
+
+
 def test_task_rules_choose_the_object_and_the_way_to_act_on_it(outcome):
     """In task mode, over the percepts of stage-4 episodes with requests: the same candidates
     under every ``approach_task_prior``; with ``"per_object"`` each object is worth what its
@@ -278,13 +298,10 @@ def test_task_rules_choose_the_object_and_the_way_to_act_on_it(outcome):
 
     agent = outcome.agent
     cfg0 = agent.cfg
-    env = make_env(CFG)
-    options = episode_options(CFG, stage(4).setup)
-    obs, _ = env.reset(seed=11, options=options)
-    state, groups, reordered = agent.initial_state(), 0, 0
+    groups = reordered = 0
     try:
-        for _ in range(80):
-            percept = agent.perception.perceive(obs["arm_0"], constrained=agent.staging.constrained)
+        for obs, _env in _task_mode_scenes(agent, seed=11, steps=80):
+            percept = agent.perception.perceive(obs, constrained=agent.staging.constrained)
             got, play = {}, {}
             for rule in ("pooled", "before_others", "per_object"):
                 agent.cfg = replace(cfg0, approach_task_prior=rule)
@@ -305,15 +322,9 @@ def test_task_rules_choose_the_object_and_the_way_to_act_on_it(outcome):
                 assert [x - o[0] for x in o] == pytest.approx([x - b[0] for x in b])
                 groups += len(idx) > 1
                 reordered += int(np.argmax(o)) != int(np.argmax(p))
-            agent.cfg = cfg0
-            action, state = agent.step(obs["arm_0"], 0.0, state, learn=False, mode="task")
-            obs, _, _, _, _ = env.step({"arm_0": action})
-            if not env.agents:
-                obs, _ = env.reset(options=options)
-                state = agent.initial_state()
+            agent.cfg = cfg0                       # it acts as it is
     finally:
         agent.cfg = cfg0
-        env.close()
     assert groups > 50 and reordered > 0
 
 
@@ -386,27 +397,17 @@ def test_a_stage_4_robot_names_its_first_actions_and_is_replayed_with_them(outco
     from socialpoint.develop.run import run_replay
 
     agent = restore_agent(outcome.agent_document).policy
-    env = make_env(CFG)
-    options = episode_options(CFG, stage(4).setup)
-    obs, _ = env.reset(seed=13, options=options)
     checked = social = 0
-    try:
-        for _ in range(30):
-            version, rng = agent.memory.version, agent.rng.bit_generator.state
-            offered = agent.candidate_actions(obs["arm_0"])
-            assert agent.memory.version == version and agent.rng.bit_generator.state == rng
-            action, _ = agent.step(obs["arm_0"], 0.0, agent.initial_state(), learn=False,
-                                   mode="task")
-            if int(action[0]) != env.stay:
-                assert int(action[0]) in offered
-                checked += 1
-            social += len(offered) > len({n for n, _ in agent.perception.perceive(
-                obs["arm_0"], constrained=agent.staging.constrained, learn=False).objects})
-            obs, _, _, _, _ = env.step({"arm_0": action})
-            if not env.agents:
-                obs, _ = env.reset(options=options)
-    finally:
-        env.close()
+    for obs, env in _task_mode_scenes(agent, seed=13, steps=30):
+        version, rng = agent.memory.version, agent.rng.bit_generator.state
+        offered = agent.candidate_actions(obs)
+        assert agent.memory.version == version and agent.rng.bit_generator.state == rng
+        first, _ = agent.step(obs, 0.0, agent.initial_state(), learn=False, mode="task")
+        if int(first[0]) != env.stay:
+            assert int(first[0]) in offered
+            checked += 1
+        social += len(offered) > len({n for n, _ in agent.perception.perceive(
+            obs, constrained=agent.staging.constrained, learn=False).objects})
     assert checked > 10 and social > 0           # moves beside objects among them
     path = tmp_path / "agent.json"
     path.write_text(json.dumps(outcome.agent_document))
@@ -431,6 +432,7 @@ def test_a_heard_word_counts_the_same_for_every_way_of_acting_on_its_kind(outcom
     candidate for the kind it names by the same ``word_goal`` (the reach and every move
     beside the object), the other kinds' not at all; with ``word_goal_discounted`` (robots
     saved before it) a move beside gains less than the reach."""
+    from contextlib import closing
     from dataclasses import replace
 
     from socialpoint.agents.conditions import heard
@@ -438,14 +440,10 @@ def test_a_heard_word_counts_the_same_for_every_way_of_acting_on_its_kind(outcom
 
     agent = outcome.agent
     cfg0 = agent.cfg
-    env = make_env(CFG)
-    options = episode_options(CFG, stage(4).setup)
-    obs, _ = env.reset(seed=11, options=options)
-    state = agent.initial_state()
     rises: dict[bool, dict[bool, set]] = {}
-    try:
-        for _ in range(60):
-            percept = agent.perception.perceive(obs["arm_0"], constrained=agent.staging.constrained,
+    with closing(_task_mode_scenes(agent, seed=11, steps=60)) as scenes:
+        for obs, _env in scenes:
+            percept = agent.perception.perceive(obs, constrained=agent.staging.constrained,
                                                 learn=False)
             quiet = agent._social_targets(percept, learn=False, current=None, task=True)
             kinds = {_social_parts(c.pre)[0] for c in quiet}
@@ -453,13 +451,9 @@ def test_a_heard_word_counts_the_same_for_every_way_of_acting_on_its_kind(outcom
             ways = [c for c in quiet if _social_parts(c.pre)[0] == named]
             if len(kinds) == 2 and len(ways) > 2:
                 break
-            action, state = agent.step(obs["arm_0"], 0.0, state, learn=False, mode="task")
-            obs, _, _, _, _ = env.step({"arm_0": action})
-            if not env.agents:
-                obs, _ = env.reset(options=options)
-                state = agent.initial_state()
         else:
             pytest.fail("no scene with two kinds and ways round one")
+    try:
         spoken = replace(percept, conditions=percept.conditions | {heard("zog")})
         agent.word_goal = lambda kind, words: 1.0 if kind == named and words else 0.0
         for discounted in (False, True):
@@ -473,6 +467,5 @@ def test_a_heard_word_counts_the_same_for_every_way_of_acting_on_its_kind(outcom
     finally:
         del agent.word_goal
         agent.cfg = cfg0
-        env.close()
     assert rises[False][True] == {cfg0.word_goal} and rises[False][False] == {0.0}
     assert len(rises[True][True]) > 1 and rises[True][False] == {0.0}
