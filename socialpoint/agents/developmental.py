@@ -606,7 +606,7 @@ class DevelopmentalAgent(SocialValues):
             if f not in fields:
                 fields.add(f)
                 self._kind_arrays.pop(kind, None)
-                self._near = {k: v for k, v in self._near.items() if k[0] != kind}
+                self._forget_neighbours_near(kind, f)
         return novel
 
     def _landed(self, k: int, joints: np.ndarray) -> bool:
@@ -836,6 +836,22 @@ class DevelopmentalAgent(SocialValues):
                         out.append(int(fields[i]))
         self._near[key] = got = tuple(out)
         return got
+
+    def _forget_neighbours_near(self, kind: str, g: int) -> None:
+        """Field ``g`` has joined ``kind``'s places: forget the neighbour lists of ``kind``
+        that it could enter — those of the fields within ``neighbour_radius`` of it (with a
+        hair's margin); a field farther away lies beyond every such list's radius, so the
+        others stay exact."""
+        keys = [k for k in self._near if k[0] == kind]
+        if not keys:
+            return
+        vf = self.memory.visual_fields
+        centres = np.array([vf.centre(k[1]) for k in keys], dtype=np.float64)
+        d = np.sqrt(np.sum((centres - np.asarray(vf.centre(g))) ** 2, axis=1))
+        for k, near in zip(keys, d <= self.cfg.neighbour_radius * self.scale + 1e-6,
+                           strict=True):
+            if near:
+                del self._near[k]
 
     def _reach_plane(self, f: int) -> bool | None:
         """Whether reaching into visual field ``f`` uses the lift joint: the robot's own

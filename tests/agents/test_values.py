@@ -101,3 +101,26 @@ def test_the_weights_are_checked():
             DevelopmentalConfig(**{name: -1.0})
     free = DevelopmentalConfig.noise_free()
     assert free.plane_weight == 0.0 and free.neighbour_evidence == 0.0
+
+
+def test_a_place_joining_forgets_only_the_neighbour_lists_it_could_enter(monkeypatch):
+    """When a field joins a kind's places, the neighbour lists kept for the kind's other
+    fields are those a fresh computation gives: the ones it could enter are forgotten, and
+    the ones kept (beyond its radius) are still exact."""
+    from socialpoint.agents.developmental import DevelopmentalAgent
+    from socialpoint.develop import DevelopConfig, train
+
+    forget = DevelopmentalAgent._forget_neighbours_near
+    kept_and_checked = []
+
+    def checking(self, kind, g):
+        forget(self, kind, g)
+        kept = dict(self._near)
+        self._near.clear()
+        for (k, f), near in kept.items():
+            assert self._neighbours(k, f) == near, (k, f, g)
+        kept_and_checked.append(sum(1 for k in kept if k[0] == kind))
+
+    monkeypatch.setattr(DevelopmentalAgent, "_forget_neighbours_near", checking)
+    train(DevelopConfig(seed=101, steps=1400))
+    assert len(kept_and_checked) > 20 and sum(kept_and_checked) > 100
