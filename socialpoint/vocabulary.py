@@ -177,6 +177,8 @@ def load_vocabulary(path: str | Path) -> Vocabulary:
         raise VocabularyError(f"{p}: cannot read the vocabulary ({exc.strerror})") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise VocabularyError(f"{p}: not a TOML file ({exc})") from None
+    except RecursionError:
+        raise VocabularyError(f"{p}: not a TOML file (nested too deeply)") from None
     return Vocabulary.from_dict(data, where=str(p))
 
 

@@ -77,6 +77,7 @@ LATER = 'cylinder = "blick"\ndisc = "fep"\n'
     ('[words]\nball = "dax"\nblock = "wug"\nrequest = "toma"\n', "words.cylinder: missing"),
     ('ball = "dax"\n', "needs exactly one table, [words]"),
     ('[words\n', "not a TOML file"),
+    ("x = " + "[" * 200_000, "nested too deeply"),
 ])
 def test_a_bad_vocabulary_file_is_refused_naming_the_entry(tmp_path, text, named):
     path = tmp_path / "bad.toml"

@@ -168,7 +168,7 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     if doc.get("kind") != _KIND:
         raise fail(f"not an agent file ('kind' is {doc.get('kind')!r}, expected {_KIND!r})")
     version = doc.get("format_version")
-    if version not in range(1, AGENT_FORMAT_VERSION + 1) or isinstance(version, bool):
+    if type(version) is not int or version not in range(1, AGENT_FORMAT_VERSION + 1):
         raise fail(f"unsupported agent format_version {version!r} (this version reads 1 to "
                    f"{AGENT_FORMAT_VERSION})")
     missing = [k for k in _KEYS if k not in doc]
@@ -224,5 +224,7 @@ def load_agent(path: str | os.PathLike[str]) -> SavedAgent:
     except json.JSONDecodeError as exc:
         raise AgentFileError(f"{p}: truncated or damaged JSON ({exc.msg} at line {exc.lineno} "
                              f"column {exc.colno})") from None
+    except RecursionError:
+        raise AgentFileError(f"{p}: damaged JSON (nested too deeply)") from None
     return restore_agent(doc, where=str(p))
 

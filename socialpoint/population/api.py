@@ -102,6 +102,8 @@ class Run:
             return json.loads(data.decode("utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise RunError(f"{path}: not valid JSON ({exc})") from None
+        except RecursionError:
+            raise RunError(f"{path}: not valid JSON (nested too deeply)") from None
 
     # -- tables ---------------------------------------------------------------------------
 

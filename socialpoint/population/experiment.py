@@ -701,6 +701,8 @@ def loads_experiment(text: str, *, where: str = "<experiment>") -> Experiment:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ExperimentError(f"{where}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ExperimentError(f"{where}: not valid TOML (nested too deeply)") from None
     return parse_experiment(data, where=where, source=text)
 
 

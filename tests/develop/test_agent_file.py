@@ -123,6 +123,8 @@ def _damaged_files(tmp_path, good: dict) -> dict[str, bytes]:
         "no-state": json.dumps(no_state).encode(),
         "damaged-state": json.dumps(bad_state).encode(),
         "unknown-policy": json.dumps(dict(good, policy="no-such-policy")).encode(),
+        "nested-too-deeply": b"[" * 200_000,
+        "float-version": json.dumps(dict(good, format_version=float(good["format_version"]))).encode(),
     }
 
 
@@ -139,7 +141,8 @@ def test_damaged_agent_files_raise_one_error_naming_the_file(outcome, tmp_path):
         load_agent(tmp_path / "missing.json")
 
 
-@pytest.mark.parametrize("case", ["truncated", "wrong-version", "not-utf8", "damaged-state"])
+@pytest.mark.parametrize("case", ["truncated", "wrong-version", "not-utf8", "damaged-state",
+                                  "nested-too-deeply"])
 def test_evaluate_command_on_a_damaged_file_exits_2_with_one_line(outcome, tmp_path, case):
     path = tmp_path / f"{case}.json"
     path.write_bytes(_damaged_files(tmp_path, outcome.agent_document)[case])

@@ -34,6 +34,7 @@ teacher = "never"
 # (broken file text, fragment the one-line message must contain)
 BROKEN = {
     "not_toml": ('name = "x"\nseeds = [0,\n', "not valid TOML"),
+    "nested_too_deeply": ("x = " + "[" * 200_000, "nested too deeply"),
     "missing_field": (GOOD.replace("steps = 100\n", ""), "steps: missing required field"),
     "unknown_top_key": (GOOD.replace("steps = 100", "steps = 100\nstpes = 3"),
                         "stpes: unknown key"),
