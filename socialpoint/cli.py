@@ -74,11 +74,19 @@ PIXELS = _int_flag(8, 4096)
 WORKERS = _int_flag(1, MAX_WORKERS)
 
 
-def _out_dir(path: str) -> Path:
-    """Create (if needed) and check a writable output directory."""
+def _out_dir(path: str, *, create: bool = True) -> Path:
+    """Create (if needed) and check a writable output directory; ``create=False``: only
+    check that it can be (a command that first checks its input files creates it then)."""
     if not path or not path.strip():
         raise UsageError(f"--out must name a directory, got {path!r}")
     out = Path(path)
+    if not create:
+        there = out
+        while not there.exists() and there != there.parent:
+            there = there.parent
+        if not there.is_dir() or not os.access(there, os.W_OK | os.X_OK):
+            raise UsageError(f"output directory {path!r} is not writable")
+        return out
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -214,7 +222,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from socialpoint.agents.agent_file import AgentFileError
     from socialpoint.develop.run import run_evaluate
 
-    out = _out_dir(args.out)
+    out = _out_dir(args.out, create=False)        # created once the files are read
     try:
         run_evaluate(args.agent, out, seed=args.seed, trials=args.trials,
                      requester=args.requester, echo=(lambda _m: None) if args.quiet else print)
@@ -222,6 +230,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.agent}: {exc}") from None
+    except OSError as exc:
+        raise UsageError(f"cannot write to {args.out!r}: {exc.strerror or exc}") from None
     return 0
 
 
@@ -231,7 +241,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from socialpoint.agents.agent_file import AgentFileError
     from socialpoint.develop.run import run_replay
 
-    out = _out_dir(args.out)
+    out = _out_dir(args.out, create=False)        # created once the files are read
     try:
         run_replay(args.agent, out, seed=args.seed, trials=args.trials, words=args.words,
                    requester=args.requester, progress=not args.quiet,
@@ -240,6 +250,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.agent}: {exc}") from None
+    except OSError as exc:
+        raise UsageError(f"cannot write to {args.out!r}: {exc.strerror or exc}") from None
     return 0
 
 

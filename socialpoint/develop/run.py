@@ -479,6 +479,7 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
         finally:
             table.close()
         asker = asked_by.policy
+    out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()
     with Progress(total=trials, label="replay", enabled=progress) as bar:
         result = replay_requests(saved.policy, cfg, trials=trials, seed=seed, words=words,
@@ -519,6 +520,7 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
         if int(saved.meta.get("develop", {}).get("stages", 0)) < 4:
             raise ValueError(f"--requester needs a robot developed to stage 4 (giving); this "
                              f"one was developed to stage {saved.meta.get('develop', {}).get('stages')}")
+    out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()
     report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker)
     report["agent_file"] = str(path)

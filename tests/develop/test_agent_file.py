@@ -152,6 +152,7 @@ def test_evaluate_command_on_a_damaged_file_exits_2_with_one_line(outcome, tmp_p
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and "Traceback" not in proc.stderr, proc.stderr
+    assert not (tmp_path / "ev").exists()        # nothing made for a file that cannot be read
 
 
 def test_evaluate_with_a_requester_that_cannot_be_loaded_exits_2_naming_it(outcome, tmp_path):
@@ -164,7 +165,7 @@ def test_evaluate_with_a_requester_that_cannot_be_loaded_exits_2_naming_it(outco
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(missing) in lines[0] and "Traceback" not in proc.stderr, proc.stderr
-    assert not (tmp_path / "ev" / "report.json").exists()
+    assert not (tmp_path / "ev").exists()
     # a stage-3 robot is never asked to give: the option is refused, not ignored
     proc = subprocess.run([sys.executable, "-m", "socialpoint", "evaluate", "--agent", str(good),
                            "--seed", "1", "--requester", str(good), "--out", str(tmp_path / "ev")],

@@ -112,7 +112,7 @@ def test_the_command_refuses_a_missing_agent_file_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "none.json" in err[0]
     assert main(["replay", "--agent", "x.json", "--trials", "0", "--out", str(tmp_path)]) == 2
-    assert not (tmp_path / "out" / "replay.json").exists()
+    assert not (tmp_path / "out").exists()          # nothing made for a file that cannot be read
 
 
 def test_a_requesting_robot_is_replayed_too_and_a_push_towards_it_shows_in_hindsight():
