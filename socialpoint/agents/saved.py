@@ -47,13 +47,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from socialpoint.agents.policy import PolicyContext
 from socialpoint.contract import OWNERS
 from socialpoint.validation import flag, one_of, probability
+
+if TYPE_CHECKING:                # (policy imports this module to register the saved robot)
+    from socialpoint.agents.policy import PolicyContext
 
 #: The params of a saved robot's seat.
 PARAMS = frozenset({"agent_file", "learn", "mode", "answer_p", "overlook", "names", "silent"})
