@@ -41,12 +41,26 @@ def assert_imports_only(package: pathlib.Path, allowed: tuple[str, ...]) -> list
                 names = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):
                 names = [node.module or ""]
+                if isinstance(node, ast.ImportFrom) and node.level:      # a relative import
+                    names = [_absolute(path, node.level, node.module)]
+                if isinstance(node, ast.ImportFrom) and node.module == "numpy":
+                    assert "random" not in {a.name for a in node.names}, (
+                        f"{path.name} imports numpy.random")
             for n in names:
                 assert not n.startswith("pybullet"), f"{path.name} imports {n}"
                 assert n != "random", f"{path.name} imports random"
+                assert not n.startswith("numpy.random"), f"{path.name} imports {n}"
                 if n.startswith("socialpoint"):
                     assert n.startswith(allowed), f"{path.name} imports {n}"
-        for ok in ("np.random.Generator", "np.random.PCG64", "np.random.SeedSequence"):
-            src = src.replace(ok, "")
-        assert "np.random." not in src, f"{path.name} uses numpy's global random state"
+        for ok in ("random.Generator", "random.PCG64", "random.SeedSequence"):
+            src = src.replace("np." + ok, "").replace("numpy." + ok, "")
+        assert "np.random." not in src and "numpy.random." not in src, (
+            f"{path.name} uses numpy's global random state")
     return paths
+
+
+def _absolute(path: pathlib.Path, level: int, module: str | None) -> str:
+    """The absolute name of a relative import (``from ..x import y`` in ``path``)."""
+    parts = list(path.relative_to(pathlib.Path(__file__).resolve().parents[1]).with_suffix("").parts)
+    base = parts[: len(parts) - level]
+    return ".".join(base + ([module] if module else []))

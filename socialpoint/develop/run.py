@@ -21,15 +21,7 @@ from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of,
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
 from socialpoint.curriculum import PRESENCE_POINTING, PRESENCE_VALUES, Control, stage
 from socialpoint.develop.evaluation import evaluate, training_metrics
-from socialpoint.develop.report import (
-    fields_panels,
-    presence_png,
-    schema_growth_png,
-    schema_tables,
-    teaching_png,
-    visual_fields_png,
-    write_gif,
-)
+from socialpoint.develop.report import presence_png, schema_tables, teaching_png, write_gif
 from socialpoint.develop.training import (
     DevelopConfig,
     TrainingResult,
@@ -39,6 +31,7 @@ from socialpoint.develop.training import (
     seeds,
     train,
 )
+from socialpoint.development_figures import fields_panels, schema_growth_png, visual_fields_png
 from socialpoint.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from socialpoint.world.config import HumanConfig, Placement
 

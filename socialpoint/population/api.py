@@ -360,13 +360,13 @@ class Run:
     def development_png(self, jobs: dict[str, str], *, agent: str = "arm_0") -> bytes:
         """One robot's Fig. 3 (schema growth with stage lifts, pointing over time) for each
         ``label -> job``, drawn by ``socialpoint develop``'s own plotting."""
-        from socialpoint.develop.report import schema_growth_png
+        from socialpoint.development_figures import schema_growth_png
         return schema_growth_png({label: self.training_record(job, agent) for label, job in jobs.items()})
 
     def visual_fields_png(self, job: str, agent: str = "arm_0") -> bytes:
         """One robot's Fig. 4: its visual fields at the end of stage 2 and at the end (mapped
         to motor fields: filled)."""
-        from socialpoint.develop.report import fields_panels, visual_fields_png
+        from socialpoint.development_figures import fields_panels, visual_fields_png
         info = self.policy_info(job, agent)
         if "motor_vision_map" not in info:
             raise RunError(f"{agent!r} of {job!r} has no motor-vision map (not a developmental robot)")
