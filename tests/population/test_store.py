@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import sqlite3
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -142,3 +144,18 @@ def test_a_run_directory_belongs_to_one_experiment(tmp_path, capsys):
 
 def test_small_experiment_text_is_valid():
     assert loads_experiment(SMALL).steps == 950
+
+
+def test_a_stored_robots_figures_are_drawn_without_the_simulator(small_run):
+    """``Run.development_png`` and ``Run.visual_fields_png`` (Figs. 3 and 4 of a stored
+    robot) in a fresh interpreter: PNGs, and pybullet never loaded."""
+    code = (
+        "import sys; from socialpoint.population import load_run\n"
+        f"run = load_run({str(small_run)!r})\n"
+        "jobs = {j.split('/')[0]: j for j in run.jobs()['job'] if j.endswith('seed-0')}\n"
+        "a = run.development_png(jobs); b = run.visual_fields_png(jobs['helpful'])\n"
+        "print(len(jobs), a[:4] == b'\\x89PNG', b[:4] == b'\\x89PNG', 'pybullet' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["2", "True", "True", "False"]
