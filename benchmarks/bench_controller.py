@@ -16,7 +16,6 @@ one core at 342 motor fields and a few thousand schemas, growing no worse than l
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from statistics import median
 
@@ -25,6 +24,7 @@ import numpy as np
 from socialpoint.agents.developmental import DevelopmentalAgent
 from socialpoint.develop import DevelopConfig
 from socialpoint.develop.training import make_env, train
+from socialpoint.io import write_json_atomic
 
 
 def _timed(method_name: str, sink: list[tuple[int, float, int]]):
@@ -149,8 +149,7 @@ def main() -> None:
         figures["growth_fields_ms"][n_fields] = ms
         print(f"decision with {n_fields} motor fields (each babbled once): {ms:.3f} ms median")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(figures, fh, indent=2)
+        write_json_atomic(args.json, figures)
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from socialpoint.io import write_json_atomic
 from socialpoint.population import load_experiment, loads_experiment, run_experiment
 from socialpoint.population.store import FILENAME, RESULT_TABLES, Store
 
@@ -111,7 +112,7 @@ def main() -> None:
                   args.workers)
     print(json.dumps(figures, indent=2))
     if args.json:
-        Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
+        write_json_atomic(args.json, figures)
 
 
 if __name__ == "__main__":

@@ -326,7 +326,10 @@ class SocialPointEnv(ParallelEnv):
         """Start an episode: rebuild the scene, place the objects.
 
         Args:
-            seed: Reseed the environment's generator tree (only when given).
+            seed: Reseed the environment's generator tree (only when given; later
+                episodes go on from it). The first ``reset`` without a seed seeds the tree
+                from the operating system's entropy, as Gymnasium does: such a run is not
+                reproducible. ``socialpoint``'s own runs always seed their first reset.
             options: Optional episode settings: ``"human"`` — a ``HumanConfig`` for
                 this episode (e.g. idle caregivers while the objects constraint holds),
                 or a tuple of one per human (each with its own profile);

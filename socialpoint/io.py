@@ -48,10 +48,25 @@ def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[IO[Any]]:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+        _sync_directory(directory)              # the rename itself survives a crash too
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _sync_directory(directory: Path) -> None:
+    """fsync a directory (its entries: a rename into it), where the platform allows it."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass                                   # (some file systems refuse a directory's fsync)
+    finally:
+        os.close(fd)
 
 
 def jsonable(x: Any) -> Any:

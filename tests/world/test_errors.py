@@ -38,9 +38,15 @@ def test_malformed_or_out_of_range_actions_raise(env, action, error, needle):
 
 
 def test_valid_action_forms_are_accepted(env):
+    """An array, a dict with an utterance and a bare motor field are each read as meant."""
     stay = env.stay
-    env.step({"arm_0": np.array([stay, 0, 0]), "arm_1": {"motor": 5, "say": [1]}})
-    env.step({"arm_0": 7})
+    before = env.world.arms[0].current_field
+    obs, *_ = env.step({"arm_0": np.array([stay, 0, 0]), "arm_1": {"motor": 5, "say": [1]}})
+    assert env.world.arms[0].current_field == before and env.world.arms[1].current_field == 5
+    assert obs["arm_0"]["heard"][0] == 1 and obs["arm_0"]["heard_from"][0] > 0   # arm_1 said it
+    obs, *_ = env.step({"arm_0": 7})
+    assert env.world.arms[0].current_field == 7 and env.world.arms[1].current_field == 5
+    assert not obs["arm_0"]["heard"].any()
 
 
 def test_unknown_agent_id_raises(env):
