@@ -209,8 +209,14 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             **(_demonstrator_table() if args.demonstrator else {}))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    from socialpoint.develop.resume import ResumeError
+
     out = _out_dir(args.out)
-    run_develop(cfg, out, progress=not args.quiet, video=not args.no_video)
+    try:
+        run_develop(cfg, out, progress=not args.quiet, video=not args.no_video,
+                    resume=args.resume)
+    except ResumeError as exc:
+        raise UsageError(str(exc)) from None
     return 0
 
 
@@ -389,6 +395,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "disc in that order (stage 5's words are measured against "
                          "1 / kinds)")
     de.add_argument("--no-video", action="store_true", help="skip episodes.gif")
+    de.add_argument("--resume", action="store_true",
+                    help="finish an interrupted run into the same --out: the developments it "
+                         "finished (the run, each control) are taken as they were, not run "
+                         "again (the same command, else refused)")
     de.add_argument("--quiet", action="store_true", help="no progress bars")
     de.add_argument("--world", choices=NOISE_PROFILES, default="realistic",
                     help="noise profile of the world (ideal: noise-free)")

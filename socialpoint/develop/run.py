@@ -340,10 +340,22 @@ def _record_a_give(env: Any, agent: Any, cfg: DevelopConfig, rng: np.random.Gene
 
 
 def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: bool = True,
-                echo: Callable[[str], None] = print) -> dict[str, Any]:
-    """Train and evaluate (the run and its control), write everything into ``out``."""
+                echo: Callable[[str], None] = print, resume: bool = False) -> dict[str, Any]:
+    """Train and evaluate (the run and its controls), write everything into ``out``. Each
+    development is kept in ``out`` as it finishes (:mod:`socialpoint.develop.resume`);
+    ``resume``: take those an interrupted run of the same command kept instead of running
+    them again.
+
+    Raises:
+        ResumeError: ``out`` holds an unfinished run and ``resume`` is off, or the run it
+            holds was made with other settings.
+    """
+    from socialpoint.develop import resume as partial
     from socialpoint.io import write_json_atomic as write_doc
     from socialpoint.progress import Progress
+
+    if not resume:
+        partial.check_fresh(out)
 
     t0 = time.perf_counter()
     runs = [("main", cfg)]
@@ -358,9 +370,15 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     for label, c in runs:
         title = {"main": "develop", "always_present": "caregiver always there"}.get(
             label, f"control: {names.get(label)}")
-        with Progress(total=c.steps, label=title, enabled=progress) as bar:
-            outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
-                                          measure_stages=cfg.stages, requester=requester)
+        got = partial.kept(out, label, c) if resume else None
+        if got is not None:
+            echo(f"{title}: kept by the interrupted run, not run again")
+            outcomes[label] = got
+        else:
+            with Progress(total=c.steps, label=title, enabled=progress) as bar:
+                outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
+                                              measure_stages=cfg.stages, requester=requester)
+            partial.keep(out, label, outcomes[label])
         if label == "main":
             requester = stage3_requester(outcomes[label].training)
     main, control = outcomes["main"], outcomes.get("control")
@@ -395,6 +413,7 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
             write_gif(out / "episodes.gif", frames)
     report["wall_seconds"] = round(time.perf_counter() - t0, 2)
     write_json_atomic(out / "report.json", report)
+    partial.finish(out)                           # every file written: nothing to resume
     control_note = (f" (control {report['pointing_rate_far_control']:.2f})"
                     if "pointing_rate_far_control" in report else "")
     giving = ""

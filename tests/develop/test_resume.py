@@ -1,0 +1,110 @@
+"""``socialpoint develop --resume``: a run interrupted between its developments finishes
+with the developments it had finished taken as they were, and the same files as a run
+never interrupted (wall times aside); an unfinished run is never written over."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from socialpoint.cli import main
+from socialpoint.develop import run as run_module
+from socialpoint.develop.resume import PARTIAL_DIR
+
+SMALL = ["--seed", "3", "--steps", "12", "--eval-trials", "1", "--no-video", "--quiet"]
+
+
+def _files(out):
+    return {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+
+
+def _same_outputs(a, b):
+    fa, fb = _files(a), _files(b)
+    assert set(fa) == set(fb)
+    for name in fa:
+        if name == "report.json":
+            ra, rb = json.loads(fa[name]), json.loads(fb[name])
+            for wall in ("wall_seconds", "train_seconds"):          # times, not results
+                ra.pop(wall), rb.pop(wall)
+            assert ra == rb
+        else:
+            assert fa[name] == fb[name], name
+
+
+class _Interrupt:
+    """``develop_one`` that is interrupted (Ctrl-C) on its ``at``-th call, counting calls."""
+
+    def __init__(self, at: int | None):
+        self.at, self.calls = at, 0
+        self.develop_one = run_module.develop_one
+
+    def __call__(self, *args, **kwargs):
+        self.calls += 1
+        if self.calls == self.at:
+            raise KeyboardInterrupt
+        return self.develop_one(*args, **kwargs)
+
+
+def _interrupted_then_resumed(tmp_path, monkeypatch, args, *, at=2):
+    out = tmp_path / "resumed"
+    stop = _Interrupt(at)
+    monkeypatch.setattr(run_module, "develop_one", stop)
+    assert main(["develop", *args, "--out", str(out)]) == 130
+    assert not (out / "report.json").exists()
+    kept = sorted(p.name for p in (out / PARTIAL_DIR).iterdir())
+    assert kept == ["main.json"]                      # the run's own development was kept
+    again = _Interrupt(None)
+    monkeypatch.setattr(run_module, "develop_one", again)
+    assert main(["develop", *args, "--out", str(out), "--resume"]) == 0
+    assert again.calls == 1                           # only the control ran again
+    assert not (out / PARTIAL_DIR).exists()           # finished: nothing left to resume
+    return out
+
+
+def test_an_interrupted_run_resumes_to_the_same_files(tmp_path, monkeypatch):
+    out = _interrupted_then_resumed(tmp_path, monkeypatch, SMALL)
+    whole = tmp_path / "whole"
+    assert main(["develop", *SMALL, "--out", str(whole)]) == 0
+    _same_outputs(out, whole)
+
+
+def test_an_unfinished_run_is_not_written_over_nor_resumed_with_other_settings(
+        tmp_path, monkeypatch, capsys):
+    out = tmp_path / "run"
+    monkeypatch.setattr(run_module, "develop_one", _Interrupt(2))
+    assert main(["develop", *SMALL, "--out", str(out)]) == 130
+    monkeypatch.setattr(run_module, "develop_one", _Interrupt(None))
+    capsys.readouterr()
+    assert main(["develop", *SMALL, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unfinished develop run" in err[0] and "--resume" in err[0]
+    other = ["--seed", "4", *SMALL[2:]]
+    assert main(["develop", *other, "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "seed = 3" in err[0] and "4" in err[0]
+    (out / PARTIAL_DIR / "main.json").write_text("{not json")
+    assert main(["develop", *SMALL, "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "main.json" in err[0] and "damaged" in err[0]
+    assert not (out / "report.json").exists()
+
+
+def test_resume_with_nothing_kept_runs_everything(tmp_path, monkeypatch):
+    count = _Interrupt(None)
+    monkeypatch.setattr(run_module, "develop_one", count)
+    assert main(["develop", *SMALL, "--out", str(tmp_path / "r"), "--resume"]) == 0
+    assert count.calls == 2 and (tmp_path / "r" / "report.json").is_file()
+
+
+@pytest.mark.slow
+def test_a_stage_3_run_resumed_after_its_development_gives_the_same_files(tmp_path, monkeypatch):
+    """Past stage 3 (checkpoints, the frozen evaluation, the episodes' pictures drawn by the
+    kept robot): the same bytes as a run never interrupted."""
+    args = ["--seed", "5", "--steps", "1400", "--eval-trials", "3", "--quiet"]
+    out = _interrupted_then_resumed(tmp_path, monkeypatch, args)
+    whole = tmp_path / "whole"
+    assert main(["develop", *args, "--out", str(whole)]) == 0
+    report = json.loads((whole / "report.json").read_text())
+    assert report["stage_lifted_at_step"].get("stage_3") is not None
+    _same_outputs(out, whole)
