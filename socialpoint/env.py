@@ -94,7 +94,7 @@ all agents; with humans who come and go also ``presence``; with humans who show 
 Arguments
 ---------
 ``parallel_env(robots=1, humans=1, vision="project", render_mode=None,
-max_cycles=200, camera_width=780, camera_height=580, seats=8, seating=None,
+max_cycles=200, camera_width=780, camera_height=580, camera=None, seats=8, seating=None,
 blocks=2, balls=2, cylinders=0, discs=0, p_in_reach=0.5, far_reachable_by=None,
 max_utterance=2,
 human=HumanConfig(), arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic",
@@ -113,6 +113,9 @@ vocabulary=None, presence_cues=False)``
 * ``vision`` — ``"project"`` (analytic, fast, default) or ``"render"``
   (TinyRenderer image + OpenCV);
 * ``render_mode`` — None or ``"rgb_array"`` (an overhead view, uint8 HxWx3);
+* ``camera_width``, ``camera_height`` — each robot's image size (px); ``camera`` — a whole
+  :class:`~socialpoint.world.config.CameraConfig` instead (its size then; giving it with a
+  size of its own is refused);
 * ``max_cycles`` — steps per episode before truncation;
 * ``noise`` — ``"realistic"`` (default: the paper's robot: actuator error, varying object
   friction and mass, detection jitter and misses, a caregiver whose reaction delay varies
@@ -182,12 +185,14 @@ Version history
   sleep in the physics (``PhysicsConfig(sleep_at_rest=True)``, the default since
   2026-12-23): frozen where they lie until touched or moved, which changes the floats of
   every episode with objects; ``PhysicsConfig(sleep_at_rest=False)`` gives the bytes of
-  before.
+  before. Since 2026-12-24: the spaces are kept by the env (a closed env is freed; they
+  were cached for the life of the process), a copy made mid-episode (pickle, deepcopy)
+  is stepped only after its own ``reset()``, and ``camera`` with a ``camera_width`` /
+  ``camera_height`` of its own is refused (the size was silently the camera's).
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -255,6 +260,9 @@ class SocialPointEnv(ParallelEnv):
             raise ValueError(f"max_cycles must be a positive integer, got {max_cycles!r}")
         if camera is None:
             camera = CameraConfig(width=camera_width, height=camera_height)
+        elif (camera_width, camera_height) != (780, 580):
+            raise ValueError(f"camera={camera!r} and camera_width/camera_height "
+                             f"{camera_width}x{camera_height}: give the size in one place")
         self.cfg = WorldConfig(
             robots=robots, humans=humans, vision=vision,
             seating=None if seating is None else tuple(seating),
@@ -290,12 +298,20 @@ class SocialPointEnv(ParallelEnv):
         self._seat_of_human = self.world.human_seats
         self._root: np.random.SeedSequence | None = None
         self._cycle = 0
+        self._spaces: dict[tuple[str, str], spaces.Space] = {}
 
     # -- spaces -------------------------------------------------------------------
 
-    @functools.cache  # noqa: B019 - one cached space per (env, agent), as PettingZoo asks
     def observation_space(self, agent: str) -> spaces.Dict:
-        self._check_agent_id(agent, self.possible_agents)
+        """The agent's observation space: the same object at every call, as PettingZoo asks
+        (kept by the env, so it goes with the env)."""
+        got = self._spaces.get(("observation", agent))
+        if got is None:
+            self._check_agent_id(agent, self.possible_agents)
+            got = self._spaces[("observation", agent)] = self._observation_space()
+        return got
+
+    def _observation_space(self) -> spaces.Dict:
         d, k = self.detection_slots, self.heard_slots
         cam = self.cfg.camera
         uv_high = np.tile(np.array([cam.width, cam.height], dtype=np.float32), (d, 1))
@@ -313,11 +329,14 @@ class SocialPointEnv(ParallelEnv):
             parts["image"] = spaces.Box(0, 255, (cam.height, cam.width, 3), np.uint8)
         return spaces.Dict(parts)
 
-    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> spaces.MultiDiscrete:
-        self._check_agent_id(agent, self.possible_agents)
-        return spaces.MultiDiscrete([self.n_motor_fields + 1]
-                                    + [len(self.vocabulary.tokens)] * self.cfg.max_utterance)
+        """The agent's action space: the same object at every call (kept by the env)."""
+        got = self._spaces.get(("action", agent))
+        if got is None:
+            self._check_agent_id(agent, self.possible_agents)
+            got = self._spaces[("action", agent)] = spaces.MultiDiscrete(
+                [self.n_motor_fields + 1] + [len(self.vocabulary.tokens)] * self.cfg.max_utterance)
+        return got
 
     # -- episode --------------------------------------------------------------------
 
@@ -522,6 +541,13 @@ class SocialPointEnv(ParallelEnv):
 
     # -- rendering ------------------------------------------------------------------
 
+    def __getstate__(self) -> dict[str, Any]:
+        """A copy (pickle, deepcopy) holds no physics client: an episode in progress does not
+        go with it, and it is stepped only after its own ``reset()``."""
+        state = self.__dict__.copy()
+        state["agents"] = []
+        return state
+
     def render(self) -> np.ndarray | None:
         """An overhead view of the table (uint8 HxWx3) in ``"rgb_array"`` mode."""
         if self.render_mode is None:
@@ -529,7 +555,7 @@ class SocialPointEnv(ParallelEnv):
                                   "pass render_mode='rgb_array' to parallel_env()")
             return None
         if not self.world.built:
-            raise RuntimeError("render() before reset()")
+            raise RuntimeError("render() before reset() (or after close())")
         return self.world.top_view()
 
     def close(self) -> None:

@@ -623,7 +623,7 @@ class WorldConfig:
         if n > self.table.seats:
             raise ValueError(
                 f"{self.robots} robots + {self.humans} humans = {n} participants do not fit "
-                f"{self.table.seats} seats; pass table=TableConfig(seats={n}) or fewer agents")
+                f"{self.table.seats} seats; pass seats={n} (a TableConfig(seats={n})) or fewer agents")
         if self.seating is not None:
             seats = tuple(self.seating)
             if len(seats) != n:

@@ -555,6 +555,13 @@ class World:
         self.sim.close()
         self.built = False
 
+    def __getstate__(self) -> dict[str, Any]:
+        """A copy (pickle, deepcopy) holds no physics client (:class:`Sim`): it is unbuilt,
+        and its scene is built again at its next reset."""
+        state = self.__dict__.copy()
+        state["built"] = False
+        return state
+
 
 def _generator(seq: np.random.SeedSequence) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(seq))

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import copy
+import gc
 import pickle
+import weakref
 
 import numpy as np
 import pytest
@@ -134,6 +137,40 @@ def test_env_pickles_and_the_copy_runs_identically(make_env):
     for agent in a:
         assert all(np.array_equal(a[agent][k], b[agent][k]) for k in a[agent])
     clone.close()
+
+
+def test_a_copy_made_mid_episode_is_stepped_only_after_its_own_reset(make_env):
+    env = make_env(robots=2, humans=1)
+    env.reset(seed=4)
+    env.step({"arm_0": 5})
+    for clone in (pickle.loads(pickle.dumps(env)), copy.deepcopy(env)):
+        assert clone.agents == [] and env.agents == ["arm_0", "arm_1"]
+        with pytest.raises(RuntimeError, match="reset"):
+            clone.step({"arm_0": 5})
+        assert clone.world.built is False and env.world.built is True
+        a, _ = clone.reset(seed=4)
+        b, _ = env.reset(seed=4)
+        assert all(np.array_equal(a["arm_1"][k], b["arm_1"][k]) for k in a["arm_1"])
+        clone.close()
+
+
+def test_spaces_are_kept_per_env_and_go_with_it():
+    env = socialpoint.parallel_env()
+    assert env.observation_space("arm_0") is env.observation_space("arm_0")
+    assert env.action_space("arm_0") is env.action_space("arm_0")
+    gone = weakref.ref(env)
+    env.close()
+    del env
+    gc.collect()
+    assert gone() is None                        # no cache holds a closed env alive
+
+
+def test_a_camera_and_a_camera_size_are_not_both_given():
+    with pytest.raises(ValueError, match="one place"):
+        socialpoint.parallel_env(camera=CameraConfig(width=64, height=48), camera_width=100)
+    env = socialpoint.parallel_env(camera=CameraConfig(width=64, height=48))
+    assert env.cfg.camera.width == 64
+    env.close()
 
 
 def test_reset_options_layout_and_human(make_env):
