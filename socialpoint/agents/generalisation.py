@@ -53,7 +53,9 @@ class Generaliser:
         self.lift: dict[int, frozenset[Condition]] = {}
         self.dirty: set[int] = set()
         self._of: dict[int, list[tuple[Any, Value]]] = {}
-        self._buckets: dict[Any, dict[Value, int]] = {}
+        # template -> value -> the specific schemas that fit it there (each value's example
+        # is the lowest id: what a memory restored from scratch would pick)
+        self._buckets: dict[Any, dict[Value, set[int]]] = {}
         self._touched: set[Any] = set()
 
     def refresh_lift(self, s: Schema, lift_threshold: float) -> None:
@@ -132,17 +134,17 @@ class Generaliser:
             old = self._of.pop(sid, [])
             for t, v in old:
                 b = self._buckets.get(t)
-                if b is not None and b.get(v) == sid:
-                    del b[v]
+                if b is not None and sid in b.get(v, ()):
+                    b[v].discard(sid)
+                    if not b[v]:
+                        del b[v]
                     self._touched.add(t)
             if s is None or s.is_general or s.action is None:
                 continue
             new = self.templates_for(s, general_threshold)
             self._of[sid] = new
             for t, v in new:
-                b = self._buckets.setdefault(t, {})
-                if v not in b:
-                    b[v] = sid
+                self._buckets.setdefault(t, {}).setdefault(v, set()).add(sid)
                 self._touched.add(t)
         self.dirty.clear()
 
@@ -208,9 +210,10 @@ class Generaliser:
         # full-pattern general schema was made from.
         order = sorted(self._touched, key=lambda t: (len(t) > 3, _template_sort_key(t)))
         for t in order:
-            members = self._buckets.get(t)
-            if not members:
+            bucket = self._buckets.get(t)
+            if not bucket:
                 continue
+            members = {v: min(sids) for v, sids in bucket.items()}
             if len(t) > 3:
                 covered = {e for gid in general.info for e in schemas[gid].examples}
                 members = {v: sid for v, sid in members.items() if sid not in covered

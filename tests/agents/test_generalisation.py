@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+
+import numpy as np
 import pytest
 
 from socialpoint.agents import (
@@ -11,6 +14,8 @@ from socialpoint.agents import (
     TargetAction,
     Var,
     effector,
+    memory_from_dict,
+    memory_to_dict,
     obj,
     touching,
 )
@@ -258,3 +263,73 @@ def test_repeated_generalisation_of_a_reduced_pattern_makes_one_general():
         made += m.generalise()
     assert len(made) == 1 and len(m.general_schemas()) == 1
     assert len(m.general_schemas()[0].examples) >= 3
+
+
+def _ok(f: int) -> list:
+    return [obj("block", f), effector(f), touching()]
+
+
+def test_a_value_keeps_its_other_examples_when_one_leaves_the_template():
+    """Two schemas fit a template at the same value (a target reach and a lifted motor
+    action at field 3); when the first stops fitting (its touch grows unreliable), the
+    second still stands for the value, and the general schema is made once enough values
+    have an example — as a memory restored from its file would make it."""
+    m = SchemaMemory()
+    m.record([], MotorAction(7), [effector(3)])                        # motor 7 lifts to field 3
+    m.record([obj("block", 1)], TargetAction({effector(1)}), _ok(1))
+    m.record([obj("block", 3)], TargetAction({effector(3)}), _ok(3))   # value 3 ...
+    lifted = m.record([obj("block", 3)], MotorAction(7), _ok(3)).schema  # ... and again
+    assert m.generalise() == []                                        # two values so far
+    for _ in range(2):                                                 # the reach's touch fails
+        m.record([obj("block", 3)], TargetAction({effector(3)}), [obj("block", 3), effector(3)])
+    third = m.record([obj("block", 2)], TargetAction({effector(2)}), _ok(2)).schema
+    made = m.generalise()
+    assert len(made) == 1 and lifted.id in made[0].examples and third.id in made[0].examples
+
+
+def _stream(seed: int, n: int) -> list[tuple]:
+    """A seeded stream of experience: motor and target actions on a block or a ball in a few
+    fields, with noisy outcomes, and generalisation now and then."""
+    rng = np.random.default_rng(seed)
+    field_of = {k: int(rng.integers(0, 8)) for k in range(10)}
+    out = []
+    for _ in range(n):
+        what, k = int(rng.integers(0, 5)), int(rng.integers(0, 10))
+        f, kind = field_of[k], ("block", "ball")[int(rng.integers(0, 2))]
+        if what == 0:
+            post = [effector(f if rng.random() < 0.9 else int(rng.integers(0, 8)))]
+            out.append(([], MotorAction(k), post))
+        elif what == 1:
+            post = [obj(kind, f), effector(f)] + ([touching()] if rng.random() < 0.8 else [])
+            out.append(([obj(kind, f)], MotorAction(k), post))
+        elif what in (2, 3):
+            g = int(rng.integers(0, 8))
+            post = [effector(g)] + ([obj(kind, g), touching()] if rng.random() < 0.5 else [])
+            out.append(([obj(kind, g)], TargetAction({effector(g)}), post))
+        else:
+            out.append(None)                                           # generalise here
+    return out
+
+
+def _replay(m: SchemaMemory, events: list[tuple]) -> list:
+    made = []
+    for e in events:
+        if e is None:
+            made.append([g.id for g in m.generalise()])
+        else:
+            m.record(*e)
+    return made
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_restored_memory_generalises_on_as_the_saved_one_would(seed):
+    """Saved mid-stream (with its pending generalisation) and restored, a memory makes the
+    same general schemas as the one that went on: what it generalises does not depend on
+    the order its schemas came to fit their templates."""
+    m = SchemaMemory(lift_threshold=0.7)
+    _replay(m, _stream(seed, 250))
+    back = memory_from_dict(json.loads(json.dumps(memory_to_dict(m))))
+    back.set_pending_generalisation(m.pending_generalisation())
+    later = _stream(seed + 1000, 150)
+    assert _replay(m, later) == _replay(back, later)
+    assert memory_to_dict(m) == memory_to_dict(back)
