@@ -23,7 +23,8 @@ plans the shorter wins.
 Search
 ------
 Backward (regression) from the goal or from the rewarding schemas, choosing
-only schemas that *produce* a missing condition (producer index), pruned by
+only schemas that *produce* a condition of the subgoal (producer index; one that holds
+in the state too, since an earlier step may undo it and a later one restore it), pruned by
 relaxed forward reachability (the conditions reachable from the state in
 ``k`` steps ignoring deletions) and by branch-and-bound on reliability; each
 candidate chain is then checked with the forward model above. The networkx
@@ -417,10 +418,9 @@ class _Planner:
             return
         if self._pruned(ub, len(suffix) + 1):
             return
-        missing = subgoal - self.state
         cands = []
         slots_of = self._post_slots
-        for mt in self.producers(missing, k - 1):
+        for mt in self.producers(subgoal, k - 1):
             post = mt.post
             produced = [c for c in subgoal if post.get(c, 0.0) > 0]
             if not produced:

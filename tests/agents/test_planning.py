@@ -288,3 +288,19 @@ def test_without_shadowing_plans_would_touch_at_the_far_field(monkeypatch):
     m, gid = paper_touching_memory(failure_first=True)
     p = m.plan([obj("block", FAR)], to_reward=True)
     assert general_steps_at(p, FAR) == [gid] and p.reliability == 1.0
+
+
+@pytest.mark.parametrize("finger", [0, 1])
+def test_a_plan_may_undo_a_condition_of_the_state_and_restore_it(finger):
+    """The same chain is found whether or not its third step's context (the finger in field
+    1) holds at the start: moving the block takes the finger away, and a motor action puts
+    it back before the last step."""
+    m = SchemaMemory()
+    back = m.record([], MotorAction(1), [effector(1)]).schema                        # finger to 1
+    move = m.record([obj("block", 2)], TargetAction({effector(2)}),
+                    [obj("block", 0), effector(2)]).schema                           # block 2 -> 0
+    last = m.record([effector(1), obj("block", 0)], MotorAction(5),
+                    [obj("block", 4), effector(3)]).schema                           # block 0 -> 4
+    p = m.plan([effector(finger), obj("block", 2)], [obj("block", 4)], max_depth=4)
+    assert p is not None and p.reliability == 1.0
+    assert [s.schema.id for s in p.steps] == [move.id, back.id, last.id]
