@@ -93,7 +93,8 @@ class SchemaMemory:
         lift_threshold: A motor action is treated as the target action
             "End effector in field f" when its context-free schema gives that
             effector post-condition with at least this probability (and more
-            successes than any other effector field).
+            successes than any other effector field that reaches it; the fields
+            below it do not count).
         link_threshold: Post-conditions with at least this probability make up
             a schema's goal for mirror links.
         retain_experience: When a general schema predicts an experience correctly,
@@ -229,13 +230,19 @@ class SchemaMemory:
         return [self._schemas[i] for i in sorted(self._mirror.perceptual)]
 
     def find(self, pre: Iterable[Condition], action: Action) -> Schema | None:
-        """The specific or perceptual schema with exactly this context, or None.
+        """The specific or perceptual schema with exactly this context, or None (a
+        perceptual context is read as :meth:`record_observation` stores it: with
+        ``touching()`` implied by a sensor's touch).
 
         Raises:
             TypeError: ``pre`` is not a set of conditions, or ``action`` is not
                 an action or ``None`` (perceptual).
         """
-        sid = self._by_key.get((_check_ground_set("pre", pre), _check_action(action, perceptual=True)))
+        pre_s = _check_ground_set("pre", pre)
+        act = _check_action(action, perceptual=True)
+        if act is None:
+            pre_s = normalise_state(pre_s)
+        sid = self._by_key.get((pre_s, act))
         return None if sid is None else self._schemas[sid]
 
     def counter_examples(self, general_id: int) -> list[Schema]:
@@ -670,8 +677,9 @@ class SchemaMemory:
 
     # ------------------------------------------------------------------ lookups
 
-    def applicable(self, state: Iterable[Condition]) -> list[Match]:
-        """Schemas whose pre-conditions hold in ``state``.
+    def applicable(self, state: Iterable[Condition] | StateIndex) -> list[Match]:
+        """Schemas whose pre-conditions hold in ``state`` (ground conditions, or a
+        :class:`StateIndex` of them).
 
         Specific schemas first (in no particular order), then unshadowed
         general schemas under every binding that grounds them. Perceptual
@@ -681,18 +689,19 @@ class SchemaMemory:
             TypeError: ``state`` is not an iterable of :class:`Condition`.
             UnboundVariableError: A state condition holds a variable.
         """
-        st = normalise_state(state)
+        idx = state if isinstance(state, StateIndex) else None
+        st = idx.state if idx is not None else normalise_state(state)
         out: list[Match] = []
         buckets = self._spec.buckets
         for ps in self._spec.satisfied_pre_sets(st):
             out.extend(buckets[ps].matches.values())
         if self._gen:
-            out.extend(self._gen.matches(StateIndex(st)))
+            out.extend(self._gen.matches(idx or StateIndex(st)))
         return out
 
     def best_for_goal(
         self,
-        state: Iterable[Condition],
+        state: Iterable[Condition] | StateIndex,
         goal: Iterable[Condition],
         *,
         motor_only: bool = False,
@@ -705,7 +714,7 @@ class SchemaMemory:
         more activations, then the lower id.
 
         Args:
-            state: The current ground state.
+            state: The current ground state, or a :class:`StateIndex` of it.
             goal: Ground conditions to achieve (non-empty).
             motor_only: Only schemas with a :class:`MotorAction` — use this to
                 resolve a target action without recursing into target actions.
@@ -722,13 +731,14 @@ class SchemaMemory:
         for c in goal_s:
             if not c.is_ground:
                 raise ValueError(f"goal must be ground, got {c!r}")
-        st = normalise_state(state)
+        idx = state if isinstance(state, StateIndex) else None
+        st = idx.state if idx is not None else normalise_state(state)
         goal_l = list(goal_s)
         best = self._spec.best_for_goal(st, goal_l, motor_only)
         if best is not None or not general:
             return best
         best_key: tuple[float, int, int] | None = None
-        for m in self._gen.goal_matches(StateIndex(st), goal_s):
+        for m in self._gen.goal_matches(idx or StateIndex(st), goal_s):
             if motor_only and not isinstance(m.action, MotorAction):
                 continue
             r = m.reliability(goal_l)
@@ -978,7 +988,7 @@ class SchemaMemory:
 
     def plan(
         self,
-        state: Iterable[Condition],
+        state: Iterable[Condition] | StateIndex,
         goal: Iterable[Condition] | None = None,
         *,
         to_reward: bool = False,

@@ -471,7 +471,7 @@ class _Planner:
 
 def plan(
     memory: SchemaMemory,
-    state: Iterable[Condition],
+    state: Iterable[Condition] | StateIndex,
     goal: Iterable[Condition] | None = None,
     *,
     to_reward: bool = False,
@@ -481,7 +481,7 @@ def plan(
 
     Args:
         memory: The schema memory.
-        state: The current ground state.
+        state: The current ground state, or a :class:`StateIndex` of it.
         goal: Ground conditions to reach; or pass ``to_reward=True``.
         to_reward: Plan to any rewarding schema instead of a goal.
         max_depth: Maximum number of steps (>= 1).
@@ -501,7 +501,7 @@ def plan(
         raise ValueError("pass exactly one of goal=... or to_reward=True")
     if isinstance(max_depth, bool) or not isinstance(max_depth, int) or max_depth < 1:
         raise ValueError(f"max_depth must be an int >= 1, got {max_depth!r}")
-    st = normalise_state(state)
+    st = state.state if isinstance(state, StateIndex) else normalise_state(state)
     goal_s: frozenset[Condition] | None = None
     if goal is not None:
         goal_s = as_condition_set(goal, name="goal")

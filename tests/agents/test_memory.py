@@ -8,9 +8,11 @@ from socialpoint.agents import (
     MotorAction,
     Origin,
     SchemaMemory,
+    StateIndex,
     TargetAction,
     Var,
     effector,
+    hand,
     heard,
     obj,
     touching,
@@ -186,3 +188,26 @@ def test_changed_since_names_each_change_in_order():
     for bad in (-1, m.version + 1, 1.0, True):
         with pytest.raises(ValueError, match="version must be"):
             m.changed_since(bad)
+
+
+def test_find_reads_a_perceptual_context_as_it_is_stored():
+    """A watched scene whose pre names a touch sensor is stored with ``touching()`` implied;
+    ``find`` with the same context finds it, as ``would_be_new`` says."""
+    m = SchemaMemory()
+    s = m.record_observation([hand(3), touching("front")], [hand(4)]).schema
+    assert not m.would_be_new([hand(3), touching("front")], None)
+    assert m.find([hand(3), touching("front")], None) is s
+
+
+def test_queries_that_take_a_state_take_a_state_index_too():
+    m = SchemaMemory()
+    for f in (3, 5, 9):
+        m.record([obj("block", f)], TargetAction({effector(f)}),
+                 [obj("block", f), effector(f), touching()], reward=1.0)
+    m.generalise()
+    state = frozenset({obj("block", 7), effector(1)})
+    idx = StateIndex(state)
+    assert m.applicable(idx) == m.applicable(state) != []
+    goal = [effector(7)]
+    assert m.best_for_goal(idx, goal) == m.best_for_goal(state, goal) is not None
+    assert str(m.plan(idx, to_reward=True)) == str(m.plan(state, to_reward=True)) != "None"
