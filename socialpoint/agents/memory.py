@@ -79,6 +79,31 @@ def _check_action(action: object, *, perceptual: bool) -> Action:
     raise TypeError(f"action must be {expected}, got {action!r} ({type(action).__name__})")
 
 
+def _inconsistency(s: Schema, by_id: Mapping[int, Schema]) -> str | None:
+    """What makes a restored schema unlike any the memory makes, or None: its origin
+    against what it is (general, perceptual, a counter-example), what it refers to, and
+    its statistics."""
+    general, perceptual = s.is_general, s.is_perceptual
+    if general != (s.origin is Origin.GENERALISED):
+        return f"origin {s.origin.value!r} for a {'general' if general else 'specific'} schema"
+    if perceptual != (s.origin is Origin.OBSERVATION):
+        return f"origin {s.origin.value!r} for a {'perceptual' if perceptual else 'motor'} schema"
+    if (s.counter_example_of is not None) != (s.origin is Origin.COUNTER_EXAMPLE):
+        return f"origin {s.origin.value!r} with counter_example_of {s.counter_example_of!r}"
+    if s.counter_example_of is not None and (
+            s.counter_example_of == s.id or not by_id[s.counter_example_of].is_general):
+        return f"a counter-example of schema {s.counter_example_of}, which is not a general schema"
+    if s.examples and not general:
+        return "a specific schema with examples"
+    if perceptual and s.pre != normalise_state(s.pre):
+        return "a perceptual context without the touching() its sensor's touch implies"
+    for st in s.post:
+        if st.trials > s.activations:
+            return (f"post-condition {st.condition!r} tried {st.trials} times in "
+                    f"{s.activations} activations")
+    return None
+
+
 class SchemaMemory:
     """A robot's schema memory (paper §IV).
 
@@ -292,13 +317,16 @@ class SchemaMemory:
         for s in items:
             if not isinstance(s, Schema):
                 raise TypeError(f"restore: expected Schema, got {s!r} ({type(s).__name__})")
-        ids = {s.id for s in items}
+        by_id = {s.id: s for s in items}
         ordered = sorted(items, key=lambda s: s.id)
         for s in ordered:
             refs = list(s.examples) + ([s.counter_example_of] if s.counter_example_of is not None else [])
             for r in refs:
-                if r not in ids:
+                if r not in by_id:
                     raise ValueError(f"schema {s.id} refers to missing schema {r}")
+            problem = _inconsistency(s, by_id)
+            if problem:
+                raise ValueError(f"schema {s.id}: {problem}")
         for s in ordered:
             try:
                 self._install(self._interned(s))

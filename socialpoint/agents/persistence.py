@@ -282,6 +282,8 @@ def memory_from_dict(data: Any) -> SchemaMemory:
     ):
         raise SchemaFormatError("'mirror_links' must be a list of [perceptual_id, own_id] (ints)")
     saved = {(link[0], link[1]) for link in links}
+    if len(saved) != len(links):
+        raise SchemaFormatError("'mirror_links' lists a link twice (file edited or corrupted)")
     if saved != set(memory.mirror_links()):
         raise SchemaFormatError(
             "mirror_links do not match the schemas (file edited or corrupted): "

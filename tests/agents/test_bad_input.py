@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 
 import pytest
 
@@ -228,3 +229,44 @@ def test_every_corrupted_field_of_a_saved_memory_is_a_schema_format_error():
             except Exception as e:  # noqa: BLE001 - what the test looks for
                 others.append(f"{path} = {bad!r}: {type(e).__name__}: {e}")
     assert not others, "\n".join(others[:10])
+
+
+def _linked_memory_dict() -> dict:
+    m, _ = _memory_with_general()
+    m.record([obj("block", 12)], TargetAction({effector(12)}), [obj("block", 40), effector(12)])
+    d = memory_to_dict(m)
+    assert d["mirror_links"] and {s["origin"] for s in d["schemas"]} == {
+        "experience", "generalised", "counter_example", "observation"}
+    return d
+
+
+def _schema(d: dict, origin: str) -> dict:
+    return next(s for s in d["schemas"] if s["origin"] == origin)
+
+
+@pytest.mark.parametrize(("mutate", "needle"), [
+    (lambda d: _schema(d, "generalised").update(origin="experience"),
+     "origin 'experience' for a general schema"),
+    (lambda d: _schema(d, "experience").update(origin="generalised"),
+     "origin 'generalised' for a specific schema"),
+    (lambda d: _schema(d, "observation").update(origin="experience"),
+     "for a perceptual schema"),
+    (lambda d: _schema(d, "counter_example").update(counter_example_of=None),
+     "with counter_example_of None"),
+    (lambda d: _schema(d, "counter_example").update(
+        counter_example_of=_schema(d, "counter_example")["id"]), "not a general schema"),
+    (lambda d: _schema(d, "counter_example").update(
+        counter_example_of=_schema(d, "experience")["id"]), "not a general schema"),
+    (lambda d: _schema(d, "experience").update(examples=[_schema(d, "experience")["id"]]),
+     "a specific schema with examples"),
+    (lambda d: _schema(d, "observation")["pre"].append(["touching", "front"]),
+     "touching()"),
+    (lambda d: _schema(d, "experience")["post"][0].__setitem__(2, 99), "tried 99 times"),
+    (lambda d: d["mirror_links"].append(list(d["mirror_links"][0])), "twice"),
+])
+def test_a_saved_memory_unlike_any_the_memory_makes_is_refused(mutate, needle):
+    d = _linked_memory_dict()
+    memory_from_dict(json.loads(json.dumps(d)))               # as saved: loads
+    mutate(d)
+    with pytest.raises(SchemaFormatError, match=re.escape(needle)):
+        memory_from_dict(d)
