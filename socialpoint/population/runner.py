@@ -112,8 +112,15 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
         steps = sum(s.develop.steps for s in todo)
         with Progress(total=max(1, steps), label=f"run {exp.name}", enabled=progress and bool(todo)) as bar:
             per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
-            # a job starts as soon as the job whose student teaches it has been stored
-            waiting = [s for s in todo if s.teacher_job is not None and s.teacher_job not in done]
+            # a job starts as soon as the jobs it reads have been stored: the job whose
+            # student teaches it, and the first job of its lineage (whose answers its drift is
+            # measured against; on a resume that one may be running again)
+            stored = set(done)
+
+            def needs(s: JobSpec) -> set[str]:
+                return {j for j in (s.teacher_job, s.root_job) if j is not None and j != s.job_id}
+
+            waiting = [s for s in todo if needs(s) - stored]
             def seated(s: JobSpec) -> JobSpec:
                 if s.teacher_job is None:
                     return s
@@ -123,7 +130,8 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
             ready = [seated(s) for s in todo if s not in waiting]
 
             def released(res: JobResult) -> list[JobSpec]:
-                now = [s for s in waiting if s.teacher_job == res.spec.job_id]
+                stored.add(res.spec.job_id)
+                now = [s for s in waiting if not needs(s) - stored]
                 for s in now:
                     waiting.remove(s)
                 return [seated(s) for s in now]
@@ -145,8 +153,11 @@ def drift_metrics(res: JobResult, store: Store) -> list[tuple]:
     same probes; that job has run, in an earlier wave), and ``drift``, one minus it. None for
     a first generation."""
     root = res.spec.root_job
-    if root is None:
+    if root is None or root == res.spec.job_id:
         return []
+    if root not in store.done_jobs():
+        raise StoreError(f"{res.spec.job_id}: the first job of its lineage, {root}, is not "
+                         "stored (its answers are what drift is measured against)")
     first = store.answers(root)
     out = []
     finals = {(a, m): (st, step) for a, st, step, m, _ in res.metrics if m == "stage_reached"}

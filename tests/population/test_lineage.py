@@ -142,6 +142,35 @@ def test_resuming_a_lineage_redoes_only_the_lost_generation(tmp_path):
     assert after.equals(before)
 
 
+def test_a_resumed_later_generation_waits_for_its_lineages_first_job(tmp_path, monkeypatch):
+    """Resumed with the first generation to run again (its files damaged) and its teacher
+    stored, a later generation starts only once the first is stored again — whatever order
+    the backend takes the ready jobs in (here: the last first) — so its drift is measured."""
+    from socialpoint.population import runner
+
+    out = tmp_path / "run"
+    exp = loads_experiment(LINEAGE)
+    run_experiment(exp, out, progress=False)
+    before = load_run(out).final().sort_values("job").reset_index(drop=True)
+    with Store(out / FILENAME) as store:
+        store.forget_job("gen-2/seed-0")
+    policy = out / "memories" / "gen-0" / "seed-0" / "arm_0" / "policy.json"
+    policy.write_text(policy.read_text() + " ")          # gen-0/seed-0 is run again
+    execute = runner.execute
+    first = []
+
+    def last_first(ready, **kw):
+        first.extend(s.job_id for s in ready)
+        return execute(list(reversed(ready)), **kw)
+
+    monkeypatch.setattr(runner, "execute", last_first)
+    run_experiment(exp, out, resume=True, progress=False)
+    assert first == ["gen-0/seed-0"]                       # gen-2 waited for it
+    after = load_run(out).final().sort_values("job").reset_index(drop=True)
+    assert after.equals(before)
+    assert after.set_index("job").loc["gen-2/seed-0", "drift"] >= 0
+
+
 def test_a_lineage_gives_the_same_results_on_the_process_backend(tmp_path):
     exp = loads_experiment(LINEAGE)
     run_experiment(exp, tmp_path / "serial", progress=False)
