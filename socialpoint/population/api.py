@@ -68,8 +68,8 @@ class Run:
             raise RunError(f"{db}: not a socialpoint results store of format {STORE_FORMAT!r} "
                            f"(format {meta.get('format')!r})")
         try:
-            self.experiment: Experiment = loads_experiment(meta["source"],
-                                                           where=str(self.path / "experiment.toml"))
+            self.experiment: Experiment = loads_experiment(
+                meta["source"], where=str(self.path / "experiment.toml"), reading=True)
         except ExperimentError as exc:
             raise RunError(f"{db}: the experiment recorded in the store is invalid: {exc}") from None
 

@@ -285,8 +285,12 @@ class Experiment:
 
 
 class _Checker:
-    def __init__(self, where: str) -> None:
+    def __init__(self, where: str, *, reading: bool = False) -> None:
         self.where = where
+        #: Reading a finished run's experiment: its files (a robot teacher's agent file) and
+        #: its policies' factories are not opened again — the run is read wherever it is
+        #: and whatever is installed now.
+        self.reading = reading
 
     def fail(self, path: str, problem: str) -> ExperimentError:
         return ExperimentError(f"{self.where}: {path}: {problem}")
@@ -384,6 +388,10 @@ N_MOTOR_FIELDS, UTTERANCE_SLOTS = 342, 2
 def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int,
             camera: tuple[int, int]) -> tuple[str, dict[str, Any]]:
     name = ck.str_(value, path)
+    if ck.reading:
+        if not isinstance(params, dict):
+            raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
+        return name, dict(params)
     try:
         factory = get_policy(name)
     except KeyError:
@@ -406,10 +414,13 @@ def policy_params(name: str, params: Mapping[str, Any], stages: int) -> dict[str
     return with_last_stage(name, params, stages)
 
 
-def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", source: str = ""
-                     ) -> Experiment:
-    """Validate parsed TOML and build the :class:`Experiment`."""
-    ck = _Checker(where)
+def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", source: str = "",
+                     reading: bool = False) -> Experiment:
+    """Validate parsed TOML and build the :class:`Experiment`. ``reading``: the experiment
+    of a finished run, read back from its store — a robot teacher's agent file is not
+    opened again (its ``generation`` reads 0) and policies are not built, so that the run
+    reads wherever it lies and whatever is installed; never for running it."""
+    ck = _Checker(where, reading=reading)
     top = ck.table(data, "", known=_TOP, required={"name", "seeds", "steps", "teachers", "conditions"})
     name = ck.str_(top["name"], "name", name=True)
     description = ck.str_(top.get("description", ""), "description")
@@ -646,6 +657,9 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
                        seat=_teacher_seat(ck, p, table), **common, **noise)
     path = ck.str_(t["agent_file"], f"{p}.agent_file")
     voice = {k: True for k in ("names", "silent") if noise[k]}
+    if ck.reading:
+        return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=0,
+                       agent_file=path, seat=_teacher_seat(ck, p, table), **common, **noise)
     _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path, **voice}, f"{p}.agent_file",
             stages, camera)
     meta = load_agent(path).meta
@@ -695,15 +709,17 @@ def _lineage_teacher(ck: _Checker, path: str, name: str, table: Table,
                    seat=_teacher_seat(ck, path, table), **extra)
 
 
-def loads_experiment(text: str, *, where: str = "<experiment>") -> Experiment:
-    """Parse and validate an experiment from TOML text."""
+def loads_experiment(text: str, *, where: str = "<experiment>", reading: bool = False
+                     ) -> Experiment:
+    """Parse and validate an experiment from TOML text (``reading``: see
+    :func:`parse_experiment`)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ExperimentError(f"{where}: not valid TOML: {exc}") from None
     except RecursionError:
         raise ExperimentError(f"{where}: not valid TOML (nested too deeply)") from None
-    return parse_experiment(data, where=where, source=text)
+    return parse_experiment(data, where=where, source=text, reading=reading)
 
 
 def load_experiment(path: str | Path) -> Experiment:

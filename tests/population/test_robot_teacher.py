@@ -170,3 +170,25 @@ def test_a_naming_robot_teacher_names_in_its_seat_and_the_humans_fall_silent(tea
     with pytest.raises(ExperimentError, match=re.escape("teachers.robot.names: only a robot "
                                                         "teacher has names")):
         loads_experiment(_experiment("names = true"))
+
+
+def test_a_finished_run_reads_wherever_it_is_once_its_teachers_file_is_gone(
+        teacher_file, tmp_path, monkeypatch):
+    """A run whose robot teacher was named by a relative path reads from any directory, and
+    after the file has moved: the run's store holds what it found, and reading it opens no
+    teacher again."""
+    from socialpoint.population import load_run, run_experiment
+
+    work = tmp_path / "project"
+    work.mkdir()
+    (work / "teacher.json").write_bytes(teacher_file.read_bytes())
+    monkeypatch.chdir(work)
+    exp = loads_experiment(_experiment('kind = "robot"\nagent_file = "teacher.json"'))
+    run_experiment(exp, "out", progress=False)
+    here = load_run("out").final()
+    monkeypatch.chdir(tmp_path)
+    (work / "teacher.json").unlink()
+    there = load_run(work / "out")
+    assert there.final().equals(here) and there.conditions == ["by-a-human", "by-a-robot"]
+    with pytest.raises(ExperimentError, match="no such agent file"):   # running it still checks
+        loads_experiment(there.experiment.source)
