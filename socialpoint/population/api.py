@@ -299,7 +299,12 @@ class Run:
         path = self.path / "lineage.graphml"
         if not path.is_file():
             raise RunError(f"{path}: no lineage graph (a run from before lineages)")
-        return nx.read_graphml(io.BytesIO(path.read_bytes()))
+        try:
+            return nx.read_graphml(io.BytesIO(path.read_bytes()))
+        except (SyntaxError, ValueError, KeyError, TypeError, nx.NetworkXError) as exc:
+            # (the XML parser's ParseError is a SyntaxError)
+            raise RunError(f"{path}: damaged lineage graph ({type(exc).__name__}: {exc}); "
+                           "socialpoint run --resume writes it again") from None
 
     def policy_info(self, job: str, agent: str = "arm_0") -> dict[str, Any]:
         """The robot's policy, teacher, generation, evaluation and summary."""
@@ -310,6 +315,8 @@ class Run:
         writes them (developmental robots only)."""
         path = self._agent_dir(job, agent) / "schemas.txt"
         if not path.is_file():
+            if self.policy_info(job, agent).get("policy") == "developmental":
+                raise RunError(f"{path}: missing (a developmental robot's job writes it)")
             raise RunError(f"{agent!r} of {job!r} has no schema tables (not a developmental robot)")
         try:
             return self._read_checked(path).decode("utf-8")

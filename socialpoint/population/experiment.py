@@ -21,7 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from socialpoint.agents.policy import PolicyContext, available_policies, get_policy, with_last_stage
+from socialpoint.agents.policy import (
+    PolicyContext,
+    available_policies,
+    can_save,
+    get_policy,
+    with_last_stage,
+)
 from socialpoint.curriculum import BEHAVIOURS, LAST_STAGE
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
@@ -335,7 +341,7 @@ class _Checker:
             raise self.fail(path, f"expected a string, got {_kind(value)} {value!r}")
         if choices is not None and value not in choices:
             raise self.fail(path, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
-        if name and not _NAME.match(value):
+        if name and not _NAME.fullmatch(value):
             raise self.fail(path, f"{value!r} is not a name (letters, digits, '_', '-', '.')")
         return value
 
@@ -385,6 +391,19 @@ _CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
 N_MOTOR_FIELDS, UTTERANCE_SLOTS = 342, 2
 
 
+#: Settings of a human profile that only the caregiver (a condition's teacher) has.
+_CAREGIVER_ONLY = ("shuffle_words", "p_help_silent", "heed_asking")
+_PLAIN = Teacher(name="plain")
+
+
+def _built(name: str, params: Mapping[str, Any], stages: int, camera: tuple[int, int]) -> Any:
+    """A policy as a job would seat it (its factory checks its parameters)."""
+    return get_policy(name)(
+        context=PolicyContext(n_motor_fields=N_MOTOR_FIELDS, image_width=camera[0],
+                              image_height=camera[1], utterance_slots=UTTERANCE_SLOTS),
+        rng=np.random.Generator(np.random.PCG64(0)), params=policy_params(name, params, stages))
+
+
 def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int,
             camera: tuple[int, int]) -> tuple[str, dict[str, Any]]:
     name = ck.str_(value, path)
@@ -392,18 +411,13 @@ def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, 
         if not isinstance(params, dict):
             raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
         return name, dict(params)
-    try:
-        factory = get_policy(name)
-    except KeyError:
+    if name not in available_policies():
         raise ck.fail(path, f"unknown policy {name!r} (available: "
-                            f"{', '.join(available_policies())})") from None
+                            f"{', '.join(available_policies())})")
     if not isinstance(params, dict):
         raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
     try:                      # the factory checks its own parameters
-        factory(context=PolicyContext(n_motor_fields=N_MOTOR_FIELDS, image_width=camera[0],
-                                      image_height=camera[1], utterance_slots=UTTERANCE_SLOTS),
-                rng=np.random.Generator(np.random.PCG64(0)),
-                params=policy_params(name, params, stages))
+        _built(name, params, stages, camera)
     except (TypeError, ValueError) as exc:
         raise ck.fail(params_path, str(exc)) from None
     return name, dict(params)
@@ -577,6 +591,13 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                                                         "profile (human teachers: " + ", ".join(
                                                             sorted(k for k, t in teachers.items()
                                                                    if t.kind == "human")) + ")")
+        # what the caregiver says and hears is the table's (the condition's teacher): a
+        # further human's profile gives how she acts, not that
+        said = [k for k in _CAREGIVER_ONLY if getattr(teachers[pname], k) != getattr(_PLAIN, k)]
+        if said:
+            raise ck.fail(f"teachers.{pname}.{said[0]}",
+                          f"{pname!r} is a further human's profile (table.human_profiles[{i}]), "
+                          f"and {said[0]} is the caregiver's: set it on the condition's teacher")
 
     # conditions
     raw_conds = ck.list_(top["conditions"], "conditions", min_len=1)
@@ -594,6 +615,12 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                 earlier = ", ".join(x.name for x in conditions) or "none"
                 raise ck.fail(f"{p}.taught_by", f"{taught_by!r} is not an earlier condition "
                                                 f"(earlier: {earlier})")
+            by = next(x for x in conditions if x.name == taught_by)
+            by_policy = by.policy or robots[0].policy
+            by_params = by.params if by.policy is not None else robots[0].params
+            if not ck.reading and not can_save(_built(by_policy, by_params, stages, camera)):
+                raise ck.fail(f"{p}.taught_by", f"{taught_by!r}'s student ({by_policy!r}) "
+                                                "cannot be saved, so it cannot teach")
             if "teacher" in c:
                 noise = _noise_profile(ck, f"{p}.teacher", c["teacher"], teachers)
             teacher = f"robot:{taught_by}" + ("" if noise is None else f"+{noise}")
@@ -688,6 +715,9 @@ def _teacher_seat(ck: _Checker, path: str, table: Table) -> int:
     """The seat beside the student (the next round the table, else the one before)."""
     from socialpoint.seating import seat_beside, table_seats
 
+    if len(table.robots) + 1 > MAX_ROBOTS:
+        raise ck.fail(path, f"a robot teacher is one more robot at the table, and "
+                            f"{len(table.robots)} robots + the teacher > {MAX_ROBOTS}")
     robots, humans = table_seats(robots=len(table.robots), humans=table.humans,
                                  seats=table.seats, seating=table.seating)
     seat = seat_beside(robots, humans, table.seats)

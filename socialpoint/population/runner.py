@@ -206,7 +206,9 @@ def lineage_graph(specs: list[JobSpec]) -> nx.DiGraph:
         else:
             node = f"teacher:{s.teacher}"
             if node not in g:
-                g.add_node(node, kind=s.teacher_kind, condition="", seed=-1, generation=-1,
+                # a scripted human has no generation; a saved robot its student's less one
+                g.add_node(node, kind=s.teacher_kind, condition="", seed=-1,
+                           generation=s.generation - 1 if s.teacher_kind == "robot" else -1,
                            teacher_kind=s.teacher_kind)
             g.add_edge(node, s.job_id, seed=s.seed)
     return g

@@ -168,3 +168,17 @@ def test_bench_checks_its_output_before_the_work(target, tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and target in proc.stderr and "Traceback" not in proc.stderr
     assert time.monotonic() - t0 < 60                          # refused before the benchmark ran
+
+
+def test_a_damaged_lineage_graph_or_missing_schema_tables_are_named(finished, tmp_path):
+    out, _ = _copy(finished, tmp_path)
+    run = load_run(out)
+    assert run.lineage().number_of_nodes() > 0
+    (out / "lineage.graphml").write_text("garbage<")
+    with pytest.raises(RunError, match="lineage.graphml: damaged lineage graph"):
+        run.lineage()
+    job = run.jobs()["job"].iloc[0]
+    assert "Motor action" in run.schema_tables(job)
+    (out / "memories" / job / "arm_0" / "schemas.txt").unlink()
+    with pytest.raises(RunError, match=r"schemas.txt: missing"):
+        run.schema_tables(job)

@@ -35,6 +35,21 @@ teacher = "never"
 BROKEN = {
     "not_toml": ('name = "x"\nseeds = [0,\n', "not valid TOML"),
     "nested_too_deeply": ("x = " + "[" * 200_000, "nested too deeply"),
+    "name_with_a_newline": (GOOD.replace('name = "a"', 'name = "a\\n"'), "is not a name"),
+    "robot_teacher_for_a_full_table": (
+        GOOD.replace("steps = 100", "steps = 100\n[table]\n" + "[[table.robots]]\n" * 4)
+        .replace('name = "b"\nteacher = "never"', 'name = "b"\ntaught_by = "a"'),
+        "4 robots + the teacher > 4"),
+    "taught_by_a_student_that_cannot_be_saved": (
+        GOOD.replace('name = "a"\nteacher = "helpful"',
+                     'name = "a"\nteacher = "helpful"\npolicy = "lifted-pointer"')
+        .replace('name = "b"\nteacher = "never"', 'name = "b"\ntaught_by = "a"'),
+        "'a''s student ('lifted-pointer') cannot be saved"),
+    "caregiver_setting_on_a_further_human": (
+        GOOD.replace("steps = 100", "steps = 100\nstages = 5\n[table]\nhumans = 2\n"
+                     'human_profiles = ["never"]').replace("p_help = 0.0", "p_help = 0.0\n"
+                                                           "shuffle_words = true"),
+        "teachers.never.shuffle_words: 'never' is a further human's profile"),
     "missing_field": (GOOD.replace("steps = 100\n", ""), "steps: missing required field"),
     "unknown_top_key": (GOOD.replace("steps = 100", "steps = 100\nstpes = 3"),
                         "stpes: unknown key"),

@@ -192,3 +192,12 @@ def test_a_finished_run_reads_wherever_it_is_once_its_teachers_file_is_gone(
     assert there.final().equals(here) and there.conditions == ["by-a-human", "by-a-robot"]
     with pytest.raises(ExperimentError, match="no such agent file"):   # running it still checks
         loads_experiment(there.experiment.source)
+
+
+def test_the_lineage_graph_gives_a_saved_teacher_its_generation(teacher_file):
+    from socialpoint.population.runner import lineage_graph
+
+    exp = loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"'))
+    g = lineage_graph(job_specs(exp))
+    assert g.nodes["teacher:robot"]["generation"] == 2          # its file's; its student 3
+    assert g.nodes["teacher:human"]["generation"] == -1          # a scripted human has none
