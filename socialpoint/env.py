@@ -194,7 +194,7 @@ Version history
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import gymnasium
@@ -366,6 +366,9 @@ class SocialPointEnv(ParallelEnv):
         elif self._root is None:
             self._root = np.random.SeedSequence()
         (episode,) = self._root.spawn(1)
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"options must be a dict (e.g. {{'layout': ..., 'human': ...}}), "
+                            f"got {options!r}")
         options = dict(options or {})
         human = options.pop("human", None)
         if isinstance(human, tuple | list):
@@ -380,6 +383,7 @@ class SocialPointEnv(ParallelEnv):
             raise TypeError(f"options['layout'] must be a dict of object name -> place, got {layout!r}")
         if options:
             gymnasium.logger.warn(f"reset() ignores unknown options {sorted(options)}")
+        self.agents = []                         # until the new episode is built
         self.world.reset(episode, human=human, layout=layout)
         self.agents = list(self.possible_agents)
         self._cycle = 0
@@ -431,7 +435,11 @@ class SocialPointEnv(ParallelEnv):
             if extra or "motor" not in action:
                 raise ValueError(f"action for {agent} must have keys 'motor' and optionally "
                                  f"'say', got {sorted(action)!r}")
-            say = list(action.get("say", []))
+            raw = action.get("say", [])
+            if isinstance(raw, str | bytes | Mapping) or not isinstance(raw, Iterable):
+                raise TypeError(f"utterance ('say') for {agent} must be a list of token ids, "
+                                f"got {raw!r}")
+            say = list(raw)
             if len(say) > n_say:
                 raise ValueError(f"utterance for {agent} has {len(say)} tokens, at most "
                                  f"{n_say} allowed: {say!r}")

@@ -168,6 +168,15 @@ class HumanState:
     pointing_delay: dict[int, float] = field(default_factory=dict)   # with caregiver noise
     demonstration: _Demonstration | None = None
     asked: set[int] = field(default_factory=set)          # robots that said the request word this step
+    kept: set[str] = field(default_factory=set)           # objects she took, in her lap
+
+    def objects(self) -> set[str]:
+        """The objects that are hers now: in her hand or on its way to it (a fetch, a
+        presentation), asked for, or taken and kept in her lap."""
+        mine = {m.carry.name for m in self.motions if m.carry is not None} | self.kept
+        if self.request is not None:
+            mine.add(self.request.obj.name)
+        return mine
 
 
 class ScriptedHuman:
@@ -395,6 +404,8 @@ class ScriptedHuman:
                 if robot in st.decided or not world.arms[robot].settled:
                     continue
                 obj = judge_pointing(world, robot, tolerance_deg=cfg.pointing_tolerance_deg)
+                if obj is not None and obj.name in self._others(world):
+                    obj = None                         # another human has it: not hers to fetch
                 if obj is None:
                     st.pointing_time.pop(robot, None)     # a gesture broken off: start over
                     st.pointing_object.pop(robot, None)
@@ -432,6 +443,15 @@ class ScriptedHuman:
                 m.blocking for m in st.motions):
             self._arrive(world, req, world.scene.position(req.obj))   # her hand is there
 
+    def _others(self, world: World) -> set[str]:
+        """The objects another human has now (:meth:`HumanState.objects`): she leaves them
+        alone — she does not present, fetch, misread or ask for them."""
+        out: set[str] = set()
+        for h in world.humans:
+            if h is not self:
+                out |= h.state.objects()
+        return out
+
     def _p_help(self, robot: int) -> float:
         """How likely she answers ``robot``'s gesture: ``p_help``, or ``p_help_silent`` when
         she expects to be asked and it did not say the request word this step, or expects
@@ -447,8 +467,9 @@ class ScriptedHuman:
         arm = world.arms[robot]
         here = world.scene.position(obj)
         best, best_d = None, math.inf
+        theirs = self._others(world)
         for other in world.available_objects():
-            if other is obj or world.is_carried(other):
+            if other is obj or world.is_carried(other) or other.name in theirs:
                 continue
             pos = world.scene.position(other)
             if pos[2] < 0.0 or arm.in_reach(pos[:2], margin=world.reach_margin):
@@ -493,6 +514,7 @@ class ScriptedHuman:
         """Carry ``obj`` to ``xy`` (with placement noise) and go home; returns where it is put."""
         noise = self.rng.normal(0.0, self.cfg.placement_noise, size=2)
         xy = np.asarray(xy, dtype=np.float64) + noise
+        self.state.kept.discard(obj.name)                # out of her lap: in her hand
         pos = world.scene.position(obj)
         above = np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])
         z = world.scene.rest_height(obj)
@@ -511,14 +533,17 @@ class ScriptedHuman:
 
     def _far_object_of_kind(self, world: World, robot: int, kind: str) -> TableObject | None:
         arm = world.arms[robot]
+        theirs = self._others(world)
         for obj in world.available_objects():
             pos = world.scene.position(obj)
-            if obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2]):
+            if (obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2])
+                    and obj.name not in theirs):
                 return obj
         return None
 
     def _present(self, world: World, step: int) -> None:
-        objs = world.available_objects()
+        theirs = self._others(world)
+        objs = [o for o in world.available_objects() if o.name not in theirs]
         if not objs:
             return
         fallen = [o for o in objs if world.scene.position(o)[2] < -0.1]
@@ -575,10 +600,11 @@ class ScriptedHuman:
 
     def _start_request(self, world: World, step: int) -> None:
         candidates = []
+        theirs = self._others(world)
         for robot, arm in enumerate(world.arms):
             for obj in world.available_objects():
                 pos = world.scene.position(obj)
-                if pos[2] > 0 and arm.in_reach(pos[:2]):
+                if pos[2] > 0 and arm.in_reach(pos[:2]) and obj.name not in theirs:
                     candidates.append((robot, obj))
         if not candidates:
             return
@@ -670,6 +696,7 @@ class ScriptedHuman:
             return False
         world.log_event("took", human=self.index, robot=req.robot, object=req.obj.name)
         self.state.request = None
+        self.state.kept.add(req.obj.name)               # hers until she presents it again
         lap, _ = seat_pose(world.cfg.table, self.seat, 0.12)
         st = self.state
         st.motions.append(_Motion(np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])))

@@ -220,7 +220,8 @@ class DetectionNoise:
         uv = np.array([(d.u, d.v) for d in dets]) + jitter
         uv = np.clip(uv, 0.0, np.nextafter(self._hi, 0.0))     # the image holds the centroid
         if self.quantum > 0:
-            uv = np.minimum((np.floor(uv / self.quantum) + 0.5) * self.quantum, self._hi)
+            uv = np.minimum((np.floor(uv / self.quantum) + 0.5) * self.quantum,
+                            np.nextafter(self._hi, 0.0))     # a cell cut by the image's edge
         out = uv.tolist()
         return sort_detections([Detection(d.kind, d.owner, out[i][0], out[i][1], d.area)
                                 for i, d in enumerate(dets) if kept[i]])

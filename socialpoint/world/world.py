@@ -99,7 +99,8 @@ class World:
     def reset(self, seed_sequence: np.random.SeedSequence, *,
               human: HumanConfig | Sequence[HumanConfig] | None = None,
               layout: Mapping[str, str | Placement] | None = None) -> None:
-        """Rebuild the scene from scratch and place the objects for a new episode.
+        """Rebuild the scene from scratch and place the objects for a new episode (unbuilt
+        until it is done: a reset that fails leaves no half-built episode to step).
 
         Args:
             seed_sequence: The episode's seed.
@@ -142,6 +143,7 @@ class World:
         actuator_s, dynamics_s, camera_s, caregiver_s = noise_seq.spawn(4)
         noise = self.cfg.noise
         self.rng = np.random.Generator(np.random.PCG64(scenario_seq))
+        self.built = False                         # until the new scene is whole
         self.sim.reset()
         self.scene.build()
         if noise.dynamics:

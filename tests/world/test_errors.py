@@ -12,6 +12,7 @@ import pytest
 
 import socialpoint
 from socialpoint.world.config import CameraConfig, HumanConfig, Placement
+from socialpoint.world.world import NoSpotError
 
 
 @pytest.fixture
@@ -32,6 +33,7 @@ def env(make_env):
     ({"motor": 3, "say": [1, 2, 3]}, ValueError, "[1, 2, 3]"),
     ({"motor": 3, "shout": [1]}, ValueError, "shout"),
     ({"motor": 400}, ValueError, "400"),
+    ({"motor": 1, "say": 2}, TypeError, "got 2"),
     (True, TypeError, "True"),
 ])
 def test_malformed_or_out_of_range_actions_raise(env, action, error, needle):
@@ -236,3 +238,23 @@ def test_step_after_close_says_so(make_env):
         env.step({"arm_0": 3})
     env.reset(seed=0)                                 # a new episode rebuilds the world
     env.step({"arm_0": 3})
+
+
+def test_reset_options_must_be_a_dict(make_env):
+    env = make_env()
+    with pytest.raises(TypeError, match=r"options must be a dict.*\[1\]"):
+        env.reset(seed=0, options=[1])
+
+
+def test_a_reset_that_fails_leaves_no_episode_to_step(make_env):
+    env = make_env(robots=2, humans=1)
+    env.reset(seed=1)
+    env.step({"arm_0": 5})
+    with pytest.raises(NoSpotError):                         # the two arms share no such spot
+        env.reset(seed=1, options={"layout": {"ball_1": Placement("in_reach", robot=0,
+                                                                  reachable_by=1)}})
+    assert env.agents == [] and not env.world.built
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({"arm_0": 5})
+    env.reset(seed=1)
+    env.step({"arm_0": 5})

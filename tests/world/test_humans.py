@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import socialpoint
 from socialpoint.world.config import HumanConfig, ObjectsConfig, WorldConfig
 from socialpoint.world.humans import judge_pointing
 from socialpoint.world.world import World
@@ -642,3 +643,64 @@ def test_stage_7s_caregiver_asks_in_words_alone_as_often_as_she_is_told_to():
         HumanConfig(p_words_only=0.5)
     with pytest.raises(ValueError, match="p_words_only"):
         HumanConfig(speak=True, p_words_only=1.5)
+
+
+def test_two_humans_never_present_the_same_object_at_once():
+    env = socialpoint.parallel_env(robots=1, humans=2, noise="ideal", max_cycles=1000)
+    shared = 0
+    for seed in range(4):
+        env.reset(seed=seed)
+        for _ in range(33):
+            _, _, _, _, infos = env.step({"arm_0": env.stay})
+            presented = [e["object"] for e in infos["arm_0"]["events"] if e["event"] == "present"]
+            shared += len(presented) - len(set(presented))
+    env.close()
+    assert shared == 0
+
+
+def test_a_point_is_fetched_by_one_human_only():
+    env = socialpoint.parallel_env(robots=1, humans=2, noise="ideal", p_in_reach=0.0,
+                                   human=HumanConfig(present=False))
+    for seed in range(3):
+        _, infos = env.reset(seed=seed)
+        arm, cam, w = env.world.arms[0], env.world.cameras[0], env.world
+        far = next(o for o in w.scene.objects if not infos["arm_0"]["in_reach"][o.name])
+        pos = w.scene.position(far)
+        lifted = min((f for f in arm.fields if f.lifted),
+                     key=lambda f: cam.ray_angle_deg(arm.fingertip_world_fk(f.index), pos))
+        _, _, _, _, infos = env.step({"arm_0": lifted.index})
+        fetches = [e for e in infos["arm_0"]["events"] if e["event"] == "fetch"]
+        assert [e["object"] for e in fetches] == [far.name]
+    env.close()
+
+
+def test_a_human_does_not_present_what_another_keeps_in_her_lap():
+    """One human asks and takes, the other presents every other step: what the first took
+    stays with her (she alone presents it again)."""
+    asks = HumanConfig(present=False, request=True, p_request=0.7, fetch=False)
+    shows = HumanConfig(present=True, present_every=2, fetch=False)
+    env = socialpoint.parallel_env(robots=1, humans=2, seating=(0, 3, 5), noise="ideal",
+                                   p_in_reach=1.0, max_cycles=1000)
+    arm = env.world.arms[0]
+    tips = np.array([arm.fingertip_world_fk(f.index)[:2] for f in arm.fields])
+    tips[[f.lifted for f in arm.fields]] = 9.0
+    took = wrong = 0
+    for seed in range(12):
+        _, infos = env.reset(seed=seed, options={"human": (asks, shows)})
+        rng = np.random.default_rng(seed)
+        lap: dict[str, int] = {}
+        for _ in range(40):
+            near = [np.asarray(p[:2]) for k, p in infos["arm_0"]["object_positions"].items()
+                    if infos["arm_0"]["in_reach"][k]]
+            target = near[int(rng.integers(len(near)))] + rng.normal(0, 0.04, 2) if near else None
+            action = (int(np.argmin(np.hypot(*(tips - target).T))) if target is not None
+                      else int(rng.integers(env.n_motor_fields)))
+            _, _, _, _, infos = env.step({"arm_0": action})
+            for e in infos["arm_0"]["events"]:
+                if e["event"] == "took":
+                    lap[e["object"]] = e["human"]
+                    took += 1
+                elif e["event"] == "present" and e["object"] in lap:
+                    wrong += lap.pop(e["object"]) != e["human"]
+    env.close()
+    assert took > 0 and wrong == 0

@@ -147,3 +147,14 @@ def test_a_robot_perceives_the_four_kinds_as_objects():
         assert set(infos["arm_0"]["object_kinds"].values()) == {"block", "ball", "cylinder", "disc"}
     assert seen == {"block", "ball", "cylinder", "disc"}
     env.close()
+
+
+def test_a_quantised_centroid_stays_inside_the_image():
+    """A grid cell cut by the image's edge reports a centroid inside the image."""
+    from socialpoint.world.config import NoiseConfig
+    from socialpoint.world.vision import Detection, DetectionNoise
+
+    noise = DetectionNoise(np.random.Generator(np.random.PCG64(0)),
+                           NoiseConfig(centroid_quantum_px=7.0), width=780, height=580)
+    got = noise.apply([Detection("block", "object", 779.2, 579.9, 0.0)])
+    assert 0 <= got[0].u < 780 and 0 <= got[0].v < 580
