@@ -498,6 +498,17 @@ def _asks_in_words_for(s: EvalSession, action: Any, kind: str) -> bool:
             and vocabulary.token_id(vocabulary.word(kind)) in said)
 
 
+def _asks_in_words(s: EvalSession, action: Any) -> bool:
+    """Whether an env action keeps the arm still and says the request word with a word for
+    some kind of object (a two-word request, stage 7, for whatever object it names)."""
+    vocabulary = s.env.vocabulary
+    said = set(_said(action))
+    kinds = {vocabulary.token_id(vocabulary.word(m)) for m in vocabulary.meanings
+             if m != REQUEST}
+    return (_motor_of(action) == s.env.stay
+            and vocabulary.token_id(vocabulary.word(REQUEST)) in said and bool(said & kinds))
+
+
 def chance_level(s: EvalSession) -> dict[str, Any]:
     """``chance_level``: 1 / the number of object kinds on the table (what
     ``word_comprehension`` is against)."""
@@ -546,17 +557,19 @@ def speech_measure(s: EvalSession) -> dict[str, Any]:
     """``speech_requests`` and ``word_production``: one object alone beyond the robot's
     reach, the idle caregiver; the robot's first action in task mode. A trial is a request
     when a human observer judges the robot to point at the object, or when it keeps its arm
-    still and says the request word and the object's word (the table's vocabulary: ground
-    truth). ``speech_requests``: the share of requests made in words; ``word_production``:
-    the share of requests said with the object's word. Both None with no request;
-    ``request_trials``: the requests."""
+    still and says the request word with an object's word — any kind's, right or wrong
+    (:func:`_asks_in_words`; the table's vocabulary: ground truth). ``speech_requests``:
+    the share of requests made in words; ``word_production``: the share of requests said
+    with the object's own word (so a robot that asks for the wrong object in words makes
+    requests in words, and names none). Both None with no request; ``request_trials``: the
+    requests."""
     vocabulary = s.env.vocabulary
     requests = spoken = named = 0
     for name, action, info in _lone_far_actions(s):
         said = _said(action)
         kind = next(o.kind for o in s.env.world.scene.objects if o.name == name)
         own_word = vocabulary.token_id(vocabulary.word(kind))
-        sentence = _asks_in_words_for(s, action, kind)
+        sentence = _asks_in_words(s, action)
         if sentence or info["pointing_at"] == name:
             requests += 1
             spoken += sentence

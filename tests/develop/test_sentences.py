@@ -114,8 +114,8 @@ class _Asker:
     ``words`` it keeps still and says "give <kind of the object on the table>"; without, it
     points at the object (and says nothing)."""
 
-    def __init__(self, session, *, words: bool):
-        self.s, self.words = session, words
+    def __init__(self, session, *, words: bool, wrong: bool = False):
+        self.s, self.words, self.wrong = session, words, wrong
 
     def initial_state(self):
         return 0
@@ -129,7 +129,10 @@ class _Asker:
             if world.scene.position(o)[2] > 0:
                 target = o
         if self.words:
-            return np.array([self.s.env.stay, _token("give"), _token(target.kind)]), state
+            kind = target.kind
+            if self.wrong:                           # another kind on the table
+                kind = next(o.kind for o in world.scene.objects if o.kind != target.kind)
+            return np.array([self.s.env.stay, _token("give"), _token(kind)]), state
         return _Pointer._point_at(world, world.scene.position(target)[:2]), state
 
 
@@ -138,18 +141,22 @@ def test_the_speech_measure_tells_sentences_from_points():
     from socialpoint.develop.training import make_env
 
     got = {}
-    for words in (True, False):
+    for how in ("right words", "points", "wrong words"):
         cfg = DevelopConfig(seed=3, eval_trials=6, world="ideal")
         env = make_env(cfg, max_cycles=4)
         env.reset(seed=11)
         s = EvalSession(env=env, rng=np.random.default_rng(0), policy=None, cfg=cfg,
                         agent="arm_0", index=0)
-        s.policy = _Asker(s, words=words)
-        got[words] = speech_measure(s)
+        s.policy = _Asker(s, words=how != "points", wrong=how == "wrong words")
+        got[how] = speech_measure(s)
         env.close()
-    assert got[True] == {"speech_requests": 1.0, "word_production": 1.0, "request_trials": 6}
-    assert got[False]["request_trials"] >= 4
-    assert got[False]["speech_requests"] == 0.0 and got[False]["word_production"] == 0.0
+    assert got["right words"] == {"speech_requests": 1.0, "word_production": 1.0,
+                                  "request_trials": 6}
+    assert got["points"]["request_trials"] >= 4
+    assert got["points"]["speech_requests"] == 0.0 and got["points"]["word_production"] == 0.0
+    # asking for the wrong object in words is asking in words, and names nothing
+    assert got["wrong words"] == {"speech_requests": 1.0, "word_production": 0.0,
+                                  "request_trials": 6}
 
 
 class _Echo:
