@@ -39,14 +39,16 @@ def teaching_png(report: dict[str, Any], *, main_label: str = "helpful caregiver
     x = np.arange(len(keys))
     main = [report[k] for k, _ in keys]
     ax.bar(x - 0.18, main, width=0.36, color="tab:blue", label=main_label)
-    if control:
-        ctl = [report.get(f"{k}_control") or 0.0 for k, _ in keys]
-        ax.bar(x + 0.18, ctl, width=0.36, color="tab:red", label=control)
+    if control:                 # a measure its control does not take says so, not 0
+        ctl = [report.get(f"{k}_control") for k, _ in keys]
+        ax.bar(x + 0.18, [0.0 if v is None else v for v in ctl], width=0.36, color="tab:red",
+               label=control)
     for xi, v in zip(x, main, strict=True):
         ax.text(xi - 0.18, v + 0.02, f"{v:.2f}", ha="center", fontsize=8)
     if control:
         for xi, v in zip(x, ctl, strict=True):
-            ax.text(xi + 0.18, v + 0.02, f"{v:.2f}", ha="center", fontsize=8)
+            ax.text(xi + 0.18, (v or 0.0) + 0.02, "n/a" if v is None else f"{v:.2f}",
+                    ha="center", fontsize=8)
     ax.set_xticks(x, [t for _, t in keys], fontsize=8)
     ax.set_ylim(0, 1.25)
     ax.set_title(f"What the caregiver teaches (seed {report.get('seed')})", fontsize=10)

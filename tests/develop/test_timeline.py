@@ -55,3 +55,21 @@ def test_it_is_far_smaller_than_a_list_of_dicts():
     t = Timeline(rows)
     as_columns = sum(sys.getsizeof(c) for c in t._columns)
     assert as_columns * 5 < as_dicts
+
+
+def test_the_teaching_figure_says_n_a_for_a_measure_its_control_does_not_take(monkeypatch):
+    """A stage-4 run's control (others never lifted) measures giving only: its bars for
+    pointing are labelled n/a, not drawn as a measured 0."""
+    import matplotlib.axes
+
+    from socialpoint.develop.report import teaching_png
+
+    said = []
+    text = matplotlib.axes.Axes.text
+    monkeypatch.setattr(matplotlib.axes.Axes, "text",
+                        lambda self, x, y, s, *a, **k: said.append(s) or text(self, x, y, s, *a, **k))
+    report = {"seed": 1, "pointing_rate_far": 0.9, "pointing_rate_play": 0.3,
+              "far_reach_value": 0.7, "far_reach_value_control": 0.2,
+              "control": {"removes": "others never lifted"}}
+    assert teaching_png(report)[:4] == b"\x89PNG"
+    assert said == ["0.90", "0.30", "0.70", "n/a", "n/a", "0.20"]
