@@ -1296,6 +1296,9 @@ class DevelopmentalAgent(SocialValues):
             "target_fields": {kind: sorted(fs) for kind, fs in self._target_fields.items()},
             "approaches": {kind: [[a, e, None if o is None else [o.kind, int(o.args[0])]]
                                   for a, e, o in rows] for kind, rows in self._approaches.items()},
+            # where it reckons its body puts the finger (kept per motor-vision map, so not
+            # always from its latest samples): what a move's way passes, as it last reckoned
+            "body_reckoned": self._body_reckoned(),
             "plane_pool": {"epoch": (-1 if self._plane_values.version is None
                                      else self._plane_values.version),
                            "values": [[k[1], k[2], k[3], v] for k, v in self._plane_values.items()]},
@@ -1306,6 +1309,15 @@ class DevelopmentalAgent(SocialValues):
                              for (kind, i), (total, weight) in self._watched.items()],
                 "pending": None if self._watch_pending is None else list(self._watch_pending)}}),
         }
+
+    def _body_reckoned(self) -> dict[str, list] | None:
+        """The body its sweeping checks reckon from now, if it has reckoned it for the
+        present motor-vision map (:meth:`SocialValues._body_arrays`), JSON-ready."""
+        got = self._body.get("body") if self._body.version == self._map_version else None
+        if got is None:
+            return None
+        joints, uv = got
+        return {"joints": joints.tolist(), "uv": uv.tolist()}
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restore what :meth:`state_dict` saved.
@@ -1409,6 +1421,14 @@ class DevelopmentalAgent(SocialValues):
         self._eff_fields = np.array(order, dtype=np.int64)
         self._eff_centres = (np.array([memory.visual_fields.centre(f) for f in order]) if order
                              else np.zeros((0, 2)))
+        body = state.get("body_reckoned")
+        if body is not None:                  # its body as it last reckoned it (see state_dict)
+            joints = np.array(body["joints"], dtype=np.float64).reshape(-1, 3)
+            uv = np.array(body["uv"], dtype=np.float64).reshape(-1, 2)
+            if len(joints) != len(uv) or not (np.isfinite(joints).all() and np.isfinite(uv).all()):
+                raise ValueError("body_reckoned must hold as many finite joint triples as "
+                                 "image places")
+            self._body.fresh(self._map_version)["body"] = (joints, uv)
 
     def summary(self) -> dict[str, Any]:
         """Counts for reports."""

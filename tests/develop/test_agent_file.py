@@ -240,3 +240,49 @@ def test_a_version_1_file_brings_its_robot_back_without_the_features_added_since
     v5 = {k: v for k, v in doc["params"].items() if k != "word_goal_discounted"}
     assert restore_agent(dict(doc, format_version=5, params=v5)).policy.cfg.word_goal_discounted
     assert restore_agent(dict(doc, format_version=5)).policy.cfg.word_goal_discounted is False
+
+
+@pytest.mark.slow
+def test_a_robot_restored_in_stage_4_goes_on_learning_as_the_saved_one_would():
+    """Saved and restored part-way through stage 4 (through JSON), the copy and the robot
+    it was saved from, stepped side by side on the same observations and learning, choose
+    the same actions and end in the same state — the body its sweeping checks reckon from
+    included (kept per motor-vision map, so not always from its latest samples)."""
+    import json as _json
+
+    from socialpoint.agents.agent_file import agent_document
+    from socialpoint.develop import training as T
+
+    cfg = DevelopConfig(seed=5, steps=2200, stages=4)
+    env = T.make_env(cfg)
+    robot = T.make_policies(cfg, env)[cfg.student_id]
+    ctx = PolicyContext.from_env(env, cfg.student_id)
+    name, params = cfg.seat_policies()[0]
+    me, copy_, steps, differ, first = cfg.student_id, None, 0, 0, True
+    while steps < cfg.steps:
+        obs, _ = env.reset(seed=int(T.seeds(cfg)["env"].generate_state(1)[0]) if first else None,
+                           options=T.episode_options(cfg, T.current_stage(robot, 4).setup))
+        first = False
+        state, reward = robot.initial_state(), 0.0
+        copy_state = None if copy_ is None else copy_.initial_state()
+        while env.agents and steps < cfg.steps:
+            if steps == 2000 and copy_ is None:
+                assert robot.stage == 4
+                doc = _json.loads(_json.dumps(agent_document(robot, name=name, params=params,
+                                                             context=ctx)))
+                copy_ = restore_agent(doc).policy
+                state, copy_state = robot.initial_state(), copy_.initial_state()
+            o = obs[me]
+            if copy_ is not None:
+                theirs, copy_state = copy_.step({k: np.array(v, copy=True) for k, v in o.items()},
+                                                reward, copy_state)
+            action, state = robot.step(o, reward, state)
+            if copy_ is not None:
+                differ += not np.array_equal(action, theirs)
+            obs, _, _, _, _ = env.step({me: action})
+            reward = T.success_of(robot, 4)(o, obs[me], image_width=ctx.image_width)
+            steps += 1
+    env.close()
+    assert copy_ is not None and differ == 0
+    assert _json.dumps(robot.state_dict(), sort_keys=True) == _json.dumps(copy_.state_dict(),
+                                                                          sort_keys=True)
