@@ -2,8 +2,10 @@
 
 A lineage asks whether a student behaves like its teacher, and like the first robot of its
 lineage. Every robot of one seed is asked the same requests: the probe table is the run's
-table with only the robot's own seat and the humans (so a student, who shared its table
-with its teacher, and its teacher, who did not, are asked at the same table), and the
+table with only its first robot's seat (the student's) and the humans — every robot asked,
+the student, its teacher (who sat beside it, or at a table of its own) and a second
+learning robot of the table alike, sits there, so that their answers are to the same
+requests at the same place — and the
 probe generator is a child of the run's evaluation seed (so every generation of a seed
 gets the same scenes). Each probe is a fresh request from the evaluation caregiver for one
 of the objects within the robot's reach (:func:`socialpoint.develop.evaluation.request_trial`:
