@@ -6,11 +6,12 @@ Bad input exits with code 2 and one line on stderr, never a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shlex
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -223,41 +224,43 @@ def cmd_develop(args: argparse.Namespace) -> int:
 # -- evaluate -------------------------------------------------------------------------
 
 
-def cmd_evaluate(args: argparse.Namespace) -> int:
-    """A saved robot (an agent file) on fresh episodes, frozen; writes report.json."""
+@contextlib.contextmanager
+def _saved_robot_errors(args: argparse.Namespace) -> Iterator[None]:
+    """A command on a saved robot (``evaluate``, ``replay``): its errors as one usage line
+    (a file that cannot be read names itself; a bad value names the agent file)."""
     from socialpoint.agents.agent_file import AgentFileError
-    from socialpoint.develop.run import run_evaluate
 
-    out = _out_dir(args.out, create=False)        # created once the files are read
     try:
-        run_evaluate(args.agent, out, seed=args.seed, trials=args.trials,
-                     requester=args.requester, echo=(lambda _m: None) if args.quiet else print)
+        yield
     except AgentFileError as exc:
         raise UsageError(str(exc)) from None
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.agent}: {exc}") from None
     except OSError as exc:
         raise UsageError(f"cannot write to {args.out!r}: {exc.strerror or exc}") from None
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    """A saved robot (an agent file) on fresh episodes, frozen; writes report.json."""
+    from socialpoint.develop.run import run_evaluate
+
+    out = _out_dir(args.out, create=False)        # created once the files are read
+    with _saved_robot_errors(args):
+        run_evaluate(args.agent, out, seed=args.seed, trials=args.trials,
+                     requester=args.requester, echo=(lambda _m: None) if args.quiet else print)
     return 0
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """A saved robot's answers to fresh requests, each replayed with every first action it
     could have taken; writes replay.json and replays.csv."""
-    from socialpoint.agents.agent_file import AgentFileError
     from socialpoint.develop.run import run_replay
 
     out = _out_dir(args.out, create=False)        # created once the files are read
-    try:
+    with _saved_robot_errors(args):
         run_replay(args.agent, out, seed=args.seed, trials=args.trials, words=args.words,
                    requester=args.requester, progress=not args.quiet,
                    echo=(lambda _m: None) if args.quiet else print)
-    except AgentFileError as exc:
-        raise UsageError(str(exc)) from None
-    except (TypeError, ValueError) as exc:
-        raise UsageError(f"{args.agent}: {exc}") from None
-    except OSError as exc:
-        raise UsageError(f"cannot write to {args.out!r}: {exc.strerror or exc}") from None
     return 0
 
 

@@ -208,6 +208,17 @@ def load_agent(path: str | os.PathLike[str]) -> SavedAgent:
         AgentFileError: No such file, not readable, truncated or damaged JSON, wrong
             version or damaged content (one line naming the file and the problem).
     """
+    return restore_agent(read_agent_document(path), where=str(Path(path)))
+
+
+def read_agent_document(path: str | os.PathLike[str]) -> Any:
+    """The JSON document of an agent file, read but not yet checked (:func:`restore_agent`
+    checks it).
+
+    Raises:
+        AgentFileError: No such file, not readable, empty, not text, truncated or damaged
+            JSON (one line naming the file and the problem).
+    """
     p = Path(path)
     try:
         raw = p.read_bytes()
@@ -226,5 +237,5 @@ def load_agent(path: str | os.PathLike[str]) -> SavedAgent:
                              f"column {exc.colno})") from None
     except RecursionError:
         raise AgentFileError(f"{p}: damaged JSON (nested too deeply)") from None
-    return restore_agent(doc, where=str(p))
+    return doc
 

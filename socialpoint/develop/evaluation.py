@@ -492,10 +492,8 @@ def _asks_in_words_for(s: EvalSession, action: Any, kind: str) -> bool:
     """Whether an env action keeps the arm still and says the request word and ``kind``'s
     word (a two-word request, stage 7; the table's vocabulary: ground truth)."""
     vocabulary = s.env.vocabulary
-    said = _said(action)
-    return (_motor_of(action) == s.env.stay
-            and vocabulary.token_id(vocabulary.word(REQUEST)) in said
-            and vocabulary.token_id(vocabulary.word(kind)) in said)
+    return (_asks_in_words(s, action)
+            and vocabulary.token_id(vocabulary.word(kind)) in _said(action))
 
 
 def _asks_in_words(s: EvalSession, action: Any) -> bool:

@@ -5,7 +5,6 @@ agent files and pictures. ``socialpoint evaluate``: a saved robot on fresh episo
 from __future__ import annotations
 
 import copy
-import json
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -15,7 +14,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from socialpoint.agents.agent_file import SavedAgent, load_agent
+from socialpoint.agents.agent_file import SavedAgent, load_agent, read_agent_document, restore_agent
 from socialpoint.agents.persistence import save_memory
 from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of, with_last_stage
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
@@ -449,8 +448,9 @@ def _held_requester(path: str | Path) -> dict[str, Any]:
     Raises:
         AgentFileError: The file cannot be loaded (one line naming it and the problem).
     """
-    load_agent(path)                              # refuses a bad file, naming it
-    return held_at_stage_3(json.loads(Path(path).read_text(encoding="utf-8")))
+    doc = read_agent_document(path)
+    restore_agent(doc, where=str(path))           # refuses a bad file, naming it
+    return held_at_stage_3(doc)
 
 
 def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bool = False,
@@ -467,7 +467,6 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
         AgentFileError: A file cannot be loaded (one line naming it and the problem).
         ValueError: The file names no development run, or a bad value.
     """
-    from socialpoint.agents.agent_file import restore_agent
     from socialpoint.agents.policy import PolicyContext
     from socialpoint.agents.saved import check_seat
     from socialpoint.develop.replays import COLUMNS, replay_requests, requester_table

@@ -407,15 +407,13 @@ def _built(name: str, params: Mapping[str, Any], stages: int, camera: tuple[int,
 def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int,
             camera: tuple[int, int]) -> tuple[str, dict[str, Any]]:
     name = ck.str_(value, path)
-    if ck.reading:
-        if not isinstance(params, dict):
-            raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
+    if not isinstance(params, dict):
+        raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
+    if ck.reading:                            # (a finished run: what is installed now aside)
         return name, dict(params)
     if name not in available_policies():
         raise ck.fail(path, f"unknown policy {name!r} (available: "
                             f"{', '.join(available_policies())})")
-    if not isinstance(params, dict):
-        raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
     try:                      # the factory checks its own parameters
         _built(name, params, stages, camera)
     except (TypeError, ValueError) as exc:
@@ -684,16 +682,14 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
                        seat=_teacher_seat(ck, p, table), **common, **noise)
     path = ck.str_(t["agent_file"], f"{p}.agent_file")
     voice = {k: True for k in ("names", "silent") if noise[k]}
-    if ck.reading:
-        return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=0,
-                       agent_file=path, seat=_teacher_seat(ck, p, table), **common, **noise)
-    _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path, **voice}, f"{p}.agent_file",
-            stages, camera)
-    meta = load_agent(path).meta
-    generation = meta.get("generation", 0)
-    if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
-        raise ck.fail(f"{p}.agent_file", f"{path}: meta.generation must be an integer >= 0, "
-                                         f"got {generation!r}")
+    generation = 0                            # (reading a finished run: the file not opened)
+    if not ck.reading:
+        _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path, **voice},
+                f"{p}.agent_file", stages, camera)
+        generation = load_agent(path).meta.get("generation", 0)
+        if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
+            raise ck.fail(f"{p}.agent_file", f"{path}: meta.generation must be an integer "
+                                             f">= 0, got {generation!r}")
     return Teacher(name=name, kind="robot", p_help=0.0, help_delay=0.2, generation=generation,
                    agent_file=path, seat=_teacher_seat(ck, p, table), **common, **noise)
 

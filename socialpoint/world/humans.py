@@ -452,6 +452,11 @@ class ScriptedHuman:
                 out |= h.state.objects()
         return out
 
+    def _free_objects(self, world: World) -> list[TableObject]:
+        """The episode's objects that no other human has (:meth:`_others`): hers to act on."""
+        theirs = self._others(world)
+        return [o for o in world.available_objects() if o.name not in theirs]
+
     def _p_help(self, robot: int) -> float:
         """How likely she answers ``robot``'s gesture: ``p_help``, or ``p_help_silent`` when
         she expects to be asked and it did not say the request word this step, or expects
@@ -467,9 +472,8 @@ class ScriptedHuman:
         arm = world.arms[robot]
         here = world.scene.position(obj)
         best, best_d = None, math.inf
-        theirs = self._others(world)
-        for other in world.available_objects():
-            if other is obj or world.is_carried(other) or other.name in theirs:
+        for other in self._free_objects(world):
+            if other is obj or world.is_carried(other):
                 continue
             pos = world.scene.position(other)
             if pos[2] < 0.0 or arm.in_reach(pos[:2], margin=world.reach_margin):
@@ -533,17 +537,14 @@ class ScriptedHuman:
 
     def _far_object_of_kind(self, world: World, robot: int, kind: str) -> TableObject | None:
         arm = world.arms[robot]
-        theirs = self._others(world)
-        for obj in world.available_objects():
+        for obj in self._free_objects(world):
             pos = world.scene.position(obj)
-            if (obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2])
-                    and obj.name not in theirs):
+            if obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2]):
                 return obj
         return None
 
     def _present(self, world: World, step: int) -> None:
-        theirs = self._others(world)
-        objs = [o for o in world.available_objects() if o.name not in theirs]
+        objs = self._free_objects(world)
         if not objs:
             return
         fallen = [o for o in objs if world.scene.position(o)[2] < -0.1]
@@ -600,11 +601,11 @@ class ScriptedHuman:
 
     def _start_request(self, world: World, step: int) -> None:
         candidates = []
-        theirs = self._others(world)
+        free = self._free_objects(world)
         for robot, arm in enumerate(world.arms):
-            for obj in world.available_objects():
+            for obj in free:
                 pos = world.scene.position(obj)
-                if pos[2] > 0 and arm.in_reach(pos[:2]) and obj.name not in theirs:
+                if pos[2] > 0 and arm.in_reach(pos[:2]):
                     candidates.append((robot, obj))
         if not candidates:
             return
