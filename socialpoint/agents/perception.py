@@ -123,7 +123,9 @@ class Perception:
             kinds = observation["det_kind"]
             owners = observation["det_owner"]
             uv = observation["det_uv"]
-            for i in np.flatnonzero(mask):
+            seen = np.flatnonzero(mask)
+            _check_detections(seen, kinds, owners, uv)
+            for i in seen:
                 kind = KINDS[int(kinds[i]) - 1]
                 if kind in PRESENCE_KINDS:
                     if "presence" not in constrained:
@@ -153,3 +155,28 @@ class Perception:
                 if t:
                     conds.add(heard(self.words[int(t)]))
         return Percept(frozenset(conds), eff_field, tuple(sorted(set(objects))), touch, eff_uv)
+
+
+def _check_detections(seen: np.ndarray, kinds: np.ndarray, owners: np.ndarray,
+                      uv: np.ndarray) -> None:
+    """Refuse a detection slot the env never writes (codes are 1-based; 0 is "none"): a
+    negative or out-of-range code would otherwise index another kind or owner.
+
+    Raises:
+        ValueError: Naming the first bad slot and its value.
+    """
+    if not len(seen):
+        return
+    for name, codes, names in (("det_kind", kinds, KINDS), ("det_owner", owners, OWNERS)):
+        c = np.asarray(codes)[seen]
+        bad = np.flatnonzero((c < 1) | (c > len(names)))
+        if len(bad):
+            i = int(seen[bad[0]])
+            raise ValueError(f"observation {name}[{i}] = {int(np.asarray(codes)[i])}: a seen "
+                             f"detection's code must be 1..{len(names)}")
+    pts = np.asarray(uv)[seen]
+    bad = np.flatnonzero(~np.isfinite(pts).all(axis=1) | (pts < 0).any(axis=1))
+    if len(bad):
+        i = int(seen[bad[0]])
+        raise ValueError(f"observation det_uv[{i}] = {np.asarray(uv)[i].tolist()}: a seen "
+                         f"detection's centroid must be a finite pixel position (>= 0)")

@@ -16,7 +16,9 @@ Backends:
   connected components. This is the faithful path.
 * ``project`` — the centres of the known bodies are projected analytically
   through the same view and projection matrices. This is the fast path; a test
-  holds it within 3 px of ``render`` where nothing occludes.
+  holds it to ``render`` where nothing else occludes: objects and hands within 1.5 px, a
+  fingertip (partly hidden by its own finger) within 0.7% of the image width, at 156, 390
+  and 780 px, with no bias.
 
 Either backend's output passes, when the world is noisy, through the camera's
 :class:`DetectionNoise` (pixel jitter fixed in angle, quantisation fixed in pixels,
@@ -115,7 +117,10 @@ class RenderVision:
         hue_tolerance: Half-width of each hue band (OpenCV hue units, 0-180).
         min_saturation: Pixels less saturated than this (0-255) are background.
         min_value: Pixels darker than this (0-255) are background.
-        min_area: Components smaller than this (px) are ignored as noise.
+        min_area: Components smaller than this are ignored as noise: pixels at the paper's
+            780-px width, scaled with the square of the image's width (at least 1 px; an
+            area at the same angle), so that a fingertip
+            seen across the table at 156 px is still found where ``project`` puts it.
         presence: Also look for the humans' bodies and faces (a table that shows presence,
             ``WorldConfig.presence_cues``).
     """
@@ -157,6 +162,13 @@ class RenderVision:
         """Detections in a rendered ``image`` (uint8 HxWx3) of robot ``viewer``'s camera."""
         if image is None:
             raise ValueError("the render backend needs the camera image")
+        want = (camera.cfg.height, camera.cfg.width, 3)
+        if not isinstance(image, np.ndarray) or image.dtype != np.uint8 or image.shape != want:
+            got = (f"{image.dtype} {image.shape}" if isinstance(image, np.ndarray)
+                   else type(image).__name__)
+            raise ValueError(f"the render backend needs this camera's RGB image, uint8 of "
+                             f"shape {want}; got {got}")
+        min_area = max(1, round(self.min_area * (image.shape[1] / REFERENCE_WIDTH) ** 2))
         labels = self.labels(image)
         dets: list[Detection] = []
         present = np.unique(labels)
@@ -168,12 +180,14 @@ class RenderVision:
             n, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
             for k in range(1, n):
                 area = int(stats[k, cv2.CC_STAT_AREA])
-                if area < self.min_area:
+                if area < min_area:
                     continue
                 if kind in PRESENCE_KINDS and _cut_by_frame(stats[k], labels.shape):
                     continue              # a body or face cut by the frame: its centre is out
-                # OpenCV centroids index pixels from 0; pixel centres are at +0.5.
-                u, v = float(centroids[k, 0]) + 0.5, float(centroids[k, 1]) + 0.5
+                # In the continuous image frame of Camera.project (pixel i spans [i, i+1]),
+                # TinyRenderer samples column i at u = i and, its rows flipped, row j at
+                # v = j + 1 (measured: a ball on the optical axis at every resolution).
+                u, v = float(centroids[k, 0]), float(centroids[k, 1]) + 1.0
                 dets.append(Detection(kind, _owner(kind, robot, viewer), u, v, area))
         return sort_detections(dets)
 
@@ -208,7 +222,9 @@ class DetectionNoise:
         self.sd = noise.centroid_sd_px * width / REFERENCE_WIDTH
         self.quantum = noise.centroid_quantum_px
         self.p_missed = noise.p_missed
-        self._hi = np.array([width, height], dtype=np.float64)
+        # The largest centroid inside the image that the observation's float32 keeps there.
+        self._hi = np.nextafter(np.array([width, height], dtype=np.float32),
+                                np.float32(0)).astype(np.float64)
 
     def apply(self, dets: list[Detection]) -> list[Detection]:
         """The detections as this camera reports them (two vectorised draws per call)."""
@@ -218,10 +234,10 @@ class DetectionNoise:
         jitter = self.rng.normal(0.0, self.sd, size=(n, 2))
         kept = self.rng.random(n) >= self.p_missed
         uv = np.array([(d.u, d.v) for d in dets]) + jitter
-        uv = np.clip(uv, 0.0, np.nextafter(self._hi, 0.0))     # the image holds the centroid
+        uv = np.clip(uv, 0.0, self._hi)                         # the image holds the centroid
         if self.quantum > 0:
             uv = np.minimum((np.floor(uv / self.quantum) + 0.5) * self.quantum,
-                            np.nextafter(self._hi, 0.0))     # a cell cut by the image's edge
+                            self._hi)                        # a cell cut by the image's edge
         out = uv.tolist()
         return sort_detections([Detection(d.kind, d.owner, out[i][0], out[i][1], d.area)
                                 for i, d in enumerate(dets) if kept[i]])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from socialpoint.agents.conditions import effector, hand, heard, obj, touching
 from socialpoint.agents.perception import CONSTRAINTS, Perception, field_radius_for
@@ -89,3 +90,35 @@ def test_who_is_there_is_perceived_only_once_presence_lifts():
     turned_away = observation([("body", "human", 390, 70)])
     assert per.perceive(turned_away, constrained=frozenset()).conditions == {present()}
     assert per.perceive(observation([]), constrained=frozenset()).conditions == frozenset()
+
+
+def _one_detection(kind: int, owner: int, u: float = 100.0, v: float = 100.0) -> dict:
+    d = 4
+    mask = np.zeros(d, np.int8)
+    mask[0] = 1
+    kinds, owners = np.zeros(d, np.int64), np.zeros(d, np.int64)
+    kinds[0], owners[0] = kind, owner
+    uv = np.zeros((d, 2), np.float32)
+    uv[0] = (u, v)
+    return {"touch": np.zeros(4, np.int8), "det_mask": mask, "det_kind": kinds,
+            "det_owner": owners, "det_uv": uv, "heard": np.zeros(2, np.int64)}
+
+
+@pytest.mark.parametrize(("kind", "owner", "u", "match"), [
+    (0, 4, 100.0, r"det_kind\[0\] = 0"),
+    (-1, 4, 100.0, r"det_kind\[0\] = -1"),
+    (99, 4, 100.0, r"det_kind\[0\] = 99"),
+    (3, -3, 100.0, r"det_owner\[0\] = -3"),
+    (3, 9, 100.0, r"det_owner\[0\] = 9"),
+    (3, 4, -500.0, r"det_uv\[0\] = \[-500.0"),
+    (3, 4, float("nan"), r"det_uv\[0\]"),
+])
+def test_a_detection_the_env_never_writes_is_refused(kind, owner, u, match):
+    """Codes are 1-based (0 is "none"): a negative or out-of-range one would index
+    another kind or owner (Python's negative indexing), and a centroid off the image would
+    make a visual field."""
+    p = Perception(fields=VisualFields(10.0))
+    with pytest.raises(ValueError, match=match):
+        p.perceive(_one_detection(kind, owner, u), constrained=frozenset())
+    good = p.perceive(_one_detection(3, 4), constrained=frozenset())   # a block: fine
+    assert good.objects == (("block", 0),)

@@ -34,7 +34,9 @@ def test_camera_matrices_match_pybullet():
 def _unoccluded(w: World, robot: int, entities) -> list[bool]:
     """True for entities that nothing covers in the camera image (checked on pybullet's
     segmentation mask, an oracle no robot sees): inside a disc 1.4x the entity's projected
-    radius, every pixel is the entity itself, the table, the floor or background."""
+    radius, every pixel is the entity itself, the table, the floor or background — for a
+    fingertip also its own arm, whose finger always covers part of it (render then sees the
+    visible part: :data:`TOLERANCE_PX`)."""
     cam = w.cameras[robot]
     seg = w.sim.segmentation(width=cam.cfg.width, height=cam.cfg.height, view=cam.view,
                              projection=cam.projection)
@@ -46,8 +48,10 @@ def _unoccluded(w: World, robot: int, entities) -> list[bool]:
     vv, uu = np.mgrid[0:cam.cfg.height, 0:cam.cfg.width]
     ok = []
     for i, e in enumerate(entities):
+        allowed = background
         if e.kind == "effector":
             own = (body_id == w.arms[e.robot].body) & (link_id == 3)
+            allowed = background | (body_id == w.arms[e.robot].body)
             radius = w.cfg.arm.tip_radius
         elif e.kind == "hand":
             own = body_id == w.humans[0].hand
@@ -59,16 +63,25 @@ def _unoccluded(w: World, robot: int, entities) -> list[bool]:
         depth = float((e.position - cam.eye) @ cam.forward)
         r_px = 1.4 * radius * focal / depth + 1.5
         disc = (uu + 0.5 - uv[i, 0]) ** 2 + (vv + 0.5 - uv[i, 1]) ** 2 <= r_px ** 2
-        ok.append(bool(np.all((own | background)[disc]) and own[disc].any()))
+        ok.append(bool(np.all((own | allowed)[disc]) and own[disc].any()))
     return ok
 
 
-def _agreeing(w: World, seed: int) -> list[str]:
-    """The kinds of the entities that render (OpenCV on the image) finds within 3 px of
-    where project puts them, with the same owner, over every robot's camera (entities
-    hidden, outside the image or near its border skipped); fails on a disagreement."""
+#: How far (px) render's centroid may lie from project's where nothing else covers the
+#: entity: objects and hands within 1.5 px at any width; a fingertip within 0.7% of the
+#: image's width, for its own finger always hides part of it from its robot's camera and
+#: render finds the centroid of the part in view (measured: up to 0.53%, 4.1 px at 780).
+TOLERANCE_PX = 1.5
+EFFECTOR_TOLERANCE = 0.007
+
+
+def _offsets(w: World, seed: int) -> list[tuple[str, float, float]]:
+    """(kind, du, dv) of every entity that render (OpenCV on the image) finds where
+    project puts it, with the same owner, over every robot's camera (entities hidden,
+    outside the image or near its border skipped); fails on a disagreement beyond the
+    tolerance."""
     width, height = w.cfg.camera.width, w.cfg.camera.height
-    matched = []
+    out = []
     for robot in range(len(w.arms)):
         ents = w.entities()
         proj = ProjectVision().detect(w.cameras[robot], ents, robot)
@@ -83,26 +96,43 @@ def _agreeing(w: World, seed: int) -> list[str]:
             # Far from the image border, so that the blob is whole.
             if not (10 < uv[0] < width - 10 and 10 < uv[1] < height - 10):
                 continue
-            same = [d for d in rend if d.kind == e.kind]
-            assert same, f"render found no {e.kind} (seed {seed}, robot {robot})"
-            best = min(same, key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
-            err = float(np.hypot(best.u - uv[0], best.v - uv[1]))
-            assert err <= 3.0, f"{e.kind} off by {err:.2f} px (seed {seed}, robot {robot})"
             pd = min((d for d in proj if d.kind == e.kind),
                      key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
-            assert pd.owner == best.owner
-            matched.append(e.kind)
-    return matched
+            same = [d for d in rend if d.kind == e.kind and d.owner == pd.owner]
+            assert same, f"render found no {pd.owner} {e.kind} (seed {seed}, robot {robot})"
+            best = min(same, key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
+            err = float(np.hypot(best.u - uv[0], best.v - uv[1]))
+            tol = EFFECTOR_TOLERANCE * width if e.kind == "effector" else TOLERANCE_PX
+            assert err <= tol, (f"{pd.owner} {e.kind} off by {err:.2f} px, more than "
+                                f"{tol:.2f} (seed {seed}, robot {robot}, {width} px)")
+            out.append((e.kind, best.u - float(uv[0]), best.v - float(uv[1])))
+    return out
 
 
-@pytest.mark.parametrize(("width", "height"), [(390, 290), (780, 580)])
-def test_render_and_project_agree_within_3px(width, height):
-    matched = 0
+def _agreeing(w: World, seed: int) -> list[str]:
+    """The kinds :func:`_offsets` compared."""
+    return [kind for kind, _, _ in _offsets(w, seed)]
+
+
+@pytest.mark.parametrize(("width", "height"), [(156, 116), (390, 290), (780, 580)])
+def test_render_and_project_agree(width, height):
+    """Objects, hands and both robots' fingertips, the arms at their home fields and after
+    moves to random motor fields; and no bias: a ball's mean offset under 0.2 px on each
+    axis (render's pixel centres where the camera's matrices put them)."""
+    offsets = []
     for seed in range(3):
         w = _world(seed, width, height)
-        matched += len(_agreeing(w, seed))
+        rng = np.random.default_rng(seed)
+        for t in range(3):
+            if t:
+                w.step([int(rng.integers(len(a.fields))) for a in w.arms], [], t)
+            offsets += _offsets(w, seed)
         w.close()
-    assert matched >= 12   # the comparison covered objects, effectors and hands
+    kinds = {k for k, _, _ in offsets}
+    assert {"block", "ball", "effector"} <= kinds, kinds
+    balls = np.array([(du, dv) for k, du, dv in offsets if k == "ball"])
+    assert len(balls) >= 5
+    assert np.all(np.abs(balls.mean(axis=0)) < 0.2), balls.mean(axis=0)
 
 
 def test_the_camera_tells_four_kinds_of_object_apart():
@@ -158,3 +188,29 @@ def test_a_quantised_centroid_stays_inside_the_image():
                            NoiseConfig(centroid_quantum_px=7.0), width=780, height=580)
     got = noise.apply([Detection("block", "object", 779.2, 579.9, 0.0)])
     assert 0 <= got[0].u < 780 and 0 <= got[0].v < 580
+
+
+def test_a_jittered_centroid_stays_inside_the_image_as_the_observation_stores_it():
+    """Clipped to the image in float64, a centroid just short of the edge must not round up
+    to the width itself in the observation's float32."""
+    from socialpoint.world.config import NoiseConfig
+    from socialpoint.world.vision import Detection, DetectionNoise
+
+    noise = DetectionNoise(np.random.Generator(np.random.PCG64(1)),
+                           NoiseConfig(centroid_sd_px=1.0), width=780, height=580)
+    got = [noise.apply([Detection("block", "object", 779.6, 579.6, 0)]) for _ in range(200)]
+    uv = np.array([(d[0].u, d[0].v) for d in got if d], dtype=np.float32)
+    assert len(uv) > 150
+    assert np.all(uv[:, 0] < 780) and np.all(uv[:, 1] < 580)
+
+
+def test_render_refuses_an_image_not_of_its_camera():
+    w = _world(0, 390, 290, robots=1)
+    vision = RenderVision(robots=1)
+    big = np.zeros((580, 780, 3), np.uint8)
+    with pytest.raises(ValueError, match=r"uint8 of shape \(290, 390, 3\); got uint8 \(580, 780, 3\)"):
+        vision.detect(w.cameras[0], [], 0, big)
+    with pytest.raises(ValueError, match="got float64"):
+        vision.detect(w.cameras[0], [], 0, np.zeros((290, 390, 3)))
+    assert vision.detect(w.cameras[0], [], 0, w.camera_image(0))   # its own image: fine
+    w.close()
