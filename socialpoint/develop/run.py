@@ -79,13 +79,19 @@ def caregiver_label(cfg: DevelopConfig) -> str:
     return name
 
 
-def agent_meta(cfg: DevelopConfig, training: TrainingResult, agent: str | None = None) -> dict[str, Any]:
-    """What an agent file keeps of the development that trained the robot."""
+def agent_meta(cfg: DevelopConfig, training: TrainingResult, agent: str | None = None, *,
+               measure_stages: int | None = None) -> dict[str, Any]:
+    """What an agent file keeps of the development that trained the robot, and, for a
+    robot measured on more stages than its own run's (a control), those stages, so that
+    ``socialpoint evaluate`` measures it as its run did."""
     a = agent or training.student
     policy = training.policies[a]
-    return {"develop": cfg.to_dict(), "agent": a,
-            "training": {"steps": cfg.steps, "stage_lifted_at_step": stage_lifts(lifts_of(policy)),
-                         **training_metrics(training.timelines[a], cfg)}}
+    out = {"develop": cfg.to_dict(), "agent": a,
+           "training": {"steps": cfg.steps, "stage_lifted_at_step": stage_lifts(lifts_of(policy)),
+                        **training_metrics(training.timelines[a], cfg)}}
+    if measure_stages is not None and measure_stages != cfg.stages:
+        out["measure_stages"] = measure_stages
+    return out
 
 
 def held_at_stage_3(doc: dict[str, Any]) -> dict[str, Any]:
@@ -129,7 +135,7 @@ def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = N
             pointing (default: the student itself as its stage 3 ended, if it did).
     """
     training = train(cfg, on_step=on_step)
-    doc = training.agent_document(meta=agent_meta(cfg, training))
+    doc = training.agent_document(meta=agent_meta(cfg, training, measure_stages=measure_stages))
     metrics = evaluate(training.agent, cfg, stages=measure_stages,
                        requester=requester or stage3_requester(training))
     metrics.update(training_metrics(training.timeline, cfg))
@@ -229,7 +235,12 @@ def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
     cfg = DevelopConfig.from_dict(meta["develop"])
     cfg = replace(cfg, seed=seed, eval_trials=trials or cfg.eval_trials)
     agent = meta.get("agent", cfg.student_id)
-    metrics = evaluate(saved.policy, cfg, agent=agent, requester=requester)
+    stages = meta.get("measure_stages")
+    if stages is not None and (isinstance(stages, bool) or not isinstance(stages, int)
+                               or not cfg.stages <= stages <= 7):
+        raise ValueError(f"meta.measure_stages must be an integer from the run's stages "
+                         f"({cfg.stages}) to 7, got {stages!r}")
+    metrics = evaluate(saved.policy, cfg, agent=agent, requester=requester, stages=stages)
     report = {"seed": seed, "evaluated": "saved robot, frozen, no training",
               "vision": cfg.vision, "camera": list(cfg.camera), "stages": cfg.stages,
               "student": agent, "policy": saved.name}

@@ -414,6 +414,12 @@ def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, 
     if name not in available_policies():
         raise ck.fail(path, f"unknown policy {name!r} (available: "
                             f"{', '.join(available_policies())})")
+    staging = params.get("staging") if name == "developmental" else None
+    for key, by in (("last_stage", "the condition's stages"),
+                    ("see_presence", "table.presence")):
+        if isinstance(staging, Mapping) and key in staging:   # set by the run, never the seat
+            raise ck.fail(f"{params_path}.staging.{key}",
+                          f"a developmental seat's {key} is the run's: set {by} instead")
     try:                      # the factory checks its own parameters
         _built(name, params, stages, camera)
     except (TypeError, ValueError) as exc:
@@ -574,6 +580,13 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         if not t.heed_asking and stages < 6:
             raise ck.fail(f"teachers.{tname}.heed_asking", f"asking is stage 6's: it needs "
                                                            f"stages >= 6, got {stages}")
+        if t.p_help_silent != _PLAIN.p_help_silent and stages < 6:
+            raise ck.fail(f"teachers.{tname}.p_help_silent", f"asking is stage 6's: it needs "
+                                                             f"stages >= 6, got {stages}")
+        if t.kind == "robot" and t.names and stages < 6:
+            raise ck.fail(f"teachers.{tname}.names", f"a robot names objects once its voice "
+                                                     f"has lifted (stage 6 on): it needs "
+                                                     f"stages >= 6, got {stages}")
         for field_ in ("p_present", "p_attending"):
             if t.kind == "human" and getattr(t, field_) < 1.0 and not table.presence:
                 raise ck.fail(f"teachers.{tname}.{field_}", f"{getattr(t, field_):g} needs a table "

@@ -34,7 +34,8 @@ EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far",
                 "pointing_rate_play", "giving_success", "giving_wrong_object", "perceptual_schemas",
                 "mirror_links", "giving_success_robot_requester", "robot_requests",
                 "word_comprehension", "chance_level", "asks_when_pointing", "speech_requests",
-                "word_production", "give_comprehension", "give_comprehension_named_first",
+                "word_production", "give_comprehension", "give_comprehension_wrong",
+                "give_comprehension_named_first",
                 *PRESENCE_POINTING,
                 *PRESENCE_VALUES)
 
@@ -321,7 +322,8 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
         # the robot at the end of every stage: its schema memory and the whole agent
         ends = {**training.checkpoints.get(agent_id, {}), stage: finals[agent_id]}
         base = f"{spec.job_id}/{agent_id}"
-        meta = {**agent_meta(cfg, training, agent_id), "job": spec.job_id, "condition": spec.condition,
+        meta = {**agent_meta(cfg, training, agent_id, measure_stages=spec.measure_stages),
+                "job": spec.job_id, "condition": spec.condition,
                 "teacher": spec.teacher, "generation": spec.generation}
         if spec.teacher_file is not None:     # the teacher's file as the run directory names it
             meta["develop"]["policies"][-1][1]["agent_file"] = spec.teacher_file

@@ -10,8 +10,10 @@ Run directory layout::
     DIR/plots/conditions.png     Fig. 3 per condition (mean and spread over seeds) and the
                                  pointing rate over training
     DIR/plots/final_metrics.png  frozen-evaluation metrics by condition, one dot per seed
+    DIR/plots/lineages.png       the final numbers by generation (a run with robot teachers)
     DIR/plots/presence.png       pointing with the caregiver attending / turned away / away,
                                  by condition (a table that shows presence)
+    DIR/lineage.graphml          who taught whom (networkx)
     DIR/summary.json             per-condition means of the final metrics
     DIR/README.txt               what each file is, how to load it, the command that made it
     DIR/.lock                    held while a ``socialpoint run`` writes the directory
@@ -270,8 +272,10 @@ Resume after an interruption: the same command with --resume.
 Files
   experiment.toml      the experiment file (its SHA-256 binds this directory)
   results.sqlite       the results store (SQLite, tidy tables): metrics, events, timeline,
-                       agents, jobs (done markers), files (size and SHA-256 of every file a
-                       job wrote), meta
+                       answers (what each robot did when asked, for agreement and drift),
+                       lineage, agents, jobs (done markers), files (size and SHA-256 of
+                       every file a job wrote), meta
+  lineage.graphml      who taught whom (networkx; teachers -> students)
   memories/CONDITION/seed-N/arm_K/
       stage-S.json         the robot's schema memory at the end of stage S
       agent-stage-S.json   the whole robot at the end of stage S (an agent file)
@@ -279,6 +283,8 @@ Files
       schemas.txt          representative schemas in the paper's table form (§V)
   plots/conditions.png     schema growth (Fig. 3) per condition and pointing during training
   plots/final_metrics.png  frozen evaluation by condition, one dot per seed
+  plots/lineages.png       the final numbers by generation, one line per lineage (a run
+                           with robot teachers)
   plots/presence.png       pointing with the caregiver attending / turned away / away (a
                            table that shows presence)
   summary.json             per-condition means of the final numbers

@@ -75,6 +75,14 @@ BROKEN = {
                                      "teachers.never.shuffle_words: words are stage 5's"),
     "heed_asking_before_stage_6": (GOOD.replace("p_help = 0.0", "p_help = 0.0\nheed_asking = false"),
                                    "teachers.never.heed_asking: asking is stage 6's"),
+    "p_help_silent_before_stage_6": (GOOD.replace("p_help = 0.0", "p_help = 0.0\np_help_silent = 0.1"),
+                                     "teachers.never.p_help_silent: asking is stage 6's"),
+    "last_stage_on_a_seat": (GOOD.replace("steps = 100", "steps = 100\n[table]\n[[table.robots]]\n"
+                                          "params = { staging = { last_stage = 2 } }"),
+                             "table.robots[0].params.staging.last_stage: a developmental seat's"),
+    "see_presence_on_a_seat": (GOOD.replace("steps = 100", "steps = 100\n[table]\n[[table.robots]]\n"
+                                            "params = { staging = { see_presence = false } }"),
+                               "table.robots[0].params.staging.see_presence: a developmental"),
     "p_help_silent_out_of_range": (GOOD.replace("p_help = 0.0", "p_help = 0.0\np_help_silent = 2"),
                                    "teachers.never.p_help_silent"),
     "shuffle_words_on_a_robot": (GOOD.replace("[[conditions]]", '[teachers.r]\nkind = "robot"\n'

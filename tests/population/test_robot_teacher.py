@@ -148,7 +148,7 @@ def test_bad_noise_profiles_are_refused_by_name(change, fragment):
 
 def test_a_naming_robot_teacher_names_in_its_seat_and_the_humans_fall_silent(teacher_file):
     named = LINEAGE.replace("answer_p = 0.5", "names = true").replace(
-        "steps = 30", "steps = 30\nstages = 5")
+        "steps = 30", "steps = 30\nstages = 6")
     g0, clean, noisy = job_specs(loads_experiment(named))
     assert noisy.policies[-1] == ("saved", {"agent_file": "<the teacher job's agent file>",
                                             "names": True})
@@ -170,6 +170,11 @@ def test_a_naming_robot_teacher_names_in_its_seat_and_the_humans_fall_silent(tea
     with pytest.raises(ExperimentError, match=re.escape("teachers.robot.names: only a robot "
                                                         "teacher has names")):
         loads_experiment(_experiment("names = true"))
+    # a lineage's robot (no agent file) names only from stage 6: refused on load below it,
+    # not when its student is seated after its whole development
+    with pytest.raises(ExperimentError, match=re.escape("teachers.noisy.names: a robot names "
+                                                        "objects once its voice has lifted")):
+        loads_experiment(named.replace("stages = 6", "stages = 5"))
 
 
 def test_a_finished_run_reads_wherever_it_is_once_its_teachers_file_is_gone(

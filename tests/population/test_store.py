@@ -159,3 +159,25 @@ def test_a_stored_robots_figures_are_drawn_without_the_simulator(small_run):
                          timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["2", "True", "True", "False"]
+
+
+def test_a_saved_control_evaluates_as_its_run_measured_it(tmp_path):
+    """A condition whose robots stop at an earlier stage (a control) is measured on the
+    experiment's stages; its agent file says so, so that `socialpoint evaluate` of it with
+    its seed gives the run's figures — before, the stage-3 measures came back None."""
+    from socialpoint.agents.agent_file import load_agent
+    from socialpoint.develop.run import evaluate_saved
+    from socialpoint.population import load_run
+
+    text = SMALL.replace("seeds = [0, 1]", "seeds = [0]").replace("steps = 950", "steps = 40") \
+        .replace('teacher = "never-fetches"', 'teacher = "never-fetches"\nstages = 2')
+    run_experiment(loads_experiment(text), out=tmp_path / "r", progress=False)
+    run = load_run(tmp_path / "r")
+    final = run.final().set_index("job")
+    for job, meta_stages in (("helpful/seed-0", None), ("never-fetches/seed-0", 3)):
+        saved = load_agent(run.agent_path(job))
+        assert saved.meta.get("measure_stages") == meta_stages
+        report = evaluate_saved(saved, seed=0)
+        for key in ("touch_success_in_reach", "pointing_rate_far", "reach_accuracy"):
+            assert report[key] is not None, (job, key)
+            assert report[key] == pytest.approx(final.loc[job, key]), (job, key)
