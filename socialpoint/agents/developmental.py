@@ -364,6 +364,14 @@ class DevelopmentalAgent(SocialValues):
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng must be a numpy Generator, got {rng!r}")
         self.cfg = config or DevelopmentalConfig()
+        if not isinstance(utterance_slots, int) or utterance_slots < 0:
+            raise ValueError(f"utterance_slots must be an integer >= 0, got {utterance_slots!r}")
+        last = self.cfg.staging.last_stage       # its voice lifts at 6, sentences at 7
+        need = 2 if last >= 7 else 1 if last >= 6 else 0
+        if utterance_slots < need:
+            raise ValueError(f"a robot that goes on to stage {last} says up to {need} words "
+                             f"at once: it needs {need} utterance slots in its action, got "
+                             f"{utterance_slots} (the table's max_utterance)")
         self.n_motor_fields = n_motor_fields
         self.stay = n_motor_fields
         self.utterance_slots = utterance_slots

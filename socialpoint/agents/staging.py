@@ -164,7 +164,19 @@ class Staging:
     def from_dict(cls, data: dict, cfg: StagingConfig) -> Staging:
         """Inverse of :meth:`to_dict`."""
         st = cls(cfg=cfg)
-        st.lifted = [(str(n), int(s)) for n, s in data["lifted"]]
+        lifted = data["lifted"]
+        if not isinstance(lifted, list) or len(lifted) > len(LIFT_ORDER):
+            raise ValueError(f"staging lifted must be a list of at most {len(LIFT_ORDER)} "
+                             f"[constraint, step] pairs, got {lifted!r}")
+        last = 0
+        for i, entry in enumerate(lifted):
+            if not isinstance(entry, list | tuple) or len(entry) != 2:
+                raise ValueError(f"staging lifted[{i}] must be [constraint, step], got {entry!r}")
+            if entry[0] != LIFT_ORDER[i]:                     # the curriculum's order, no other
+                raise ValueError(f"staging lifted[{i}] is {entry[0]!r}; the curriculum lifts "
+                                 f"{LIFT_ORDER[i]!r} {'first' if i == 0 else 'next'}")
+            last = integer(f"staging lifted[{i}] step", entry[1], lo=last)
+        st.lifted = [(str(n), int(s)) for n, s in lifted]
         st._novel = deque(bool(x) for x in data["novel"])
         st._stage_start = int(data["stage_start"])
         # (a robot saved before plateaus were counted, in the middle of its stage 4, counts

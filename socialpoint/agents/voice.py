@@ -83,6 +83,13 @@ class _Outcomes:
         return max(self.squares - self.total * self.total / self.n, 0.0) / (self.n - 1)
 
 
+def _known(context: str | None) -> None:
+    """Refuse a context it never records in (a misspelt one would read as never said)."""
+    if context is not None and context not in CONTEXTS:
+        raise ValueError(f"an utterance's context must be one of {CONTEXTS} (or None), "
+                         f"got {context!r}")
+
+
 @dataclass
 class Voice:
     """The robot's lexicon and what each utterance brought, by context (:data:`CONTEXTS`).
@@ -102,6 +109,8 @@ class Voice:
     def hear(self, words: Iterable[str]) -> None:
         """Add the words heard to the lexicon (the new ones, in the order given: a set of
         them should come sorted)."""
+        if isinstance(words, str | bytes):
+            raise ValueError(f"hear takes the words heard, not one string: got {words!r}")
         for w in words:
             if not isinstance(w, str) or not w:
                 raise ValueError(f"a heard word must be a non-empty string, got {w!r}")
@@ -140,6 +149,7 @@ class Voice:
 
     def outcome(self, context: str | None, utterance: Utterance) -> tuple[float, int]:
         """(mean value, times said) of ``utterance`` in ``context``."""
+        _known(context)
         o = self._outcomes.get((context, tuple(utterance)))
         return (0.0, 0) if o is None else (o.mean, o.n)
 
@@ -150,6 +160,7 @@ class Voice:
         z over the two means, their spread estimated from both sets together, as if saying
         it changed nothing (the null the test is against, as a two-proportion z pools its
         proportions); 0 with fewer than two outcomes of either, or no spread."""
+        _known(context)
         said = self._outcomes.get((context, tuple(utterance)))
         if against is not None:
             other = self._outcomes.get(against)
@@ -171,6 +182,7 @@ class Voice:
         """What to say in task mode: the word whose outcomes in ``context`` are best among
         those that beat everything else said there by at least ``reliability`` standard
         errors (and by more than none), else silence."""
+        _known(context)
         best: Utterance = ()
         best_mean = -math.inf
         for u in self.utterances()[1:]:

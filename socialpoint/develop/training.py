@@ -375,11 +375,21 @@ class DevelopConfig:
                             f"{who}{name} = {getattr(h, name):g} needs presence (a table that "
                             f"shows who is there): without it the robot could not see her come "
                             f"and go")
+                if h.presence_every != 10:
+                    raise ValueError(f"{who}presence_every = {h.presence_every} needs presence "
+                                     f"(a table that shows who is there): without it nobody "
+                                     f"comes and goes")
         elif self.stages > 3:
             raise ValueError(f"presence is built through stage 3 (stage 4's contexts do not "
                              f"carry who is there yet), got stages = {self.stages}")
         elif self.humans < 1:
             raise ValueError("presence needs a caregiver at the table, got humans = 0")
+        if self.shuffle_words and self.stages < 5:
+            raise ValueError(f"shuffle_words is stage 5's control (words): it needs stages >= 5, "
+                             f"got stages = {self.stages}")
+        if not self.heed_asking and self.stages < 6:
+            raise ValueError(f"heed_asking = false is stage 6's control (asking): it needs "
+                             f"stages >= 6, got stages = {self.stages}")
 
     @property
     def student_id(self) -> str:

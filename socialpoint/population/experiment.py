@@ -661,6 +661,13 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                                   c.get("params", {}), f"{p}.params", stages, camera)
         cstages = (None if "stages" not in c
                    else ck.int_(c["stages"], f"{p}.stages", lo=1, hi=stages))
+        t = teachers.get(teacher) if teacher is not None else None
+        for key, at, on in (("shuffle_words", 5, t is not None and t.shuffle_words),
+                            ("heed_asking", 6, t is not None and not t.heed_asking)):
+            if on and cstages is not None and cstages < at:     # a control that controls nothing
+                raise ck.fail(f"{p}.stages", f"its teacher {teacher!r} sets {key}, stage "
+                                             f"{at}'s control: it needs stages >= {at}, got "
+                                             f"{cstages}")
         conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,
                                     stages=cstages, taught_by=taught_by, noise=noise))
 

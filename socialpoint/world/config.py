@@ -11,7 +11,8 @@ import math
 from dataclasses import dataclass, field
 
 from socialpoint.validation import MAX_EPISODE_LENGTH, flag, integer, number, probability
-from socialpoint.vocabulary import DEFAULT_VOCABULARY, Vocabulary
+from socialpoint.contract import OBJECT_KINDS
+from socialpoint.vocabulary import DEFAULT_VOCABULARY, REQUEST, Vocabulary
 
 VISION_BACKENDS = ("project", "render")
 
@@ -397,6 +398,10 @@ class HumanConfig:
             raise ValueError(f"say_first must be a tuple of meanings, got {self.say_first!r}")
         if self.say_first and not self.speak:
             raise ValueError(f"say_first {self.say_first!r} needs speak = true")
+        for m in self.say_first:
+            if m not in (*OBJECT_KINDS, REQUEST):
+                raise ValueError(f"say_first meaning {m!r} is not an object kind or "
+                                 f"{REQUEST!r} (a meaning: {', '.join((*OBJECT_KINDS, REQUEST))})")
         _probability("p_words_only", self.p_words_only)
         if self.p_words_only > 0 and not self.speak:
             raise ValueError(f"p_words_only {self.p_words_only!r} needs speak = true "

@@ -270,3 +270,62 @@ def test_a_saved_memory_unlike_any_the_memory_makes_is_refused(mutate, needle):
     mutate(d)
     with pytest.raises(SchemaFormatError, match=re.escape(needle)):
         memory_from_dict(d)
+
+
+@pytest.mark.parametrize(("lifted", "match"), [
+    ([["presence", 0]], "staging lifted[0] is 'presence'; the curriculum lifts 'vision' first"),
+    ([["vision", 1], ["vision", 2]], "staging lifted[1] is 'vision'; the curriculum lifts "
+                                     "'objects' next"),
+    ([["sentences", 1]], "staging lifted[0] is 'sentences'"),
+    ([["vision", 5], ["objects", 3]], "staging lifted[1] step must be an integer >= 5, got 3"),
+    ([["vision"]], r"staging lifted\[0\] must be \[constraint, step\]"),
+    ("vision", "staging lifted must be a list"),
+])
+def test_a_saved_robot_lifts_only_in_the_curriculums_order(lifted, match):
+    """A damaged or edited agent file's lifted constraints are refused unless they are the
+    curriculum's, in its order, at steps that never go back (a robot never made to see
+    presence was given its conditions; one 'vision' twice was at stage 3)."""
+    from socialpoint.agents.staging import Staging, StagingConfig
+
+    good = {"lifted": [["vision", 4], ["objects", 9]], "novel": [], "stage_start": 9}
+    assert Staging.from_dict(good, StagingConfig()).stage == 3
+    with pytest.raises(ValueError, match=match.replace("[", r"\[").replace("]", r"\]")
+                       if "\\" not in match else match):
+        Staging.from_dict({**good, "lifted": lifted}, StagingConfig())
+
+
+def test_the_voice_refuses_one_string_and_contexts_it_never_records_in():
+    from socialpoint.agents.voice import Voice
+
+    v = Voice()
+    with pytest.raises(ValueError, match="not one string: got 'give'"):
+        v.hear("give")                               # would have heard 'g', 'i', 'v', 'e'
+    v.hear(["give"])
+    assert v.lexicon == ["give"]
+    for read in (lambda: v.best("nonsense", reliability=3.0),
+                 lambda: v.outcome("nonsense", ("give",)),
+                 lambda: v.reliability("nonsense", ("give",))):
+        with pytest.raises(ValueError, match="context must be one of .* got 'nonsense'"):
+            read()
+    assert v.best(None, reliability=3.0) == ()
+
+
+@pytest.mark.parametrize(("last_stage", "slots", "ok"), [
+    (7, 1, False), (7, 2, True), (6, 0, False), (6, 1, True), (5, 0, True)])
+def test_a_robot_needs_the_word_slots_of_its_last_stage(last_stage, slots, ok):
+    """A stage-7 robot says two words at once: with one slot it trained until sentences
+    lifted and then crashed; now it is refused when built, naming both."""
+    import numpy as np
+
+    from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalConfig
+    from socialpoint.agents.staging import StagingConfig
+
+    cfg = DevelopmentalConfig(staging=StagingConfig(last_stage=last_stage))
+    build = lambda: DevelopmentalAgent(n_motor_fields=10, image_width=780,  # noqa: E731
+                                       utterance_slots=slots,
+                                       rng=np.random.Generator(np.random.PCG64(0)), config=cfg)
+    if ok:
+        build()
+    else:
+        with pytest.raises(ValueError, match=f"stage {last_stage} .* got {slots}"):
+            build()

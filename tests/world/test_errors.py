@@ -258,3 +258,11 @@ def test_a_reset_that_fails_leaves_no_episode_to_step(make_env):
         env.step({"arm_0": 5})
     env.reset(seed=1)
     env.step({"arm_0": 5})
+
+
+def test_a_spoken_probe_must_say_meanings_the_vocabulary_has():
+    """Checked when the profile is made, not at the first step (a KeyError from inside
+    the human)."""
+    with pytest.raises(ValueError, match="say_first meaning 'balls' is not an object kind"):
+        HumanConfig(present=False, fetch=False, speak=True, say_first=("balls",))
+    HumanConfig(present=False, fetch=False, speak=True, say_first=("request", "ball"))
