@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from socialpoint.validation import MAX_EPISODE_LENGTH, flag, integer, number, probability
 from socialpoint.contract import OBJECT_KINDS
+from socialpoint.validation import MAX_EPISODE_LENGTH, flag, integer, number, probability
 from socialpoint.vocabulary import DEFAULT_VOCABULARY, REQUEST, Vocabulary
 
 VISION_BACKENDS = ("project", "render")
