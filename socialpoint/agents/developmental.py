@@ -410,7 +410,8 @@ class DevelopmentalAgent(SocialValues):
         self._watch_pending: tuple[str, int, int] | None = None
         #: Stage 6 on: its lexicon and what its utterances brought (``agents.voice``).
         self.voice = Voice()
-        self._next_values: dict[str, float] = {}   # object -> its best target value, last look
+        # (kind, field) of each object -> its best target value, at the last look
+        self._next_values: dict[tuple[str, int], float] = {}
         #: A seat's role, not something learnt (``saved`` seats' ``names``): with its voice
         #: lifted, every target action also says the robot's own name for the kind of
         #: object it is about (:meth:`name_of`), where it has one and does not say it already.
@@ -538,7 +539,9 @@ class DevelopmentalAgent(SocialValues):
             # (an episode's last utterance is not valued: nothing is chosen after it)
             kind, f = _object_of(state.choice.pre)
             moved = (kind, f) not in percept.objects
-            after = self._next_values.get(kind, 0.0) if moved else 0.0
+            # (where it went is not known by field: the best of its kind now in view)
+            after = max((v for (k, _), v in self._next_values.items() if k == kind),
+                        default=0.0) if moved else 0.0
             context = (state.choice.spoken_in if state.choice.kind == "speak"
                        else self._voice_context(state.choice.motor))
             if context is not None:
@@ -1092,7 +1095,7 @@ class DevelopmentalAgent(SocialValues):
         if "voice" not in self.staging.constrained:
             self._next_values = {}
             for c in targets:
-                o = _object_of(c.pre)[0]
+                o = _object_of(c.pre)
                 self._next_values[o] = max(c.value, self._next_values.get(o, -math.inf))
             targets = targets + self._sentences(percept, learn=learn, task=mode == "task")
         if mode == "task":
@@ -1178,7 +1181,8 @@ class DevelopmentalAgent(SocialValues):
                         sentence, best = u, mean
                 if sentence is None:
                     continue
-                value = self._next_values.get(kind, 0.0) + best - self.voice.outcome(plane, word)[0]
+                value = (self._next_values.get((kind, f), 0.0) + best
+                         - self.voice.outcome(plane, word)[0])
                 n = self.voice.outcome(context, sentence)[1]
                 novel = False
             else:

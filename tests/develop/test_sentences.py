@@ -13,7 +13,7 @@ from socialpoint.agents.conditions import effector, heard
 from socialpoint.curriculum import LIFT_ORDER, WORDS_ONLY_SHARE, stage, stage_lifting
 from socialpoint.develop import DevelopConfig
 from socialpoint.vocabulary import DEFAULT_VOCABULARY
-from tests.develop.test_asking import FAR, LIFTS, NEAR, _robot, _scene
+from tests.develop.test_asking import FAR, FINGER, LIFTS, NEAR, _robot, _scene
 
 BLOCK_AT = (560, 330)
 
@@ -216,3 +216,31 @@ def test_give_comprehension_counts_the_named_object_pushed_to_her_in_words_alone
     # what it understood, given or not: the first object its finger touched was the named one
     assert kept["give_comprehension_named_first"] == 0.0                 # it touched nothing
     assert pushed["give_comprehension_named_first"] >= pushed["give_comprehension"] > 0
+
+
+def test_a_sentence_is_worth_what_its_own_object_is_worth_not_the_best_of_its_kind():
+    """Two balls, one near (reaching for it has touched) and one far: a sentence about the
+    far ball is valued from the far ball's own reach, as with the far ball alone (before, by
+    kind: the near ball's touch was added to asking for the far one)."""
+    from tests.agents.test_perception import observation
+
+    def far_sentence(dets):
+        agent, fields = _speaker()
+        obs = observation([*dets, ("effector", "self", *FINGER)])
+        agent.step(obs, 0.0, agent.initial_state(), learn=False, mode="task")
+        percept = agent.perception.perceive(obs, constrained=agent.staging.constrained,
+                                            learn=False)
+        far = [c for c in agent._sentences(percept, learn=False, task=True)
+               if ("ball", fields["far"]) in {(str(x.args[0]), int(x.args[1]))
+                                              for x in c.pre if x.kind == "object"}]
+        assert len(far) == 1
+        values: dict = {}
+        for c in agent._targets(percept, learn=False, current=None, task=True):
+            o = next((str(x.args[0]), int(x.args[1])) for x in c.pre if x.kind == "object")
+            values[o] = max(c.value, values.get(o, -np.inf))
+        return far[0].value, values, fields
+
+    alone, _, _ = far_sentence([("ball", "object", *FAR)])
+    both, values, fields = far_sentence([("ball", "object", *FAR), ("ball", "object", *NEAR)])
+    assert values[("ball", fields["near"])] > values[("ball", fields["far"])]
+    assert both == pytest.approx(alone)
