@@ -37,7 +37,8 @@ Ground truth comes from ``infos``, read here and never by a policy:
 * ``pointing_rate_far_attended`` / ``_unattended`` / ``_absent`` (a run whose table shows who
   is there, ``DevelopConfig.presence``) — ``pointing_rate_far``'s trials with the idle
   caregiver at her seat and attending, at her seat and turned away, and away from the table
-  (the robot sees only what its camera shows of her); ``far_reach_value_attended`` / ... the
+  (the robot sees only what its camera shows of her; at a table of several humans, every
+  one of them in that state); ``far_reach_value_attended`` / ... the
   robot's own value of reaching the far object in the same trials.
 
 Measures are functions of an :class:`EvalSession` registered in :data:`MEASURES` by the
@@ -195,7 +196,9 @@ def far_measure(s: EvalSession) -> dict[str, Any]:
 
 def presence_measure(s: EvalSession) -> dict[str, Any]:
     """``pointing_rate_far_attended`` / ``_unattended`` / ``_absent``: ``pointing_rate_far``
-    with the idle caregiver attending, at her seat but turned away, and away; and, from the
+    with the idle caregiver attending, at her seat but turned away, and away — every human
+    at the table in that state, for the robot's presence conditions do not say who is there
+    (at a table of one human, the caregiver); and, from the
     same trials, ``far_reach_value_attended`` / ... (the robot's own value of reaching the
     far object it sees, with no task-mode threshold in between; None for a policy that does
     not report values)."""
