@@ -53,7 +53,7 @@ from socialpoint.curriculum import (
 )
 from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
-from socialpoint.seating import seat_beside, table_seats  # noqa: F401 (re-exported)
+from socialpoint.seating import seat_beside, sees_body_at, table_seats  # noqa: F401 (re-exported)
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
     MAX_EVAL_TRIALS,
@@ -659,9 +659,8 @@ def caregiver_in_view(env: SocialPointEnv, cfg: DevelopConfig) -> None:
         ValueError: Naming both seats.
     """
     world = env.world
-    human = world.humans[0]
-    _, visible = world.cameras[cfg.student].project(human.body_position()[None, :])
-    if not visible[0]:
+    if not sees_body_at(world.cfg.table, world.cfg.camera, world.robot_seats[cfg.student],
+                        world.human_seats[0]):
         raise ValueError(
             f"presence: the caregiver at seat {world.human_seats[0]} is out of the view of "
             f"{cfg.student_id}'s camera (seat {world.robot_seats[cfg.student]}); seat her "

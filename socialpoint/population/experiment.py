@@ -595,6 +595,8 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     if table.presence and stages > 3:
         raise ck.fail("table.presence", f"presence is built through stage 3, got stages = "
                                         f"{stages}")
+    if table.presence and table.humans:
+        _caregiver_in_view(ck, table, camera)
 
     for i, pname in enumerate(table.human_profiles):
         if pname not in teachers or teachers[pname].kind != "human":
@@ -725,6 +727,22 @@ def _noise_profile(ck: _Checker, path: str, value: Any, teachers: Mapping[str, T
                             f"gives its noise (answer_p, overlook) or asks it to present "
                             f"(presents), got {name!r}")
     return name
+
+
+def _caregiver_in_view(ck: _Checker, table: Table, camera: tuple[int, int]) -> None:
+    """Refuse a table that shows presence whose caregiver the student's camera cannot see
+    (it could never tell whether she is there): the check a development makes, here on
+    load."""
+    from socialpoint.seating import student_sees_caregiver, table_seats
+
+    robots, humans = table_seats(robots=len(table.robots), humans=table.humans,
+                                 seats=table.seats, seating=table.seating)
+    if not student_sees_caregiver(robots=len(table.robots), humans=table.humans,
+                                  seats=table.seats, seating=table.seating, camera=camera):
+        field_ = "table.human_seats" if table.human_seats else "table.seating"
+        raise ck.fail(field_, f"with presence the caregiver (seat {humans[0]}) must sit where "
+                              f"the student's camera (seat {robots[0]}) sees her body: seat "
+                              f"her across the table from it")
 
 
 def _teacher_seat(ck: _Checker, path: str, table: Table) -> int:

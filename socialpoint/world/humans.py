@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from socialpoint.seating import HUMAN_OUTSET, TORSO_HEIGHT
 from socialpoint.vocabulary import REQUEST
 from socialpoint.world.config import HumanConfig, NoiseConfig
 from socialpoint.world.scene import (
@@ -87,7 +88,7 @@ AWAY = np.array([0.0, 0.0, -20.0])
 #: A presence-showing body (``WorldConfig.presence_cues``): torso (depth, width, height, m;
 #: its top 0.2 m above the table), head radius and height of its centre (m), and the face
 #: (thickness, width, height, m) on the head's front.
-TORSO_SIZE = (0.18, 0.36, 0.40)
+TORSO_SIZE = (0.18, 0.36, TORSO_HEIGHT)
 HEAD_RADIUS, HEAD_HEIGHT = 0.08, 0.27
 FACE_SIZE = (0.01, 0.08, 0.05)
 #: The grey body of a table that does not show presence: torso size (m), the height of its
@@ -238,7 +239,7 @@ class ScriptedHuman:
         """Create the body (torso, head: visual only) and the kinematic hand; draw whether
         she is there and attending at the episode's start."""
         sim = world.sim
-        xy, heading = seat_pose(world.cfg.table, self.seat, 0.25)
+        xy, heading = seat_pose(world.cfg.table, self.seat, HUMAN_OUTSET)
         self._seat_xy, self._heading = xy, heading
         self._turn = turn = tuple(sim.quaternion_from_euler((0, 0, heading)))
         cues = world.cfg.presence_cues

@@ -6,11 +6,11 @@ Seat k sits at angle 2πk / seats; a participant at a seat faces the centre.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from socialpoint.seating import seat_pose  # noqa: F401  (the seats' geometry, re-exported)
 from socialpoint.world.config import ObjectsConfig, TableConfig
 from socialpoint.world.sim import GROUP_FINGER, GROUP_OBJECT, GROUP_STATIC, Sim
 
@@ -47,22 +47,6 @@ def _shape(kind: str, size: float) -> tuple[str, tuple[float, ...]]:
     if kind == "disc":
         return "cylinder", (DISC_DIAMETER * size / 2, DISC_HEIGHT * size)
     raise ValueError(f"unknown object kind {kind!r}; choose from {OBJECT_KINDS}")
-
-
-def seat_pose(table: TableConfig, seat: int, outset: float) -> tuple[np.ndarray, float]:
-    """Position on the table plane and heading (towards the centre) of a seat.
-
-    Args:
-        table: The table.
-        seat: Seat index.
-        outset: Distance outside the table edge (m).
-
-    Returns:
-        (xy of shape (2,) in m, heading in rad).
-    """
-    ang = 2.0 * math.pi * seat / table.seats
-    r = table.radius + outset
-    return np.array([r * math.cos(ang), r * math.sin(ang)]), ang + math.pi
 
 
 @dataclass

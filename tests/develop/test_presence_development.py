@@ -4,6 +4,7 @@ it has no reason to tell the cases apart, and does not (issue 15)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from socialpoint.agents.agent_file import restore_agent
@@ -60,6 +61,28 @@ def test_a_caregiver_beside_the_student_is_refused():
     with pytest.raises(ValueError, match="caregiver at seat 2 is out of the view of arm_0"):
         train(DevelopConfig(steps=3, presence=True, seating=(0, 2)))
     assert len(train(DevelopConfig(steps=3, presence=True, seating=(0, 3))).timeline) == 3
+
+
+def test_the_seats_geometry_puts_her_body_where_the_world_builds_it():
+    """What an experiment file is checked with on load (no simulator) is where the world
+    puts every seat's human, and what the student's camera sees of her."""
+    from socialpoint.env import parallel_env
+    from socialpoint.seating import body_centre, sees_body_at
+
+    seen = []
+    for seating in ((0, 1, 2, 3), (0, 4, 5, 6), (0, 7, 1, 2)):
+        env = parallel_env(robots=1, humans=3, seats=8, seating=seating, presence_cues=True,
+                           noise="ideal")
+        env.reset(seed=0)
+        world = env.world
+        for h, seat in zip(world.humans, world.human_seats, strict=True):
+            np.testing.assert_allclose(body_centre(world.cfg.table, seat), h.body_position())
+            _, visible = world.cameras[0].project(h.body_position()[None, :])
+            assert sees_body_at(world.cfg.table, world.cfg.camera, world.robot_seats[0],
+                                seat) == bool(visible[0])
+            seen.append(bool(visible[0]))
+        env.close()
+    assert any(seen) and not all(seen)
 
 
 def test_presence_fields_stay_out_of_configs_that_keep_their_defaults():

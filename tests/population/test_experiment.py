@@ -83,6 +83,10 @@ BROKEN = {
     "see_presence_on_a_seat": (GOOD.replace("steps = 100", "steps = 100\n[table]\n[[table.robots]]\n"
                                             "params = { staging = { see_presence = false } }"),
                                "table.robots[0].params.staging.see_presence: a developmental"),
+    "presence_caregiver_out_of_view": (
+        GOOD.replace("steps = 100", "steps = 100\n[table]\npresence = true\nhuman_seats = [1]\n"
+                     "[[table.robots]]\nseat = 0"),
+        "table.human_seats: with presence the caregiver (seat 1) must sit where the student's"),
     "p_help_silent_out_of_range": (GOOD.replace("p_help = 0.0", "p_help = 0.0\np_help_silent = 2"),
                                    "teachers.never.p_help_silent"),
     "shuffle_words_on_a_robot": (GOOD.replace("[[conditions]]", '[teachers.r]\nkind = "robot"\n'
