@@ -82,7 +82,8 @@ Infos
 Ground truth for evaluation only (policies must not read it), per agent:
 ``object_positions`` (world, m), ``object_kinds``, ``fingertip`` (world, m),
 ``in_reach`` (object name -> bool), ``pointing_at`` (what a human observer
-judges the robot to be pointing at, or None), ``touching_objects``, ``events``
+judges the robot to be pointing at, or None), ``touching_objects`` (in the order the
+finger first felt them over the step), ``events``
 (present / judged_pointing / fetch / request / took / request_ended / said, shared by
 all agents; with humans who come and go also ``presence``; with humans who show gives
 ``demonstrate``; with a human who asks a robot to present ``ask_to_present`` /

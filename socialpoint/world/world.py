@@ -90,7 +90,8 @@ class World:
         self.absent: set[str] = set()
         self._present: list[TableObject] = []
         self._touch_bits = [np.zeros(4, np.int8) for _ in self.arms]
-        self._touched: list[set[int]] = [set() for _ in self.arms]
+        # the bodies each finger touched this step, in the order it first felt them
+        self._touched: list[dict[int, None]] = [{} for _ in self.arms]
         self._detection_noise: list[DetectionNoise | None] = [None for _ in self.arms]
         self.built = False
 
@@ -390,7 +391,9 @@ class World:
                     bits, bodies = arm.touch(ignore=self._untouchable)
                     if bodies:
                         self._touch_bits[i] |= bits
-                        self._touched[i] |= bodies
+                        first = self._touched[i]
+                        for b in sorted(bodies):            # (felt at the same physics step:
+                            first.setdefault(b, None)       # by body id, the scene's order)
             n += phys.check_every
             t += dt
             arms_done = True
@@ -506,14 +509,16 @@ class World:
 
     def touching(self, robot: int) -> tuple[np.ndarray, list[str]]:
         """Touch sensors of robot ``robot`` that fired during the last step, and the names
-        of the objects it touched.
+        of the objects it touched, in the order its finger first felt them (two felt at the
+        same physics step in the scene's order).
 
         Touch is an event: a finger that pushes an object ahead of it feels it even if
         the object slides free before the arm comes to rest, so the sensors are latched
         over the step (sampled every ``check_every`` physics steps).
         """
         bits, bodies = self._touch_bits[robot], self._touched[robot]
-        names = [o.name for o in self.scene.objects if o.body in bodies]
+        by_body = {o.body: o.name for o in self.scene.objects}
+        names = [by_body[b] for b in bodies if b in by_body]
         return bits.copy(), names
 
     def pointing_at(self, robot: int) -> str | None:

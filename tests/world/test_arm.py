@@ -99,6 +99,23 @@ def test_a_moving_finger_pushes_an_object():
     w.close()
 
 
+def test_the_objects_touched_are_listed_in_the_order_the_finger_felt_them():
+    """A sweep that passes the ball before the block lists the ball first (before, the
+    list was in the table's order, block first, whichever the finger met first)."""
+    w = _empty_world(ObjectsConfig(blocks=1, balls=1))
+    arm = w.arms[0]
+    by_pose = {(round(math.degrees(f.joint1)), round(math.degrees(f.joint2))): f.index
+               for f in arm.fields if not f.lifted}
+    w.step([by_pose[(-40, 60)]], [], 0)
+    block, ball = w.scene.objects
+    assert (block.kind, ball.kind) == ("block", "ball")
+    w.scene.place(ball, arm.fingertip_world_fk(by_pose[(-20, 60)])[:2])
+    w.scene.place(block, arm.fingertip_world_fk(by_pose[(20, 60)])[:2])
+    w.step([by_pose[(40, 60)]], [], 1)
+    assert w.touching(0)[1] == [ball.name, block.name]
+    w.close()
+
+
 def test_reward_is_the_touch_felt_by_the_robots_own_sensors(make_env):
     """The env's reward, read from the touch observation, is exactly the ground truth of the
     finger touching an object (infos), step by step."""
