@@ -13,8 +13,9 @@ from socialpoint.world.config import CameraConfig, TableConfig, WorldConfig
 
 #: Where a human sits: this far (m) outside the table edge.
 HUMAN_OUTSET = 0.25
-#: The height (m) of a seated human's torso.
-TORSO_HEIGHT = 0.40
+#: A seated human's torso (m): thickness (towards the table), width, height; it stands on
+#: the floor-level plane of the table top, half of it above the table.
+TORSO_SIZE = (0.18, 0.36, 0.40)
 
 
 def seat_pose(table: TableConfig, seat: int, outset: float) -> tuple[np.ndarray, float]:
@@ -36,16 +37,36 @@ def seat_pose(table: TableConfig, seat: int, outset: float) -> tuple[np.ndarray,
 def body_centre(table: TableConfig, seat: int) -> np.ndarray:
     """World centre (m) of the part above the table of the torso of a human at ``seat``."""
     xy, _ = seat_pose(table, seat, HUMAN_OUTSET)
-    return np.array([xy[0], xy[1], TORSO_HEIGHT / 4])
+    return np.array([xy[0], xy[1], TORSO_SIZE[2] / 4])
+
+
+def box_corners(centre: np.ndarray, size: tuple[float, float, float], yaw: float) -> np.ndarray:
+    """The 8 corners (world, m; shape (8, 3)) of a box of full extents ``size`` (its own x,
+    y, z) centred at ``centre`` and turned by ``yaw`` (rad) about the vertical."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    half = np.asarray(size, dtype=np.float64) / 2
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    local = signs * half
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return np.asarray(centre, dtype=np.float64) + local @ rot.T
+
+
+def body_box(table: TableConfig, seat: int) -> np.ndarray:
+    """The corners (shape (8, 3)) of the part above the table of the torso of a human at
+    ``seat``: what a camera can see of it."""
+    _, heading = seat_pose(table, seat, HUMAN_OUTSET)
+    return box_corners(body_centre(table, seat), (*TORSO_SIZE[:2], TORSO_SIZE[2] / 2), heading)
 
 
 def sees_body_at(table: TableConfig, camera: CameraConfig, robot_seat: int,
                  human_seat: int) -> bool:
-    """Whether the camera of a robot at ``robot_seat`` has the body of a human at
-    ``human_seat`` in its view (its centre: what both vision backends go by)."""
+    """Whether the camera of a robot at ``robot_seat`` has the whole body of a human at
+    ``human_seat`` in its view — its centre and every corner of the part above the table,
+    what both vision backends go by (a body cut by the image's edge is not seen)."""
     xy, heading = seat_pose(table, robot_seat, table.base_offset)
     cam = Camera(cfg=camera, base_xy=(xy[0], xy[1]), base_yaw=heading)
-    return bool(cam.project(body_centre(table, human_seat)[None, :])[1][0])
+    centre_seen = bool(cam.project(body_centre(table, human_seat)[None, :])[1][0])
+    return centre_seen and cam.holds_whole(body_box(table, human_seat))
 
 
 def student_sees_caregiver(*, robots: int, humans: int, seats: int,
@@ -81,5 +102,5 @@ def seat_beside(robots: tuple[int, ...], humans: tuple[int, ...], seats: int, in
     return next((s for s in ((mine + 1) % seats, (mine - 1) % seats) if s not in taken), None)
 
 
-__all__ = ["HUMAN_OUTSET", "TORSO_HEIGHT", "body_centre", "seat_beside", "seat_pose", "sees_body_at",
-           "student_sees_caregiver", "table_seats"]
+__all__ = ["HUMAN_OUTSET", "TORSO_SIZE", "body_box", "body_centre", "box_corners", "seat_beside",
+           "seat_pose", "sees_body_at", "student_sees_caregiver", "table_seats"]

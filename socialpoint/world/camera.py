@@ -95,6 +95,16 @@ class Camera:
                    & (uv[:, 1] >= 0) & (uv[:, 1] < height))
         return uv, visible
 
+    def holds_whole(self, points: np.ndarray) -> bool:
+        """Whether every one of ``points`` (world, m; the corners of a body) projects inside
+        the image's samples — no pixel of the image's edge covered, so that a rendered blob
+        of the body is not cut by the frame (TinyRenderer samples column i at u = i and row
+        j at v = j + 1)."""
+        uv, visible = self.project(points)
+        width, height = self.cfg.width, self.cfg.height
+        return bool(np.all(visible & (uv[:, 0] > 0) & (uv[:, 0] < width - 1)
+                           & (uv[:, 1] > 1) & (uv[:, 1] < height)))
+
     def ray_angle_deg(self, a: np.ndarray, b: np.ndarray) -> float:
         """Angle (degrees) between the rays from the camera eye to world points a and b."""
         da, db = a - self.eye, b - self.eye

@@ -54,7 +54,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from socialpoint.seating import HUMAN_OUTSET, TORSO_HEIGHT
+from socialpoint.seating import HUMAN_OUTSET, TORSO_SIZE, box_corners
 from socialpoint.vocabulary import REQUEST
 from socialpoint.world.config import HumanConfig, NoiseConfig
 from socialpoint.world.scene import (
@@ -88,7 +88,6 @@ AWAY = np.array([0.0, 0.0, -20.0])
 #: A presence-showing body (``WorldConfig.presence_cues``): torso (depth, width, height, m;
 #: its top 0.2 m above the table), head radius and height of its centre (m), and the face
 #: (thickness, width, height, m) on the head's front.
-TORSO_SIZE = (0.18, 0.36, TORSO_HEIGHT)
 HEAD_RADIUS, HEAD_HEIGHT = 0.08, 0.27
 FACE_SIZE = (0.01, 0.08, 0.05)
 #: The grey body of a table that does not show presence: torso size (m), the height of its
@@ -268,16 +267,24 @@ class ScriptedHuman:
     # -- presence -------------------------------------------------------------------
 
     def face_position(self) -> np.ndarray:
-        """Centre of her face (world, m): on the front of her head, towards the table while
-        she attends, on the back of it (hidden by the head) while she looks away."""
-        turned = 0.0 if self.attending else math.pi
-        d = np.array([math.cos(self._heading + turned), math.sin(self._heading + turned)])
+        """Centre of her face (world, m), on the front of her head, towards the table (while
+        she looks away it is not seen: its body is put away, beyond every camera)."""
+        d = np.array([math.cos(self._heading), math.sin(self._heading)])
         xy = self._seat_xy + d * (HEAD_RADIUS + FACE_SIZE[0] / 2)
         return np.array([xy[0], xy[1], HEAD_HEIGHT])
+
+    def face_corners(self) -> np.ndarray:
+        """The corners (world, m; (8, 3)) of her face."""
+        return box_corners(self.face_position(), FACE_SIZE, self._heading)
 
     def body_position(self) -> np.ndarray:
         """Centre of the part of her torso above the table (world, m)."""
         return np.array([self._seat_xy[0], self._seat_xy[1], TORSO_SIZE[2] / 4])
+
+    def body_corners(self) -> np.ndarray:
+        """The corners (world, m; (8, 3)) of the part of her torso above the table."""
+        return box_corners(self.body_position(), (TORSO_SIZE[0], TORSO_SIZE[1],
+                                                  TORSO_SIZE[2] / 2), self._heading)
 
     @property
     def attends(self) -> bool:
@@ -313,8 +320,8 @@ class ScriptedHuman:
             sim.move_body(self.hand, self.hand_pos)
         sim.move_body(self._torso, self._torso_at, self._turn)
         sim.move_body(self._head, self._head_at)
-        if self._face >= 0:
-            sim.move_body(self._face, self.face_position(), self._turn)
+        if self._face >= 0:            # turned away, her face is seen from no seat at all
+            sim.move_body(self._face, self.face_position() if attending else AWAY, self._turn)
 
     def end_step(self, world: World, step: int) -> None:
         """At the end of env step ``step``: every ``presence_every`` steps, while she is idle

@@ -66,11 +66,15 @@ class Entity:
         kind: One of :data:`KINDS`.
         position: World position of its centre (m).
         robot: Index of the robot owning it (effectors only), else None.
+        corners: For a human's body and face, the corners (world, m; (8, 3)) of what a
+            camera can see of it: it is seen only if all of them are in view, as ``render``
+            drops a blob the image's edge cuts; else None (seen when its centre is).
     """
 
     kind: str
     position: np.ndarray
     robot: int | None = None
+    corners: np.ndarray | None = None
 
 
 def _owner(entity_kind: str, entity_robot: int | None, viewer: int) -> str:
@@ -99,7 +103,8 @@ class ProjectVision:
         uv, visible = camera.project(np.array([e.position for e in entities]))
         dets = [Detection(e.kind, _owner(e.kind, e.robot, viewer), float(uv[i, 0]),
                           float(uv[i, 1]))
-                for i, e in enumerate(entities) if visible[i]]
+                for i, e in enumerate(entities)
+                if visible[i] and (e.corners is None or camera.holds_whole(e.corners))]
         return sort_detections(dets)
 
 

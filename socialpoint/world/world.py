@@ -482,9 +482,9 @@ class World:
                 continue
             ents.append(Entity("hand", h.hand_pos.copy()))
             if cues:
-                ents.append(Entity("body", h.body_position()))
+                ents.append(Entity("body", h.body_position(), corners=h.body_corners()))
                 if h.attending:
-                    ents.append(Entity("face", h.face_position()))
+                    ents.append(Entity("face", h.face_position(), corners=h.face_corners()))
         return ents
 
     def camera_image(self, robot: int) -> np.ndarray:

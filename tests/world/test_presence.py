@@ -41,10 +41,11 @@ def test_each_state_is_seen_the_same_by_both_backends(vision, state):
     env.close()
 
 
-def _people_seen(vision: str, seat: int, p_attending: float) -> set[str]:
+def _people_seen(vision: str, seat: int, p_attending: float,
+                 camera: tuple[int, int] = (390, 290)) -> set[str]:
     env = socialpoint.parallel_env(robots=1, humans=1, vision=vision, presence_cues=True,
-                                   noise="ideal", blocks=0, balls=0, camera_width=390,
-                                   camera_height=290, seating=(0, seat),
+                                   noise="ideal", blocks=0, balls=0, camera_width=camera[0],
+                                   camera_height=camera[1], seating=(0, seat),
                                    human=replace(QUIET, p_present=1.0, p_attending=p_attending))
     obs, _ = env.reset(seed=4)
     env.close()
@@ -198,3 +199,19 @@ def test_bad_presence_profiles_are_refused_by_name():
         HumanConfig(presence_every=0)
     with pytest.raises(TypeError, match="presence_cues"):
         WorldConfig(presence_cues="yes")
+
+
+@pytest.mark.parametrize("camera", [(580, 580), (640, 360), (1024, 300), (300, 400)])
+def test_both_backends_see_the_same_of_her_through_any_camera(camera):
+    """Through cameras of other shapes, a body cut by the frame while its centre is in view
+    is seen by neither backend (project went by the centre alone), nor is the face of a
+    human turned away (it was on the back of her head, seen past it from the side)."""
+    seen = []
+    for seat in range(1, 8):
+        for p_attending in (1.0, 0.0):
+            project = _people_seen("project", seat, p_attending, camera)
+            assert _people_seen("render", seat, p_attending, camera) == project, (seat,
+                                                                                  p_attending)
+            assert p_attending or "face" not in project
+            seen.append(project)
+    assert any(seen)
