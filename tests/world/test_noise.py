@@ -173,16 +173,31 @@ def digest_of_rollout(socialpoint, steps=60, seed=3):
 AWAKE = PhysicsConfig(sleep_at_rest=False)
 
 
+def _as_listed_then(trace: list) -> list:
+    """The trace with each step's ``touching_objects`` in the table's order, as that
+    commit listed them (since 2026-12-24 they come in the order the finger felt them)."""
+    out = []
+    for step in trace:
+        infos = step[-1]
+        fixed = {}
+        for agent, info in infos.items():
+            order = list(info["object_positions"])
+            fixed[agent] = {**info, "touching_objects": sorted(info["touching_objects"],
+                                                               key=order.index)}
+        out.append((*step[:-1], fixed))
+    return out
+
+
 def test_ideal_profile_reproduces_the_noise_free_world_to_the_byte(tmp_path):
     reference = _pre_noise_digest(tmp_path)
     default = _rollout(noise="ideal", physics=AWAKE)
-    assert _digest(default) in reference, (
+    assert _digest(_as_listed_then(default)) in reference, (
         f"the ideal world no longer reproduces the noise-free bytes of {PRE_NOISE_COMMIT} "
         f"(pybullet {metadata.version('pybullet')}, numpy {np.__version__})")
-    assert _digest(_rollout(noise=NoiseConfig.ideal(), physics=AWAKE)) in reference
-    assert _digest(_rollout(physics=AWAKE)) not in reference       # the default world is noisy
+    assert _digest(_as_listed_then(_rollout(noise=NoiseConfig.ideal(), physics=AWAKE))) in reference
+    assert _digest(_as_listed_then(_rollout(physics=AWAKE))) not in reference   # noisy by default
     # objects asleep at rest are frozen where they lie: not the same floats
-    assert _digest(_rollout(noise="ideal")) not in reference
+    assert _digest(_as_listed_then(_rollout(noise="ideal"))) not in reference
     events = {e["event"] for step in default[1:] for e in step[4]["arm_0"]["events"]}
     assert {"present", "fetch", "judged_pointing"} <= events   # the rollout compared something
     judged = [e for step in default[1:] for e in step[4]["arm_0"]["events"]
