@@ -83,6 +83,19 @@ def jsonable(x: Any) -> Any:
     return x
 
 
+def json_default(x: Any) -> Any:
+    """``json.dumps``'s ``default``: numpy scalars as Python numbers and arrays as lists (a
+    plug-in policy's ``state_dict`` may hold them); anything else is refused, naming its
+    type (called only for what JSON does not know, so plain documents cost nothing)."""
+    if isinstance(x, np.integer | np.bool_):
+        return x.item()
+    if isinstance(x, np.floating):
+        return float(x)
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    raise TypeError(f"Object of type {type(x).__name__} is not JSON serializable")
+
+
 def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically; returns the path."""
     with atomic_open(path, "wb") as fh:
@@ -97,7 +110,8 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
 
 def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
     """Write an object as indented JSON atomically (serialised fully before writing)."""
-    return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+    return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=True,
+                                              default=json_default) + "\n")
 
 
 def write_png_atomic(path: str | os.PathLike, rgb: np.ndarray) -> Path:

@@ -47,8 +47,8 @@ from typing import Any
 
 import numpy as np
 
-from socialpoint.agents.policy import PolicyContext, make_policy
-from socialpoint.io import jsonable, write_text_atomic
+from socialpoint.agents.policy import PolicyContext, get_policy, make_policy
+from socialpoint.io import json_default, jsonable, write_text_atomic
 
 __all__ = ["AGENT_FORMAT_VERSION", "AgentFileError", "SavedAgent", "agent_document", "load_agent",
            "restore_agent", "save_agent"]
@@ -151,7 +151,8 @@ def save_agent(policy: Any, path: str | os.PathLike[str], *, name: str, params: 
         The path written.
     """
     doc = agent_document(policy, name=name, params=params, context=context, meta=meta)
-    return write_text_atomic(path, json.dumps(doc, allow_nan=False, separators=(",", ":")))
+    return write_text_atomic(path, json.dumps(doc, allow_nan=False, separators=(",", ":"),
+                                              default=json_default))
 
 
 def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
@@ -184,11 +185,15 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     except TypeError as exc:
         raise fail(f"bad 'context': {exc}") from None
     try:
-        policy = make_policy(name, context=context, rng=np.random.Generator(np.random.PCG64(0)),
-                             params=params)
+        get_policy(name)
     except KeyError as exc:
         raise fail(str(exc.args[0]) if exc.args else "unknown policy") from None
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError) as exc:         # a plug-in that cannot be loaded
+        raise fail(str(exc)) from None
+    try:
+        policy = make_policy(name, context=context, rng=np.random.Generator(np.random.PCG64(0)),
+                             params=params)
+    except (KeyError, TypeError, ValueError) as exc:   # (a factory's own KeyError too)
         raise fail(f"policy {name!r}: {exc}") from None
     if not callable(getattr(policy, "load_state_dict", None)):
         raise fail(f"policy {name!r} cannot be restored (no load_state_dict)")

@@ -163,13 +163,23 @@ def available_policies() -> list[str]:
 
 
 def get_policy(name: str) -> PolicyFactory:
-    """The factory registered (or installed as an entry point) under ``name``."""
+    """The factory registered (or installed as an entry point) under ``name``.
+
+    Raises:
+        KeyError: No policy of that name.
+        ValueError: Its entry point cannot be loaded (the message names it and the error).
+        TypeError: Its entry point is not callable.
+    """
     if name in _REGISTRY:
         return _REGISTRY[name]
     eps = _entry_points()
     if name not in eps:
         raise KeyError(f"unknown policy {name!r}; available: {', '.join(available_policies())}")
-    factory = eps[name].load()
+    try:
+        factory = eps[name].load()
+    except Exception as exc:          # a broken plug-in: one line naming it, not a traceback
+        raise ValueError(f"policy {name!r}: cannot load its entry point {eps[name].value!r} "
+                         f"of {ENTRY_POINT_GROUP!r}: {type(exc).__name__}: {exc}") from None
     if not callable(factory):
         raise TypeError(f"entry point {name!r} of {ENTRY_POINT_GROUP!r} is not callable")
     _REGISTRY[name] = factory

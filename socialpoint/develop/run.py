@@ -143,11 +143,12 @@ def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = N
 
 
 def robot_report(policy: Any, metrics: Mapping[str, Any], lifts: list[tuple[str, int]],
-                 n_motor_fields: int) -> dict[str, Any]:
-    """The report keys about one robot (shared by ``develop`` and ``evaluate``)."""
+                 n_motor_fields: int, *, stages: int) -> dict[str, Any]:
+    """The report keys about one robot (shared by ``develop`` and ``evaluate``) of a run
+    through ``stages`` (a policy that keeps no constraints has reached them all)."""
     summary = summary_of(policy)
     out: dict[str, Any] = {
-        "stage_reached": stage_of(policy),
+        "stage_reached": stage_of(policy, stages),
         "stage_lifted_at_step": stage_lifts(lifts),
         "motor_fields": n_motor_fields,
         "motor_schemas": summary.get("motor_schemas"),
@@ -183,7 +184,8 @@ def build_report(main: DevelopmentOutcome, control: DevelopmentOutcome | None, w
     report: dict[str, Any] = {"seed": cfg.seed, "steps": cfg.steps, "vision": cfg.vision,
                               "camera": list(cfg.camera), "stages": cfg.stages,
                               "student": main.training.student}
-    report.update(robot_report(main.agent, main.metrics, main.training.lifts, n_fields))
+    report.update(robot_report(main.agent, main.metrics, main.training.lifts, n_fields,
+                               stages=cfg.stages))
     ctl = stage(cfg.stages).control
     if control is not None and ctl is not None:
         report.update(_control_keys(ctl, control))
@@ -245,7 +247,7 @@ def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
               "vision": cfg.vision, "camera": list(cfg.camera), "stages": cfg.stages,
               "student": agent, "policy": saved.name}
     report.update(robot_report(saved.policy, metrics, lifts_of(saved.policy),
-                               saved.context.n_motor_fields))
+                               saved.context.n_motor_fields, stages=cfg.stages))
     report["trained"] = dict(meta.get("training", {}))
     report["config"] = cfg.to_dict()
     return report
@@ -413,10 +415,12 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     write_bytes_atomic(out / "teaching.png", teaching_png(report, main_label=labels["main"]))
     if report.get(PRESENCE_POINTING[0]) is not None:
         write_bytes_atomic(out / "presence.png", presence_png(report, main_label=labels["main"]))
-    image = camera_image(cfg)                     # the empty table, from the student's camera
-    write_bytes_atomic(out / "visual_fields.png", visual_fields_png(
-        fields_panels(main.agent, main.training.snapshots), image, cfg.camera))
-    write_text_atomic(out / "schemas.txt", schema_tables(main.training))
+    if memory_of(main.agent) is not None and hasattr(main.agent, "motor_vision_map"):
+        image = camera_image(cfg)                 # the empty table, from the student's camera
+        write_bytes_atomic(out / "visual_fields.png", visual_fields_png(
+            fields_panels(main.agent, main.training.snapshots), image, cfg.camera))
+    if hasattr(main.agent, "target_value") and hasattr(main.agent, "reach_context"):
+        write_text_atomic(out / "schemas.txt", schema_tables(main.training))
     if video:
         frames = record_episodes(main.agent, cfg)
         if frames:
@@ -446,9 +450,12 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
         if report.get(PRESENCE_POINTING[0] + "_always_present") is not None:
             presence += " (always there: " + " / ".join(
                 f"{report[k + '_always_present']:.2f}" for k in PRESENCE_POINTING) + ")"
-    echo(f"stages lifted at {report['stage_lifted_at_step']}; reach {report['reach_accuracy']:.2f}, "
-         f"touch {report['touch_success_in_reach']:.2f}, pointing at far objects "
-         f"{report['pointing_rate_far']:.2f}{control_note}{giving}{presence}; wrote {out}")
+    def num(key: str) -> str:              # (None for a policy a measure does not apply to)
+        return "n/a" if report.get(key) is None else f"{report[key]:.2f}"
+
+    echo(f"stages lifted at {report['stage_lifted_at_step']}; reach {num('reach_accuracy')}, "
+         f"touch {num('touch_success_in_reach')}, pointing at far objects "
+         f"{num('pointing_rate_far')}{control_note}{giving}{presence}; wrote {out}")
     return report
 
 

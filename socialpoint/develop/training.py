@@ -651,6 +651,15 @@ def success_of(policy: Any, last: int = LAST_STAGE) -> Callable[..., float]:
     return SUCCESS[current_stage(policy, last).success]
 
 
+def _read_only(obs: Mapping[str, Mapping[str, np.ndarray]]) -> None:
+    """Make every observation array read-only: the success signal of a step is read from
+    the observations before and after it, so a policy that edited its observation in place
+    would change its own reward (it now gets numpy's "assignment destination is read-only")."""
+    for o in obs.values():
+        for v in o.values():
+            v.flags.writeable = False
+
+
 def caregiver_in_view(env: SocialPointEnv, cfg: DevelopConfig) -> None:
     """Refuse a run with presence whose caregiver sits where the student's camera cannot
     see her body (beside it: it could never tell whether she is there).
@@ -700,6 +709,7 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
     while step < cfg.steps:
         obs, infos = env.reset(seed=env_seed if first else None,
                                options=episode_options(cfg, current_stage(agent, cfg.stages).setup))
+        _read_only(obs)
         if first and cfg.presence:
             caregiver_in_view(env, cfg)
         first = False
@@ -714,6 +724,7 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
             agent_s += clock() - t_agent
             before, before_obs = infos, obs
             obs, _, _, _, infos = env.step(actions)
+            _read_only(obs)     # a policy sees its observation; its reward is read from it after
             physics_steps += infos[student_id]["sim_steps"]
             for a, p in policies.items():
                 rewards[a] = success_of(p, cfg.stages)(before_obs[a], obs[a],

@@ -297,6 +297,9 @@ class _Checker:
         #: its policies' factories are not opened again — the run is read wherever it is
         #: and whatever is installed now.
         self.reading = reading
+        #: The words a seat hears (the experiment's vocabulary; None: the default), as a job
+        #: gives them to its policies.
+        self.words: tuple[str, ...] | None = None
 
     def fail(self, path: str, problem: str) -> ExperimentError:
         return ExperimentError(f"{self.where}: {path}: {problem}")
@@ -396,16 +399,19 @@ _CAREGIVER_ONLY = ("shuffle_words", "p_help_silent", "heed_asking")
 _PLAIN = Teacher(name="plain")
 
 
-def _built(name: str, params: Mapping[str, Any], stages: int, camera: tuple[int, int]) -> Any:
-    """A policy as a job would seat it (its factory checks its parameters)."""
+def _built(name: str, params: Mapping[str, Any], stages: int, camera: tuple[int, int], *,
+           words: tuple[str, ...] | None = None, agent: str = "arm_0") -> Any:
+    """A policy as a job would seat it, at seat ``agent`` hearing ``words`` (its factory
+    checks its parameters)."""
     return get_policy(name)(
         context=PolicyContext(n_motor_fields=N_MOTOR_FIELDS, image_width=camera[0],
-                              image_height=camera[1], utterance_slots=UTTERANCE_SLOTS),
+                              image_height=camera[1], utterance_slots=UTTERANCE_SLOTS,
+                              agent_id=agent, words=words),
         rng=np.random.Generator(np.random.PCG64(0)), params=policy_params(name, params, stages))
 
 
 def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int,
-            camera: tuple[int, int]) -> tuple[str, dict[str, Any]]:
+            camera: tuple[int, int], *, agent: str = "arm_0") -> tuple[str, dict[str, Any]]:
     name = ck.str_(value, path)
     if not isinstance(params, dict):
         raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
@@ -421,7 +427,7 @@ def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, 
             raise ck.fail(f"{params_path}.staging.{key}",
                           f"a developmental seat's {key} is the run's: set {by} instead")
     try:                      # the factory checks its own parameters
-        _built(name, params, stages, camera)
+        _built(name, params, stages, camera, words=ck.words, agent=agent)
     except (TypeError, ValueError) as exc:
         raise ck.fail(params_path, str(exc)) from None
     return name, dict(params)
@@ -476,6 +482,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         if problem:
             raise ck.fail(f"vocabulary.{problem[0]}", problem[1])
         vocabulary = Vocabulary(entries=tuple(words.items()))
+        ck.words = vocabulary.tokens
 
     # the table
     tb = ck.table(top.get("table", {}), "table", known=_TABLE)
@@ -500,7 +507,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         p = f"table.robots[{i}]"
         r = ck.table(r, p, known=_ROBOT)
         pol, params = _policy(ck, r.get("policy", "developmental"), f"{p}.policy",
-                              r.get("params", {}), f"{p}.params", stages, camera)
+                              r.get("params", {}), f"{p}.params", stages, camera, agent=f"arm_{i}")
         seat = None if "seat" not in r else ck.int_(r["seat"], f"{p}.seat", lo=0, hi=seats - 1)
         robots.append(RobotSeat(policy=pol, params=params, seat=seat))
     if len(robots) + humans > seats:
@@ -631,7 +638,8 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             by = next(x for x in conditions if x.name == taught_by)
             by_policy = by.policy or robots[0].policy
             by_params = by.params if by.policy is not None else robots[0].params
-            if not ck.reading and not can_save(_built(by_policy, by_params, stages, camera)):
+            if not ck.reading and not can_save(_built(by_policy, by_params, stages, camera,
+                                                      words=ck.words)):
                 raise ck.fail(f"{p}.taught_by", f"{taught_by!r}'s student ({by_policy!r}) "
                                                 "cannot be saved, so it cannot teach")
             if "teacher" in c:
@@ -707,7 +715,7 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
     generation = 0                            # (reading a finished run: the file not opened)
     if not ck.reading:
         _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path, **voice},
-                f"{p}.agent_file", stages, camera)
+                f"{p}.agent_file", stages, camera, agent=f"arm_{len(table.robots)}")
         generation = load_agent(path).meta.get("generation", 0)
         if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
             raise ck.fail(f"{p}.agent_file", f"{path}: meta.generation must be an integer "

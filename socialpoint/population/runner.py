@@ -41,7 +41,7 @@ from pathlib import Path
 
 import networkx as nx
 
-from socialpoint.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+from socialpoint.io import json_default, write_bytes_atomic, write_json_atomic, write_text_atomic
 from socialpoint.population.backends import execute
 from socialpoint.population.experiment import Experiment
 from socialpoint.population.jobs import JobResult, JobSpec, job_specs, with_teacher_file
@@ -229,8 +229,12 @@ def write_checkpoints(out: Path, res: JobResult) -> list[FileRecord]:
     for rel, content in res.checkpoints.items():
         path = out / "memories" / rel
         path.parent.mkdir(parents=True, exist_ok=True)
-        data = (content if isinstance(content, str)
-                else json.dumps(content, indent=2, sort_keys=True) + "\n").encode("utf-8")
+        try:
+            data = (content if isinstance(content, str)
+                    else json.dumps(content, indent=2, sort_keys=True, default=json_default)
+                    + "\n").encode("utf-8")
+        except (TypeError, ValueError) as exc:      # a plug-in's state JSON cannot hold
+            raise TypeError(f"memories/{rel}: cannot be written as JSON: {exc}") from None
         write_bytes_atomic(path, data)
         records.append(FileRecord.of(str(path.relative_to(out)), data))
     return records

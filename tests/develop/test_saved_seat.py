@@ -170,7 +170,7 @@ def test_an_experiment_checks_a_saved_robot_against_its_own_camera(agent_file):
                 "teachers": {"t": {}}, "conditions": [{"name": "c", "teacher": "t"}]}
 
     assert parse_experiment(experiment([780, 580])).table.robots[1].policy == "saved"
-    with pytest.raises(ExperimentError, match="image_width = 780, the seat arm_0 has 390"):
+    with pytest.raises(ExperimentError, match="image_width = 780, the seat arm_1 has 390"):
         parse_experiment(experiment([390, 290]))
 
 

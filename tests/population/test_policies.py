@@ -159,3 +159,91 @@ def test_an_experiment_seats_a_plugin_at_the_table(tmp_path):
 def test_bad_plugin_params_are_caught_on_load():
     with pytest.raises(ExperimentError, match=r"table.robots\[1\].params: unknown lifted-pointer parameter"):
         loads_experiment(TABLE.replace("params = {hold = 2}", "params = {hodl = 2}"))
+
+
+def test_a_plugin_that_cannot_be_loaded_is_one_line_naming_it(monkeypatch):
+    """An installed entry point whose module or attribute is missing: a ValueError naming
+    the policy, the entry point and the error (before, the import's own traceback)."""
+    from importlib.metadata import EntryPoint
+
+    import socialpoint.agents.policy as policy_module
+
+    broken = {"broken": EntryPoint("broken", "socialpoint_no_such_module:make", ENTRY_POINT_GROUP),
+              "no-attr": EntryPoint("no-attr", "socialpoint.agents.policy:no_such",
+                                    ENTRY_POINT_GROUP)}
+    monkeypatch.setattr(policy_module, "_entry_points", lambda: broken)
+    with pytest.raises(ValueError, match="policy 'broken': cannot load its entry point "
+                                         "'socialpoint_no_such_module:make' .*ModuleNotFound"):
+        get_policy("broken")
+    with pytest.raises(ValueError, match="policy 'no-attr': .*AttributeError"):
+        get_policy("no-attr")
+
+
+class _NumpyState:
+    """A plug-in whose saved state holds numpy values (as a researcher's might)."""
+
+    def __init__(self, **_):
+        self.steps = np.int64(0)
+        self.seen = np.zeros(3)
+
+    def initial_state(self):
+        return None
+
+    def step(self, observation, reward, state, **_):
+        self.steps += 1
+        self.seen = self.seen + 1.0
+        return np.zeros(3, np.int64), state
+
+    def observe_outcome(self, *_, **__):
+        pass
+
+    def state_dict(self):
+        return {"steps": self.steps, "seen": self.seen, "flag": np.bool_(True)}
+
+    def load_state_dict(self, state):
+        self.steps, self.seen = np.int64(state["steps"]), np.asarray(state["seen"])
+
+
+def test_a_plugin_state_with_numpy_values_is_saved_and_restored(tmp_path):
+    from socialpoint.agents.agent_file import load_agent, save_agent
+
+    p = _NumpyState()
+    p.step(None, 0.0, None)
+    path = save_agent(p, tmp_path / "a.json", name="numpy-state-test",
+                      params={}, context=CTX)
+    if "numpy-state-test" not in available_policies():
+        register_policy("numpy-state-test", lambda **kw: _NumpyState())
+    back = load_agent(path).policy
+    assert back.steps == 1 and back.seen.tolist() == [1.0, 1.0, 1.0]
+
+
+def test_a_policy_may_not_edit_its_observation_in_place():
+    """Its reward is read from the observations around its step: an edit in place would
+    change its own reward, so the arrays it is handed are read-only."""
+    from socialpoint.develop import DevelopConfig, train
+
+    class Editing(_NumpyState):
+        def step(self, observation, reward, state, **_):
+            observation["det_uv"] /= 780.0
+            return np.zeros(3, np.int64), state
+
+    if "editing-test" not in available_policies():
+        register_policy("editing-test", lambda **kw: Editing())
+    with pytest.raises(ValueError, match="read-only"):
+        train(DevelopConfig(steps=2, policies=(("editing-test", {}),)))
+
+
+def test_develop_runs_a_student_without_a_schema_memory(tmp_path):
+    """A built-in learner with no memory in the student's seat: develop writes what applies
+    to it (no Fig. 4 nor schema tables), and its report and evaluate say the run's stage,
+    not 7 (before, develop crashed drawing Fig. 4 and evaluate said 7)."""
+    from socialpoint.agents.agent_file import load_agent
+    from socialpoint.develop import DevelopConfig
+    from socialpoint.develop.run import evaluate_saved, run_develop
+
+    cfg = DevelopConfig(steps=40, eval_trials=1, policies=(("reaching-learner", {}),))
+    report = run_develop(cfg, tmp_path, progress=False, video=False)
+    assert report["stage_reached"] == 3 and report["reach_accuracy"] is None
+    assert (tmp_path / "agent.json").is_file() and (tmp_path / "schema_growth.png").is_file()
+    assert not (tmp_path / "visual_fields.png").exists() and not (tmp_path / "schemas.txt").exists()
+    assert evaluate_saved(load_agent(tmp_path / "agent.json"), seed=0)["stage_reached"] == 3

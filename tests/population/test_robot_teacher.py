@@ -206,3 +206,34 @@ def test_the_lineage_graph_gives_a_saved_teacher_its_generation(teacher_file):
     g = lineage_graph(job_specs(exp))
     assert g.nodes["teacher:robot"]["generation"] == 2          # its file's; its student 3
     assert g.nodes["teacher:human"]["generation"] == -1          # a scripted human has none
+
+
+FRENCH = {"ball": "balle", "block": "bloc", "request": "donne", "cylinder": "cylindre",
+          "disc": "disque"}
+
+
+def test_a_saved_seat_is_checked_against_the_experiments_own_words(tmp_path, teacher_file):
+    """On load a saved seat or robot teacher is built as its job builds it: hearing the
+    experiment's vocabulary, at its own seat (before, with the default words at arm_0: a
+    robot trained with the experiment's words was refused, one trained with the default
+    words accepted and every job then crashed)."""
+    from socialpoint.vocabulary import Vocabulary
+
+    french = Vocabulary(entries=tuple(FRENCH.items()))
+    doc = train(DevelopConfig(seed=4, steps=20, eval_trials=1, vocabulary=french)).agent_document()
+    french_file = tmp_path / "french.json"
+    french_file.write_text(json.dumps(doc))
+    words = "[vocabulary]\n" + "".join(f'{k} = "{v}"\n' for k, v in FRENCH.items())
+
+    def seat(path) -> str:
+        return (f'name = "v"\nseeds = [0]\nsteps = 30\n{words}[table]\n[[table.robots]]\n'
+                f'[[table.robots]]\npolicy = "saved"\nparams = {{ agent_file = "{path}" }}\n'
+                f'[teachers.helpful]\np_help = 1.0\n[[conditions]]\nname = "c"\n'
+                f'teacher = "helpful"\n')
+
+    loads_experiment(seat(french_file))
+    with pytest.raises(ExperimentError, match=re.escape("table.robots[1].params: ") + ".*"
+                       + re.escape("the seat arm_1 hears ['balle'")):
+        loads_experiment(seat(teacher_file))
+    teacher = (f'kind = "robot"\nagent_file = "{french_file}"')
+    loads_experiment(_experiment(teacher) + words)
