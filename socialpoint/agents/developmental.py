@@ -492,6 +492,15 @@ class DevelopmentalAgent(SocialValues):
         """State at the start of an episode."""
         return EpisodeState()
 
+    def forced(self, state: EpisodeState, action: np.ndarray) -> EpisodeState:
+        """The episode state as if it had chosen ``action`` itself, silent (for a replay
+        that puts another first action in its place: its next choice then starts from
+        where its finger went, not from where it meant to send it)."""
+        k = int(action[0])
+        choice = (Choice("stay", None) if k == self.stay
+                  else Choice("motor", k, _NO_PRE, MotorAction(k)))
+        return EpisodeState(percept=state.percept, choice=choice)
+
     def step(self, observation: Mapping[str, np.ndarray], reward: float, state: EpisodeState, *,
              learn: bool = True, mode: str = "play") -> tuple[np.ndarray, EpisodeState]:
         """Learn from the outcome of the previous action, then choose the next one.

@@ -162,8 +162,9 @@ def _keeper(policy: Any) -> Callable[[], None]:
 
 class _Answering:
     """The robot as a trial sees it: its first action replaced by motor field ``first``
-    (None: its own; the robot still chooses it, so its generator moves as it would), and
-    the first actions it could have taken noted (:attr:`candidates`)."""
+    (None: its own; the robot still chooses it, so its generator moves as it would, and a
+    policy with ``forced(state, action)`` is then given the state of having taken
+    ``first``), and the first actions it could have taken noted (:attr:`candidates`)."""
 
     def __init__(self, policy: Any, first: int | None, *, n_motor: int, silence: list[int]
                  ) -> None:
@@ -182,6 +183,9 @@ class _Answering:
         action, inner = self.policy.step(observation, reward, inner, **kw)
         if opening and self.first is not None:
             action = np.array([self.first, *self.silence])
+            forced = getattr(self.policy, "forced", None)     # (optional: told what it did)
+            if callable(forced):
+                inner = forced(inner, action)
         return action, (inner, False)
 
 

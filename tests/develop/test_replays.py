@@ -140,3 +140,42 @@ def test_a_requesting_robot_is_replayed_too_and_a_push_towards_it_shows_in_hinds
     assert got.own < got.hindsight
     with pytest.raises(ValueError, match="words"):
         replay_requests(Giver(), CFG, trials=1, words=True, requester=object())
+
+
+def test_a_replaced_first_action_is_the_one_the_policy_goes_on_from():
+    """A policy with ``forced`` is told the first action put in place of its own, so its
+    later choices start from where its finger went (before, a robot chose its second action
+    believing its finger was where it had meant to send it: 53 of 107 follow-on steps of a
+    saved stage-4 robot)."""
+    import numpy as np
+
+    from socialpoint.agents.developmental import DevelopmentalAgent
+    from socialpoint.develop.replays import _Answering
+
+    agent = DevelopmentalAgent(n_motor_fields=10, image_width=780, utterance_slots=2,
+                               rng=np.random.Generator(np.random.PCG64(0)))
+    forced = agent.forced(agent.initial_state(), np.array([7, 0, 0]))
+    assert (forced.choice.kind, forced.choice.motor) == ("motor", 7)
+    assert agent.forced(agent.initial_state(), np.array([10, 0, 0])).choice.kind == "stay"
+
+    class Seen:
+        def __init__(self):
+            self.states = []
+
+        def initial_state(self):
+            return "own"
+
+        def step(self, observation, reward, state, **_):
+            self.states.append(state)
+            return np.array([3, 0, 0]), "chose 3"
+
+        def forced(self, state, action):
+            return f"went to {int(action[0])}"
+
+    seen = Seen()
+    answering = _Answering(seen, 5, n_motor=10, silence=[0, 0])
+    state = answering.initial_state()
+    action, state = answering.step({}, 0.0, state)
+    assert action.tolist() == [5, 0, 0]
+    answering.step({}, 0.0, state)
+    assert seen.states == ["own", "went to 5"]
