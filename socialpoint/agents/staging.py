@@ -144,8 +144,10 @@ class Staging:
             closed = True
         if not closed or len(self._windows) < 2 or step - self._stage_start + 1 < self.cfg.min_steps:
             return False
-        last, before = self._windows[-1] / w, self._windows[-2] / w
-        return last >= before - self.cfg.plateau_margin
+        # in counts, not rates: a drop of exactly the margin is a plateau whatever the
+        # counts (as rates, 112 after 120 was one and 2 after 10 was not, by rounding)
+        drop = self._windows[-2] - self._windows[-1]
+        return drop <= self.cfg.plateau_margin * w + 1e-9
 
     def _close_window(self) -> None:
         self._windows.append(self._in_window)

@@ -442,7 +442,8 @@ class DevelopConfig:
 
     def control(self, which: int = 0) -> DevelopConfig:
         """The same run without the social ingredient of its last stage (the curriculum's
-        control; for stage 3 a caregiver who never fetches, the paper's claim, §I).
+        control; for stage 3 a caregiver who never fetches, the paper's claim, §I) — taken
+        from every human at the table (``other_humans`` too: nobody fetches).
 
         Args:
             which: Which of the last stage's controls (``Stage.controls``; 0: its
@@ -457,7 +458,13 @@ class DevelopConfig:
         if isinstance(which, bool) or not isinstance(which, int) or not 0 <= which < len(ctls):
             raise ValueError(f"stage {self.stages} has controls 0-{len(ctls) - 1}, "
                              f"got {which!r}")
-        return replace(self, **dict(ctls[which].changes))
+        changes = dict(ctls[which].changes)
+        # what the control takes from the caregiver it takes from every human at the table
+        # (another who fetches would teach what the control removes)
+        shared = {k: v for k, v in changes.items() if k in HumanProfile.__dataclass_fields__}
+        if shared and self.other_humans:
+            changes["other_humans"] = tuple(replace(h, **shared) for h in self.other_humans)
+        return replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields (inverse: :meth:`from_dict`)."""

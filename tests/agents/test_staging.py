@@ -166,3 +166,16 @@ def test_a_window_whose_last_step_was_not_counted_still_closes_on_its_own():
 def test_plateau_settings_are_checked(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         StagingConfig(**bad)
+
+
+@pytest.mark.parametrize(("before", "last"), [(120, 112), (10, 2), (20, 12), (56, 48)])
+def test_a_drop_of_exactly_the_margin_is_a_plateau_whatever_the_counts(before, last):
+    """0.02 of a 400-step window is 8 surprises: a drop of 8 lifts, of 9 does not (as rates
+    in floating point, 112 after 120 lifted and 2 after 10 did not)."""
+    for drop, lifts in ((before - last, True), (before - last + 1, False)):
+        st, step = _at_stage_4(plateau_window=400, plateau_margin=0.02)
+        for i in range(400):
+            st.observe(step, i < before)
+            step += 1
+        got = [st.observe(step + i, i < before - drop) for i in range(400)]
+        assert (got[-1] == "words") is lifts, (before, drop)

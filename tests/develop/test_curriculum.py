@@ -157,3 +157,17 @@ def test_a_placement_for_robot_0_is_the_string_layout():
         _, b = env.reset(seed=9, options={"layout": {"block_0": Placement(where), "ball_0": "off"}})
         assert a["arm_0"]["object_positions"] == b["arm_0"]["object_positions"]
     env.close()
+
+
+def test_a_control_takes_its_ingredient_from_every_human_at_the_table():
+    """The stage-3 control's caregiver never fetches, and neither does anyone else at the
+    table (before, another human's profile kept fetching: 72 fetches of the student's
+    points in the control's stage 3 against 84 in the run)."""
+    from socialpoint.develop.training import HumanProfile
+
+    cfg = DevelopConfig(humans=2, other_humans=(HumanProfile(p_help=1.0),))
+    ctl = cfg.control()
+    assert ctl.p_help == 0.0 and [h.p_help for h in ctl.other_humans] == [0.0]
+    assert [h.p_help for h in cfg.other_humans] == [1.0]          # the run keeps hers
+    four = DevelopConfig(stages=4, humans=2, other_humans=(HumanProfile(p_help=1.0),))
+    assert four.control().other_humans == four.other_humans      # a change of stages only
