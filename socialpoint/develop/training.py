@@ -746,7 +746,8 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
                     "only_far_present": _far_present(before[a]) and not _near_present(before[a]),
                     "pointing_far": _event_for(info, "judged_pointing", index[a])
                     or info["pointing_at"] is not None,
-                    "touched": rewards[a] > 0,
+                    "touched": bool(obs[a]["touch"].any()),     # its touch sensors (a
+                    # reward from stage 4 on may also be a give, without a touch)
                     "fetched": _event_for(info, "fetch", index[a]),
                     "choice": tally["choice"],
                 })

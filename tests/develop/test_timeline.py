@@ -73,3 +73,15 @@ def test_the_teaching_figure_says_n_a_for_a_measure_its_control_does_not_take(mo
               "control": {"removes": "others never lifted"}}
     assert teaching_png(report)[:4] == b"\x89PNG"
     assert said == ["0.90", "0.30", "0.70", "n/a", "n/a", "0.20"]
+
+
+def test_touched_is_what_the_robots_sensors_felt_not_its_reward(monkeypatch):
+    """From stage 4 a reward may be a give without a touch: the timeline's ``touched``
+    (and the populations' touch_rate_play) reads the touch sensors, not the reward."""
+    import socialpoint.develop.training as training
+    from socialpoint.develop import DevelopConfig
+
+    monkeypatch.setattr(training, "success_of", lambda *a, **k: (lambda *x, **y: 1.0))
+    result = training.train(DevelopConfig(seed=2, steps=40))
+    touched = [row["touched"] for row in result.timeline]
+    assert len(touched) == 40 and not all(touched)      # rewarded at every step all the same
