@@ -4,7 +4,6 @@ agent files and pictures. ``socialpoint evaluate``: a saved robot on fresh episo
 
 from __future__ import annotations
 
-import copy
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -16,7 +15,7 @@ import numpy as np
 
 from socialpoint.agents.agent_file import SavedAgent, load_agent, read_agent_document, restore_agent
 from socialpoint.agents.persistence import save_memory
-from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of, with_last_stage
+from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
 from socialpoint.curriculum import PRESENCE_POINTING, PRESENCE_VALUES, Control, stage
 from socialpoint.develop.evaluation import evaluate, training_metrics
@@ -25,6 +24,7 @@ from socialpoint.develop.training import (
     DevelopConfig,
     TrainingResult,
     camera_image,
+    held_at_stage,
     make_env,
     object_names,
     seeds,
@@ -99,13 +99,7 @@ def held_at_stage_3(doc: dict[str, Any]) -> dict[str, Any]:
     put back and its ``last_stage`` 3, so that it acts as the robot it was in stage 3 (the
     rest of its state — memory, values, generator — as saved). Other documents unchanged.
     The input is not changed."""
-    if doc.get("policy") != "developmental":
-        return doc
-    out = copy.deepcopy(doc)
-    out["params"] = with_last_stage("developmental", out["params"], 3)
-    staging = out["state"]["staging"]
-    staging["lifted"] = staging["lifted"][:2]
-    return out
+    return held_at_stage(doc, 3, last_stage=3)
 
 
 def stage3_requester(training: TrainingResult, agent: str | None = None) -> dict[str, Any] | None:

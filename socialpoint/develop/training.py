@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
+from copy import deepcopy
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -627,12 +628,38 @@ class TrainingResult:
         return agent_document(policy, name=name, params=params, context=self.contexts[a], meta=meta)
 
 
-def checkpoint(policy: Any, name: str, params: Mapping[str, Any], context: PolicyContext) -> Checkpoint:
-    """The robot as it is now."""
+def checkpoint(policy: Any, name: str, params: Mapping[str, Any], context: PolicyContext, *,
+               ended: int | None = None) -> Checkpoint:
+    """The robot as it is now; with ``ended``, the robot at the end of stage ``ended``.
+
+    A constraint lifts inside the robot's step, before the choice of the step's action, and
+    the checkpoint is taken after that action: a developmental robot's document is then
+    held at stage ``ended`` (the lift put back), so that it is the robot of that stage — its
+    memory as the stage ended, its generator one choice further on. Other policies' documents
+    are as they are.
+    """
     memory = memory_of(policy)
-    return Checkpoint(memory=None if memory is None else memory_to_dict(memory),
-                      agent=(agent_document(policy, name=name, params=params, context=context)
-                             if can_save(policy) else None))
+    doc = (agent_document(policy, name=name, params=params, context=context)
+           if can_save(policy) else None)
+    if ended is not None and doc is not None:
+        doc = held_at_stage(doc, ended, copy=False)
+    return Checkpoint(memory=None if memory is None else memory_to_dict(memory), agent=doc)
+
+
+def held_at_stage(doc: dict[str, Any], stage_: int, *, last_stage: int | None = None,
+                  copy: bool = True) -> dict[str, Any]:
+    """A developmental robot's agent document held at stage ``stage_``: the lifts after its
+    first ``stage_ - 1`` put back (and, given, its ``last_stage``), the rest of its state as
+    saved. Other documents unchanged. ``copy`` False changes ``doc`` itself (one just made).
+    """
+    if doc.get("policy") != "developmental":
+        return doc
+    out = deepcopy(doc) if copy else doc
+    if last_stage is not None:
+        out["params"] = with_last_stage("developmental", out["params"], last_stage)
+    staging = out["state"]["staging"]
+    staging["lifted"] = staging["lifted"][:stage_ - 1]
+    return out
 
 
 def make_policies(cfg: DevelopConfig, env: SocialPointEnv) -> dict[str, Any]:
@@ -759,7 +786,7 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
                 if constraints_of(p) != constrained[a]:
                     constrained[a] = constraints_of(p)
                     ended = stage_of(p) - 1
-                    checkpoints[a][ended] = checkpoint(p, *seats[a], contexts[a])
+                    checkpoints[a][ended] = checkpoint(p, *seats[a], contexts[a], ended=ended)
                     changed |= a == student_id
             if changed:
                 break                         # the experimenter changes the scene

@@ -171,3 +171,18 @@ def test_a_control_takes_its_ingredient_from_every_human_at_the_table():
     assert [h.p_help for h in cfg.other_humans] == [1.0]          # the run keeps hers
     four = DevelopConfig(stages=4, humans=2, other_humans=(HumanProfile(p_help=1.0),))
     assert four.control().other_humans == four.other_humans      # a change of stages only
+
+
+def test_a_stage_end_checkpoint_is_the_robot_of_that_stage():
+    """A lift comes inside the robot's step, before its choice, and the checkpoint after
+    the step's action: the stage-1 checkpoint is held at stage 1 (before, it was already a
+    stage-2 robot, 'vision' lifted), its memory as the stage ended."""
+    from socialpoint.agents.agent_file import restore_agent
+
+    t = train(DevelopConfig(seed=7, steps=420, world="ideal"))
+    assert [n for n, _ in t.lifts] == ["vision"]
+    ck = t.checkpoints[t.student][1]
+    robot = restore_agent(ck.agent).policy
+    assert robot.staging.stage == 1 and "vision" in robot.staging.constrained
+    assert robot.staging.cfg.last_stage == t.agent.staging.cfg.last_stage   # params as they were
+    assert t.agent.staging.stage == 2
