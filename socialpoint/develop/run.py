@@ -17,7 +17,7 @@ from socialpoint.agents.agent_file import SavedAgent, load_agent, read_agent_doc
 from socialpoint.agents.persistence import save_memory
 from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
-from socialpoint.curriculum import PRESENCE_POINTING, PRESENCE_VALUES, Control, stage
+from socialpoint.curriculum import CURRICULUM, PRESENCE_POINTING, PRESENCE_VALUES, Control, stage
 from socialpoint.develop.evaluation import evaluate, training_metrics
 from socialpoint.develop.report import presence_png, schema_tables, teaching_png, write_gif
 from socialpoint.develop.training import (
@@ -38,6 +38,19 @@ from socialpoint.world.config import HumanConfig, Placement
 AGENT_FILE = "agent.json"
 #: The saved stage-3 robot that asked in ``giving_success_robot_requester`` (stage-4 runs).
 REQUESTER_FILE = "requester.json"
+
+
+def develop_outputs() -> tuple[str, ...]:
+    """Every file a ``develop`` run may write in its ``--out`` (some only at some stages or
+    settings): a fresh run removes those an earlier run left, so that no file beside its
+    report is another run's."""
+    most = max(len(s.controls) for s in CURRICULUM)
+    labels = [("control" if i == 0 else f"control_{i + 1}") for i in range(most)]
+    labels.append("always_present")
+    return ("report.json", AGENT_FILE, "memory.json", REQUESTER_FILE, "schema_growth.png",
+            "teaching.png", "presence.png", "visual_fields.png", "schemas.txt", "episodes.gif",
+            *(f"agent_{label}.json" for label in labels),
+            *(f"memory_{label}.json" for label in labels))
 
 
 @dataclass
@@ -362,6 +375,11 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
 
     if not resume:
         partial.check_fresh(out)
+        stale = [name for name in develop_outputs() if (out / name).is_file()]
+        for name in stale:                  # an earlier run's: none may stay beside this one's
+            (out / name).unlink()
+        if stale:
+            echo(f"{out}: removed {len(stale)} files of an earlier run ({', '.join(stale)})")
 
     t0 = time.perf_counter()
     runs = [("main", cfg)]
@@ -540,9 +558,12 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
     asker = None
     if requester is not None:
         asker = _held_requester(requester)        # a bad file is named first
-        if int(saved.meta.get("develop", {}).get("stages", 0)) < 4:
-            raise ValueError(f"--requester needs a robot developed to stage 4 (giving); this "
-                             f"one was developed to stage {saved.meta.get('develop', {}).get('stages')}")
+        developed = saved.meta.get("develop", {}).get("stages", 0)
+        measured = saved.meta.get("measure_stages") or 0     # a control, measured on more
+        if max(int(developed), int(measured)) < 4:
+            raise ValueError(f"--requester needs a robot developed to stage 4 (giving), or a "
+                             f"control measured on it; this one was developed to stage "
+                             f"{developed}")
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()
     report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker)

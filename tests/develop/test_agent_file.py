@@ -172,6 +172,17 @@ def test_evaluate_with_a_requester_that_cannot_be_loaded_exits_2_naming_it(outco
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "needs a robot developed to stage 4" in proc.stderr, proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+    # but a stage-4 run's control (developed to stage 3, measured on 4) is asked as its run
+    # asked it (before, refused: its giving_success_robot_requester_control not reproducible)
+    from socialpoint.develop.run import run_evaluate
+
+    control = dict(outcome.agent_document)
+    control["meta"] = {**control["meta"], "measure_stages": 4}
+    ctl = tmp_path / "control.json"
+    ctl.write_text(json.dumps(control))
+    report = run_evaluate(ctl, tmp_path / "ev_ctl", seed=1, trials=1, requester=good,
+                          echo=lambda _: None)
+    assert report["giving_success_robot_requester"] is not None
 
 
 def test_an_agent_without_a_development_cannot_be_evaluated(outcome):

@@ -108,3 +108,21 @@ def test_a_stage_3_run_resumed_after_its_development_gives_the_same_files(tmp_pa
     report = json.loads((whole / "report.json").read_text())
     assert report["stage_lifted_at_step"].get("stage_3") is not None
     _same_outputs(out, whole)
+
+
+def test_a_fresh_run_leaves_no_file_of_an_earlier_run_beside_its_report(tmp_path):
+    """A stage-3 run into a directory a stage-4 run wrote: its requester.json and
+    episodes.gif were left beside the new report (README sends requester.json to evaluate);
+    now every output name of an earlier run is removed first, and other files are kept."""
+    from socialpoint.develop import DevelopConfig
+
+    for name in ("requester.json", "episodes.gif", "agent_control_2.json", "presence.png"):
+        (tmp_path / name).write_text("an earlier run's")
+    (tmp_path / "notes.txt").write_text("mine")
+    said = []
+    run_module.run_develop(DevelopConfig(steps=12, eval_trials=1), tmp_path, progress=False,
+                           video=False, echo=said.append)
+    assert not any((tmp_path / n).exists() for n in ("requester.json", "episodes.gif",
+                                                     "agent_control_2.json", "presence.png"))
+    assert (tmp_path / "notes.txt").read_text() == "mine" and (tmp_path / "report.json").is_file()
+    assert "removed 4 files of an earlier run" in said[0]
