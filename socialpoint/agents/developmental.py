@@ -873,6 +873,12 @@ class DevelopmentalAgent(SocialValues):
             if near:
                 del self._near[k]
 
+    def reach_plane(self, f: int) -> bool | None:
+        """Whether reaching into visual field ``f`` is a reach into the raised plane (a
+        point, beyond the table plane), False for the table plane, None if it cannot reach
+        there yet (its own proprioception: :meth:`_reach_plane`)."""
+        return self._reach_plane(f)
+
     def _reach_plane(self, f: int) -> bool | None:
         """Whether reaching into visual field ``f`` uses the lift joint: the robot's own
         proprioception of the motor field its motor-vision map resolves ``f`` to (the table

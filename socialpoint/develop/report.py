@@ -16,6 +16,8 @@ import numpy as np  # noqa: E402
 
 from socialpoint.agents.actions import MotorAction, TargetAction  # noqa: E402
 from socialpoint.agents.conditions import condition_sort_key  # noqa: E402
+from socialpoint.agents.developmental import subject_key  # noqa: E402
+from socialpoint.agents.perception import PRESENCE_CONDITION_KINDS  # noqa: E402
 from socialpoint.agents.persistence import memory_from_dict  # noqa: E402
 from socialpoint.agents.planning import plan  # noqa: E402
 from socialpoint.agents.schema import Schema  # noqa: E402
@@ -144,15 +146,18 @@ def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
             None if snap1 is None else _pick(motor_schemas(snap1), lambda s: (-s.id,)))
     snap2 = memory_at_end_of(2)
     early = snap2 if snap2 is not None else mem
-    section("B. Motor vision mapping (memory at the end of stage 2)", _pick(
+    section("B. Motor vision mapping (memory at the end of stage 2)" if snap2 is not None
+            else "B. Motor vision mapping (stage 2 not ended: memory at the end of training)", _pick(
         motor_schemas(early), lambda s: (max((p.probability for p in s.post
                                               if p.condition.kind == "effector"), default=0),
                                          -s.id)))
     specific = mem.specific_schemas()
     # reaches for an object in a field (stage 3's contexts; stage 4's name the finger and
     # the other's hand too, and are left to the memory's own tables)
+    # (a robot that sees who is there keeps them in the context: those are reaches too)
     targets = [s for s in specific if isinstance(s.action, TargetAction) and s.pre
-               and all(c.kind == "object" for c in s.pre)]
+               and all(c.kind == "object" or c.kind in PRESENCE_CONDITION_KINDS for c in s.pre)
+               and any(c.kind == "object" for c in s.pre)]
     touching = [s for s in targets if s.reward_probability > 0 and s.counter_example_of is None]
     section("C. Touching an object", _pick(touching, lambda s: (s.reward_probability,
                                                                  s.activations, -s.id)))
@@ -162,16 +167,32 @@ def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
         s.activations, s.reward_probability, -s.id)))
     counters = [s for s in targets if s.counter_example_of is not None]
 
-    def chain_value(s: Schema) -> float:
-        c = next(c for c in sorted(s.pre, key=condition_sort_key) if c.kind == "object")
-        return agent.target_value(str(c.args[0]), int(c.args[1]))
+    def reached(s: Schema) -> Any:           # the object condition of its context
+        return next(c for c in sorted(s.pre, key=condition_sort_key) if c.kind == "object")
 
-    def fetched(s: Schema) -> bool:          # no reward on the spot, an object came near
+    def key_of(s: Schema) -> str:            # its kind, and who is there (subject_key)
+        presence = frozenset(c for c in s.pre if c.kind in PRESENCE_CONDITION_KINDS)
+        return subject_key(str(reached(s).args[0]), presence)
+
+    def chain_value(s: Schema) -> float:
+        return agent.target_value(key_of(s), int(reached(s).args[1]))
+
+    def fetched(s: Schema) -> bool:          # no reward on the spot, the same kind came near
+        kind = reached(s).args[0]
         return s.reward_probability == 0 and any(
             p.condition.kind == "object" and p.condition not in s.pre and p.probability >= 0.5
-            for p in s.post)
+            and p.condition.args[0] == kind for p in s.post)
 
-    pool = [s for s in counters if fetched(s)] or counters
+    def pointed(s: Schema) -> bool:          # a reach into the raised plane (a point)
+        plane = getattr(agent, "reach_plane", None)
+        return plane is not None and plane(int(reached(s).args[1])) is True
+
+    def attended(s: Schema) -> bool:         # fetched only while someone attends
+        return not any(c.kind in PRESENCE_CONDITION_KINDS for c in s.pre) or any(
+            c.kind == "attending" for c in s.pre)
+
+    pool = ([s for s in counters if fetched(s) and pointed(s) and attended(s)]
+            or [s for s in counters if fetched(s)] or counters)
     best = _pick(pool, lambda s: (s.activations, round(chain_value(s), 3), -s.id))
     section("D. Counter-example of the generalised schema (pointing plane)", best,
             "The general touch schema failed here: no touch. What follows instead is the "
@@ -186,8 +207,9 @@ def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
         parts.append(f"Value of the counter-example's action (discounted, chained): "
                      f"{chain_value(best):.2f}; its reward on the spot: "
                      f"{best.reward_probability:.2f}.\n")
+        presence = frozenset(c for c in best.pre if c.kind in PRESENCE_CONDITION_KINDS)
         for p in outcomes[:2]:
-            kind, f = str(p.condition.args[0]), int(p.condition.args[1])
+            kind, f = subject_key(str(p.condition.args[0]), presence), int(p.condition.args[1])
             pre, act = agent.reach_context(kind, f)
             nxt = mem.find(pre, act)
             parts.append(f"then, with p={p.probability:.2f}: {p.condition} -> reach it, "

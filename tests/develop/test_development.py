@@ -217,3 +217,22 @@ def test_develop_at_stage_7_writes_each_controls_robot(tmp_path):
     for key in ("speech_requests_control", "give_comprehension_control",
                 "give_comprehension_named_first_control"):
         assert key in report, key
+
+
+@pytest.mark.slow
+def test_the_tables_counter_example_is_a_point_answered_by_a_fetch(helpful):
+    """§V's table D: a reach into the raised plane (a point) whose outcome is the same kind
+    of object come near (a fetch), not a table-plane reach after which another kind turned
+    up (a review found schema 374: block 250, a planar pose, -> ball 259)."""
+    import re
+
+    from socialpoint.develop.report import schema_tables
+
+    text = schema_tables(helpful.training)
+    d = text[text.index("## D."):text.index("## E.")]
+    row = next(line for line in d.splitlines() if line.startswith("Object "))
+    m = re.match(r"Object (\w+) in field (\d+)\s*\| Target action", row)
+    assert m is not None, row
+    assert helpful.agent.reach_plane(int(m.group(2))) is True
+    came = [(k, float(p)) for k, p in re.findall(r"\| Object (\w+) in field \d+ \(p=([0-9.]+)", d)]
+    assert any(k == m.group(1) and p >= 0.5 for k, p in came), came
