@@ -65,20 +65,23 @@ class Timeline(Sequence[dict[str, Any]]):
             self.append(row)
 
     def _start(self, row: Mapping[str, Any]) -> None:
-        self._keys = tuple(row)
-        for key, value in row.items():
+        codes = []
+        for key, value in row.items():              # checked whole before any is kept
             code = _code_of(value)
+            if code is None:
+                raise TypeError(f"timeline value {key!r} must be a bool, int, float or str, "
+                                f"got {value!r}")
+            codes.append(code)
+        self._keys = tuple(row)
+        for code in codes:
             if code == "H":
                 self._columns.append(array("H"))
                 self._words.append([])
                 self._codes.append({})
-            elif code is not None:
+            else:
                 self._columns.append(array(code))
                 self._words.append(None)
                 self._codes.append(None)
-            else:
-                raise TypeError(f"timeline value {key!r} must be a bool, int, float or str, "
-                                f"got {value!r}")
 
     def append(self, row: Mapping[str, Any]) -> None:
         """Add one row.

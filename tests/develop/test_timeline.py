@@ -47,6 +47,12 @@ def test_a_row_that_does_not_fit_is_refused_whole():
     assert len(t) == 2 and list(t) == _rows(2)    # nothing half-appended
     t.append({k: v for k, v in reversed(list(_rows(3)[2].items()))})   # any key order
     assert t[2] == _rows(3)[2]
+    # a refused first row leaves an empty timeline that takes the next good one
+    fresh = Timeline()
+    with pytest.raises(TypeError, match="'b' must be a bool"):
+        fresh.append({"a": 1, "b": None})
+    fresh.append({"a": 2, "c": "x"})
+    assert list(fresh) == [{"a": 2, "c": "x"}]
 
 
 def test_it_is_far_smaller_than_a_list_of_dicts():
