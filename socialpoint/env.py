@@ -360,13 +360,9 @@ class SocialPointEnv(ParallelEnv):
                 ``Placement("far", robot=0, reachable_by=1)``). Other keys are
                 ignored with a warning.
         """
-        if seed is not None:
-            if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
-                raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-            self._root = np.random.SeedSequence(int(seed))
-        elif self._root is None:
-            self._root = np.random.SeedSequence()
-        (episode,) = self._root.spawn(1)
+        if seed is not None and (not isinstance(seed, int | np.integer) or isinstance(seed, bool)
+                                 or seed < 0):
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"options must be a dict (e.g. {{'layout': ..., 'human': ...}}), "
                             f"got {options!r}")
@@ -384,6 +380,13 @@ class SocialPointEnv(ParallelEnv):
             raise TypeError(f"options['layout'] must be a dict of object name -> place, got {layout!r}")
         if options:
             gymnasium.logger.warn(f"reset() ignores unknown options {sorted(options)}")
+        # every argument checked before the seed tree moves: a refused reset changes nothing
+        self.world.check_episode(human=human, layout=layout)
+        if seed is not None:
+            self._root = np.random.SeedSequence(int(seed))
+        elif self._root is None:
+            self._root = np.random.SeedSequence()
+        (episode,) = self._root.spawn(1)
         self.agents = []                         # until the new episode is built
         self.world.reset(episode, human=human, layout=layout)
         self.agents = list(self.possible_agents)

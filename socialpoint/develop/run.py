@@ -295,7 +295,8 @@ def record_episodes(agent: Any, cfg: DevelopConfig, *, episodes: int = 3,
 
     def grab(w: Any) -> None:
         img = w.camera_image(index)
-        dets = w.detect(index, image=img)
+        dets = w.detect(index, image=img, noisy=False)   # (drawing no noise: a picture
+        # must not change the episode it shows)
         cam = draw_detections(_fields_overlay(img, agent), dets)
         cam = cv2.resize(cam, view, interpolation=cv2.INTER_AREA)
         side = w.side_view(index, view)

@@ -396,6 +396,9 @@ class HumanConfig:
         if not isinstance(self.say_first, tuple) or not all(
                 isinstance(m, str) and m for m in self.say_first):
             raise ValueError(f"say_first must be a tuple of meanings, got {self.say_first!r}")
+        if len(self.say_first) > 2:             # a human says at most two words a step
+            raise ValueError(f"say_first says at most two words (a two-word request), got "
+                             f"{self.say_first!r}")
         if self.say_first and not self.speak:
             raise ValueError(f"say_first {self.say_first!r} needs speak = true")
         for m in self.say_first:

@@ -92,26 +92,20 @@ class World:
         self._touch_bits = [np.zeros(4, np.int8) for _ in self.arms]
         # the bodies each finger touched this step, in the order it first felt them
         self._touched: list[dict[int, None]] = [{} for _ in self.arms]
+        self._pointing_tolerance = cfg.human.pointing_tolerance_deg
         self._detection_noise: list[DetectionNoise | None] = [None for _ in self.arms]
         self.built = False
 
     # -- episode ------------------------------------------------------------------
 
-    def reset(self, seed_sequence: np.random.SeedSequence, *,
-              human: HumanConfig | Sequence[HumanConfig] | None = None,
-              layout: Mapping[str, str | Placement] | None = None) -> None:
-        """Rebuild the scene from scratch and place the objects for a new episode (unbuilt
-        until it is done: a reset that fails leaves no half-built episode to step).
+    def check_episode(self, *, human: HumanConfig | Sequence[HumanConfig] | None = None,
+                      layout: Mapping[str, str | Placement] | None = None
+                      ) -> tuple[list[HumanConfig], dict[str, str | Placement]]:
+        """The episode's human profiles (one per human) and layout, checked: what
+        :meth:`reset` takes, refused before anything of the episode is drawn or built.
 
-        Args:
-            seed_sequence: The episode's seed.
-            human: Behaviour of the humans for this episode: one profile for all, or one
-                per human (default: the config's).
-            layout: Where to put named objects: ``"in_reach"`` (of robot 0),
-                ``"far"`` (beyond robot 0's reach, in its pointing band), ``"off"``
-                (not on the table this episode) or a :class:`Placement` (in reach of /
-                far for any robot, optionally where another robot can push it);
-                unnamed objects are placed at random.
+        Raises:
+            ValueError: A profile or layout entry that does not fit this table, named.
         """
         if human is None or isinstance(human, HumanConfig):
             profiles = [human or self.cfg.human] * self.cfg.humans
@@ -139,6 +133,31 @@ class World:
             elif where not in ("in_reach", "far", "off"):
                 raise ValueError(f"layout for {name!r} must be 'in_reach', 'far', 'off' or a "
                                  f"Placement, got {where!r}")
+        return profiles, layout
+
+    def reset(self, seed_sequence: np.random.SeedSequence, *,
+              human: HumanConfig | Sequence[HumanConfig] | None = None,
+              layout: Mapping[str, str | Placement] | None = None) -> None:
+        """Rebuild the scene from scratch and place the objects for a new episode (unbuilt
+        until it is done: a reset that fails leaves no half-built episode to step).
+
+        Args:
+            seed_sequence: The episode's seed.
+            human: Behaviour of the humans for this episode: one profile for all, or one
+                per human (default: the config's).
+            layout: Where to put named objects: ``"in_reach"`` (of robot 0),
+                ``"far"`` (beyond robot 0's reach, in its pointing band), ``"off"``
+                (not on the table this episode) or a :class:`Placement` (in reach of /
+                far for any robot, optionally where another robot can push it);
+                unnamed objects are placed at random.
+        """
+        profiles, layout = self.check_episode(human=human, layout=layout)
+        for bits, bodies in zip(self._touch_bits, self._touched, strict=True):
+            bits[:] = 0                  # nothing is felt before the episode's first step
+            bodies.clear()               # (before, the last episode's last touch was)
+        # the observer of infos' pointing_at judges as the episode's caregiver does
+        self._pointing_tolerance = (profiles[0] if profiles else self.cfg.human
+                                    ).pointing_tolerance_deg
         scenario_seq, *human_seqs = seed_sequence.spawn(1 + self.cfg.humans)
         (noise_seq,) = seed_sequence.spawn(1)      # after the others: their streams stay
         actuator_s, dynamics_s, camera_s, caregiver_s = noise_seq.spawn(4)
@@ -494,9 +513,10 @@ class World:
                                      view=cam.view, projection=cam.projection)
 
     def detect(self, robot: int, entities: list[Entity] | None = None,
-               image: np.ndarray | None = None) -> list[Detection]:
+               image: np.ndarray | None = None, *, noisy: bool = True) -> list[Detection]:
         """Detections of robot ``robot``'s camera with the configured backend, through the
-        camera's detection noise when the world is noisy (each call draws from it)."""
+        camera's detection noise when the world is noisy (each call draws from it; with
+        ``noisy`` False — a picture, not the robot's look — nothing is drawn)."""
         if isinstance(self.vision, RenderVision):
             if image is None:
                 image = self.camera_image(robot)
@@ -504,7 +524,7 @@ class World:
         else:
             dets = self.vision.detect(self.cameras[robot],
                                       self.entities() if entities is None else entities, robot)
-        noise = self._detection_noise[robot]
+        noise = self._detection_noise[robot] if noisy else None
         return dets if noise is None else noise.apply(dets)
 
     def touching(self, robot: int) -> tuple[np.ndarray, list[str]]:
@@ -523,7 +543,7 @@ class World:
 
     def pointing_at(self, robot: int) -> str | None:
         """Ground truth for evaluation: what a human observer judges robot ``robot`` points at."""
-        obj = judge_pointing(self, robot, tolerance_deg=self.cfg.human.pointing_tolerance_deg)
+        obj = judge_pointing(self, robot, tolerance_deg=self._pointing_tolerance)
         return None if obj is None else obj.name
 
     def object_dynamics(self) -> dict[str, dict[str, float]]:

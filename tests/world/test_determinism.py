@@ -6,6 +6,7 @@ PettingZoo's ``parallel_seed_test`` before 1.27 compares one step only.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 
 def _rollout(make_env, seed: int, steps: int, **table):
@@ -90,3 +91,43 @@ def test_skipping_impossible_touch_queries_changes_nothing(make_env, monkeypatch
         assert _same(x, y), f"skipping touch queries changed step {t}"
     touches = sum(step[1][a] > 0 for step in skipping[1:] for a in step[1])
     assert touches >= 10                        # there was touching to get wrong
+
+
+def test_an_episode_is_its_seed_whatever_came_before_it():
+    """An episode that ended on a touch left its touch in the next reset's observation
+    and infos (so an episode's bytes depended on the one before it); and a refused reset
+    moved the seed tree all the same."""
+    import hashlib
+
+    import socialpoint
+
+    def digest(obs, infos) -> str:
+        h = hashlib.sha256()
+        for a in sorted(obs):
+            for k in sorted(obs[a]):
+                h.update(k.encode() + obs[a][k].tobytes())
+            h.update(repr(infos[a]["touching_objects"]).encode())
+        return h.hexdigest()
+
+    fresh = socialpoint.parallel_env(robots=1, humans=1, noise="ideal", max_cycles=12)
+    first = digest(*fresh.reset(seed=7))
+    fresh.close()
+    env = socialpoint.parallel_env(robots=1, humans=1, noise="ideal", max_cycles=12)
+    ended_on_touch = False
+    for s in range(60):
+        env.reset(seed=100 + s)
+        rng = np.random.Generator(np.random.PCG64(s))
+        while env.agents:
+            obs, *_ = env.step({"arm_0": rng.integers(env.action_space("arm_0").nvec)})
+        if obs["arm_0"]["touch"].any():
+            ended_on_touch = True
+            break
+    assert ended_on_touch
+    assert digest(*env.reset(seed=7)) == first
+    # a refused reset changes nothing: the next reset() goes on from seed 7's tree
+    after = digest(*env.reset())
+    env.reset(seed=7)
+    with pytest.raises(ValueError, match="layout names unknown object 'nope'"):
+        env.reset(options={"layout": {"nope": "off"}})
+    assert digest(*env.reset()) == after
+    env.close()

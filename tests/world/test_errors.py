@@ -266,3 +266,9 @@ def test_a_spoken_probe_must_say_meanings_the_vocabulary_has():
     with pytest.raises(ValueError, match="say_first meaning 'balls' is not an object kind"):
         HumanConfig(present=False, fetch=False, speak=True, say_first=("balls",))
     HumanConfig(present=False, fetch=False, speak=True, say_first=("request", "ball"))
+
+
+def test_a_spoken_probe_says_at_most_two_words():
+    """The env keeps two heard slots per human: a third word was dropped silently."""
+    with pytest.raises(ValueError, match="say_first says at most two words"):
+        HumanConfig(present=False, fetch=False, speak=True, say_first=("request", "ball", "block"))

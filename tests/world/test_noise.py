@@ -493,3 +493,38 @@ def test_cli_world_flag(tmp_path, capsys):
         assert main([command, "--world", "paper", "--out", str(tmp_path / command)]) == 2
         assert "paper" in capsys.readouterr().err
         assert not (tmp_path / command).exists()
+
+
+def test_a_picture_of_what_a_robot_sees_draws_no_noise():
+    """The episodes GIF draws the robot's detections mid-step: drawn with noise, each
+    picture moved the camera's generator and the recorded episode played out otherwise."""
+    env = socialpoint.parallel_env(robots=1, humans=1, **SMALL)
+    env.reset(seed=3)
+    world = env.world
+    state = world._detection_noise[0].rng.bit_generator.state
+    world.detect(0, noisy=False)
+    assert world._detection_noise[0].rng.bit_generator.state == state
+    world.detect(0)
+    assert world._detection_noise[0].rng.bit_generator.state != state
+    env.close()
+
+
+def test_infos_pointing_at_judges_as_the_episodes_caregiver_does(monkeypatch):
+    """The observer behind infos' pointing_at takes the episode's own tolerance (it took the
+    constructor's while the humans judged with the episode's)."""
+    from socialpoint.world import world as world_module
+
+    seen = []
+    real = world_module.judge_pointing
+
+    def spy(world, robot, *, tolerance_deg):
+        seen.append(tolerance_deg)
+        return real(world, robot, tolerance_deg=tolerance_deg)
+
+    monkeypatch.setattr(world_module, "judge_pointing", spy)
+    env = socialpoint.parallel_env(robots=1, humans=1, noise="ideal", **SMALL)
+    env.reset(seed=3, options={"human": HumanConfig(pointing_tolerance_deg=2.0)})
+    seen.clear()
+    env.world.pointing_at(0)
+    assert seen == [2.0]
+    env.close()
