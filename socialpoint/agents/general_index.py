@@ -257,21 +257,26 @@ class GeneralIndex:
         order, vals = s._var_order, key[1]
         cache = self._ground_cache
         canon = self._canon
-        # grounded parts are shared by general schemas with the same patterns
-        gk = ("pre", s.pre, vals)
+        # grounded parts are shared by general schemas with the same patterns (and the same
+        # variables: the values are in this schema's variable order)
+        gk = ("pre", s.pre, order, vals)
         pre = cache.get(gk)
         if pre is None:
             b = dict(zip(order, vals, strict=True))
             pre = cache[gk] = frozenset(canon.setdefault(g, g) for g in (c.ground(b) for c in s.pre))
+        if len(pre) != len(s.pre):
+            return None      # two patterns on one condition: a scene the schema does not describe
         act = s.action
         if isinstance(act, TargetAction):
-            ak = ("action", act, vals)
+            ak = ("action", act, order, vals)
             got = cache.get(ak)
             if got is None:
                 b = dict(zip(order, vals, strict=True))
                 got = cache[ak] = TargetAction(
                     frozenset(canon.setdefault(g, g) for g in (c.ground(b) for c in act.conditions))
                 )
+            if len(got.conditions) != len(act.conditions):
+                return None
             act = got
         bk = ("binding", order, vals)
         fb = cache.get(bk)

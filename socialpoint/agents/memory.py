@@ -549,7 +549,10 @@ class SchemaMemory:
             if oid in self._gen:
                 # the goal binds what it can; the rest is bound from the
                 # observed pre-state (e.g. where the object was)
-                for b in match(self._mirror.goal_of[oid], goal):
+                general_goal = self._mirror.goal_of[oid]
+                for b in match(general_goal, goal):
+                    if frozenset(c.ground(b) for c in general_goal) != goal:
+                        continue                 # two patterns on one condition of the goal
                     for b2 in match(s.pre, pre_s, b) if s.variables - set(b) else [b]:
                         if s.variables - set(b2):
                             continue

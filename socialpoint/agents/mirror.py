@@ -41,6 +41,15 @@ def world_change(
     return frozenset(c for c in post if c.kind in WORLD_KINDS and c not in pre_s)
 
 
+
+def goal_fits(general: frozenset[Condition], ground: frozenset[Condition]) -> bool:
+    """Whether a general goal, under some binding of its variables, is the ground goal
+    itself — condition for condition (two patterns grounding to one condition would
+    describe a smaller goal: {block $x, block 9} is not {block 9, ball 3})."""
+    if len(general) != len(ground):
+        return False
+    return any(frozenset(c.ground(b) for c in general) == ground for b in match(general, ground))
+
 class MirrorIndex:
     """Perceptual schemas (by condition), every schema's goal, and the links.
 
@@ -120,7 +129,7 @@ class MirrorIndex:
         else:
             if s.is_general:
                 for pgoal, pids in self._percept_by_goal.items():
-                    if len(pgoal) == len(goal) and match(goal, pgoal):
+                    if goal_fits(goal, pgoal):
                         for pid in pids:
                             self._link(pid, s.id)
             else:
@@ -138,7 +147,7 @@ class MirrorIndex:
         out = sorted(i for i in self._own_by_goal.get(goal, ()) if i not in self._general)
         for gid in sorted(self._general):
             g = self.goal_of.get(gid, _EMPTY)
-            if g and len(g) == len(goal) and match(g, goal):
+            if g and goal_fits(g, goal):
                 out.append(gid)
         return out
 

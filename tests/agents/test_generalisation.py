@@ -333,3 +333,41 @@ def test_a_restored_memory_generalises_on_as_the_saved_one_would(seed):
     later = _stream(seed + 1000, 150)
     assert _replay(m, later) == _replay(back, later)
     assert memory_to_dict(m) == memory_to_dict(back)
+
+
+def test_a_general_schema_applies_only_where_every_pattern_is_its_own_condition():
+    """{block $x, block 7} with $x = 7 is {block 7}: a smaller scene than the schema
+    describes. It applied there (used, planned with, and never overridden by the specific
+    schema recorded in that exact context); now it does not."""
+    from socialpoint.agents import SchemaMemory, TargetAction, effector, obj, touching
+
+    m = SchemaMemory()
+    for f in (3, 4, 5):
+        m.record([obj("block", f), obj("block", 7)], TargetAction({effector(f)}),
+                 [obj("block", f), obj("block", 7), effector(f), touching("front")], reward=1.0)
+    (g,) = m.generalise()
+    assert [mt.schema.id for mt in m.applicable([obj("block", 9), obj("block", 7)])] == [g.id]
+    one = [obj("block", 7)]
+    assert m.applicable(one) == [] and m.plan(one, to_reward=True) is None
+    assert m.best_for_goal(one, [touching()]) is None
+
+
+def test_general_schemas_with_other_variables_are_grounded_each_under_its_own():
+    """Two general schemas with the same pre patterns but other action variables shared a
+    grounding cache key: the second got the first's grounding."""
+    from socialpoint.agents import SchemaMemory, TargetAction, Var, effector, obj
+    from socialpoint.agents.schema import Origin, PostConditionStats, Schema
+
+    x, y, a = Var("x"), Var("y"), Var("a")
+
+    def general(i, act_var):
+        return Schema(id=i, pre=frozenset({obj("block", x)}), action=TargetAction({effector(act_var)}),
+                      post=(PostConditionStats(effector(act_var), 1, 1),), activations=1,
+                      origin=Origin.GENERALISED)
+
+    m = SchemaMemory()
+    m.restore([general(0, y), general(1, a)])
+    st = [obj("block", 3), obj("block", 5)]
+    m.general_matches(st, schema_ids=[0], binding={"y": 5})
+    for mt in m.general_matches(st, schema_ids=[1], binding={"a": 3}):
+        assert mt.pre == frozenset({obj("block", mt.binding["x"])}), (dict(mt.binding), mt.pre)

@@ -135,3 +135,19 @@ def test_links_kept_by_schema_agree_with_the_links_after_goals_come_and_go():
     for s in schemas:
         partners = sorted({o if p == s.id else p for p, o in links if s.id in (p, o)})
         assert [x.id for x in m.linked_schemas(s.id)] == partners
+
+
+def test_a_general_goal_links_only_to_a_goal_it_is_condition_for_condition():
+    """{block $x, block 9} grounds, with $x = 9, to {block 9}: not the observed goal
+    {block 9, ball 3}, though as long and matched by the patterns."""
+    from socialpoint.agents import SchemaMemory, TargetAction, effector, hand, obj
+
+    m = SchemaMemory()
+    for x in (1, 2, 3):
+        m.record([obj("ball", x)], TargetAction({effector(x)}),
+                 [obj("ball", x), obj("block", x), obj("block", 9), effector(x)])
+    (g,) = m.generalise()
+    pre, post = [hand(4), obj("block", 5), obj("ball", 6)], [hand(6), obj("block", 9), obj("ball", 3)]
+    m.record_observation(pre, post)
+    assert not any(own == g.id for _, own in m.mirror_links())
+    assert m.achieving_schemas(pre, post) == []
