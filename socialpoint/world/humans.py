@@ -547,7 +547,9 @@ class ScriptedHuman:
         arm = world.arms[robot]
         for obj in self._free_objects(world):
             pos = world.scene.position(obj)
-            if obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2]):
+            # (beyond the reach by the margin every other judgement of reach keeps)
+            if obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2],
+                                                                    margin=world.reach_margin):
                 return obj
         return None
 
