@@ -115,7 +115,13 @@ class World:
                                                            for h in profiles):
                 raise ValueError(f"human must be a HumanConfig or one per human "
                                  f"({self.cfg.humans}), got {human!r}")
+        arm = self.cfg.arm
         for h in profiles:
+            if h.drop_at[0] * arm.reach < arm.min_reach:      # fetched into the arm's reach
+                raise ValueError(f"drop_at {h.drop_at!r} puts a fetched object "
+                                 f"{h.drop_at[0] * arm.reach:.3f} m from the base, inside the "
+                                 f"{arm.min_reach:.3f} m the folded arm leaves unreachable "
+                                 f"(fraction >= {arm.min_reach / arm.reach:.3f})")
             if h.present_through is not None and h.present_through >= len(self.arms):
                 raise ValueError(f"present_through must be one of the {len(self.arms)} robots "
                                  f"(0-{len(self.arms) - 1}), got {h.present_through!r}")

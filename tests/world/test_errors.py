@@ -272,3 +272,13 @@ def test_a_spoken_probe_says_at_most_two_words():
     """The env keeps two heard slots per human: a third word was dropped silently."""
     with pytest.raises(ValueError, match="say_first says at most two words"):
         HumanConfig(present=False, fetch=False, speak=True, say_first=("request", "ball", "block"))
+
+
+def test_a_fetch_may_not_be_put_down_where_the_arm_cannot_reach():
+    """drop_at's fraction was checked from 0.1, but below min_reach / reach the object lands
+    in the folded arm's hole, out of reach: a "fetch into that robot's reach" that is not."""
+    env = socialpoint.parallel_env(robots=1, humans=1, noise="ideal")
+    with pytest.raises(ValueError, match=r"drop_at \(0.3, 0.0\) puts a fetched object 0.135 m"):
+        env.reset(seed=0, options={"human": HumanConfig(drop_at=(0.3, 0.0))})
+    env.reset(seed=0, options={"human": HumanConfig(drop_at=(0.6, 0.0))})
+    env.close()
