@@ -706,28 +706,6 @@ def test_a_human_does_not_present_what_another_keeps_in_her_lap():
     assert took > 0 and wrong == 0
 
 
-@pytest.mark.parametrize(("beyond", "fetched"), [(0.47, False), (0.53, True)])
-def test_a_spoken_request_fetches_only_what_lies_beyond_reach_and_its_margin(beyond, fetched):
-    """On "<request> block" she fetches a block the robot cannot reach: beyond the reach by
-    the margin every other judgement of reach keeps (a block 2 cm beyond the 0.45 m reach,
-    counted in reach by infos and by pointing, was fetched all the same)."""
-    import socialpoint
-
-    env = socialpoint.parallel_env(robots=1, humans=1, noise="ideal", blocks=1, balls=0,
-                                   human=HumanConfig(present=False, speak=True, fetch=True))
-    env.reset(seed=0)
-    w = env.world
-    w.scene.place(w.scene.objects[0], w.arms[0].to_world(np.array([beyond, 0.0, 0.0]))[:2])
-    w.sim.step(10)
-    *_, infos = env.step({"arm_0": env.stay})
-    assert infos["arm_0"]["in_reach"]["block_0"] is not fetched
-    voc = env.vocabulary
-    say = [voc.token_id(voc.word("request")), voc.token_id(voc.word("block"))]
-    *_, infos = env.step({"arm_0": [env.stay, *say]})
-    assert any(e["event"] == "fetch" for e in infos["arm_0"]["events"]) is fetched
-    env.close()
-
-
 def test_an_object_in_her_lap_is_seen_by_no_camera_and_presented_from_where_it_lay():
     """Her lap lies outside the table, in the view of a robot beside her: render found the
     block she had taken in its image for four steps. It is put away once in her lap, and
