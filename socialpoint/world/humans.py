@@ -79,9 +79,8 @@ REQUEST_STOP = 0.12
 #: How far (m) from where it should wait her hand may be, once arrived, before she holds it
 #: out again (the object moved while her hand was on its way).
 REAIM_DISTANCE = 0.01
-#: Height (m) of a taken object in the requester's lap, below the table top; once there it
-#: is put away beyond every camera (the lap lies outside the table, in the view of a robot
-#: beside her) until she takes it from her lap again, where it lay.
+#: Height (m) of a taken object in the requester's lap: below the table top, where no
+#: camera sees it (``World.entities`` skips objects below -0.2 m).
 LAP_HEIGHT = -0.3
 #: Where the body, head and hand of a human who is away are kept (m, world): beyond every
 #: camera's far plane.
@@ -129,9 +128,6 @@ class _Motion:
     carry: TableObject | None = None
     release: bool = False
     blocking: bool = True
-    #: On arrival the carried object is put away, out of every camera's view, until she
-    #: takes it from her lap again (:attr:`HumanState.lap`).
-    park: bool = False
 
 
 @dataclass
@@ -173,8 +169,6 @@ class HumanState:
     demonstration: _Demonstration | None = None
     asked: set[int] = field(default_factory=set)          # robots that said the request word this step
     kept: set[str] = field(default_factory=set)           # objects she took, in her lap
-    #: where each kept object lay in her lap when it was put away (m, world)
-    lap: dict[str, np.ndarray] = field(default_factory=dict)
 
     def objects(self) -> set[str]:
         """The objects that are hers now: in her hand or on its way to it (a fetch, a
@@ -532,9 +526,6 @@ class ScriptedHuman:
         """Carry ``obj`` to ``xy`` (with placement noise) and go home; returns where it is put."""
         noise = self.rng.normal(0.0, self.cfg.placement_noise, size=2)
         xy = np.asarray(xy, dtype=np.float64) + noise
-        spot = self.state.lap.pop(obj.name, None)
-        if spot is not None:                             # from her lap, where she put it
-            world.sim.move_body(obj.body, spot)
         self.state.kept.discard(obj.name)                # out of her lap: in her hand
         pos = world.scene.position(obj)
         above = np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])
@@ -723,8 +714,7 @@ class ScriptedHuman:
         st = self.state
         st.motions.append(_Motion(np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])))
         st.motions.append(_Motion(np.array([lap[0], lap[1], 0.10]), carry=req.obj))
-        st.motions.append(_Motion(np.array([lap[0], lap[1], LAP_HEIGHT + 0.03]), carry=req.obj,
-                                  park=True))
+        st.motions.append(_Motion(np.array([lap[0], lap[1], LAP_HEIGHT + 0.03]), carry=req.obj))
         # no release: she keeps it (kinematic, out of view) until she presents it again
         st.motions.append(_Motion(self.rest.copy(), blocking=False))
         return True
@@ -842,7 +832,4 @@ class ScriptedHuman:
                 if m.carry is not None and m.release:
                     world.scene.place(m.carry, self.hand_pos[:2])
                     world.set_carried(m.carry, False)
-                elif m.carry is not None and m.park:      # her lap is in the view of the
-                    self.state.lap[m.carry.name] = world.scene.position(m.carry).copy()
-                    sim.move_body(m.carry.body, AWAY)     # robots beside her: put away
         sim.move_body(self.hand, self.hand_pos)

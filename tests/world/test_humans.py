@@ -704,36 +704,3 @@ def test_a_human_does_not_present_what_another_keeps_in_her_lap():
                     wrong += lap.pop(e["object"]) != e["human"]
     env.close()
     assert took > 0 and wrong == 0
-
-
-def test_an_object_in_her_lap_is_seen_by_no_camera_and_presented_from_where_it_lay():
-    """Her lap lies outside the table, in the view of a robot beside her: render found the
-    block she had taken in its image for four steps. It is put away once in her lap, and
-    taken from there again when she presents it."""
-    from socialpoint.contract import KINDS
-    from socialpoint.seating import seat_pose
-    from socialpoint.world.humans import _Motion
-
-    env = socialpoint.parallel_env(robots=4, humans=3, vision="render", noise="ideal",
-                                   camera_width=390, camera_height=290, blocks=1, balls=0,
-                                   seating=(0, 2, 5, 7, 1, 3, 6))
-    env.reset(seed=0)
-    w = env.world
-    h = w.humans[0]
-    block = w.scene.objects[0]
-    lap, _ = seat_pose(w.cfg.table, h.seat, 0.12)
-    w.set_carried(block, True)
-    h.state.kept.add(block.name)
-    w.sim.move_body(block.body, (lap[0], lap[1], -0.27))
-    h.hand_pos = np.array([lap[0], lap[1], -0.27])
-    h.state.motions.append(_Motion(np.array([lap[0], lap[1], -0.27]), carry=block, park=True))
-    obs, *_ = env.step({a: env.stay for a in env.agents})
-    assert w.scene.position(block)[2] < -10                       # put away
-    for a in env.agents:
-        kinds = {KINDS[int(k) - 1] for m, k in zip(obs[a]["det_mask"], obs[a]["det_kind"], strict=True) if m}
-        assert "block" not in kinds, a
-    spot = h.state.lap[block.name]
-    assert np.allclose(spot[:2], lap) and spot[2] < -0.2
-    h._pick_and_place(w, block, np.array([0.2, 0.0]))
-    assert block.name not in h.state.lap and np.allclose(w.scene.position(block), spot)
-    env.close()
