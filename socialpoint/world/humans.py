@@ -549,8 +549,8 @@ class ScriptedHuman:
             pos = world.scene.position(obj)
             # beyond the bare reach, on purpose: a helpful caregiver fetches what is asked
             # for in words where a finger at full stretch might just touch it, while
-            # pointing is judged with the margin (with the margin here too, seed 2602's
-            # robot never came to ask in words at stage 7)
+            # pointing is judged with the margin (judged with the margin here too, stage
+            # 6-7 training changes: tried and left out on 2026-12-24)
             if obj.kind == kind and pos[2] > 0 and not arm.in_reach(pos[:2]):
                 return obj
         return None
