@@ -51,11 +51,16 @@ def box_corners(centre: np.ndarray, size: tuple[float, float, float], yaw: float
     return np.asarray(centre, dtype=np.float64) + local @ rot.T
 
 
+def torso_box(centre: np.ndarray, heading: float) -> np.ndarray:
+    """The corners (shape (8, 3)) of the part above the table of a torso centred at
+    ``centre`` (:func:`body_centre`) facing ``heading`` (rad): what a camera can see of it."""
+    return box_corners(centre, (*TORSO_SIZE[:2], TORSO_SIZE[2] / 2), heading)
+
+
 def body_box(table: TableConfig, seat: int) -> np.ndarray:
-    """The corners (shape (8, 3)) of the part above the table of the torso of a human at
-    ``seat``: what a camera can see of it."""
+    """:func:`torso_box` of a human at ``seat``."""
     _, heading = seat_pose(table, seat, HUMAN_OUTSET)
-    return box_corners(body_centre(table, seat), (*TORSO_SIZE[:2], TORSO_SIZE[2] / 2), heading)
+    return torso_box(body_centre(table, seat), heading)
 
 
 def sees_body_at(table: TableConfig, camera: CameraConfig, robot_seat: int,
@@ -69,15 +74,12 @@ def sees_body_at(table: TableConfig, camera: CameraConfig, robot_seat: int,
     return centre_seen and cam.holds_whole(body_box(table, human_seat))
 
 
-def student_sees_caregiver(*, robots: int, humans: int, seats: int,
-                           seating: tuple[int, ...] | None, camera: tuple[int, int]) -> bool:
-    """:func:`sees_body_at` for the first robot (the student) and the first human (the
-    caregiver) of a table given as plain numbers (an experiment file's), on the default
-    table and a camera of ``camera`` (width, height) px."""
-    robot_seats, human_seats = table_seats(robots=robots, humans=humans, seats=seats,
-                                           seating=seating)
+def sees_body_from(*, seats: int, camera: tuple[int, int], robot_seat: int,
+                   human_seat: int) -> bool:
+    """:func:`sees_body_at` on the default table of ``seats`` seats given as plain numbers
+    (an experiment file's), through a camera of ``camera`` (width, height) px."""
     return sees_body_at(TableConfig(seats=seats), CameraConfig(width=camera[0], height=camera[1]),
-                        robot_seats[0], human_seats[0])
+                        robot_seat, human_seat)
 
 
 def table_seats(*, robots: int, humans: int, seats: int, seating: tuple[int, ...] | None = None
@@ -103,4 +105,4 @@ def seat_beside(robots: tuple[int, ...], humans: tuple[int, ...], seats: int, in
 
 
 __all__ = ["HUMAN_OUTSET", "TORSO_SIZE", "body_box", "body_centre", "box_corners", "seat_beside",
-           "seat_pose", "sees_body_at", "student_sees_caregiver", "table_seats"]
+           "seat_pose", "sees_body_at", "sees_body_from", "table_seats", "torso_box"]

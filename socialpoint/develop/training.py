@@ -376,7 +376,7 @@ class DevelopConfig:
                             f"{who}{name} = {getattr(h, name):g} needs presence (a table that "
                             f"shows who is there): without it the robot could not see her come "
                             f"and go")
-                if h.presence_every != 10:
+                if h.presence_every != type(h).__dataclass_fields__["presence_every"].default:
                     raise ValueError(f"{who}presence_every = {h.presence_every} needs presence "
                                      f"(a table that shows who is there): without it nobody "
                                      f"comes and goes")

@@ -741,12 +741,12 @@ def _caregiver_in_view(ck: _Checker, table: Table, camera: tuple[int, int]) -> N
     """Refuse a table that shows presence whose caregiver the student's camera cannot see
     (it could never tell whether she is there): the check a development makes, here on
     load."""
-    from socialpoint.seating import student_sees_caregiver, table_seats
+    from socialpoint.seating import sees_body_from, table_seats
 
     robots, humans = table_seats(robots=len(table.robots), humans=table.humans,
                                  seats=table.seats, seating=table.seating)
-    if not student_sees_caregiver(robots=len(table.robots), humans=table.humans,
-                                  seats=table.seats, seating=table.seating, camera=camera):
+    if not sees_body_from(seats=table.seats, camera=camera, robot_seat=robots[0],
+                          human_seat=humans[0]):
         field_ = "table.human_seats" if table.human_seats else "table.seating"
         raise ck.fail(field_, f"with presence the caregiver (seat {humans[0]}) must sit where "
                               f"the student's camera (seat {robots[0]}) sees her body: seat "

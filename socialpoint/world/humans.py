@@ -54,7 +54,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from socialpoint.seating import HUMAN_OUTSET, TORSO_SIZE, box_corners
+from socialpoint.seating import HUMAN_OUTSET, TORSO_SIZE, box_corners, torso_box
 from socialpoint.vocabulary import REQUEST
 from socialpoint.world.config import HumanConfig, NoiseConfig
 from socialpoint.world.scene import (
@@ -283,8 +283,7 @@ class ScriptedHuman:
 
     def body_corners(self) -> np.ndarray:
         """The corners (world, m; (8, 3)) of the part of her torso above the table."""
-        return box_corners(self.body_position(), (TORSO_SIZE[0], TORSO_SIZE[1],
-                                                  TORSO_SIZE[2] / 2), self._heading)
+        return torso_box(self.body_position(), self._heading)
 
     @property
     def attends(self) -> bool:

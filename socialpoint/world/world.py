@@ -92,7 +92,6 @@ class World:
         self._touch_bits = [np.zeros(4, np.int8) for _ in self.arms]
         # the bodies each finger touched this step, in the order it first felt them
         self._touched: list[dict[int, None]] = [{} for _ in self.arms]
-        self._pointing_tolerance = cfg.human.pointing_tolerance_deg
         self._detection_noise: list[DetectionNoise | None] = [None for _ in self.arms]
         self.built = False
 
@@ -161,9 +160,6 @@ class World:
         for bits, bodies in zip(self._touch_bits, self._touched, strict=True):
             bits[:] = 0                  # nothing is felt before the episode's first step
             bodies.clear()               # (before, the last episode's last touch was)
-        # the observer of infos' pointing_at judges as the episode's caregiver does
-        self._pointing_tolerance = (profiles[0] if profiles else self.cfg.human
-                                    ).pointing_tolerance_deg
         scenario_seq, *human_seqs = seed_sequence.spawn(1 + self.cfg.humans)
         (noise_seq,) = seed_sequence.spawn(1)      # after the others: their streams stay
         actuator_s, dynamics_s, camera_s, caregiver_s = noise_seq.spawn(4)
@@ -549,7 +545,9 @@ class World:
 
     def pointing_at(self, robot: int) -> str | None:
         """Ground truth for evaluation: what a human observer judges robot ``robot`` points at."""
-        obj = judge_pointing(self, robot, tolerance_deg=self._pointing_tolerance)
+        # (judged as the episode's caregiver judges: her profile of this episode)
+        judge = self.humans[0].cfg if self.humans else self.cfg.human
+        obj = judge_pointing(self, robot, tolerance_deg=judge.pointing_tolerance_deg)
         return None if obj is None else obj.name
 
     def object_dynamics(self) -> dict[str, dict[str, float]]:
