@@ -272,6 +272,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from socialpoint.population import (
         BackendError,
         ExperimentError,
+        JobError,
         RunError,
         StoreError,
         load_experiment,
@@ -293,7 +294,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                                  address=args.address, resume=args.resume, progress=not args.quiet,
                                  echo=None if args.quiet else print,
                                  command=" ".join(shlex.quote(a) for a in ["socialpoint", *args.argv]))
-    except (StoreError, BackendError, RunError) as exc:
+    except (StoreError, BackendError, RunError, JobError) as exc:
         raise UsageError(str(exc)) from None
     print(f"{summary.ran} job(s) run, {summary.skipped} already done, in "
           f"{summary.wall_seconds:.1f} s; wrote {out}")

@@ -662,16 +662,30 @@ def held_at_stage(doc: dict[str, Any], stage_: int, *, last_stage: int | None = 
     return out
 
 
+class SeatError(ValueError):
+    """A seat's policy could not be made from its name and params (a saved robot that cannot
+    take the seat, bad params): the message names the seat and the policy."""
+
+
 def make_policies(cfg: DevelopConfig, env: SocialPointEnv) -> dict[str, Any]:
     """One policy per robot seat: the student from the seed tree's agent child, the others
-    from children of its ``peers`` child (in seat order)."""
+    from children of its ``peers`` child (in seat order).
+
+    Raises:
+        SeatError: A seat's policy cannot be made (naming the seat, the policy and why).
+    """
     tree = seeds(cfg)
     agents = env.possible_agents
     others = iter(tree["peers"].spawn(len(agents) - 1))
     seqs = {a: (tree["agent"] if a == cfg.student_id else next(others)) for a in agents}
-    return {a: make_policy(name, context=PolicyContext.from_env(env, a),
-                           rng=np.random.Generator(np.random.PCG64(seqs[a])), params=params)
-            for a, (name, params) in zip(agents, cfg.seat_policies(), strict=True)}
+    out = {}
+    for a, (name, params) in zip(agents, cfg.seat_policies(), strict=True):
+        try:
+            out[a] = make_policy(name, context=PolicyContext.from_env(env, a),
+                                 rng=np.random.Generator(np.random.PCG64(seqs[a])), params=params)
+        except (TypeError, ValueError) as exc:
+            raise SeatError(f"seat {a} ({name!r} policy): {exc}") from None
+    return out
 
 
 def current_stage(policy: Any, last: int = LAST_STAGE) -> Stage:

@@ -25,12 +25,13 @@ from socialpoint.population.experiment import (
     load_experiment,
     loads_experiment,
 )
-from socialpoint.population.jobs import JobResult, JobSpec, job_specs, run_job
+from socialpoint.population.jobs import JobError, JobResult, JobSpec, job_specs, run_job
 from socialpoint.population.runner import RunSummary, run_experiment, write_outputs
 from socialpoint.population.store import Store, StoreError
 
 __all__ = [
-    "BACKENDS", "BackendError", "Condition", "Experiment", "ExperimentError", "JobResult", "JobSpec",
+    "BACKENDS", "BackendError", "Condition", "Experiment", "ExperimentError", "JobError",
+    "JobResult", "JobSpec",
     "RobotSeat", "Run", "RunError", "RunSummary", "Store", "StoreError", "Table", "Teacher", "execute",
     "job_specs", "load_experiment", "load_run", "loads_experiment", "run_experiment", "run_job",
     "write_outputs",

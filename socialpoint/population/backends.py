@@ -18,7 +18,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from socialpoint.population.jobs import JobResult, JobSpec, run_job
+from socialpoint.population.jobs import JobError, JobResult, JobSpec, run_job
 
 BACKENDS = ("serial", "process", "ray")
 #: ``more(result)``: the jobs a finished job has made ready.
@@ -99,7 +99,12 @@ def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = Non
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
-                res = ray.get(ref)
+                try:
+                    res = ray.get(ref)
+                except ray.exceptions.RayTaskError as exc:   # a job that cannot run: as itself
+                    if isinstance(exc.cause, JobError):
+                        raise exc.cause from None
+                    raise
                 yield res
                 pending += [task.remote(s) for s in more(res)]
     finally:

@@ -26,6 +26,12 @@ from socialpoint.population.lineages import agreement
 if TYPE_CHECKING:                      # the simulator is imported only when a job runs
     from socialpoint.develop import DevelopConfig
 
+class JobError(Exception):
+    """A job cannot run as specified — a seat whose policy cannot be made, such as a
+    lineage's robot teacher that did not reach what its seat asks of it (names before its
+    voice lifted). The message names the job, its teacher's file and why."""
+
+
 #: Final per-agent numbers taken from a policy's ``summary()``.
 SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fields",
                    "motor_fields_mapped", "motor_schemas")
@@ -260,11 +266,15 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
     from socialpoint.develop.probes import request_answers
     from socialpoint.develop.report import schema_tables
     from socialpoint.develop.run import agent_meta, stage3_requester
-    from socialpoint.develop.training import checkpoint
+    from socialpoint.develop.training import SeatError, checkpoint
 
     t0 = time.perf_counter()
     cfg = spec.develop
-    training = train(cfg, on_step=on_step)
+    try:
+        training = train(cfg, on_step=on_step)
+    except SeatError as exc:     # e.g. a lineage's robot teacher that cannot do what its seat asks
+        teacher = f" (its teacher: {spec.teacher_file})" if spec.teacher_file else ""
+        raise JobError(f"job {spec.job_id}{teacher}: {exc}") from None
     res = JobResult(spec=spec)
     # every robot as it ended training (before evaluation touches its generator)
     finals = {a: checkpoint(p, *training.seats[a], training.contexts[a])

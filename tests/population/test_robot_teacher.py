@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
+import sys
 
 import pytest
 
@@ -175,6 +177,29 @@ def test_a_naming_robot_teacher_names_in_its_seat_and_the_humans_fall_silent(tea
     with pytest.raises(ExperimentError, match=re.escape("teachers.noisy.names: a robot names "
                                                         "objects once its voice has lifted")):
         loads_experiment(named.replace("stages = 6", "stages = 5"))
+
+
+def test_a_lineage_teacher_that_cannot_take_its_seat_stops_the_run_with_one_line(tmp_path):
+    """A lineage's robot asked to name whose voice never lifted in its own development (30
+    steps: it ends in stage 1) is found only when its student's job seats it: the run stops
+    with a :class:`JobError` naming the job, the teacher's file and why — one line on the
+    command line, no traceback — and the teacher's own job stays stored."""
+    from socialpoint.population import JobError, load_run, run_experiment
+
+    named = LINEAGE.replace("answer_p = 0.5", "names = true").replace(
+        "steps = 30", "steps = 30\nstages = 6")
+    with pytest.raises(JobError, match=re.escape("job noisy/seed-0 (its teacher: memories/g0/"
+                                                 "seed-0/arm_0/agent-stage-1.json): seat arm_1 "
+                                                 "('saved' policy): saved parameter 'names'")):
+        run_experiment(loads_experiment(named), tmp_path / "run", progress=False)
+    assert "g0/seed-0" in load_run(tmp_path / "run").jobs()["job"].tolist()
+    (tmp_path / "exp.toml").write_text(named)
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", "run", str(tmp_path / "exp.toml"),
+                           "--out", str(tmp_path / "cli"), "--quiet"],
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert "job noisy/seed-0" in proc.stderr and "in stage 1" in proc.stderr
 
 
 def test_a_finished_run_reads_wherever_it_is_once_its_teachers_file_is_gone(
