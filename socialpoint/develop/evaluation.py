@@ -39,7 +39,11 @@ Ground truth comes from ``infos``, read here and never by a policy:
   caregiver at her seat and attending, at her seat and turned away, and away from the table
   (the robot sees only what its camera shows of her; at a table of several humans, every
   one of them in that state); ``far_reach_value_attended`` / ... the
-  robot's own value of reaching the far object in the same trials.
+  robot's own value of reaching the far object in the same trials;
+* ``word_echo`` (a robot credited in ``word_comprehension`` for asking in words) — run after
+  every other measure: the named kind taken off the table, the share of trials in which it
+  asks for that kind in words anyway; a kind it echoes loses those credits from
+  ``word_comprehension`` (:func:`word_echo_measure`).
 
 Measures are functions of an :class:`EvalSession` registered in :data:`MEASURES` by the
 keys they report; a stage names the keys.
@@ -48,7 +52,7 @@ keys they report; a stage names the keys.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -108,6 +112,9 @@ class EvalSession:
     agent: str
     index: int
     requester: Any = None
+    #: ``word_comprehension`` trials credited for asking in words, by the kind named (checked
+    #: for echoing at the end of the evaluation, :func:`word_echo_measure`).
+    asked_in_words: dict[str, int] = field(default_factory=dict)
 
     @property
     def names(self) -> list[str]:
@@ -480,15 +487,54 @@ def word_measure(s: EvalSession) -> dict[str, Any]:
     right = 0
     for t in range(s.cfg.eval_trials):
         kind = kinds[t % len(kinds)]
-        human = replace(IDLE, speak=True, say_first=(kind,))
-        s.env.reset(options={"human": human, "layout": layout})
-        obs, _, _, _, _ = s.act(s.motor(s.env.stay))      # she says the word
-        action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
-                                  mode="task")
-        _, _, _, _, infos = s.act(action)
-        right += (infos[s.agent]["pointing_at"] in by_kind[kind]
-                  or _asks_in_words_for(s, action, kind))
+        action, infos = _hear_and_act(s, kind, layout)
+        if infos["pointing_at"] in by_kind[kind]:
+            right += 1
+        elif _asks_in_words_for(s, action, kind):
+            right += 1
+            s.asked_in_words[kind] = s.asked_in_words.get(kind, 0) + 1
     return {"word_comprehension": right / s.cfg.eval_trials}
+
+
+def _hear_and_act(s: EvalSession, kind: str, layout: dict[str, Any]) -> tuple[Any, dict]:
+    """The idle caregiver says ``kind``'s word while the robot stays; the robot then acts
+    once in task mode. (The env action, this robot's infos after it.)"""
+    s.env.reset(options={"human": replace(IDLE, speak=True, say_first=(kind,)),
+                         "layout": layout})
+    obs, _, _, _, _ = s.act(s.motor(s.env.stay))          # she says the word
+    action, _ = s.policy.step(obs[s.agent], 0.0, s.policy.initial_state(), learn=False,
+                              mode="task")
+    _, _, _, _, infos = s.act(action)
+    return action, infos[s.agent]
+
+
+#: Echo trials per kind that ``word_comprehension`` credited for asking in words.
+ECHO_TRIALS = 2
+
+
+def word_echo_measure(s: EvalSession, word_comprehension: float) -> dict[str, Any]:
+    """``word_echo``: asking for the named kind in words is comprehension only if the words
+    are about what the robot sees, not the word it heard said back. For each kind that
+    ``word_comprehension`` credited so, ``ECHO_TRIALS`` trials with no object of that kind
+    on the table (the others beyond the robot's reach) and the caregiver saying its word;
+    ``word_echo`` is the share of them in which the robot asked for the absent kind in words
+    anyway, and a kind it asked for so loses those credits from ``word_comprehension``
+    (a parrot scores 0, not 1). Run after every other measure, so that they are the
+    same trials with or without it. Empty when no trial was credited for words."""
+    if not s.asked_in_words:
+        return {}
+    by_kind = _kinds_on_table(s)
+    echoed_trials, withdrawn = 0, 0
+    for kind, credited in sorted(s.asked_in_words.items()):
+        layout = {o: ("off" if o in by_kind[kind] else Placement("far", robot=s.index))
+                  for o in s.names}
+        echoes = sum(_asks_in_words_for(s, _hear_and_act(s, kind, layout)[0], kind)
+                     for _ in range(ECHO_TRIALS))
+        echoed_trials += echoes
+        withdrawn += credited if echoes else 0
+    return {"word_echo": echoed_trials / (ECHO_TRIALS * len(s.asked_in_words)),
+            "word_comprehension": (round(word_comprehension * s.cfg.eval_trials) - withdrawn)
+            / s.cfg.eval_trials}
 
 
 def _asks_in_words_for(s: EvalSession, action: Any, kind: str) -> bool:
@@ -660,6 +706,8 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
                     out.update(measure(session))
         if cfg.presence and (stages or cfg.stages) >= 3:
             out.update(presence_measure(session))
+        if session.asked_in_words:                # last: the other measures' trials unchanged
+            out.update(word_echo_measure(session, out["word_comprehension"]))
     finally:
         env.close()
     out["eval_trials"] = cfg.eval_trials

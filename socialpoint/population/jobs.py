@@ -41,7 +41,7 @@ EVAL_METRICS = ("reach_accuracy", "touch_success_in_reach", "pointing_rate_far",
                 "mirror_links", "giving_success_robot_requester", "robot_requests",
                 "word_comprehension", "chance_level", "asks_when_pointing", "speech_requests",
                 "word_production", "give_comprehension", "give_comprehension_wrong",
-                "give_comprehension_named_first",
+                "give_comprehension_named_first", "word_echo",
                 *PRESENCE_POINTING,
                 *PRESENCE_VALUES)
 

@@ -10,6 +10,7 @@ import pytest
 
 from socialpoint.agents.actions import TargetAction
 from socialpoint.agents.conditions import effector, heard
+from socialpoint.contract import KINDS
 from socialpoint.curriculum import LIFT_ORDER, WORDS_ONLY_SHARE, stage, stage_lifting
 from socialpoint.develop import DevelopConfig
 from socialpoint.vocabulary import DEFAULT_VOCABULARY
@@ -194,6 +195,42 @@ def test_asking_in_words_for_the_kind_named_counts_as_understanding_it():
         got[right] = word_measure(s)["word_comprehension"]
         env.close()
     assert got == {True: 1.0, False: 0.0}
+
+
+class _Seer(_Echo):
+    """A test harness: it asks in words for the kind it heard named only when it sees an
+    object of that kind (words about what it sees); else it keeps still."""
+
+    def step(self, observation, reward, state, *, learn=True, mode="play"):
+        action, state = super().step(observation, reward, state, learn=learn, mode=mode)
+        kind = DEFAULT_VOCABULARY.tokens[int(action[2])]
+        seen = {KINDS[int(k) - 1] for k, m in zip(observation["det_kind"],
+                                                   observation["det_mask"], strict=True)
+                if m and int(k) > 0}
+        return (action if kind in seen else np.array([self.stay, 0, 0])), state
+
+
+def test_asking_in_words_for_a_kind_not_on_the_table_is_an_echo_not_understanding():
+    """``word_comprehension`` credits asking in words for the kind named; the echo check
+    (run last by ``evaluate``) takes that credit back from a robot that asks for the kind
+    it heard when none is on the table — a parrot scores 0, words about what it sees keep
+    theirs."""
+    from socialpoint.develop.evaluation import EvalSession, word_echo_measure, word_measure
+    from socialpoint.develop.training import make_env
+
+    got = {}
+    for name, harness in (("parrot", _Echo(right=True)), ("seer", _Seer(right=True))):
+        cfg = DevelopConfig(seed=3, eval_trials=8, world="ideal", cylinders=1, discs=1)
+        env = make_env(cfg, max_cycles=4)
+        env.reset(seed=11)
+        harness.stay = env.stay
+        s = EvalSession(env=env, rng=np.random.default_rng(0), policy=harness, cfg=cfg,
+                        agent="arm_0", index=0)
+        wc = word_measure(s)["word_comprehension"]
+        got[name] = (wc, sum(s.asked_in_words.values()), word_echo_measure(s, wc))
+        env.close()
+    assert got["parrot"] == (1.0, 8, {"word_echo": 1.0, "word_comprehension": 0.0})
+    assert got["seer"] == (1.0, 8, {"word_echo": 0.0, "word_comprehension": 1.0})
 
 
 def test_give_comprehension_counts_the_named_object_pushed_to_her_in_words_alone():
