@@ -357,7 +357,9 @@ class SocialPointEnv(ParallelEnv):
                 ``"off"`` (absent this episode) / a
                 :class:`~socialpoint.world.config.Placement` (in reach of, or far for,
                 any arm, optionally where another arm can push it, e.g.
-                ``Placement("far", robot=0, reachable_by=1)``). Other keys are
+                ``Placement("far", robot=0, reachable_by=1)``); an object it places is
+                put there or the reset is refused (``NoSpotError``, naming it), never put
+                elsewhere; objects it does not name are placed at random. Other keys are
                 ignored with a warning.
         """
         if seed is not None and (not isinstance(seed, int | np.integer) or isinstance(seed, bool)

@@ -42,7 +42,13 @@ from socialpoint.world.vision import (
 
 class NoSpotError(RuntimeError):
     """A reset's layout asks for a spot the table has no room for (e.g. a shared spot of
-    two robots' reaches that other objects or robots leave no room in)."""
+    two robots' reaches that other objects or robots leave no room in, or more objects in
+    one robot's reach than fit there). An object the layout places is never put elsewhere."""
+
+
+#: Further spots drawn for an object the layout places before refusing the layout (objects
+#: placed at random go to the other region instead).
+EXTRA_TRIES = 600
 
 
 @dataclass
@@ -247,6 +253,12 @@ class World:
             elif where is not None:
                 robot, in_reach = 0, where == "in_reach"
             xy = self.random_spot(self.rng, robot, in_reach=in_reach)
+            if xy is None and where is not None:     # named: never put somewhere else
+                xy = self.random_spot(self.rng, robot, in_reach=in_reach, tries=EXTRA_TRIES)
+                if xy is None:
+                    raise NoSpotError(f"no free spot for {obj.name} "
+                                      f"{'in' if in_reach else 'beyond'} robot {robot}'s reach "
+                                      f"(layout {where!r}): too many objects named there")
             if xy is None:
                 xy = self.random_spot(self.rng, robot, in_reach=not in_reach)
             if xy is None:
@@ -254,7 +266,7 @@ class World:
             self.scene.place(obj, xy, yaw=float(self.rng.uniform(-math.pi, math.pi)))
 
     def random_spot(self, rng: np.random.Generator, robot: int, *, in_reach: bool,
-                    reachable_by: int | None = None) -> np.ndarray | None:
+                    reachable_by: int | None = None, tries: int = 60) -> np.ndarray | None:
         """A free table spot in robot ``robot``'s reach, or beyond it in its pointing band.
 
         In reach: from 2 cm beyond the folded arm to 0.9 of the reach, azimuth within ±50°.
@@ -270,6 +282,7 @@ class World:
             reachable_by: Another robot whose reach annulus must hold the spot at least
                 :attr:`reach_margin` inside its edges, so that its finger can get at an
                 object there from every side (None: no such robot).
+            tries: Spots drawn before giving up (not with ``reachable_by``).
 
         Returns:
             The spot (world xy, m), or None if none was found.
@@ -283,7 +296,7 @@ class World:
         arm = self.arms[robot]
         reach = arm.cfg.reach
         margin = self.reach_margin
-        for _ in range(60):
+        for _ in range(tries):
             if in_reach:
                 r = rng.uniform(arm.cfg.min_reach + 0.02, 0.9 * reach)
                 a = math.radians(rng.uniform(-50.0, 50.0))

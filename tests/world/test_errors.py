@@ -282,3 +282,34 @@ def test_a_fetch_may_not_be_put_down_where_the_arm_cannot_reach():
         env.reset(seed=0, options={"human": HumanConfig(drop_at=(0.3, 0.0))})
     env.reset(seed=0, options={"human": HumanConfig(drop_at=(0.6, 0.0))})
     env.close()
+
+
+TWELVE = [f"{k}_{i}" for k in ("block", "ball", "cylinder", "disc") for i in range(3)]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_objects_a_layout_places_in_reach_are_never_put_beyond_it(make_env, seed):
+    """Twelve objects all named in reach: every one lies in reach (before, when 60 draws
+    found no room for the last, it was put beyond the reach without a word: 3 seeds of 5)."""
+    env = make_env(blocks=3, balls=3, cylinders=3, discs=3, noise="ideal")
+    _, infos = env.reset(seed=seed, options={"layout": dict.fromkeys(TWELVE, "in_reach")})
+    assert all(infos["arm_0"]["in_reach"].values())
+
+
+def test_a_layout_place_with_no_room_is_refused_by_name(make_env, monkeypatch):
+    """Where a named region has no room left the reset is refused, naming the object and the
+    region; an object placed at random still goes to the other region."""
+    from socialpoint.world.world import World
+
+    env = make_env(blocks=3, balls=3, cylinders=3, discs=3, noise="ideal")
+    real = World.random_spot
+
+    def no_room_in_reach(self, rng, robot, *, in_reach, **kw):
+        return None if in_reach else real(self, rng, robot, in_reach=in_reach, **kw)
+
+    monkeypatch.setattr(World, "random_spot", no_room_in_reach)
+    with pytest.raises(NoSpotError, match=r"no free spot for block_0 in robot 0's reach "
+                                          r"\(layout 'in_reach'\)"):
+        env.reset(seed=0, options={"layout": {"block_0": "in_reach"}})
+    _, infos = env.reset(seed=0)                 # at random: beyond the reach instead
+    assert not any(infos["arm_0"]["in_reach"].values())
