@@ -228,7 +228,7 @@ CURRICULUM: tuple[Stage, ...] = (
           success="given",
           measures=("giving_success", "giving_wrong_object", "perceptual_schemas", "mirror_links",
                     "giving_success_robot_requester"),
-          control=Control(name="others never lifted", changes={"stages": 3},
+          control=Control(name="others never lifted", changes={"held": ("others",)},
                           measures=("giving_success", "giving_wrong_object",
                                     "giving_success_robot_requester")),
           label="others (stage 4)", saturates="plateau"),

@@ -284,10 +284,11 @@ def developmental_config(params: Mapping[str, Any]) -> DevelopmentalConfig:
 
 
 def with_last_stage(name: str, params: Mapping[str, Any], stages: int, *,
-                    see_presence: bool = False) -> dict[str, Any]:
+                    see_presence: bool = False, held: tuple[str, ...] = ()) -> dict[str, Any]:
     """A seat's params with the run's highest stage as a developmental agent's
-    ``staging.last_stage`` (the run's ``stages`` wins over the params'), and, at a table
-    that shows who is there, ``staging.see_presence``; other policies' params unchanged."""
+    ``staging.last_stage`` (the run's ``stages`` wins over the params'), at a table
+    that shows who is there ``staging.see_presence``, and the run's ``held`` constraints
+    (a control's) as ``staging.held``; other policies' params unchanged."""
     p = dict(params)
     if name == "developmental":
         staging = p.get("staging", {})
@@ -296,6 +297,8 @@ def with_last_stage(name: str, params: Mapping[str, Any], stages: int, *,
         p["staging"] = {**staging, "last_stage": stages}
         if see_presence:
             p["staging"]["see_presence"] = True
+        if held:
+            p["staging"]["held"] = list(held)
     return p
 
 

@@ -51,6 +51,11 @@ class StagingConfig:
             rate of surprises compared window by window, from the stage's start).
         plateau_margin: Such a stage saturates when the last window's rate of surprises
             is not below the window before's by more than this.
+        held: Constraints held in force however far the staging goes: their stage still
+            begins when the one before saturates (its lift is recorded, the experimenter
+            sets up the stage, its success signal counts), but the robot never perceives
+            what the lift would let in — a control that removes one input and nothing
+            else (stage 4's: others never seen).
     """
 
     window: int = 40
@@ -61,6 +66,7 @@ class StagingConfig:
     see_presence: bool = False
     plateau_window: int = 400
     plateau_margin: float = 0.02
+    held: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         integer("window", self.window, lo=1, hi=MAX_STEPS)
@@ -72,6 +78,13 @@ class StagingConfig:
         flag("see_presence", self.see_presence)
         integer("plateau_window", self.plateau_window, lo=1, hi=MAX_STEPS)
         number("plateau_margin", self.plateau_margin, lo=0.0, hi=1.0)
+        if isinstance(self.held, str) or not isinstance(self.held, tuple | list):
+            raise ValueError(f"held must be a list of constraints, got {self.held!r}")
+        for c in self.held:
+            if c not in LIFT_ORDER:
+                raise ValueError(f"held: unknown constraint {c!r} (the curriculum lifts "
+                                 f"{', '.join(LIFT_ORDER)})")
+        object.__setattr__(self, "held", tuple(self.held))
 
 
 @dataclass
@@ -93,11 +106,11 @@ class Staging:
     @property
     def constrained(self) -> frozenset[str]:
         """Constraints still in force ("presence" goes with "objects" when the robot is
-        made to see who is there)."""
+        made to see who is there; ``held`` ones always)."""
         done = {name for name, _ in self.lifted}
         if self.cfg.see_presence and "objects" in done:
             done.add("presence")
-        return frozenset(c for c in CONSTRAINTS if c not in done)
+        return frozenset(c for c in CONSTRAINTS if c not in done or c in self.cfg.held)
 
     def observe(self, step: int, novel: bool) -> str | None:
         """Count one step's novelty; lift the next constraint if the stage saturated.

@@ -46,6 +46,7 @@ from socialpoint.curriculum import (
     BEHAVIOURS,
     DEFAULT_STAGES,
     LAST_STAGE,
+    LIFT_ORDER,
     SUCCESS,
     WORDS_ONLY_SHARE,
     Setup,
@@ -91,7 +92,7 @@ _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "present_through": None, "arm_speed": 2.0,
                                     "shuffle_words": False, "p_help_silent": 0.3,
                                     "heed_asking": True, "sleep_at_rest": False,
-                                    "humans_speak": True}
+                                    "humans_speak": True, "held": ()}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
                                              "word_goal": 2.0, "word_reliability": 3.0,
@@ -102,7 +103,7 @@ _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0
 _AGENT_LATER_DEFAULTS: Mapping[str, Any] = {**ADDED_SINCE_VERSION_3, **ADDED_SINCE_VERSION_4,
                                              **ADDED_SINCE_VERSION_5}
 _STAGING_PRESENCE_DEFAULTS: dict[str, Any] = {"see_presence": False, "plateau_window": 400,
-                                              "plateau_margin": 0.02}
+                                              "plateau_margin": 0.02, "held": ()}
 
 
 def _without_defaults(d: dict[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
@@ -262,6 +263,10 @@ class DevelopConfig:
             object's word as they fetch, "<request> <kind>" as they ask); off: they are
             silent, and the only words at the table are the robots' (a saved robot's that
             names what it acts on: ``("saved", {..., "names": True})``).
+        held: Input constraints held in force for the developmental robots
+            (``StagingConfig.held``): their stage still begins — the experimenter's setup
+            and the success signal change as in the run — but the robots never perceive
+            what the lift lets in. Stage 4's control holds ``("others",)``.
     """
 
     seed: int = 0
@@ -305,9 +310,17 @@ class DevelopConfig:
     heed_asking: bool = True
     sleep_at_rest: bool = True
     humans_speak: bool = True
+    held: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
+        if isinstance(self.held, str) or not isinstance(self.held, tuple | list):
+            raise ValueError(f"held must be a list of constraints, got {self.held!r}")
+        for c in self.held:
+            if c not in LIFT_ORDER[:self.stages - 1]:
+                raise ValueError(f"held: {c!r} is not lifted by stages 2-{self.stages} "
+                                 f"(they lift {', '.join(LIFT_ORDER[:self.stages - 1]) or 'nothing'})")
+        object.__setattr__(self, "held", tuple(self.held))
         flag("humans_speak", self.humans_speak)
         flag("sleep_at_rest", self.sleep_at_rest)
         flag("heed_asking", self.heed_asking)
@@ -438,7 +451,8 @@ class DevelopConfig:
         developmental agents."""
         seats = self.policies or tuple(("developmental", agent_params(self.agent))
                                        for _ in range(self.robots))
-        return tuple((name, with_last_stage(name, params, self.stages, see_presence=self.presence))
+        return tuple((name, with_last_stage(name, params, self.stages, see_presence=self.presence,
+                                            held=self.held))
                      for name, params in seats)
 
     def control(self, which: int = 0) -> DevelopConfig:
@@ -504,7 +518,7 @@ class DevelopConfig:
             if isinstance(agent, Mapping):
                 agent = {**_AGENT_LATER_DEFAULTS, **agent}
             d["agent"] = developmental_config(agent)
-        for key in ("camera", "seating"):
+        for key in ("camera", "seating", "held"):
             if d.get(key) is not None:
                 d[key] = tuple(d[key])
         if d.get("policies") is not None:
@@ -763,7 +777,7 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
         first = False
         states = {a: p.initial_state() for a, p in policies.items()}
         rewards = dict.fromkeys(policies, 0.0)
-        constrained = {a: constraints_of(p) for a, p in policies.items()}
+        constrained = {a: (constraints_of(p), len(lifts_of(p))) for a, p in policies.items()}
         while env.agents and step < cfg.steps:
             actions = {}
             t_agent = clock()
@@ -797,8 +811,9 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
                 on_step(step)
             changed = False
             for a, p in policies.items():
-                if constraints_of(p) != constrained[a]:
-                    constrained[a] = constraints_of(p)
+                # a stage begins: a constraint lifted (or, held, its lift recorded)
+                if (constraints_of(p), len(lifts_of(p))) != constrained[a]:
+                    constrained[a] = (constraints_of(p), len(lifts_of(p)))
                     ended = stage_of(p) - 1
                     checkpoints[a][ended] = checkpoint(p, *seats[a], contexts[a], ended=ended)
                     changed |= a == student_id

@@ -170,7 +170,7 @@ def test_a_control_takes_its_ingredient_from_every_human_at_the_table():
     assert ctl.p_help == 0.0 and [h.p_help for h in ctl.other_humans] == [0.0]
     assert [h.p_help for h in cfg.other_humans] == [1.0]          # the run keeps hers
     four = DevelopConfig(stages=4, humans=2, other_humans=(HumanProfile(p_help=1.0),))
-    assert four.control().other_humans == four.other_humans      # a change of stages only
+    assert four.control().other_humans == four.other_humans      # the robot's, not hers
 
 
 def test_a_stage_end_checkpoint_is_the_robot_of_that_stage():

@@ -4,6 +4,7 @@ own success signal for giving, and the giving measure (which can fail and succee
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import pytest
 from socialpoint.agents.actions import TargetAction
 from socialpoint.agents.conditions import effector, hand, obj
 from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalConfig
+from socialpoint.agents.staging import StagingConfig
 from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE, SUCCESS, stage, stage_lifting
 from socialpoint.develop import DevelopConfig
 from socialpoint.develop.evaluation import (
@@ -54,7 +56,38 @@ def test_stage_4_lifts_others_and_is_not_the_default_yet():
     assert stage(4).saturates == "plateau"
     assert stage(4).success == "given" and "request" in stage(4).setup.caregiver
     assert DevelopConfig().stages == DEFAULT_STAGES == 3
-    assert stage(4).control is not None and stage(4).control.changes == {"stages": 3}
+    assert stage(4).control is not None and stage(4).control.changes == {"held": ("others",)}
+
+
+def test_stage_4s_control_differs_from_the_run_only_in_never_seeing_others():
+    """The control is the same development with "others" held in force: its stage 4 still
+    begins (the requests, the demonstrations, the give rewarded), but the robot never
+    perceives a hand or another robot's effector — it records no scene it watched. (Before,
+    the control stopped at stage 3: it never met a request nor a rewarded give.)"""
+    from dataclasses import replace
+
+    cfg = DevelopConfig(stages=4)
+    ctl = cfg.control()
+    assert ctl.held == ("others",) and replace(ctl, held=()) == cfg
+    params = dict(ctl.seat_policies()[0][1])
+    assert params["staging"]["held"] == ["others"] and "held" not in cfg.seat_policies()[0][1]["staging"]
+    assert "held" not in cfg.to_dict() and DevelopConfig.from_dict(ctl.to_dict()) == ctl
+    blind = _robot_in_stage_4(staging=StagingConfig(last_stage=4, held=("others",)))
+    seeing = _robot_in_stage_4(staging=StagingConfig(last_stage=4))
+    for agent in (blind, seeing):
+        _watch(agent, [BEFORE, MOVED])
+    assert blind.stage == seeing.stage == 4 and "others" in blind.constrained
+    assert blind.memory.perceptual_schemas() == [] and len(seeing.memory.perceptual_schemas()) == 1
+
+
+@pytest.mark.parametrize("held, stages, fragment", [
+    (("others",), 3, "'others' is not lifted by stages 2-3"),
+    (("hearing",), 7, "'hearing' is not lifted"),
+    ("others", 4, "held must be a list of constraints"),
+])
+def test_a_held_constraint_its_run_never_lifts_is_refused(held, stages, fragment):
+    with pytest.raises(ValueError, match=re.escape(fragment)):
+        DevelopConfig(stages=stages, held=held)
 
 
 def test_given_success_is_an_object_near_a_hand_leaving_the_robots_view():

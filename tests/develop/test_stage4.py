@@ -139,7 +139,7 @@ def test_develop_stages_4_reports_giving_and_its_control(tmp_path):
                 "giving_success_robot_requester", "giving_success_robot_requester_control"):
         assert key in report, key
     assert report["control"]["removes"] == "others never lifted"
-    assert report["control"]["changes"] == {"stages": 3}
+    assert report["control"]["changes"] == {"held": ["others"]}
 
 
 def test_the_paper_tables_read_a_stage_4_memory(outcome):
