@@ -151,7 +151,8 @@ vocabulary=None, presence_cues=False)``
 Version history
 ---------------
 * v0 (socialpoint 0.1.0): first release; the ``noise`` argument (``"ideal"`` is the world
-  as before, byte for byte; the default became ``"realistic"``); eight seats by default; a
+  as before, byte for byte, with ``PhysicsConfig(sleep_at_rest=False)`` since objects sleep
+  at rest by default, below; the default became ``"realistic"``); eight seats by default; a
   requesting human (``HumanConfig(request=True)``) takes the object within the env step in
   which it comes 4 cm nearer to her and keeps it in her lap, out of view, until she
   presents it again (before: at the next step's start, onto the table at her edge);

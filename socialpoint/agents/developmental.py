@@ -320,7 +320,8 @@ class DevelopmentalConfig:
         nearest places as a field's prior (not pulled towards the plane's places, weighed
         as one activation), landings that never surprise, saturation on novelty alone and
         reaches alike only for objects near each other.
-        In the ideal world it reproduces the earlier figures exactly (tested)."""
+        In the ideal world with every object awake (``DevelopConfig.sleep_at_rest=False``)
+        it reproduces the earlier development to the byte (tested)."""
         base = dict(min_motor_samples=1, max_motor_samples=1, neighbours=3, plane_weight=0.0,
                     neighbour_evidence=0.0, kind_weight=0.0, landing_surprise=0.0,
                     neighbour_weighting="uniform", same_motor_plane=False,
