@@ -88,7 +88,10 @@ finger first felt them over the step), ``events``
 all agents; with humans who come and go also ``presence``; with humans who show gives
 ``demonstrate``; with a human who asks a robot to present ``ask_to_present`` /
 ``pushed_nearer`` / ``presented`` / ``present_skipped``, and ``request_ended`` with
-``to``), ``sim_steps``,
+``to``; ``step_timeout``, with ``sim_time``, when an env step's simulation reaches
+``PhysicsConfig.max_step_time`` (4 s simulated by default) while an arm is still
+moving, a human is still busy or an object is not at rest: the step ends there),
+``sim_steps``,
 ``detections_dropped``; with ``presence_cues``, ``humans_present`` and ``humans_attending``
 (one bool per human: at her seat; at her seat and attending).
 
