@@ -363,8 +363,11 @@ def build_parser() -> argparse.ArgumentParser:
                  "(~1-2 min; stage 5 ~5 min; stage 6 ~7 min; stage 7 ~11 min)",
                  "DIR/report.json, DIR/agent.json and DIR/agent_control.json (the whole trained "
                  "robots, for `socialpoint evaluate`; stage 7 also DIR/agent_control_2.json, words "
-                 "shuffled), DIR/memory.json, DIR/memory_control.json, "
-                 "DIR/schema_growth.png (Fig. 3), DIR/teaching.png, DIR/visual_fields.png (Fig. 4), "
+                 "shuffled), DIR/memory.json, DIR/memory_control.json (stage 7 also "
+                 "DIR/memory_control_2.json), DIR/requester.json (stages 4+: the stage-3 robot "
+                 "that asked in giving_success_robot_requester), "
+                 "DIR/schema_growth.png (Fig. 3), DIR/teaching.png, DIR/presence.png (with "
+                 "--presence), DIR/visual_fields.png (Fig. 4), "
                  "DIR/schemas.txt (paper §V tables), DIR/episodes.gif.")
     de.add_argument("--seed", type=SEED, default=0, help="root seed of training and evaluation")
     de.add_argument("--out", default="runs/develop", help="output directory")
@@ -470,7 +473,8 @@ def build_parser() -> argparse.ArgumentParser:
                  "run directory, resumably",
                  "DIR/results.sqlite (tidy tables), DIR/memories/CONDITION/seed-N/arm_K/ "
                  "(stage-S.json memories, agent-stage-S.json robots, policy.json, schemas.txt), "
-                 "DIR/plots/*.png, DIR/summary.json, DIR/experiment.toml, DIR/README.txt.")
+                 "DIR/plots/*.png, DIR/summary.json, DIR/experiment.toml, DIR/README.txt, "
+                 "DIR/lineage.graphml (who teaches whom).")
     ru.add_argument("experiment", help="experiment file, e.g. populations/default.toml")
     ru.add_argument("--out", default=None, help="run directory (default: runs/NAME)")
     ru.add_argument("--backend", choices=("serial", "process", "ray"), default="serial",
