@@ -275,7 +275,10 @@ class HumanConfig:
             and the ray to the object for the human to judge it as pointed at.
         drop_at: Where a fetched object is put down, in the robot's frame: (fraction
             of the robot's reach, azimuth in degrees). Caregivers put the toy in front
-            of the child; ``placement_noise`` scatters it.
+            of the child; ``placement_noise`` scatters it. ``HumanConfig`` itself accepts
+            a fraction in [0.1, 0.95] and an azimuth in [-60, 60]; a reset of the world
+            also refuses a fraction below ``ArmConfig.min_reach / ArmConfig.reach`` (about
+            0.434 with the default arm): a drop the folded arm cannot reach.
         request: Point at an object near a robot to request it, and take it when
             it is pushed towards them.
         p_request: Probability per env step of starting a request when idle.
