@@ -16,6 +16,10 @@ Required members (:class:`Policy`):
   memory change); ``mode`` is ``"play"`` (training) or ``"task"`` (seek reward, used by
   the evaluation); ``action`` is the env's ``int64`` array (motor field + tokens);
 * ``observe_outcome(observation, reward, state)`` — learn from an episode's last action.
+  An episode the experimenter ends early to change the scene, because the student's stage
+  has just changed (``socialpoint.develop.training.train``), ends without it: that last
+  action's outcome reaches no seat. (Passing it would change every development's memory
+  and every figure measured so far; left so, on purpose.)
 
 Optional members, read through the helpers below (a policy without them is a
 non-developmental learner: every sensory constraint is lifted from the start). The

@@ -817,8 +817,9 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
                     ended = stage_of(p) - 1
                     checkpoints[a][ended] = checkpoint(p, *seats[a], contexts[a], ended=ended)
                     changed |= a == student_id
-            if changed:
-                break                         # the experimenter changes the scene
+            if changed:                       # the experimenter changes the scene; the
+                break                         # last action's outcome is observed by no seat
+                                              # (socialpoint.agents.policy's docstring)
         else:
             for a, p in policies.items():
                 p.observe_outcome(obs[a], rewards[a], states[a])
