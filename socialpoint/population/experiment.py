@@ -217,6 +217,10 @@ class Condition:
             ``teacher`` profile teaches.
         noise: With ``taught_by``: the robot profile (no agent file) whose ``answer_p`` and
             ``overlook`` that teacher gets (the file's ``teacher`` key); None: noise-free.
+        held: Input constraints held in force for the condition's developmental robots
+            (``DevelopConfig.held``): their stages begin as the others', with the same
+            setup and success signal, but what the lift would let in is never perceived —
+            e.g. ``["others"]``, stage 4's control.
     """
 
     name: str
@@ -226,6 +230,7 @@ class Condition:
     stages: int | None = None
     taught_by: str | None = None
     noise: str | None = None
+    held: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -386,7 +391,7 @@ _HUMAN_ONLY = ("p_help", "help_delay", "p_present", "p_attending", "presence_eve
                "shuffle_words", "p_help_silent", "heed_asking")
 #: What only a robot teacher has (the noises of its seat).
 _ROBOT_ONLY = ("agent_file", "answer_p", "overlook", "presents", "names", "silent")
-_CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by"}
+_CONDITION = {"name", "teacher", "policy", "params", "stages", "taught_by", "held"}
 
 
 #: The seat sizes a policy is checked against at load time besides the experiment's camera:
@@ -678,8 +683,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                 raise ck.fail(f"{p}.stages", f"its teacher {teacher!r} sets {key}, stage "
                                              f"{at}'s control: it needs stages >= {at}, got "
                                              f"{cstages}")
+        held = _held(ck, f"{p}.held", c.get("held", []), cstages or stages)
         conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,
-                                    stages=cstages, taught_by=taught_by, noise=noise))
+                                    stages=cstages, taught_by=taught_by, noise=noise, held=held))
 
     return Experiment(name=name, description=description, seeds=seeds, steps=steps, stages=stages,
                       eval_trials=eval_trials, vision=vision, world=world, camera=camera,
@@ -735,6 +741,20 @@ def _noise_profile(ck: _Checker, path: str, value: Any, teachers: Mapping[str, T
                             f"gives its noise (answer_p, overlook) or asks it to present "
                             f"(presents), got {name!r}")
     return name
+
+
+def _held(ck: _Checker, path: str, value: Any, stages: int) -> tuple[str, ...]:
+    """A condition's held constraints: names of constraints its stages lift."""
+    from socialpoint.curriculum import LIFT_ORDER
+
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ck.fail(path, f"expected a list of constraint names, got {_kind(value)} {value!r}")
+    lifted = LIFT_ORDER[:stages - 1]
+    for v in value:
+        if v not in lifted:
+            raise ck.fail(path, f"{v!r} is not lifted by stages 2-{stages} (they lift "
+                                f"{', '.join(lifted) or 'nothing'})")
+    return tuple(value)
 
 
 def _caregiver_in_view(ck: _Checker, table: Table, camera: tuple[int, int]) -> None:

@@ -168,6 +168,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
                                 discs=exp.table.discs, eval_trials=exp.eval_trials, agent=agent_cfg,
                                 robots=robots, humans=exp.table.humans, seats=exp.table.seats,
                                 seating=seating, stages=cond.stages or exp.stages,
+                                held=cond.held,
                                 policies=tuple(policies), far_reachable_by=helper,
                                 other_humans=others, vocabulary=exp.vocabulary,
                                 presence=exp.table.presence, p_present=t.p_present,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from dataclasses import replace
@@ -187,10 +188,23 @@ def test_giving_pairs_others_lifted_with_others_never_lifted():
     assert exp.stages == 4
     by = {(s.condition, s.seed): s for s in job_specs(exp)}
     lifted, never = by[("others-lifted", 0)], by[("others-never-lifted", 0)]
-    assert lifted.develop.stages == 4 and never.develop.stages == 3
+    assert lifted.develop.stages == never.develop.stages == 4          # both reach stage 4's world
     assert lifted.measure_stages == never.measure_stages == 4        # both measured on giving
-    assert never.develop.seat_policies()[0][1]["staging"]["last_stage"] == 3
-    assert replace(lifted.develop, stages=3) == never.develop          # paired otherwise
+    assert never.develop.seat_policies()[0][1]["staging"]["held"] == ["others"]
+    assert "held" not in lifted.develop.seat_policies()[0][1]["staging"]
+    assert replace(lifted.develop, held=("others",)) == never.develop == lifted.develop.control()
+
+
+@pytest.mark.parametrize("held, fragment", [
+    ('["others"]\nstages = 3', "conditions[1].held: 'others' is not lifted by stages 2-3"),
+    ('["hearing"]', "conditions[1].held: 'hearing' is not lifted by stages 2-4"),
+    ('"others"', "conditions[1].held: expected a list of constraint names, got a string"),
+])
+def test_a_condition_holds_only_constraints_its_stages_lift(held, fragment):
+    src = (ROOT / "populations" / "giving.toml").read_text().replace(
+        'held = ["others"]', f"held = {held}")
+    with pytest.raises(ExperimentError, match=re.escape(fragment)):
+        loads_experiment(src)
 
 
 def test_the_lineage_chains_three_generations():
