@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -26,6 +27,18 @@ def _umask() -> int:
 
 _UMASK = _umask()
 
+_TMP_SUFFIX = ".tmp"
+#: The name of :func:`atomic_open`'s temporary for a file NAME: ``.NAME.`` then mkstemp's
+#: eight random characters (lower-case letters, digits, ``_``) then ``.tmp``.
+_TEMPORARY = re.compile(r"\.(?P<name>.+)\.[a-z0-9_]{8}" + re.escape(_TMP_SUFFIX))
+
+
+def temporary_of(filename: str) -> str | None:
+    """The name of the file whose atomic write left the temporary ``filename`` (a bare
+    name, no directory), or None if ``filename`` is not such a temporary."""
+    match = _TEMPORARY.fullmatch(filename)
+    return match["name"] if match else None
+
 
 @contextlib.contextmanager
 def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[IO[Any]]:
@@ -39,7 +52,7 @@ def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[IO[Any]]:
         raise ValueError(f"atomic_open mode must be 'w' or 'wb', got {mode!r}")
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_TMP_SUFFIX, dir=directory)
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)       # mkstemp makes 0600; give the usual mode
         kwargs = {"encoding": "utf-8"} if mode == "w" else {}

@@ -33,6 +33,7 @@ import fcntl
 import io
 import json
 import os
+import re
 import socket
 import time
 from collections.abc import Callable, Iterator
@@ -41,7 +42,13 @@ from pathlib import Path
 
 import networkx as nx
 
-from socialpoint.io import json_default, write_bytes_atomic, write_json_atomic, write_text_atomic
+from socialpoint.io import (
+    json_default,
+    temporary_of,
+    write_bytes_atomic,
+    write_json_atomic,
+    write_text_atomic,
+)
 from socialpoint.population.backends import execute
 from socialpoint.population.experiment import Experiment
 from socialpoint.population.jobs import JobResult, JobSpec, job_specs, with_teacher_file
@@ -91,7 +98,8 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
     specs = job_specs(exp)
     say = echo or (lambda _m: None)
     with _exclusive(out), Store(out / FILENAME) as store:
-        if not store.meta() and _has_results(out):
+        ours = bool(store.meta())          # the directory held a run's store before this call
+        if not ours and _has_results(out):
             raise StoreError(f"{out / FILENAME} holds no experiment although {out} holds a run's "
                              "files (an emptied or truncated store); it cannot be trusted — remove "
                              "the run directory or choose another --out")
@@ -104,7 +112,8 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
             say(f"{job}: {problem}; running it again")
             store.forget_job(job)
             done.discard(job)
-        _remove_stale_temporaries(out)
+        if ours:                           # (claim checked that it is this experiment's)
+            _remove_stale_temporaries(out)
         write_text_atomic(out / "experiment.toml", exp.source)
         write_text_atomic(out / "README.txt", run_readme(exp, command, out))
         todo = [s for s in specs if s.job_id not in done]
@@ -305,10 +314,25 @@ Documentation: docs/populations.md of socialpoint.
 """
 
 
+#: The files a run writes at the top of its directory, in ``plots/`` and in a job's folder
+#: under ``memories/`` (what a temporary beside them may be of).
+_TOP_FILES = frozenset({"experiment.toml", "README.txt", LINEAGE_FILE, "summary.json"})
+_PLOT_FILE = re.compile(r"[a-z_]+\.png")
+_MEMORY_FILE = re.compile(r"(agent-)?stage-\d+\.json|policy\.json|schemas\.txt")
+
+
 def _remove_stale_temporaries(out: Path) -> None:
-    """Temporary files of atomic writes cut short by a kill (never a finished file)."""
-    for tmp in out.rglob(".*.tmp"):
-        tmp.unlink(missing_ok=True)
+    """Temporary files of this run's atomic writes cut short by a kill (never a finished
+    file, nor a file the run does not write): at the top of ``out``, in ``plots/`` and under
+    ``memories/``."""
+    places = [(out.glob(".*.tmp"), _TOP_FILES.__contains__),
+              ((out / "plots").glob(".*.tmp"), _PLOT_FILE.fullmatch),
+              ((out / "memories").rglob(".*.tmp"), _MEMORY_FILE.fullmatch)]
+    for temporaries, written_here in places:
+        for tmp in temporaries:
+            name = temporary_of(tmp.name)
+            if name is not None and written_here(name) and tmp.is_file():
+                tmp.unlink(missing_ok=True)
 
 
 def write_outputs(out: str | Path) -> None:

@@ -182,3 +182,39 @@ def test_a_damaged_lineage_graph_or_missing_schema_tables_are_named(finished, tm
     (out / "memories" / job / "arm_0" / "schemas.txt").unlink()
     with pytest.raises(RunError, match=r"schemas.txt: missing"):
         run.schema_tables(job)
+
+
+#: Temporaries named as the run's own atomic writes name theirs (socialpoint.io).
+_OWN_TEMPORARIES = (".summary.json.k2x_9abc.tmp", "plots/.conditions.png.0a1b2c3d.tmp",
+                    "memories/helpful/seed-0/arm_0/.stage-1.json.zz99yy88.tmp")
+#: Hidden temporaries of someone else's (a name the run never writes, or not mkstemp's).
+_FOREIGN_TEMPORARIES = (".x.tmp", "sub/.x.tmp", "sub/deeper/.summary.json.k2x_9abc.tmp",
+                        ".notes.txt.abcdefgh.tmp", "memories/helpful/.x.tmp")
+
+
+def _put(out: Path, names: tuple[str, ...]) -> None:
+    for name in names:
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
+        (out / name).write_text("keep me?")
+
+
+def test_a_fresh_run_removes_no_temporary_file_it_did_not_leave(tmp_path, capsys):
+    toml = tmp_path / "one.toml"
+    toml.write_text(tiny(10).replace("seeds = [0, 1, 2]", "seeds = [0]"))
+    out = tmp_path / "run"
+    # no store yet, so none is this run's (and a fresh run refuses a non-empty memories/)
+    there = tuple(n for n in _FOREIGN_TEMPORARIES + _OWN_TEMPORARIES if "memories" not in n)
+    _put(out, there)
+    assert main(["run", str(toml), "--out", str(out), "--quiet"]) == 0
+    for name in there:
+        assert (out / name).read_text() == "keep me?", name
+
+
+def test_resume_removes_its_own_stale_temporaries_and_only_those(finished, tmp_path):
+    out, toml = _copy(finished, tmp_path)
+    _put(out, _OWN_TEMPORARIES + _FOREIGN_TEMPORARIES)
+    assert main(["run", str(toml), "--out", str(out), "--resume", "--quiet"]) == 0
+    for name in _OWN_TEMPORARIES:
+        assert not (out / name).exists(), name
+    for name in _FOREIGN_TEMPORARIES:
+        assert (out / name).read_text() == "keep me?", name
