@@ -139,3 +139,27 @@ def test_bench_develop_reports_the_arm_speed_it_ran_with(tmp_path):
     assert figures["4"]["develop.arm_speed"] == 4.0 and figures["2"]["develop.arm_speed"] == 2.0
     assert (figures["4"]["develop.substeps_per_action"]
             < figures["2"]["develop.substeps_per_action"])
+
+
+def _one_line_2(proc: subprocess.CompletedProcess) -> str:
+    """The one stderr line of a refused command (exit 2, no traceback)."""
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+def _cli(*args: str, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "socialpoint", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=300)
+
+
+def test_develop_with_presence_and_a_camera_that_cannot_see_her_is_refused_up_front(tmp_path):
+    out = tmp_path / "p"
+    line = _one_line_2(_cli("develop", "--presence", "--width", "16", "--height", "16",
+                            "--steps", "20", "--out", str(out)))
+    assert "caregiver at seat 4 is out of the view of arm_0's camera" in line and "16x16" in line
+    assert not out.exists()                                  # before any work
+    DevelopConfig(presence=True, camera=(32, 24))            # a camera that sees her: accepted
+    with pytest.raises(ValueError, match="seat 2 is out of the view"):
+        DevelopConfig(presence=True, seating=(0, 2))         # beside the robot

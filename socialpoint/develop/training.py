@@ -54,7 +54,12 @@ from socialpoint.curriculum import (
 )
 from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
-from socialpoint.seating import seat_beside, sees_body_at, table_seats  # noqa: F401 (re-exported)
+from socialpoint.seating import (  # noqa: F401 (seat_beside re-exported)
+    seat_beside,
+    sees_body_at,
+    sees_body_from,
+    table_seats,
+)
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
     MAX_EVAL_TRIALS,
@@ -385,12 +390,28 @@ class DevelopConfig:
                              f"carry who is there yet), got stages = {self.stages}")
         elif self.humans < 1:
             raise ValueError("presence needs a caregiver at the table, got humans = 0")
+        else:
+            self._caregiver_in_view()
         if self.shuffle_words and self.stages < 5:
             raise ValueError(f"shuffle_words is stage 5's control (words): it needs stages >= 5, "
                              f"got stages = {self.stages}")
         if not self.heed_asking and self.stages < 6:
             raise ValueError(f"heed_asking = false is stage 6's control (asking): it needs "
                              f"stages >= 6, got stages = {self.stages}")
+
+    def _caregiver_in_view(self) -> None:
+        """Refuse presence with the caregiver where the student's camera cannot see her body
+        (:func:`caregiver_in_view`'s check, before any work: seats and camera are plain
+        numbers here)."""
+        robots, humans = table_seats(robots=self.robots, humans=self.humans, seats=self.seats,
+                                     seating=self.seating)
+        if not sees_body_from(seats=self.seats, camera=tuple(self.camera),
+                              robot_seat=robots[self.student], human_seat=humans[0]):
+            raise ValueError(
+                f"presence: the caregiver at seat {humans[0]} is out of the view of "
+                f"{self.student_id}'s camera (seat {robots[self.student]}, "
+                f"{self.camera[0]}x{self.camera[1]} px): seat her across the table from the "
+                f"student (seating) and give the camera an image it can see her whole body in")
 
     @property
     def student_id(self) -> str:
