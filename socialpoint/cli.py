@@ -13,6 +13,7 @@ import sys
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,9 @@ from socialpoint.validation import (
     number_problem,
 )
 from socialpoint.world.config import NOISE_PROFILES, ArmConfig
+
+if TYPE_CHECKING:
+    from socialpoint.env import SocialPointEnv
 
 
 class UsageError(Exception):
@@ -113,13 +117,29 @@ def _writable_file(path: str) -> Path:
     return p
 
 
+def _write_problem(exc: OSError, out: str | os.PathLike) -> str:
+    """One line for a write into ``out`` that failed (disk full, a directory where a file
+    goes, no permission), naming the path when the error knows it."""
+    path = exc.filename2 or exc.filename        # os.replace(tmp, path): the final path second
+    where = f"{os.fsdecode(path)!r}: " if isinstance(path, str | bytes | os.PathLike) else ""
+    return f"cannot write to {os.fsdecode(out)!r}: {where}{exc.strerror or exc}"
+
+
+@contextlib.contextmanager
+def _output_errors(out: str | os.PathLike) -> Iterator[None]:
+    """A command's failed writes into ``out`` as one usage line (exit 2, no traceback)."""
+    try:
+        yield
+    except OSError as exc:
+        raise UsageError(_write_problem(exc, out)) from None
+
+
 # -- episode --------------------------------------------------------------------------
 
 
 def cmd_episode(args: argparse.Namespace) -> int:
     """Run a short seeded episode of random babbling; write the table picture and a summary."""
     import socialpoint
-    from socialpoint.viz import caption, draw_detections, mosaic
 
     try:
         env = socialpoint.parallel_env(robots=args.robots, humans=args.humans, vision=args.vision,
@@ -129,6 +149,18 @@ def cmd_episode(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
+    with _output_errors(out):
+        try:
+            _episode(env, args, out)
+        finally:
+            env.close()
+    return 0
+
+
+def _episode(env: SocialPointEnv, args: argparse.Namespace, out: Path) -> None:
+    """``episode``'s work once the output directory is there."""
+    from socialpoint.viz import caption, draw_detections, mosaic
+
     t0 = time.perf_counter()
     obs, infos = env.reset(seed=args.seed)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(args.seed).spawn(2)[1]))
@@ -165,9 +197,7 @@ def cmd_episode(args: argparse.Namespace) -> int:
         "wall_seconds": round(time.perf_counter() - t0, 3),
     }
     write_json_atomic(out / "summary.json", summary)
-    env.close()
     print(f"wrote {out / 'table.png'} and {out / 'summary.json'}")
-    return 0
 
 
 # -- develop --------------------------------------------------------------------------
@@ -214,8 +244,9 @@ def cmd_develop(args: argparse.Namespace) -> int:
 
     out = _out_dir(args.out)
     try:
-        run_develop(cfg, out, progress=not args.quiet, video=not args.no_video,
-                    resume=args.resume)
+        with _output_errors(out):
+            run_develop(cfg, out, progress=not args.quiet, video=not args.no_video,
+                        resume=args.resume)
     except ResumeError as exc:
         raise UsageError(str(exc)) from None
     return 0
@@ -237,7 +268,7 @@ def _saved_robot_errors(args: argparse.Namespace) -> Iterator[None]:
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.agent}: {exc}") from None
     except OSError as exc:
-        raise UsageError(f"cannot write to {args.out!r}: {exc.strerror or exc}") from None
+        raise UsageError(_write_problem(exc, args.out)) from None
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -290,10 +321,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(f"--resume: there is no run directory {target!r} to resume")
     out = _out_dir(target)
     try:
-        summary = run_experiment(exp, out, backend=args.backend, workers=args.workers,
-                                 address=args.address, resume=args.resume, progress=not args.quiet,
-                                 echo=None if args.quiet else print,
-                                 command=" ".join(shlex.quote(a) for a in ["socialpoint", *args.argv]))
+        with _output_errors(out):
+            summary = run_experiment(exp, out, backend=args.backend, workers=args.workers,
+                                     address=args.address, resume=args.resume,
+                                     progress=not args.quiet, echo=None if args.quiet else print,
+                                     command=" ".join(shlex.quote(a)
+                                                      for a in ["socialpoint", *args.argv]))
     except (StoreError, BackendError, RunError, JobError) as exc:
         raise UsageError(str(exc)) from None
     print(f"{summary.ran} job(s) run, {summary.skipped} already done, in "

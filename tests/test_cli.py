@@ -163,3 +163,39 @@ def test_develop_with_presence_and_a_camera_that_cannot_see_her_is_refused_up_fr
     DevelopConfig(presence=True, camera=(32, 24))            # a camera that sees her: accepted
     with pytest.raises(ValueError, match="seat 2 is out of the view"):
         DevelopConfig(presence=True, seating=(0, 2))         # beside the robot
+
+
+#: A one-job experiment of a few steps (for the run command's tests).
+ONE_JOB = """
+name = "one"
+seeds = [0]
+steps = 8
+eval_trials = 1
+camera = [96, 72]
+
+[teachers.helpful]
+p_help = 1.0
+
+[[conditions]]
+name = "helpful"
+teacher = "helpful"
+"""
+
+
+@pytest.mark.parametrize("command", ["episode", "develop", "run"])
+def test_a_directory_where_an_output_file_goes_is_one_line_naming_it(command, tmp_path):
+    out = tmp_path / "out"
+    args = {"episode": ["episode", "--steps", "3", "--width", "64", "--height", "48"],
+            "develop": ["develop", "--steps", "6", "--eval-trials", "1", "--no-video", "--quiet",
+                        "--width", "96", "--height", "72"],
+            "run": ["run", str(tmp_path / "one.toml"), "--quiet"]}[command]
+    (tmp_path / "one.toml").write_text(ONE_JOB)
+    blocker = out / ("report.json" if command == "develop" else "summary.json")
+    blocker.mkdir(parents=True)
+    proc = _cli(*args, "--out", str(out))
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    lines = [x for x in proc.stderr.strip().splitlines() if not x.startswith("episode [")]
+    assert lines == [f"socialpoint: error: cannot write to {str(out)!r}: {str(blocker)!r}: "
+                     "Is a directory"], proc.stderr
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]   # no temporary left
