@@ -374,6 +374,11 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     from socialpoint.io import write_json_atomic as write_doc
     from socialpoint.progress import Progress
 
+    if resume and not partial.kept_labels(out):
+        # nothing kept (a finished run, or none): a fresh run, as `socialpoint run --resume`
+        # of a directory without finished jobs runs them all
+        echo(f"{out}: no unfinished develop run kept here to resume; running afresh")
+        resume = False
     if not resume:
         partial.check_fresh(out)
         stale = [name for name in develop_outputs() if (out / name).is_file()]

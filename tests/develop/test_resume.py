@@ -126,3 +126,22 @@ def test_a_fresh_run_leaves_no_file_of_an_earlier_run_beside_its_report(tmp_path
                                                      "agent_control_2.json", "presence.png"))
     assert (tmp_path / "notes.txt").read_text() == "mine" and (tmp_path / "report.json").is_file()
     assert "removed 4 files of an earlier run" in said[0]
+
+
+def test_resume_with_nothing_kept_removes_an_earlier_runs_files_as_a_fresh_run(tmp_path):
+    """--resume of a directory keeping no unfinished run (a finished run's, another run's
+    files): it runs afresh, and, as a fresh run, leaves none of the earlier run's outputs
+    (its presence.png stayed beside the new report)."""
+    from socialpoint.develop import DevelopConfig
+
+    for name in ("presence.png", "agent_control_2.json"):
+        (tmp_path / name).write_text("an earlier run's")
+    (tmp_path / "notes.txt").write_text("mine")
+    said = []
+    run_module.run_develop(DevelopConfig(steps=12, eval_trials=1), tmp_path, progress=False,
+                           video=False, echo=said.append, resume=True)
+    assert not (tmp_path / "presence.png").exists()
+    assert not (tmp_path / "agent_control_2.json").exists()
+    assert (tmp_path / "notes.txt").read_text() == "mine" and (tmp_path / "report.json").is_file()
+    assert "no unfinished develop run kept here to resume; running afresh" in said[0]
+    assert "removed 2 files of an earlier run" in said[1]
