@@ -224,6 +224,21 @@ def _control_summary(ctl: Control, outcome: DevelopmentOutcome) -> dict[str, Any
             "counter_examples": summary_of(outcome.agent).get("counter_examples")}
 
 
+def _measured_to(cfg: DevelopConfig, meta: Mapping[str, Any]) -> int:
+    """The last stage a saved robot is measured on: its run's (``cfg.stages``), or more for
+    a control measured on more (``meta.measure_stages``).
+
+    Raises:
+        ValueError: A ``meta.measure_stages`` that is not a stage from the run's on.
+    """
+    stages = meta.get("measure_stages")
+    if stages is not None and (isinstance(stages, bool) or not isinstance(stages, int)
+                               or not cfg.stages <= stages <= 7):
+        raise ValueError(f"meta.measure_stages must be an integer from the run's stages "
+                         f"({cfg.stages}) to 7, got {stages!r}")
+    return cfg.stages if stages is None else stages
+
+
 def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
                    requester: Any = None) -> dict[str, Any]:
     """Evaluate a saved robot on fresh episodes (no training) at the table it was trained at,
@@ -245,10 +260,7 @@ def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
     cfg = replace(cfg, seed=seed, eval_trials=trials or cfg.eval_trials)
     agent = meta.get("agent", cfg.student_id)
     stages = meta.get("measure_stages")
-    if stages is not None and (isinstance(stages, bool) or not isinstance(stages, int)
-                               or not cfg.stages <= stages <= 7):
-        raise ValueError(f"meta.measure_stages must be an integer from the run's stages "
-                         f"({cfg.stages}) to 7, got {stages!r}")
+    _measured_to(cfg, meta)                     # checks it
     metrics = evaluate(saved.policy, cfg, agent=agent, requester=requester, stages=stages)
     report = {"seed": seed, "evaluated": "saved robot, frozen, no training",
               "vision": cfg.vision, "camera": list(cfg.camera), "stages": cfg.stages,
@@ -514,6 +526,11 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
         raise ValueError("the agent file names no development run (meta.develop) to replay at")
     cfg = DevelopConfig.from_dict(meta["develop"])
     agent = meta.get("agent", cfg.student_id)
+    # below the stage of its requests the robot is never asked: no replay, nothing measured
+    needed, what = (7, "--words (two-word requests)") if words else (4, "replay (requests to give)")
+    if _measured_to(cfg, meta) < needed:
+        raise ValueError(f"{what} needs a robot developed to stage {needed}, or a control "
+                         f"measured on it; this one was developed to stage {cfg.stages}")
     asker = None
     if requester is not None:
         if words:

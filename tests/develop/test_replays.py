@@ -179,3 +179,29 @@ def test_a_replaced_first_action_is_the_one_the_policy_goes_on_from():
     assert action.tolist() == [5, 0, 0]
     answering.step({}, 0.0, state)
     assert seen.states == ["own", "went to 5"]
+
+
+def test_a_robot_below_the_stage_of_its_requests_is_refused_naming_its_stage(tmp_path, capsys):
+    """A stage-3 robot is never asked for an object (a stage-4 one never in words alone):
+    it replayed nothing and reported agreement 1.0 with 0 replays."""
+    for stages in (3, 4):
+        assert main(["develop", "--stages", str(stages), "--steps", "6", "--eval-trials", "1",
+                     "--no-video", "--quiet", "--world", "ideal", "--width", "96", "--height",
+                     "72", "--out", str(tmp_path / f"s{stages}")]) == 0
+    capsys.readouterr()
+    for stages, words, needle in ((3, [], "replay (requests to give) needs a robot developed to "
+                                          "stage 4"),
+                                  (3, ["--words"], "needs a robot developed to stage 7"),
+                                  (4, ["--words"], "needs a robot developed to stage 7")):
+        agent = tmp_path / f"s{stages}" / "agent.json"
+        out = tmp_path / f"r{stages}{len(words)}"
+        assert main(["replay", "--agent", str(agent), "--trials", "1", "--quiet", "--out",
+                     str(out), *words]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0] and str(agent) in err[0], err
+        assert f"this one was developed to stage {stages}" in err[0]
+        assert not out.exists()
+    out = tmp_path / "r4"                                     # stage 4, asked by pointing: runs
+    assert main(["replay", "--agent", str(tmp_path / "s4" / "agent.json"), "--trials", "1",
+                 "--quiet", "--out", str(out)]) == 0
+    assert (out / "replay.json").is_file()
