@@ -223,6 +223,10 @@ def cmd_develop(args: argparse.Namespace) -> int:
         vocabulary = None if args.vocabulary is None else load_vocabulary(args.vocabulary)
     except VocabularyError as exc:
         raise UsageError(f"--vocabulary: {exc}") from None
+    if args.p_help_silent is not None and args.stages < 6:
+        raise UsageError(f"--p-help-silent: asking is stage 6's (the caregiver expects to be "
+                         f"asked from it on); use it with --stages 6 or 7, got --stages "
+                         f"{args.stages}")
     if args.demonstrator and args.stages < 4:
         raise UsageError(f"--demonstrator: demonstrations are stage 4's (giving); use it with "
                          f"--stages 4, got --stages {args.stages}")
@@ -235,7 +239,8 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             arm_speed=args.arm_speed, vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,
-                            p_help_silent=args.p_help_silent,
+                            **({} if args.p_help_silent is None
+                               else {"p_help_silent": args.p_help_silent}),
                             **kinds_on_table(args.kinds),
                             **(_demonstrator_table() if args.demonstrator else {}))
     except ValueError as exc:
@@ -316,6 +321,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address names a Ray cluster; it needs --backend ray")
+    if args.workers is not None and args.backend == "serial":
+        raise UsageError(f"--workers {args.workers}: the serial backend runs one job at a time; "
+                         "use --backend process or ray")
     target = f"runs/{exp.name}" if args.out is None else args.out
     if args.resume and target and not Path(target).is_dir():
         raise UsageError(f"--resume: there is no run directory {target!r} to resume")
@@ -337,17 +345,33 @@ def cmd_run(args: argparse.Namespace) -> int:
 # -- bench ----------------------------------------------------------------------------
 
 
+#: ``bench``'s options of ``--develop`` (flag -> argument; None when not given).
+_BENCH_DEVELOP = {"--seed": "seed", "--steps": "steps", "--stages": "stages",
+                  "--arm-speed": "arm_speed", "--kinds": "kinds"}
+#: Their values when not given.
+_BENCH_DEFAULTS = {"seed": 101, "steps": 2500, "stages": DEFAULT_STAGES,
+                   "arm_speed": ArmConfig.max_joint_speed, "kinds": 2}
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """Run the environment benchmark and optionally save its figures."""
     from socialpoint.bench import run
 
+    given = {flag: getattr(args, name) for flag, name in _BENCH_DEVELOP.items()
+             if getattr(args, name) is not None}
+    if given and not args.develop:
+        raise UsageError(f"{next(iter(given))} is the development's (--develop); without "
+                         "--develop the benchmark does not run one")
+    if args.develop and args.quick:
+        raise UsageError("--quick makes the environment benchmark shorter; --develop runs one "
+                         "development (shorten it with --steps)")
     if args.json is not None:
         _writable_file(args.json)                    # before the work, not after
     if args.develop:
         from socialpoint.bench import develop
 
-        figures = develop(seed=args.seed, steps=args.steps, stages=args.stages,
-                          arm_speed=args.arm_speed, kinds=args.kinds)
+        figures = develop(**{name: default if getattr(args, name) is None else getattr(args, name)
+                             for name, default in _BENCH_DEFAULTS.items()})
     else:
         figures = run(quick=args.quick)
     if args.json:
@@ -360,6 +384,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     """Show defaults, keep the descriptions' line breaks."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        # an option whose default is None (not given) says in its help what that means
+        if action.default is None:
+            return action.help
+        return super()._get_help_string(action)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -411,10 +441,11 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--p-help", type=_float_flag(0.0, 1.0), default=1.0, dest="p_help",
                     help="probability that the caregiver fetches what the robot points at "
                          "(the control: 0)")
-    de.add_argument("--p-help-silent", type=_float_flag(0.0, 1.0), default=0.3,
+    de.add_argument("--p-help-silent", type=_float_flag(0.0, 1.0), default=None,
                     dest="p_help_silent",
-                    help="stage 6: probability that the caregiver, who expects to be asked, "
-                         "answers a point made without the request word (with it: --p-help)")
+                    help="stages 6-7: probability that the caregiver, who expects to be asked, "
+                         "answers a point made without the request word (with it: --p-help; "
+                         "default 0.3)")
     de.add_argument("--help-delay", type=_float_flag(0.0, 3600.0), default=0.2, dest="help_delay",
                     help="seconds of pointing before the caregiver reacts")
     de.add_argument("--present-every", type=_int_flag(1, 100_000), default=6, dest="present_every",
@@ -522,15 +553,19 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--develop", action="store_true",
                     help="instead: one development (stages 1-3, or --stages) and where its time goes "
                          "(develop.wall_s, physics_s, agent_s, steps, substeps_per_action)")
-    be.add_argument("--seed", type=SEED, default=101, help="the development's seed (--develop)")
-    be.add_argument("--steps", type=STEPS, default=2500, help="the development's steps (--develop)")
-    be.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=DEFAULT_STAGES,
-                    help="the development's last stage (--develop)")
-    be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=ArmConfig.max_joint_speed,
-                    dest="arm_speed",
-                    help="the arms' joint speed limit, rad/s (--develop)")
-    be.add_argument("--kinds", type=_int_flag(1, 4), default=2,
-                    help="kinds of object on the table, one of each (--develop; as develop's)")
+    d = _BENCH_DEFAULTS
+    be.add_argument("--seed", type=SEED, default=None,
+                    help=f"the development's seed (--develop; default {d['seed']})")
+    be.add_argument("--steps", type=STEPS, default=None,
+                    help=f"the development's steps (--develop; default {d['steps']})")
+    be.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=None,
+                    help=f"the development's last stage (--develop; default {d['stages']})")
+    be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=None, dest="arm_speed",
+                    help=f"the arms' joint speed limit, rad/s (--develop; default "
+                         f"{d['arm_speed']:g})")
+    be.add_argument("--kinds", type=_int_flag(1, 4), default=None,
+                    help=f"kinds of object on the table, one of each (--develop; as develop's; "
+                         f"default {d['kinds']})")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.set_defaults(func=cmd_bench)
     return parser

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 
 import cv2
 import numpy as np
@@ -199,3 +200,65 @@ def test_a_directory_where_an_output_file_goes_is_one_line_naming_it(command, tm
     assert lines == [f"socialpoint: error: cannot write to {str(out)!r}: {str(blocker)!r}: "
                      "Is a directory"], proc.stderr
     assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]   # no temporary left
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["develop", "--p-help-silent", "0.9"], "--p-help-silent: asking is stage 6's"),
+    (["develop", "--p-help-silent", "0.3", "--stages", "5"], "got --stages 5"),
+    (["run", "{one}", "--backend", "serial", "--workers", "200"],
+     "--workers 200: the serial backend runs one job at a time"),
+    (["run", "{one}", "--workers", "2"], "--workers 2: the serial backend"),
+    (["bench", "--quick", "--steps", "5", "--seed", "9", "--stages", "7"],
+     "--seed is the development's (--develop)"),
+    (["bench", "--kinds", "3"], "--kinds is the development's (--develop)"),
+    (["bench", "--develop", "--quick"], "--quick makes the environment benchmark shorter"),
+])
+def test_an_option_that_would_be_ignored_is_refused_in_one_line(args, needle, tmp_path):
+    (tmp_path / "one.toml").write_text(ONE_JOB)
+    t0 = time.monotonic()
+    line = _one_line_2(_cli(*[a.replace("{one}", str(tmp_path / "one.toml")) for a in args],
+                            cwd=tmp_path))
+    assert needle in line
+    assert time.monotonic() - t0 < 60                       # before any work
+    assert not (tmp_path / "runs").exists()
+
+
+def test_the_options_refused_when_ignored_are_taken_when_they_apply(tmp_path, monkeypatch):
+    """Not given, they are not refused and the defaults are as before; given where they
+    apply, they reach the work (each command's work stood in for)."""
+    import inspect
+
+    import socialpoint.bench
+    import socialpoint.develop
+    import socialpoint.population
+
+    bench_defaults = {k: p.default for k, p in
+                      inspect.signature(socialpoint.bench.develop).parameters.items() if k != "echo"}
+    got: dict[str, list] = {"develop": [], "run": [], "bench": [], "workers": []}
+
+    class Done:
+        ran = skipped = 0
+        wall_seconds = 0.0
+
+    def run_experiment(*_a, **kw):
+        got["workers"].append(kw["workers"])
+        return Done()
+
+    monkeypatch.setattr(socialpoint.develop, "run_develop",
+                        lambda cfg, _out, **_kw: got["develop"].append(cfg))
+    monkeypatch.setattr(socialpoint.bench, "run", lambda **kw: got["run"].append(kw) or {})
+    monkeypatch.setattr(socialpoint.bench, "develop", lambda **kw: got["bench"].append(kw) or {})
+    monkeypatch.setattr(socialpoint.population, "run_experiment", run_experiment)
+    out = str(tmp_path / "d")
+    assert main(["develop", "--out", out]) == 0                        # not given: the default
+    assert main(["develop", "--stages", "6", "--p-help-silent", "0.9", "--out", out]) == 0
+    assert [c.p_help_silent for c in got["develop"]] == [DevelopConfig().p_help_silent, 0.9]
+    assert main(["bench"]) == 0 and main(["bench", "--quick"]) == 0
+    assert got["run"] == [{"quick": False}, {"quick": True}]
+    assert main(["bench", "--develop"]) == 0
+    assert main(["bench", "--develop", "--seed", "9", "--stages", "7"]) == 0
+    assert got["bench"] == [bench_defaults, {**bench_defaults, "seed": 9, "stages": 7}]
+    (tmp_path / "one.toml").write_text(ONE_JOB)
+    for extra in ([], ["--backend", "process", "--workers", "3"]):
+        assert main(["run", str(tmp_path / "one.toml"), "--out", str(tmp_path / "r"), *extra]) == 0
+    assert got["workers"] == [None, 3]

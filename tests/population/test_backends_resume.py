@@ -83,9 +83,10 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(backend, reference, tmp_
     path = tmp_path / "tiny.toml"
     path.write_text(tiny(STEPS))
     out = tmp_path / "run"
+    workers = [] if backend == "serial" else ["--workers", "2"]   # (serial refuses --workers)
     # 1. killed during start-up or the first job (once the run directory is there: before
     #    it, --resume rightly refuses a directory that does not exist)
-    proc = _start(path, out, "--backend", backend, "--workers", "2")
+    proc = _start(path, out, "--backend", backend, *workers)
     deadline = time.monotonic() + 120
     while not (out / ".lock").exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
@@ -94,7 +95,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(backend, reference, tmp_
     # 2. killed right after some jobs finished, at a few different moments
     before: dict[str, float] = {}
     for target in (1, 3):
-        proc = _start(path, out, "--backend", backend, "--workers", "2", "--resume")
+        proc = _start(path, out, "--backend", backend, *workers, "--resume")
         deadline = time.monotonic() + 120
         while _done(out) < target and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
@@ -109,7 +110,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(backend, reference, tmp_
             assert dict(rows)[job] == wall                       # finished jobs are never redone
         before = dict(rows)
     # 3. finish
-    proc = _start(path, out, "--backend", backend, "--workers", "2", "--resume")
+    proc = _start(path, out, "--backend", backend, *workers, "--resume")
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, stderr
     assert f"{len(before)} already done" in stdout
