@@ -61,7 +61,7 @@ from socialpoint.agents.social_values import (
 from socialpoint.agents.staging import Staging, StagingConfig
 from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.agents.voice import ALONE, Voice
-from socialpoint.validation import MAX_STEPS, integer, number, one_of
+from socialpoint.validation import MAX_STEPS, integer, number, one_of, probability
 
 #: What a perceptual schema records of a scene: the objects and the others in it.
 _WATCHED = _OTHERS | {"object"}
@@ -1354,6 +1354,12 @@ class DevelopmentalAgent(SocialValues):
         """
         from socialpoint.agents.persistence import memory_from_dict
 
+        if not isinstance(state, Mapping):
+            raise TypeError(f"state must be an object, got {type(state).__name__}")
+        unknown = sorted(str(k) for k in state if k not in _STATE_KEYS)
+        if unknown:
+            raise ValueError(f"{unknown[0]!r} is not a part of a developmental robot's state "
+                             f"(its parts: {', '.join(sorted(_STATE_KEYS))})")
         n_land, land_sq = _landings_from(state.get("landings", {"n": 0, "sq": [0.0, 0.0, 0.0]}))
         memory = memory_from_dict(state["memory"])
         memory.set_pending_generalisation(state["memory_pending"])
@@ -1361,27 +1367,29 @@ class DevelopmentalAgent(SocialValues):
             raise ValueError(f"memory's visual-field radius {memory.visual_fields.radius} does "
                              f"not fit this camera ({self.memory.visual_fields.radius})")
         staging = Staging.from_dict(state["staging"], self.cfg.staging)
-        eff = [(int(f), int(k), float(p)) for f, k, p in state["motor_vision_map"]]
+        eff = [(integer(f"motor_vision_map[{i}] visual field", f),
+                 integer(f"motor_vision_map[{i}] motor field", k),
+                 probability(f"motor_vision_map[{i}] probability", p))
+               for i, (f, k, p) in enumerate(state["motor_vision_map"])]
         for f, k, _ in eff:
             if not 0 <= k < self.n_motor_fields or not 0 <= f < len(memory.visual_fields):
                 raise ValueError(f"motor_vision_map entry ({f}, {k}) is out of range")
-        joints = {int(k): tuple(float(x) for x in q) for k, q in state["joints"]}
+        joints = {integer("joints motor field", k, lo=0, hi=self.n_motor_fields - 1):
+                  tuple(number(f"joints of motor field {k}", x) for x in q)
+                  for k, q in state["joints"]}
         steps, excitation = state["steps"], state["excitation"]
         if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
             raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
-        if isinstance(excitation, bool) or not isinstance(excitation, int | float):
-            raise ValueError(f"excitation must be a number, got {excitation!r}")
+        number("excitation", excitation)
         rng = generator_from_state(state["rng"])
         self.memory = memory
         self.perception = Perception(fields=memory.visual_fields, words=self.words)
         self.staging = staging
         self.steps = steps
         self.excitation = float(excitation)
-        max_reward = state.get("max_reward", 0.0)
-        if isinstance(max_reward, bool) or not isinstance(max_reward, int | float) or max_reward < 0:
-            raise ValueError(f"max_reward must be a number >= 0, got {max_reward!r}")
-        self.max_reward = float(max_reward)
-        runs = [int(x) for x in state["runs_since_lift"]]
+        self.max_reward = number("max_reward", state.get("max_reward", 0.0), lo=0.0)
+        runs = [integer(f"runs_since_lift[{i}]", x)
+                for i, x in enumerate(state["runs_since_lift"])]
         if len(runs) != self.n_motor_fields or min(runs, default=0) < 0:
             raise ValueError(f"runs_since_lift must hold {self.n_motor_fields} counts >= 0")
         self.joints = joints
@@ -1405,7 +1413,8 @@ class DevelopmentalAgent(SocialValues):
         for kind, i, total, weight in watched["outcomes"]:
             if not 0 <= int(i) < len(self._approaches.get(str(kind), ())):
                 raise ValueError(f"watched: no remembered reach {i!r} for {kind!r}")
-            self._watched[(str(kind), int(i))] = [float(total), float(weight)]
+            self._watched[(str(kind), int(i))] = [number(f"watched {kind!r} {i} total", total),
+                                                  number(f"watched {kind!r} {i} weight", weight)]
         p = watched["pending"]
         self._watch_pending = None if p is None else (str(p[0]), int(p[1]), int(p[2]))
         self.voice = Voice.from_dict(state["voice"]) if "voice" in state else Voice()
@@ -1419,8 +1428,11 @@ class DevelopmentalAgent(SocialValues):
         samples = state["effector_samples"]
         if len(samples) != self.n_motor_fields:
             raise ValueError(f"effector_samples must hold {self.n_motor_fields} entries")
-        self._uv_sum = np.array([[float(x), float(y)] for x, y, _ in samples]).reshape(-1, 2)
-        self._uv_n = np.array([int(c) for _, _, c in samples], dtype=np.int64)
+        self._uv_sum = np.array([[number(f"effector_samples[{k}] u sum", x),
+                                  number(f"effector_samples[{k}] v sum", y)]
+                                 for k, (x, y, _) in enumerate(samples)]).reshape(-1, 2)
+        self._uv_n = np.array([integer(f"effector_samples[{k}] count", c, lo=0)
+                               for k, (_, _, c) in enumerate(samples)], dtype=np.int64)
         self._init_caches()
         self._tested[:] = runs
         pool = state.get("plane_pool", {"epoch": -1, "values": []})
@@ -1430,7 +1442,8 @@ class DevelopmentalAgent(SocialValues):
             if (not isinstance(kind, str) or plane not in (True, False, None)
                     or isinstance(depth, bool) or not isinstance(depth, int)
                     or not (value is None or (isinstance(value, int | float)
-                                              and not isinstance(value, bool)))):
+                                              and not isinstance(value, bool)
+                                              and math.isfinite(value)))):
                 raise ValueError(f"plane_pool entry {[kind, plane, depth, value]!r} is not "
                                  f"[kind, plane, depth, value]")
             self._plane_values[("plane", kind, plane, depth)] = (None if value is None
@@ -1440,7 +1453,7 @@ class DevelopmentalAgent(SocialValues):
             if not 0 <= k < self.n_motor_fields or not 0 <= f < len(memory.visual_fields):
                 raise ValueError(f"motor_places entry ({k}, {f}) is out of range")
             self._motor_field[k] = f
-            self._motor_dist[k] = float(dist)
+            self._motor_dist[k] = number(f"motor_places distance of motor field {k}", dist, lo=0.0)
             self._field_members.setdefault(f, set()).add(k)
         order = [int(f) for f in state["map_order"]]
         if sorted(order) != sorted(self._eff_map):
@@ -1481,6 +1494,14 @@ class DevelopmentalAgent(SocialValues):
 def _object_of(pre: frozenset[Condition]) -> tuple[str, int]:
     """The object a target action's context is about: (its kind, its visual field)."""
     return next((str(c.args[0]), int(c.args[1])) for c in pre if c.kind == "object")
+
+
+#: The parts of :meth:`DevelopmentalAgent.state_dict` (what :meth:`load_state_dict` reads).
+_STATE_KEYS = frozenset({
+    "memory", "memory_pending", "staging", "steps", "excitation", "max_reward",
+    "runs_since_lift", "effector_samples", "joints", "landings", "motor_vision_map",
+    "map_order", "motor_places", "target_fields", "approaches", "body_reckoned", "plane_pool",
+    "rng", "voice", "watched"})
 
 
 def _landings_from(landings: Any) -> tuple[int, np.ndarray]:

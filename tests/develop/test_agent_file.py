@@ -297,3 +297,43 @@ def test_a_robot_restored_in_stage_4_goes_on_learning_as_the_saved_one_would():
     assert copy_ is not None and differ == 0
     assert _json.dumps(robot.state_dict(), sort_keys=True) == _json.dumps(copy_.state_dict(),
                                                                           sort_keys=True)
+
+
+def _set(state: dict, path: tuple, value) -> dict:
+    """A deep copy of ``state`` with the item at ``path`` (keys and indices) set to ``value``."""
+    state = json.loads(json.dumps(state))
+    box = state
+    for key in path[:-1]:
+        box = box[key]
+    box[path[-1]] = value
+    return state
+
+
+@pytest.mark.parametrize(("path", "value", "needle"), [
+    (("joints", 0, 1, 0), float("nan"), "joints of motor field"),
+    (("excitation",), float("inf"), "excitation must be a finite number"),
+    (("max_reward",), float("nan"), "max_reward must be a finite number"),
+    (("effector_samples", 0, 0), float("inf"), "effector_samples[0] u sum"),
+    (("effector_samples", 0, 2), float("nan"), "effector_samples[0] count"),
+    (("motor_vision_map", 0, 2), float("nan"), "motor_vision_map[0] probability"),
+    (("motor_vision_map", 0, 2), 1.5, "motor_vision_map[0] probability"),
+    (("motor_places", 0, 2), float("inf"), "motor_places distance of motor field"),
+    (("runs_since_lift", 0), float("inf"), "runs_since_lift[0]"),
+    (("bogus",), 1, "'bogus' is not a part of a developmental robot's state"),
+])
+def test_a_state_with_a_value_that_is_not_finite_or_an_unknown_part_is_refused_by_name(
+        outcome, tmp_path, path, value, needle):
+    good = outcome.agent_document
+    restore_agent(json.loads(json.dumps(good)))             # unchanged, it loads
+    doc = dict(good, state=_set(good["state"], path, value))
+    file = tmp_path / "bad.json"
+    file.write_text(json.dumps(doc))                        # NaN / Infinity as json writes them
+    with pytest.raises(AgentFileError) as err:
+        load_agent(file)
+    assert needle in str(err.value) and str(file) in str(err.value), str(err.value)
+    if path == ("excitation",):                             # and the command: one line, exit 2
+        proc = subprocess.run([sys.executable, "-m", "socialpoint", "evaluate", "--agent",
+                               str(file), "--seed", "1", "--out", str(tmp_path / "ev")],
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr
+        assert proc.stderr.strip().splitlines() == [f"socialpoint: error: {err.value}"]
