@@ -182,7 +182,7 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
         params = {**ADDED_SINCE[version], **params}
     try:
         context = PolicyContext(**ctx)
-    except TypeError as exc:
+    except (TypeError, ValueError) as exc:
         raise fail(f"bad 'context': {exc}") from None
     try:
         get_policy(name)

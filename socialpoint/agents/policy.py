@@ -67,6 +67,7 @@ from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalCo
 from socialpoint.agents.staging import StagingConfig
 from socialpoint.contract import DEFAULT_WORDS
 from socialpoint.curriculum import LAST_STAGE
+from socialpoint.validation import integer
 
 ENTRY_POINT_GROUP = "socialpoint.policies"
 
@@ -109,6 +110,12 @@ class PolicyContext:
     words: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
+        integer("n_motor_fields", self.n_motor_fields, lo=1)
+        integer("image_width", self.image_width, lo=8, hi=4096)       # a camera's bounds
+        integer("image_height", self.image_height, lo=8, hi=4096)
+        integer("utterance_slots", self.utterance_slots, lo=0)
+        if not isinstance(self.agent_id, str) or not self.agent_id:
+            raise ValueError(f"agent_id must be a non-empty string, got {self.agent_id!r}")
         if self.words is not None:
             if isinstance(self.words, str | bytes):
                 raise ValueError(f"words must be a sequence of words, got the string {self.words!r}")

@@ -337,3 +337,22 @@ def test_a_state_with_a_value_that_is_not_finite_or_an_unknown_part_is_refused_b
                               capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2 and "Traceback" not in proc.stderr
         assert proc.stderr.strip().splitlines() == [f"socialpoint: error: {err.value}"]
+
+
+@pytest.mark.parametrize(("field", "value"), [
+    ("image_width", "abc"), ("image_height", 1.5), ("image_width", True), ("n_motor_fields", 0),
+    ("utterance_slots", -1), ("image_height", 100_000), ("agent_id", 3),
+])
+def test_a_context_field_of_the_wrong_type_is_refused_naming_it(outcome, tmp_path, field, value):
+    """context.image_width = "abc" gave "unsupported operand type(s) for /" once the robot
+    looked at an image."""
+    good = outcome.agent_document
+    file = tmp_path / "bad.json"
+    file.write_text(json.dumps(dict(good, context={**good["context"], field: value})))
+    with pytest.raises(AgentFileError) as err:
+        load_agent(file)
+    msg = str(err.value)
+    assert f"bad 'context': {field} must be" in msg and repr(value) in msg and str(file) in msg, msg
+    with pytest.raises(ValueError, match=field):
+        PolicyContext(**{**dict(n_motor_fields=3, image_width=8, image_height=8,
+                                utterance_slots=1), field: value})
