@@ -285,6 +285,7 @@ class SocialPointEnv(ParallelEnv):
         self.world = World(cfg=self.cfg)
         self.possible_agents = [f"arm_{i}" for i in range(robots)]
         self.agents: list[str] = []
+        self._closed = False                     # close() called since the last reset()
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.n_motor_fields = len(self.world.arms[0].fields)
         #: Motor action value meaning "stay where you are".
@@ -392,6 +393,7 @@ class SocialPointEnv(ParallelEnv):
         self.agents = []                         # until the new episode is built
         self.world.reset(episode, human=human, layout=layout)
         self.agents = list(self.possible_agents)
+        self._closed = False
         self._cycle = 0
         self._said: list[list[int]] = [[] for _ in self.possible_agents]
         from socialpoint.world.world import StepReport
@@ -401,9 +403,9 @@ class SocialPointEnv(ParallelEnv):
              ) -> tuple[dict[str, dict], dict[str, float], dict[str, bool], dict[str, bool],
                         dict[str, dict]]:
         """Advance one step: every arm moves to its motor field, humans watch and act."""
-        if not self.agents:
+        if not self.agents and not self._closed:
             raise RuntimeError("step() called with no live agents; call reset() first")
-        if not self.world.built:
+        if self._closed or not self.world.built:
             raise RuntimeError("step() after close(): the physics client is released; call "
                                "reset() to start a new episode")
         if not isinstance(actions, Mapping):
@@ -573,5 +575,8 @@ class SocialPointEnv(ParallelEnv):
         return self.world.top_view()
 
     def close(self) -> None:
-        """Release the physics client; safe to call twice."""
+        """Release the physics client and end the episode (no live agents: a
+        ``while env.agents:`` loop stops); safe to call twice."""
+        self.agents = []
+        self._closed = True
         self.world.close()

@@ -313,3 +313,23 @@ def test_a_layout_place_with_no_room_is_refused_by_name(make_env, monkeypatch):
         env.reset(seed=0, options={"layout": {"block_0": "in_reach"}})
     _, infos = env.reset(seed=0)                 # at random: beyond the reach instead
     assert not any(infos["arm_0"]["in_reach"].values())
+
+
+def test_close_mid_episode_ends_it(make_env):
+    """close() mid-episode left env.agents populated, so a ``while env.agents:`` loop went
+    on stepping a released world."""
+    env = make_env()
+    env.reset(seed=0)
+    env.step({"arm_0": 3})
+    assert env.agents                                   # mid-episode
+    env.close()
+    assert env.agents == []
+    steps = 0
+    while env.agents:                                   # stops at once
+        steps += 1
+        env.step({a: env.stay for a in env.agents})
+    assert steps == 0
+    with pytest.raises(RuntimeError, match="after close"):
+        env.step({"arm_0": 3})
+    env.reset(seed=0)
+    assert env.agents == env.possible_agents            # a new episode has them again
