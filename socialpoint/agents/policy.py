@@ -56,6 +56,7 @@ Bad ``params`` raise ``ValueError`` naming the parameter.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from importlib.metadata import entry_points
@@ -199,7 +200,26 @@ def make_policy(name: str, *, context: PolicyContext, rng: np.random.Generator,
     policy = get_policy(name)(context=context, rng=rng, params=dict(params or {}))
     if not isinstance(policy, Policy):
         raise TypeError(f"policy {name!r} does not implement initial_state/step/observe_outcome")
+    _check_step(name, policy)
     return policy
+
+
+def _check_step(name: str, policy: Any) -> None:
+    """Refuse a policy whose ``step`` cannot be called as training and evaluation call it:
+    ``step(observation, reward, state)`` and ``step(..., learn=False, mode="task")``.
+
+    Raises:
+        TypeError: Naming the policy and its step's signature.
+    """
+    try:
+        sig = inspect.signature(policy.step)
+    except (TypeError, ValueError):            # no signature to read (a builtin): on trust
+        return
+    try:
+        sig.bind(None, 0.0, None, learn=False, mode="task")
+    except TypeError:
+        raise TypeError(f"policy {name!r}: step{sig} must take (observation, reward, state) "
+                        "and the keywords learn and mode (or **kwargs)") from None
 
 
 # -- reading the optional members ---------------------------------------------------------

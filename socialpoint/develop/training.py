@@ -688,6 +688,18 @@ class SeatError(ValueError):
     take the seat, bad params): the message names the seat and the policy."""
 
 
+class SeatStepError(SeatError, TypeError):
+    """A seat's policy's ``step`` returned something other than ``(action, state)`` (the
+    message names the seat, the policy and what it returned)."""
+
+
+def _not_a_step(agent: str, name: str, got: Any) -> SeatStepError:
+    what = (f"an array of shape {got.shape} (the action alone?)" if isinstance(got, np.ndarray)
+            else f"a tuple of {len(got)}" if isinstance(got, tuple) else type(got).__name__)
+    return SeatStepError(f"seat {agent} ({name!r} policy): step must return (action, state), "
+                         f"got {what}")
+
+
 def make_policies(cfg: DevelopConfig, env: SocialPointEnv) -> dict[str, Any]:
     """One policy per robot seat: the student from the seed tree's agent child, the others
     from children of its ``peers`` child (in seat order).
@@ -789,7 +801,10 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
             actions = {}
             t_agent = clock()
             for a, p in policies.items():
-                actions[a], states[a] = p.step(obs[a], rewards[a], states[a])
+                got = p.step(obs[a], rewards[a], states[a])
+                if type(got) is not tuple or len(got) != 2:      # (cheap: every step)
+                    raise _not_a_step(a, seats[a][0], got)
+                actions[a], states[a] = got
             agent_s += clock() - t_agent
             before, before_obs = infos, obs
             obs, _, _, _, infos = env.step(actions)

@@ -247,3 +247,45 @@ def test_develop_runs_a_student_without_a_schema_memory(tmp_path):
     assert (tmp_path / "agent.json").is_file() and (tmp_path / "schema_growth.png").is_file()
     assert not (tmp_path / "visual_fields.png").exists() and not (tmp_path / "schemas.txt").exists()
     assert evaluate_saved(load_agent(tmp_path / "agent.json"), seed=0)["stage_reached"] == 3
+
+
+class _ActionOnly(_NumpyState):
+    """A plug-in whose step returns the action alone, not (action, state)."""
+
+    def step(self, observation, reward, state, **_):
+        return np.zeros(3, np.int64)
+
+
+class _NoKeywords(_NumpyState):
+    """A plug-in whose step takes neither learn nor mode (as evaluation calls it)."""
+
+    def step(self, observation, reward, state):
+        return np.zeros(3, np.int64), state
+
+
+def test_a_step_that_returns_the_action_alone_is_named_with_its_seat():
+    """It gave a bare "too many values to unpack" from the training loop."""
+    from socialpoint.develop import DevelopConfig, train
+    from socialpoint.develop.training import SeatError
+
+    if "action-only-test" not in available_policies():
+        register_policy("action-only-test", lambda **kw: _ActionOnly())
+    with pytest.raises(TypeError, match=r"seat arm_0 \('action-only-test' policy\): step must "
+                                        r"return \(action, state\), got an array of shape \(3,\)"):
+        train(DevelopConfig(steps=2, policies=(("action-only-test", {}),)))
+    with pytest.raises(SeatError):                 # a job reports it as its own (one line)
+        train(DevelopConfig(steps=2, policies=(("action-only-test", {}),)))
+    assert len(train(DevelopConfig(steps=2, policies=(("random-babbler", {}),))).timeline) == 2
+
+
+def test_a_step_without_learn_and_mode_is_refused_when_the_policy_is_made():
+    """It passed make_policy, trained, and crashed only in the evaluation."""
+    if "no-keywords-test" not in available_policies():
+        register_policy("no-keywords-test", lambda **kw: _NoKeywords())
+    with pytest.raises(TypeError, match=r"policy 'no-keywords-test': step\(observation, reward, "
+                                        r"state\) must take .* the keywords learn and mode"):
+        make_policy("no-keywords-test", context=CTX, rng=_rng(), params={})
+    for name in ("numpy-state-test", "lifted-pointer", "random-babbler", "developmental"):
+        if name == "numpy-state-test" and name not in available_policies():
+            register_policy(name, lambda **kw: _NumpyState())    # step(o, r, s, **_): taken
+        assert isinstance(make_policy(name, context=CTX, rng=_rng(), params={}), Policy)
