@@ -13,6 +13,7 @@ import sys
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,9 @@ from socialpoint.validation import (
     number_problem,
 )
 from socialpoint.world.config import NOISE_PROFILES, ArmConfig
+
+if TYPE_CHECKING:
+    from socialpoint.env import SocialPointEnv
 
 
 class UsageError(Exception):
@@ -113,13 +117,29 @@ def _writable_file(path: str) -> Path:
     return p
 
 
+def _write_problem(exc: OSError, out: str | os.PathLike) -> str:
+    """One line for a write into ``out`` that failed (disk full, a directory where a file
+    goes, no permission), naming the path when the error knows it."""
+    path = exc.filename2 or exc.filename        # os.replace(tmp, path): the final path second
+    where = f"{os.fsdecode(path)!r}: " if isinstance(path, str | bytes | os.PathLike) else ""
+    return f"cannot write to {os.fsdecode(out)!r}: {where}{exc.strerror or exc}"
+
+
+@contextlib.contextmanager
+def _output_errors(out: str | os.PathLike) -> Iterator[None]:
+    """A command's failed writes into ``out`` as one usage line (exit 2, no traceback)."""
+    try:
+        yield
+    except OSError as exc:
+        raise UsageError(_write_problem(exc, out)) from None
+
+
 # -- episode --------------------------------------------------------------------------
 
 
 def cmd_episode(args: argparse.Namespace) -> int:
     """Run a short seeded episode of random babbling; write the table picture and a summary."""
     import socialpoint
-    from socialpoint.viz import caption, draw_detections, mosaic
 
     try:
         env = socialpoint.parallel_env(robots=args.robots, humans=args.humans, vision=args.vision,
@@ -129,6 +149,18 @@ def cmd_episode(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = _out_dir(args.out)
+    with _output_errors(out):
+        try:
+            _episode(env, args, out)
+        finally:
+            env.close()
+    return 0
+
+
+def _episode(env: SocialPointEnv, args: argparse.Namespace, out: Path) -> None:
+    """``episode``'s work once the output directory is there."""
+    from socialpoint.viz import caption, draw_detections, mosaic
+
     t0 = time.perf_counter()
     obs, infos = env.reset(seed=args.seed)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(args.seed).spawn(2)[1]))
@@ -165,9 +197,7 @@ def cmd_episode(args: argparse.Namespace) -> int:
         "wall_seconds": round(time.perf_counter() - t0, 3),
     }
     write_json_atomic(out / "summary.json", summary)
-    env.close()
     print(f"wrote {out / 'table.png'} and {out / 'summary.json'}")
-    return 0
 
 
 # -- develop --------------------------------------------------------------------------
@@ -193,6 +223,10 @@ def cmd_develop(args: argparse.Namespace) -> int:
         vocabulary = None if args.vocabulary is None else load_vocabulary(args.vocabulary)
     except VocabularyError as exc:
         raise UsageError(f"--vocabulary: {exc}") from None
+    if args.p_help_silent is not None and args.stages < 6:
+        raise UsageError(f"--p-help-silent: asking is stage 6's (the caregiver expects to be "
+                         f"asked from it on); use it with --stages 6 or 7, got --stages "
+                         f"{args.stages}")
     if args.demonstrator and args.stages < 4:
         raise UsageError(f"--demonstrator: demonstrations are stage 4's (giving); use it with "
                          f"--stages 4, got --stages {args.stages}")
@@ -205,7 +239,8 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             arm_speed=args.arm_speed, vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,
-                            p_help_silent=args.p_help_silent,
+                            **({} if args.p_help_silent is None
+                               else {"p_help_silent": args.p_help_silent}),
                             **kinds_on_table(args.kinds),
                             **(_demonstrator_table() if args.demonstrator else {}))
     except ValueError as exc:
@@ -214,8 +249,9 @@ def cmd_develop(args: argparse.Namespace) -> int:
 
     out = _out_dir(args.out)
     try:
-        run_develop(cfg, out, progress=not args.quiet, video=not args.no_video,
-                    resume=args.resume)
+        with _output_errors(out):
+            run_develop(cfg, out, progress=not args.quiet, video=not args.no_video,
+                        resume=args.resume)
     except ResumeError as exc:
         raise UsageError(str(exc)) from None
     return 0
@@ -237,7 +273,7 @@ def _saved_robot_errors(args: argparse.Namespace) -> Iterator[None]:
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.agent}: {exc}") from None
     except OSError as exc:
-        raise UsageError(f"cannot write to {args.out!r}: {exc.strerror or exc}") from None
+        raise UsageError(_write_problem(exc, args.out)) from None
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -285,15 +321,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address names a Ray cluster; it needs --backend ray")
+    if args.workers is not None and args.backend == "serial":
+        raise UsageError(f"--workers {args.workers}: the serial backend runs one job at a time; "
+                         "use --backend process or ray")
     target = f"runs/{exp.name}" if args.out is None else args.out
     if args.resume and target and not Path(target).is_dir():
         raise UsageError(f"--resume: there is no run directory {target!r} to resume")
     out = _out_dir(target)
     try:
-        summary = run_experiment(exp, out, backend=args.backend, workers=args.workers,
-                                 address=args.address, resume=args.resume, progress=not args.quiet,
-                                 echo=None if args.quiet else print,
-                                 command=" ".join(shlex.quote(a) for a in ["socialpoint", *args.argv]))
+        with _output_errors(out):
+            summary = run_experiment(exp, out, backend=args.backend, workers=args.workers,
+                                     address=args.address, resume=args.resume,
+                                     progress=not args.quiet, echo=None if args.quiet else print,
+                                     command=" ".join(shlex.quote(a)
+                                                      for a in ["socialpoint", *args.argv]))
     except (StoreError, BackendError, RunError, JobError) as exc:
         raise UsageError(str(exc)) from None
     print(f"{summary.ran} job(s) run, {summary.skipped} already done, in "
@@ -304,17 +345,33 @@ def cmd_run(args: argparse.Namespace) -> int:
 # -- bench ----------------------------------------------------------------------------
 
 
+#: ``bench``'s options of ``--develop`` (flag -> argument; None when not given).
+_BENCH_DEVELOP = {"--seed": "seed", "--steps": "steps", "--stages": "stages",
+                  "--arm-speed": "arm_speed", "--kinds": "kinds"}
+#: Their values when not given.
+_BENCH_DEFAULTS = {"seed": 101, "steps": 2500, "stages": DEFAULT_STAGES,
+                   "arm_speed": ArmConfig.max_joint_speed, "kinds": 2}
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """Run the environment benchmark and optionally save its figures."""
     from socialpoint.bench import run
 
+    given = {flag: getattr(args, name) for flag, name in _BENCH_DEVELOP.items()
+             if getattr(args, name) is not None}
+    if given and not args.develop:
+        raise UsageError(f"{next(iter(given))} is the development's (--develop); without "
+                         "--develop the benchmark does not run one")
+    if args.develop and args.quick:
+        raise UsageError("--quick makes the environment benchmark shorter; --develop runs one "
+                         "development (shorten it with --steps)")
     if args.json is not None:
         _writable_file(args.json)                    # before the work, not after
     if args.develop:
         from socialpoint.bench import develop
 
-        figures = develop(seed=args.seed, steps=args.steps, stages=args.stages,
-                          arm_speed=args.arm_speed, kinds=args.kinds)
+        figures = develop(**{name: default if getattr(args, name) is None else getattr(args, name)
+                             for name, default in _BENCH_DEFAULTS.items()})
     else:
         figures = run(quick=args.quick)
     if args.json:
@@ -327,6 +384,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     """Show defaults, keep the descriptions' line breaks."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        # an option whose default is None (not given) says in its help what that means
+        if action.default is None:
+            return action.help
+        return super()._get_help_string(action)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -381,10 +444,11 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--p-help", type=_float_flag(0.0, 1.0), default=1.0, dest="p_help",
                     help="probability that the caregiver fetches what the robot points at "
                          "(the control: 0)")
-    de.add_argument("--p-help-silent", type=_float_flag(0.0, 1.0), default=0.3,
+    de.add_argument("--p-help-silent", type=_float_flag(0.0, 1.0), default=None,
                     dest="p_help_silent",
-                    help="stage 6: probability that the caregiver, who expects to be asked, "
-                         "answers a point made without the request word (with it: --p-help)")
+                    help="stages 6-7: probability that the caregiver, who expects to be asked, "
+                         "answers a point made without the request word (with it: --p-help; "
+                         "default 0.3)")
     de.add_argument("--help-delay", type=_float_flag(0.0, 3600.0), default=0.2, dest="help_delay",
                     help="seconds of pointing before the caregiver reacts")
     de.add_argument("--present-every", type=_int_flag(1, 100_000), default=6, dest="present_every",
@@ -493,15 +557,19 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--develop", action="store_true",
                     help="instead: one development (stages 1-3, or --stages) and where its time goes "
                          "(develop.wall_s, physics_s, agent_s, steps, substeps_per_action)")
-    be.add_argument("--seed", type=SEED, default=101, help="the development's seed (--develop)")
-    be.add_argument("--steps", type=STEPS, default=2500, help="the development's steps (--develop)")
-    be.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=DEFAULT_STAGES,
-                    help="the development's last stage (--develop)")
-    be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=ArmConfig.max_joint_speed,
-                    dest="arm_speed",
-                    help="the arms' joint speed limit, rad/s (--develop)")
-    be.add_argument("--kinds", type=_int_flag(1, 4), default=2,
-                    help="kinds of object on the table, one of each (--develop; as develop's)")
+    d = _BENCH_DEFAULTS
+    be.add_argument("--seed", type=SEED, default=None,
+                    help=f"the development's seed (--develop; default {d['seed']})")
+    be.add_argument("--steps", type=STEPS, default=None,
+                    help=f"the development's steps (--develop; default {d['steps']})")
+    be.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=None,
+                    help=f"the development's last stage (--develop; default {d['stages']})")
+    be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=None, dest="arm_speed",
+                    help=f"the arms' joint speed limit, rad/s (--develop; default "
+                         f"{d['arm_speed']:g})")
+    be.add_argument("--kinds", type=_int_flag(1, 4), default=None,
+                    help=f"kinds of object on the table, one of each (--develop; as develop's; "
+                         f"default {d['kinds']})")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.set_defaults(func=cmd_bench)
     return parser

@@ -60,6 +60,7 @@ Bad ``params`` raise ``ValueError`` naming the parameter.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from importlib.metadata import entry_points
@@ -71,6 +72,7 @@ from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalCo
 from socialpoint.agents.staging import StagingConfig
 from socialpoint.contract import DEFAULT_WORDS
 from socialpoint.curriculum import LAST_STAGE
+from socialpoint.validation import integer
 
 ENTRY_POINT_GROUP = "socialpoint.policies"
 
@@ -113,6 +115,12 @@ class PolicyContext:
     words: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
+        integer("n_motor_fields", self.n_motor_fields, lo=1)
+        integer("image_width", self.image_width, lo=8, hi=4096)       # a camera's bounds
+        integer("image_height", self.image_height, lo=8, hi=4096)
+        integer("utterance_slots", self.utterance_slots, lo=0)
+        if not isinstance(self.agent_id, str) or not self.agent_id:
+            raise ValueError(f"agent_id must be a non-empty string, got {self.agent_id!r}")
         if self.words is not None:
             if isinstance(self.words, str | bytes):
                 raise ValueError(f"words must be a sequence of words, got the string {self.words!r}")
@@ -196,7 +204,26 @@ def make_policy(name: str, *, context: PolicyContext, rng: np.random.Generator,
     policy = get_policy(name)(context=context, rng=rng, params=dict(params or {}))
     if not isinstance(policy, Policy):
         raise TypeError(f"policy {name!r} does not implement initial_state/step/observe_outcome")
+    _check_step(name, policy)
     return policy
+
+
+def _check_step(name: str, policy: Any) -> None:
+    """Refuse a policy whose ``step`` cannot be called as training and evaluation call it:
+    ``step(observation, reward, state)`` and ``step(..., learn=False, mode="task")``.
+
+    Raises:
+        TypeError: Naming the policy and its step's signature.
+    """
+    try:
+        sig = inspect.signature(policy.step)
+    except (TypeError, ValueError):            # no signature to read (a builtin): on trust
+        return
+    try:
+        sig.bind(None, 0.0, None, learn=False, mode="task")
+    except TypeError:
+        raise TypeError(f"policy {name!r}: step{sig} must take (observation, reward, state) "
+                        "and the keywords learn and mode (or **kwargs)") from None
 
 
 # -- reading the optional members ---------------------------------------------------------

@@ -55,7 +55,12 @@ from socialpoint.curriculum import (
 )
 from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
-from socialpoint.seating import seat_beside, sees_body_at, table_seats  # noqa: F401 (re-exported)
+from socialpoint.seating import (  # noqa: F401 (seat_beside re-exported)
+    seat_beside,
+    sees_body_at,
+    sees_body_from,
+    table_seats,
+)
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
     MAX_EVAL_TRIALS,
@@ -398,12 +403,28 @@ class DevelopConfig:
                              f"carry who is there yet), got stages = {self.stages}")
         elif self.humans < 1:
             raise ValueError("presence needs a caregiver at the table, got humans = 0")
+        else:
+            self._caregiver_in_view()
         if self.shuffle_words and self.stages < 5:
             raise ValueError(f"shuffle_words is stage 5's control (words): it needs stages >= 5, "
                              f"got stages = {self.stages}")
         if not self.heed_asking and self.stages < 6:
             raise ValueError(f"heed_asking = false is stage 6's control (asking): it needs "
                              f"stages >= 6, got stages = {self.stages}")
+
+    def _caregiver_in_view(self) -> None:
+        """Refuse presence with the caregiver where the student's camera cannot see her body
+        (:func:`caregiver_in_view`'s check, before any work: seats and camera are plain
+        numbers here)."""
+        robots, humans = table_seats(robots=self.robots, humans=self.humans, seats=self.seats,
+                                     seating=self.seating)
+        if not sees_body_from(seats=self.seats, camera=tuple(self.camera),
+                              robot_seat=robots[self.student], human_seat=humans[0]):
+            raise ValueError(
+                f"presence: the caregiver at seat {humans[0]} is out of the view of "
+                f"{self.student_id}'s camera (seat {robots[self.student]}, "
+                f"{self.camera[0]}x{self.camera[1]} px): seat her across the table from the "
+                f"student (seating) and give the camera an image it can see her whole body in")
 
     @property
     def student_id(self) -> str:
@@ -681,6 +702,18 @@ class SeatError(ValueError):
     take the seat, bad params): the message names the seat and the policy."""
 
 
+class SeatStepError(SeatError, TypeError):
+    """A seat's policy's ``step`` returned something other than ``(action, state)`` (the
+    message names the seat, the policy and what it returned)."""
+
+
+def _not_a_step(agent: str, name: str, got: Any) -> SeatStepError:
+    what = (f"an array of shape {got.shape} (the action alone?)" if isinstance(got, np.ndarray)
+            else f"a tuple of {len(got)}" if isinstance(got, tuple) else type(got).__name__)
+    return SeatStepError(f"seat {agent} ({name!r} policy): step must return (action, state), "
+                         f"got {what}")
+
+
 def make_policies(cfg: DevelopConfig, env: SocialPointEnv) -> dict[str, Any]:
     """One policy per robot seat: the student from the seed tree's agent child, the others
     from children of its ``peers`` child (in seat order).
@@ -782,7 +815,10 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
             actions = {}
             t_agent = clock()
             for a, p in policies.items():
-                actions[a], states[a] = p.step(obs[a], rewards[a], states[a])
+                got = p.step(obs[a], rewards[a], states[a])
+                if type(got) is not tuple or len(got) != 2:      # (cheap: every step)
+                    raise _not_a_step(a, seats[a][0], got)
+                actions[a], states[a] = got
             agent_s += clock() - t_agent
             before, before_obs = infos, obs
             obs, _, _, _, infos = env.step(actions)
