@@ -286,6 +286,33 @@ PRESENCE_POINTING: tuple[str, ...] = tuple(f"pointing_rate_far_{s}" for s in PRE
 PRESENCE_VALUES: tuple[str, ...] = tuple(f"far_reach_value_{s}" for s in PRESENCE_STATES)
 
 
+#: Constraints a run may not hold in force: their lifts also change how the robot counts a
+#: stage's saturation (``vision`` re-runs landings, ``objects`` saturates on prediction).
+UNHOLDABLE: tuple[str, ...] = ("vision", "objects")
+
+
+def check_held(held: Any, stages: int) -> tuple[str, ...]:
+    """Constraints a run of stages 1..``stages`` may hold in force (``DevelopConfig.held``):
+    each lifted by one of those stages, and not one of :data:`UNHOLDABLE`.
+
+    Raises:
+        ValueError: Naming the value and what may be held.
+    """
+    if isinstance(held, str) or not isinstance(held, tuple | list) \
+            or not all(isinstance(c, str) for c in held):
+        raise ValueError(f"held must be a list of constraint names, got {held!r}")
+    lifted = LIFT_ORDER[:stages - 1]
+    for c in held:
+        if c not in lifted:
+            raise ValueError(f"held: {c!r} is not lifted by stages 2-{stages} (they lift "
+                             f"{', '.join(lifted) or 'nothing'})")
+        if c in UNHOLDABLE:
+            raise ValueError(f"held: {c!r} cannot be held (it also decides how the robot's "
+                             f"stages saturate, so holding it would remove more than an "
+                             f"input); hold one of {', '.join(LIFT_ORDER[len(UNHOLDABLE):])}")
+    return tuple(held)
+
+
 def stage(number: int) -> Stage:
     """The stage numbered ``number`` (1-based).
 

@@ -46,11 +46,11 @@ from socialpoint.curriculum import (
     BEHAVIOURS,
     DEFAULT_STAGES,
     LAST_STAGE,
-    LIFT_ORDER,
     SUCCESS,
     WORDS_ONLY_SHARE,
     Setup,
     Stage,
+    check_held,
     stage,
 )
 from socialpoint.develop.timeline import Timeline
@@ -319,13 +319,7 @@ class DevelopConfig:
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
-        if isinstance(self.held, str) or not isinstance(self.held, tuple | list):
-            raise ValueError(f"held must be a list of constraints, got {self.held!r}")
-        for c in self.held:
-            if c not in LIFT_ORDER[:self.stages - 1]:
-                raise ValueError(f"held: {c!r} is not lifted by stages 2-{self.stages} "
-                                 f"(they lift {', '.join(LIFT_ORDER[:self.stages - 1]) or 'nothing'})")
-        object.__setattr__(self, "held", tuple(self.held))
+        object.__setattr__(self, "held", check_held(self.held, self.stages))
         flag("humans_speak", self.humans_speak)
         flag("sleep_at_rest", self.sleep_at_rest)
         flag("heed_asking", self.heed_asking)
@@ -511,6 +505,8 @@ class DevelopConfig:
                          else [[n, dict(p)] for n, p in self.policies])
         d["other_humans"] = [h.to_dict() for h in self.other_humans]
         d = _without_defaults(d, _LATER_DEFAULTS)        # as before these fields existed
+        if "held" in d:
+            d["held"] = list(d["held"])                 # as JSON reads it back (resume compares)
         d["agent"] = agent_params(self.agent)
         if self.vocabulary is None:
             del d["vocabulary"]                 # the default (files before it say nothing)

@@ -684,6 +684,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                                              f"{at}'s control: it needs stages >= {at}, got "
                                              f"{cstages}")
         held = _held(ck, f"{p}.held", c.get("held", []), cstages or stages)
+        if held and (pol or robots[0].policy) != "developmental":
+            raise ck.fail(f"{p}.held", f"only a developmental student has constraints to hold; "
+                                       f"this condition's student is {(pol or robots[0].policy)!r}")
         conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,
                                     stages=cstages, taught_by=taught_by, noise=noise, held=held))
 
@@ -744,17 +747,13 @@ def _noise_profile(ck: _Checker, path: str, value: Any, teachers: Mapping[str, T
 
 
 def _held(ck: _Checker, path: str, value: Any, stages: int) -> tuple[str, ...]:
-    """A condition's held constraints: names of constraints its stages lift."""
-    from socialpoint.curriculum import LIFT_ORDER
+    """A condition's held constraints (:func:`socialpoint.curriculum.check_held`)."""
+    from socialpoint.curriculum import check_held
 
-    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-        raise ck.fail(path, f"expected a list of constraint names, got {_kind(value)} {value!r}")
-    lifted = LIFT_ORDER[:stages - 1]
-    for v in value:
-        if v not in lifted:
-            raise ck.fail(path, f"{v!r} is not lifted by stages 2-{stages} (they lift "
-                                f"{', '.join(lifted) or 'nothing'})")
-    return tuple(value)
+    try:
+        return check_held(value, stages)
+    except ValueError as exc:                    # (the path names the field)
+        raise ck.fail(path, str(exc).removeprefix("held: ").removeprefix("held ")) from None
 
 
 def _caregiver_in_view(ck: _Checker, table: Table, camera: tuple[int, int]) -> None:

@@ -83,11 +83,29 @@ def test_stage_4s_control_differs_from_the_run_only_in_never_seeing_others():
 @pytest.mark.parametrize("held, stages, fragment", [
     (("others",), 3, "'others' is not lifted by stages 2-3"),
     (("hearing",), 7, "'hearing' is not lifted"),
-    ("others", 4, "held must be a list of constraints"),
+    ("others", 4, "held must be a list of constraint names"),
+    (("objects",), 4, "'objects' cannot be held"),
 ])
 def test_a_held_constraint_its_run_never_lifts_is_refused(held, stages, fragment):
     with pytest.raises(ValueError, match=re.escape(fragment)):
         DevelopConfig(stages=stages, held=held)
+
+
+def test_a_held_run_ends_its_stages_as_the_run_does():
+    """The control's "others" lift is recorded although the constraint stays in force: the
+    training loop ends stage 3 there (its checkpoint, the robot requester made from it),
+    and the config reads back from JSON as it was written (what a resume compares)."""
+    from socialpoint.develop.run import stage3_requester
+    from socialpoint.develop.training import train
+
+    ctl = DevelopConfig(seed=101, steps=1500, stages=4, eval_trials=1).control()
+    training = train(ctl)
+    assert [c for c, _ in training.lifts] == ["vision", "objects", "others"]
+    assert 3 in training.checkpoints[training.student]
+    assert stage3_requester(training) is not None
+    assert "others" in training.agent.constrained
+    doc = ctl.to_dict()
+    assert json.loads(json.dumps(doc)) == doc and DevelopConfig.from_dict(doc) == ctl
 
 
 def test_given_success_is_an_object_near_a_hand_leaving_the_robots_view():

@@ -233,6 +233,34 @@ def test_asking_in_words_for_a_kind_not_on_the_table_is_an_echo_not_understandin
     assert got["seer"] == (1.0, 8, {"word_echo": 0.0, "word_comprehension": 1.0})
 
 
+def test_evaluate_takes_back_a_parrots_credit_after_every_other_measure(monkeypatch):
+    """Through ``evaluate`` (the echo check runs last, on the same session): the parrot's
+    ``word_comprehension`` is 0 with ``word_echo`` 1, the harness that asks about what it
+    sees keeps 1 with 0 — and every other figure of the two reports is what it is without
+    the check (the parrot's other measures run before it)."""
+    from socialpoint.develop import evaluation
+    from socialpoint.develop.evaluation import evaluate
+    from socialpoint.develop.training import make_env
+
+    cfg = DevelopConfig(seed=3, eval_trials=4, world="ideal", cylinders=1, discs=1, stages=5)
+    env = make_env(cfg)
+    stay = env.stay
+    env.close()
+    reports = {}
+    for name, harness in (("parrot", _Echo(right=True)), ("seer", _Seer(right=True))):
+        harness.stay = stay
+        reports[name] = evaluate(harness, cfg)
+    assert (reports["parrot"]["word_comprehension"], reports["parrot"]["word_echo"]) == (0.0, 1.0)
+    assert (reports["seer"]["word_comprehension"], reports["seer"]["word_echo"]) == (1.0, 0.0)
+    monkeypatch.setattr(evaluation, "word_echo_measure", lambda s, wc: {})
+    parrot = _Echo(right=True)
+    parrot.stay = stay
+    plain = evaluate(parrot, cfg)
+    assert plain["word_comprehension"] == 1.0
+    assert {k: v for k, v in plain.items() if k != "word_comprehension"} == {
+        k: v for k, v in reports["parrot"].items() if k not in ("word_comprehension", "word_echo")}
+
+
 def test_give_comprehension_counts_the_named_object_pushed_to_her_in_words_alone():
     """A two-word request with no gesture at the object (her open hand held out to them all,
     tests/world/test_humans.py). A harness pushing the object she named towards her is

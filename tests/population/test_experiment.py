@@ -198,7 +198,10 @@ def test_giving_pairs_others_lifted_with_others_never_lifted():
 @pytest.mark.parametrize("held, fragment", [
     ('["others"]\nstages = 3', "conditions[1].held: 'others' is not lifted by stages 2-3"),
     ('["hearing"]', "conditions[1].held: 'hearing' is not lifted by stages 2-4"),
-    ('"others"', "conditions[1].held: expected a list of constraint names, got a string"),
+    ('"others"', "conditions[1].held: must be a list of constraint names, got 'others'"),
+    ('["objects"]', "conditions[1].held: 'objects' cannot be held"),
+    ('["others"]\npolicy = "reaching-learner"',
+     "conditions[1].held: only a developmental student has constraints to hold"),
 ])
 def test_a_condition_holds_only_constraints_its_stages_lift(held, fragment):
     src = (ROOT / "populations" / "giving.toml").read_text().replace(
