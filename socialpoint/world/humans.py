@@ -490,6 +490,12 @@ class ScriptedHuman:
                 best, best_d = other, d
         return best
 
+    def put_down_targets(self) -> list[np.ndarray]:
+        """Where her hand is on its way to put an object down (world xy, m): the spots of
+        her pending releases, taken although nothing lies there yet."""
+        return [m.target[:2] for m in self.state.motions if m.carry is not None and m.release]
+
+    # -- behaviours -------------------------------------------------------------------
     # -- behaviours -------------------------------------------------------------------
 
     def _say(self, world: World, *meanings: str) -> tuple[str, ...]:

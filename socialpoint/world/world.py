@@ -351,7 +351,9 @@ class World:
         return None
 
     def free_spot(self, xy: np.ndarray, clearance: float | None = None) -> bool:
-        """Whether no object or fingertip is within ``clearance`` m of a table point."""
+        """Whether no object or fingertip is within ``clearance`` m of a table point, nor a
+        spot where a human is about to put an object down (two humans presenting in one
+        step would otherwise put theirs in one place)."""
         clearance = 1.6 * self.cfg.objects.size if clearance is None else clearance
         for obj in self.scene.objects:
             pos = self.scene.position(obj)
@@ -360,6 +362,10 @@ class World:
         for arm in self.arms:
             if arm.body >= 0 and np.hypot(*(arm.fingertip_world()[:2] - xy)) < clearance:
                 return False
+        for h in self.humans:
+            for target in h.put_down_targets():
+                if np.hypot(*(target - xy)) < clearance:
+                    return False
         return True
 
     def available_objects(self) -> list[TableObject]:

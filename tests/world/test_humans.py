@@ -704,3 +704,25 @@ def test_a_human_does_not_present_what_another_keeps_in_her_lap():
                     wrong += lap.pop(e["object"]) != e["human"]
     env.close()
     assert took > 0 and wrong == 0
+
+
+def test_humans_presenting_in_one_step_never_put_objects_on_one_another():
+    """Three humans at a two-robot table, presenting every six steps: a spot another human
+    is about to put an object down on is not free (before, two of them could pick one spot
+    in the same step — seed 8 put block_1 on top of block_0 at step 96 — and 20 pairs of
+    objects came within 5 cm in 40 such episodes)."""
+    env = socialpoint.parallel_env(robots=2, humans=3, human=HumanConfig(present_every=6),
+                                   max_cycles=200, camera_width=156, camera_height=116)
+    env.reset(seed=8)
+    rng = np.random.default_rng(8)
+    size = env.cfg.objects.size
+    presented = 0
+    for _ in range(100):
+        _, _, _, _, infos = env.step({a: int(rng.integers(env.n_motor_fields + 1))
+                                      for a in env.agents})
+        presented += sum(e["event"] == "present" for e in infos["arm_0"]["events"])
+        on_table = [p for p in infos["arm_0"]["object_positions"].values() if p[2] > 0]
+        for p in on_table:
+            assert p[2] < 1.5 * size, f"an object rests on another at {p}"
+    env.close()
+    assert presented >= 10
