@@ -6,7 +6,9 @@ Behaviours (each switchable in :class:`~socialpoint.world.config.HumanConfig`):
 * **fetch** — watch the robots the way a human observer would; when a robot's
   finger is lifted at the reach limit and its eye-fingertip ray passes near an
   out-of-reach object, then (with probability ``p_help``, after ``help_delay``)
-  carry that object into the robot's reach;
+  carry that object into the robot's reach — out of the pointing robot's reach is all she
+  asks of it: an object another robot could reach is fetched too, as a human would hand
+  over what is pointed at wherever it lies;
 * **request** — point at an object near a robot (and say the request word and the
   object's word, "<request> <kind>", when speaking) and take it as soon as it is pushed
   towards the human (within the same env step: she watches continuously; "towards" from
