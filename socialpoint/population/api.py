@@ -127,7 +127,8 @@ class Run:
 
     def final(self, agent: str | None = "arm_0") -> pd.DataFrame:
         """Final numbers (frozen evaluation, schema counts, stage reached, lift steps):
-        one row per job and robot, one column per metric."""
+        one row per job and robot, one column per metric — the student (``arm_0``) by
+        default; ``agent=None``: every robot that learnt (at a table of several)."""
         df = self.metrics(agent=agent)
         df = df[df["step"] == self.experiment.steps]
         wide = df.pivot_table(index=_ID_COLUMNS, columns="metric", values="value", aggfunc="first")
