@@ -85,7 +85,7 @@ def _timed(exp, backend: str, workers: int) -> tuple[float, dict]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--steps", type=int, default=2000, help="steps per job of the 8-seed run")
     ap.add_argument("--json", help="also write the figures here")

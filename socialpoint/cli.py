@@ -478,7 +478,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "push; default: each joint at its speed limit)")
     de.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=ArmConfig.max_joint_speed,
                     dest="arm_speed",
-                    help=f"the arms' joint speed limit, rad/s (default {ArmConfig.max_joint_speed:g})")
+                    help="the arms' joint speed limit, rad/s")
     de.add_argument("--demonstrator", action="store_true",
                     help="an experimenter at the robot's side (seat 2; the caregiver across, "
                          "seat 4) who only, in stage 4, shows how the caregiver's request is "

@@ -36,8 +36,9 @@ def schema_growth_png(runs: dict[str, Any]) -> bytes:
     ``lifts``)."""
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True,
                                  gridspec_kw={"height_ratios": [3, 2]})
-    palette = iter(("tab:blue", "tab:red", "tab:green", "tab:purple"))
-    colours = {label: next(palette) for label in runs}
+    palette = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown",
+               "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
+    colours = {label: palette[i % len(palette)] for i, label in enumerate(runs)}
     for label, res in runs.items():
         steps = [t["step"] for t in res.timeline]
         ax.plot(steps, [t["schemas"] for t in res.timeline], label=label,

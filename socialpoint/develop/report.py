@@ -118,7 +118,8 @@ def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
     mem = agent.memory
     parts: list[str] = [
         "Representative schemas of one robot, in the paper's table form (Sheldon & Lee §V).",
-        f"Post-conditions with probability below {floor:g} are omitted (their number is given).",
+        f"Post-conditions with probability below {floor:g} are omitted (their number is given "
+        "where any are).",
         "",
     ]
 

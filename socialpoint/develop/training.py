@@ -386,11 +386,13 @@ class DevelopConfig:
                     if getattr(h, name) < 1.0:
                         raise ValueError(
                             f"{who}{name} = {getattr(h, name):g} needs presence (a table that "
-                            f"shows who is there): without it the robot could not see her come "
+                            f"shows who is there: develop --presence, table.presence in an "
+                            f"experiment file): without it the robot could not see her come "
                             f"and go")
                 if h.presence_every != type(h).__dataclass_fields__["presence_every"].default:
                     raise ValueError(f"{who}presence_every = {h.presence_every} needs presence "
-                                     f"(a table that shows who is there): without it nobody "
+                                     f"(a table that shows who is there: develop --presence, "
+                                     f"table.presence in an experiment file): without it nobody "
                                      f"comes and goes")
         elif self.stages > 3:
             raise ValueError(f"presence is built through stage 3 (stage 4's contexts do not "

@@ -138,6 +138,7 @@ class Run:
     def series(self, metric: str, *, agent: str | None = "arm_0") -> pd.DataFrame:
         """A training-time series (``schemas``, ``visual_fields``, ``pointing_rate_far_play``,
         ``touch_rate_play``, ``help_rate_play``): condition, seed, agent, stage, step, value."""
+        self._check_metric(metric)
         df = self.metrics(metric, agent=agent)
         df = df[df["step"] < self.experiment.steps]
         return df[["condition", "teacher", "seed", "agent", "policy", "stage", "step", "value"]
@@ -169,6 +170,7 @@ class Run:
         """A final metric along every lineage: lineage (its conditions, ``" > "``-joined),
         seed, generation, job, condition, value (NaN where the job has no such figure). A job
         that several lineages share (a tree) appears in each."""
+        self._check_metric(metric)
         values = _by_job(self.final(agent=agent), metric)
         rows = [(g.name, g.seed, gen, job, job.rsplit("/", 1)[0], values.get(job, float("nan")))
                 for g in self._lineages() for job, gen in zip(g.jobs, g.generations, strict=True)]
@@ -224,8 +226,20 @@ class Run:
         return df
 
     def _check_job(self, job: str) -> None:
-        if job not in set(self.jobs()["job"]):
-            raise RunError(f"no finished job {job!r} in {self.path}")
+        done = list(self.jobs()["job"])
+        if job not in done:
+            shown = ", ".join(done[:12]) + (f", ... ({len(done)} in all)" if len(done) > 12 else "")
+            raise RunError(f"no finished job {job!r} in {self.path} (finished: {shown or 'none'})")
+
+    def metric_names(self) -> list[str]:
+        """Every metric the run's store holds (final and training-time), sorted."""
+        return sorted(self._query("SELECT DISTINCT metric FROM metrics")["metric"])
+
+    def _check_metric(self, metric: str) -> None:
+        known = self.metric_names()
+        if metric not in known:
+            raise RunError(f"no metric {metric!r} in {self.path} (its metrics: "
+                           f"{', '.join(known) or 'none'})")
 
     # -- checkpoints ----------------------------------------------------------------------
 

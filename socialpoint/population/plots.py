@@ -12,6 +12,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import networkx as nx
 import numpy as np
+import pandas as pd
 
 from socialpoint.agents.staging import CONSTRAINT_OF_STAGE
 from socialpoint.curriculum import PRESENCE_POINTING
@@ -32,14 +33,21 @@ def _band(ax: Any, df: Any, colour: Any, label: str) -> None:
     ax.fill_between(steps, g.min().to_numpy(), g.max().to_numpy(), color=colour, alpha=0.2, lw=0)
 
 
+def _no_series() -> pd.DataFrame:
+    """An empty series (the columns of ``Run.series``)."""
+    return pd.DataFrame(columns=["condition", "teacher", "seed", "agent", "policy", "stage",
+                                 "step", "value"])
+
+
 def conditions_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
     """Fig. 3 per condition (schemas over training, mean and min-max over seeds, median
     stage lifts dotted) above the pointing rate at far objects during training."""
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8.5, 6.8), sharex=True,
                                  gridspec_kw={"height_ratios": [3, 2]})
     colours = _colours(run.conditions)
-    schemas = run.series("schemas", agent=agent)
-    pointing = run.series("pointing_rate_far_play", agent=agent)
+    known = run.metric_names()             # (a run of few steps or plug-ins may lack them)
+    schemas, pointing = (run.series(m, agent=agent) if m in known else _no_series()
+                         for m in ("schemas", "pointing_rate_far_play"))
     lifts = run.events("stage_lift", agent=agent)
     n_seeds = {}
     for cond in run.conditions:

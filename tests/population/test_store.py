@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import sqlite3
 import subprocess
 import sys
@@ -181,3 +182,34 @@ def test_a_saved_control_evaluates_as_its_run_measured_it(tmp_path):
         for key in ("touch_success_in_reach", "pointing_rate_far", "reach_accuracy"):
             assert report[key] is not None, (job, key)
             assert report[key] == pytest.approx(final.loc[job, key]), (job, key)
+
+
+def test_a_misspelt_job_or_metric_is_refused_with_what_there_is(small):
+    """``series``, ``by_generation`` (and the plots on them) refuse a metric the store does
+    not hold, listing those it does, instead of an empty table or a plot of nothing; a job
+    that did not finish is refused listing the finished ones."""
+    from socialpoint.population import RunError
+
+    with pytest.raises(RunError, match=r"no metric 'pointing_rate' in .* \(its metrics: .*"
+                                       r"pointing_rate_far_play"):
+        small.series("pointing_rate")
+    with pytest.raises(RunError, match="no metric 'nonmetric'"):
+        small.by_generation("nonmetric")
+    assert not small.series("schemas").empty
+    first = small.jobs()["job"].iloc[0]
+    with pytest.raises(RunError, match=rf"no finished job 'nobody/seed-0' in .* \(finished: "
+                                       rf"{re.escape(first)}"):
+        small.timeline("nobody/seed-0")
+
+
+def test_figure_3_has_a_colour_for_every_condition():
+    """Five or more conditions (the default experiment has five) drew Fig. 3 with a palette of
+    four and raised StopIteration in the development notebook."""
+    from types import SimpleNamespace
+
+    from socialpoint.development_figures import schema_growth_png
+
+    runs = {f"c{i}": SimpleNamespace(timeline=[{"step": s, "schemas": s, "pointing_far": False,
+                                                "only_far_present": False} for s in range(5)],
+                                     lifts=[]) for i in range(6)}
+    assert schema_growth_png(runs)[:8] == b"\x89PNG\r\n\x1a\n"
