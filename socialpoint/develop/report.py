@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from socialpoint.agents.actions import MotorAction, TargetAction  # noqa: E402
-from socialpoint.agents.conditions import condition_sort_key  # noqa: E402
+from socialpoint.agents.conditions import Condition, condition_sort_key  # noqa: E402
 from socialpoint.agents.developmental import subject_key  # noqa: E402
 from socialpoint.agents.perception import PRESENCE_CONDITION_KINDS  # noqa: E402
 from socialpoint.agents.persistence import memory_from_dict  # noqa: E402
@@ -221,9 +221,15 @@ def schema_tables(result: TrainingResult, *, floor: float = 0.2) -> str:
         lib = plan(mem, set(best.pre), to_reward=True, max_depth=3)
         if lib is not None:
             parts.append(f"\nThe schema memory's planner (most reliable chain to reward from "
-                         f"{{{next(iter(best.pre))}}}): {len(lib.steps)} step(s), reliability "
+                         f"{state_text(best.pre)}): {len(lib.steps)} step(s), reliability "
                          f"{lib.reliability:.2f}: " + " -> ".join(str(st.action) for st in lib.steps))
     return "\n".join(parts) + "\n"
+
+
+def state_text(conditions: frozenset[Condition]) -> str:
+    """A set of conditions as text, in their sort order (never the set's own order, which
+    follows string hashing and so differs between processes)."""
+    return "{" + ", ".join(str(c) for c in sorted(conditions, key=condition_sort_key)) + "}"
 
 
 def write_gif(path: Path, frames: list[np.ndarray], *, fps: float = 8.0) -> None:
