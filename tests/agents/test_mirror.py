@@ -151,3 +151,9 @@ def test_a_general_goal_links_only_to_a_goal_it_is_condition_for_condition():
     m.record_observation(pre, post)
     assert not any(own == g.id for _, own in m.mirror_links())
     assert m.achieving_schemas(pre, post) == []
+    from socialpoint.agents.mirror import goal_fits, world_change
+
+    goal = world_change(g.pre, [p.condition for p in g.post])        # {block $x, block 9}
+    assert len(goal) == 2
+    assert goal_fits(goal, frozenset({obj("block", 7), obj("block", 9)}))
+    assert not goal_fits(goal, frozenset({obj("block", 9)}))          # two patterns, one block

@@ -124,3 +124,24 @@ def test_a_place_joining_forgets_only_the_neighbour_lists_it_could_enter(monkeyp
     monkeypatch.setattr(DevelopmentalAgent, "_forget_neighbours_near", checking)
     train(DevelopConfig(seed=101, steps=1400))
     assert len(kept_and_checked) > 20 and sum(kept_and_checked) > 100
+
+
+def test_task_mode_keeps_still_when_nothing_is_worth_min_task_value(monkeypatch):
+    """Task mode acts only on a chain worth at least ``min_task_value``: a best candidate
+    worth 0.2 keeps the arm still under the default 0.25, and is taken under 0.1."""
+    from socialpoint.agents.actions import TargetAction
+    from socialpoint.agents.choice import Choice
+    from socialpoint.agents.conditions import effector, obj
+    from socialpoint.agents.perception import Percept
+
+    chosen = {}
+    for threshold in (0.25, 0.1):
+        agent = _agent(min_task_value=threshold)
+        agent.staging.lifted = [("vision", 1), ("objects", 2)]
+        target = Choice("target", 3, frozenset({obj("block", 5)}), TargetAction({effector(5)}),
+                        value=0.2)
+        monkeypatch.setattr(agent, "_targets", lambda *a, t=target, **k: [t])
+        percept = Percept(frozenset({obj("block", 5)}), None, (("block", 5),), False)
+        chosen[threshold] = agent._choose(percept, mode="task", learn=False, current=None)
+    assert chosen[0.25].kind == "stay" and chosen[0.1] is not None and chosen[0.1].kind == "target"
+    assert DevelopmentalConfig().min_task_value == 0.25

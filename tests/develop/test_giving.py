@@ -517,3 +517,29 @@ def test_a_request_the_random_start_answered_is_not_judged():
     assert trial.asked is None and not trial.given
     live = request_trial(_StartGives(False), _Untouched(), "arm_0", 0, {}, rng)
     assert live.asked == "block_0" and not live.given          # a request left to answer
+
+
+def test_the_wrong_object_counts_only_where_the_asked_one_was_not_given(monkeypatch):
+    """``giving_wrong_object``: another object came 4 cm nearer her and the asked-for one was
+    not given. A trial that gave the right object and also moved the other is a give, not a
+    wrong object (scripted trials through the measure's own counting)."""
+    from socialpoint.develop import evaluation
+    from socialpoint.develop.evaluation import RequestTrial
+
+    rest = np.zeros(2)
+    start = {"block_0": 0.30, "ball_0": 0.30}
+    moved = {"infos": {"object_positions": {"block_0": (0.10, 0.0, 0.02),
+                                            "ball_0": (0.20, 0.0, 0.02)}}}
+    script = iter([
+        RequestTrial("block_0", True, start, rest, **moved),     # given, the ball moved too
+        RequestTrial("block_0", False, start, rest, **moved),    # not given, the ball moved
+        RequestTrial("block_0", False, start, rest,
+                     {"object_positions": {"block_0": (0.30, 0.0, 0.02),
+                                           "ball_0": (0.30, 0.0, 0.02)}}),   # nothing moved
+        RequestTrial("block_0", True, start, rest, **moved),
+    ])
+    monkeypatch.setattr(evaluation, "request_trial", lambda *a, **k: next(script))
+    s = _session(None, trials=4)
+    got = giving_measure(s)
+    s.env.close()
+    assert got == {"giving_success": 0.5, "giving_wrong_object": 0.25, "giving_trials": 4}

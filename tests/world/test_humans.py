@@ -726,3 +726,42 @@ def test_humans_presenting_in_one_step_never_put_objects_on_one_another():
             assert p[2] < 1.5 * size, f"an object rests on another at {p}"
     env.close()
     assert presented >= 10
+
+
+def test_an_object_in_reach_is_never_judged_pointed_at_even_near_the_ray():
+    """The judge skips objects in the robot's reach: a block in reach 6.8° from the ray of
+    a lifted pose (within the 8° tolerance) is not pointed at; moved to where the ray lands
+    it is."""
+    w = _world(HumanConfig(present=False, fetch=False))
+    arm, block = w.arms[0], w.scene.objects[0]
+    tol = w.cfg.human.pointing_tolerance_deg
+    pose = next(f for f in arm.fields if f.lifted and f.index == 271)
+    land = _where_the_ray_lands(w, pose.index)
+    base = arm.to_world(np.zeros(3))[:2]
+    near = base + 0.75 * (land - base)
+    w.scene.place(block, near)
+    w.step([pose.index], [], 0)
+    assert arm.in_reach(near, margin=w.reach_margin)
+    assert w.cameras[0].ray_angle_deg(arm.fingertip_world(), w.scene.position(block)) <= tol
+    assert judge_pointing(w, 0, tolerance_deg=tol) is None
+    w.scene.place(block, land)
+    w.step([pose.index], [], 0)
+    assert judge_pointing(w, 0, tolerance_deg=tol) is block
+    w.close()
+
+
+def test_a_bent_elbow_is_no_point(monkeypatch):
+    """Pointing is a lifted finger with the elbow straight: the same fingertip, with the
+    elbow read 5° bent, points at nothing."""
+    w = _world(HumanConfig(present=False, fetch=False))
+    arm, block = w.arms[0], w.scene.objects[0]
+    field = _pointing_field(w, 10.0, 20.0)
+    w.scene.place(block, _where_the_ray_lands(w, field))
+    w.step([field], [], 0)
+    tol = w.cfg.human.pointing_tolerance_deg
+    assert judge_pointing(w, 0, tolerance_deg=tol) is block
+    straight = arm.joint_angles()
+    monkeypatch.setattr(arm, "joint_angles",
+                        lambda: straight + np.array([0.0, math.radians(5.0), 0.0]))
+    assert judge_pointing(w, 0, tolerance_deg=tol) is None
+    w.close()
