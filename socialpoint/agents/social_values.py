@@ -334,8 +334,9 @@ class SocialValues:
         any: similar in how they looked from the object — where the finger started and where
         the other's hand was, relative to the object in the image, each within
         ``approach_similarity`` px plus ``approach_weber`` of its distance from the object (a
-        far hand need not be placed as precisely as a near one), the object itself within
-        ``neighbour_radius`` — weighted by activations, and pulled towards a baseline: its
+        far hand need not be placed as precisely as a near one), into the same plane of its
+        motor space wherever the object lay (``approach_anywhere``; off: the object itself
+        within ``neighbour_radius``) — weighted by activations, and pulled towards a baseline: its
         reaches for objects near there with the other where it is now (from anywhere),
         else all its reaches for objects near there, else what it knew of reaching for the
         object there before others were seen. Returned with whether there were reaches alike and the
