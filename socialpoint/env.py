@@ -534,8 +534,10 @@ class SocialPointEnv(ParallelEnv):
         dropped = 0
         if len(dets) > d:
             dropped = len(dets) - d
-            keep = sorted(dets, key=lambda x: -x.area)[:d]
-            dets = [x for x in dets if x in keep]
+            # the d largest (the first of equal ones), in their order; by position, so that
+            # two equal detections cannot both pass for one kept
+            keep = sorted(sorted(range(len(dets)), key=lambda i: -dets[i].area)[:d])
+            dets = [dets[i] for i in keep]
         mask = np.zeros(d, np.int8)
         kind = np.zeros(d, np.int64)
         owner = np.zeros(d, np.int64)

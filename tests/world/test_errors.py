@@ -333,3 +333,19 @@ def test_close_mid_episode_ends_it(make_env):
         env.step({"arm_0": 3})
     env.reset(seed=0)
     assert env.agents == env.possible_agents            # a new episode has them again
+
+
+def test_equal_detections_beyond_the_slots_are_dropped_not_overflowed(make_env):
+    """More detections than slots, two of them equal at the cut: the observation keeps
+    exactly ``detection_slots`` (before, both equal ones passed for the kept one and the
+    encoding wrote past the last slot: IndexError)."""
+    from socialpoint.world.vision import Detection
+
+    env = make_env()
+    env.reset(seed=0)
+    d = env.detection_slots
+    dets = [Detection("ball", "object", float(i), 10.0, 0) for i in range(d - 1)]
+    dets += [Detection("block", "object", 50.0, 50.0, 0)] * 2
+    obs, dropped = env._encode(np.zeros(3), np.zeros(4, np.int8), dets, [], None)
+    assert dropped == 1 and int(obs["det_mask"].sum()) == d
+    assert list(obs["det_uv"][:, 0][-2:]) == [float(d - 2), 50.0]
