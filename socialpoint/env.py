@@ -92,7 +92,9 @@ all agents; with humans who come and go also ``presence``; with humans who show 
 ``PhysicsConfig.max_step_time`` (4 s simulated by default) while an arm is still
 moving, a human is still busy or an object is not at rest: the step ends there),
 ``sim_steps``,
-``detections_dropped``; with ``presence_cues``, ``humans_present`` and ``humans_attending``
+``detections_dropped`` (detections beyond the slots, the smallest left out),
+``heard_dropped`` (tokens heard beyond the ``heard`` slots, the last left out); with
+``presence_cues``, ``humans_present`` and ``humans_attending``
 (one bool per human: at her seat; at her seat and attending).
 
 Arguments
@@ -505,8 +507,8 @@ class SocialPointEnv(ParallelEnv):
             image = world.camera_image(i) if self.cfg.vision == "render" else None
             dets = world.detect(i, entities=entities, image=image)
             touch, touched = world.touching(i)
-            o, dropped = self._encode(world.arms[i].joint_angles(), touch, dets,
-                                      self._heard_by(i), image)
+            heard = self._heard_by(i)
+            o, dropped = self._encode(world.arms[i].joint_angles(), touch, dets, heard, image)
             obs[agent] = o
             arm = world.arms[i]
             infos[agent] = {
@@ -521,6 +523,7 @@ class SocialPointEnv(ParallelEnv):
                 "events": [dict(e) for e in report.events],
                 "sim_steps": int(report.sim_steps),
                 "detections_dropped": dropped,
+                "heard_dropped": max(0, len(heard) - self.heard_slots),
             }
             if self.cfg.presence_cues:
                 infos[agent]["humans_present"] = [h.present for h in world.humans]

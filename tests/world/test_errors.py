@@ -349,3 +349,16 @@ def test_equal_detections_beyond_the_slots_are_dropped_not_overflowed(make_env):
     obs, dropped = env._encode(np.zeros(3), np.zeros(4, np.int8), dets, [], None)
     assert dropped == 1 and int(obs["det_mask"].sum()) == d
     assert list(obs["det_uv"][:, 0][-2:]) == [float(d - 2), 50.0]
+
+
+def test_tokens_heard_beyond_the_slots_are_counted_in_infos(make_env, monkeypatch):
+    """Nothing is cut without a word: tokens heard beyond the ``heard`` slots are left out
+    of the observation and counted in ``infos["heard_dropped"]`` (0 when they fit)."""
+    env = make_env()
+    env.reset(seed=0)
+    _, _, _, _, infos = env.step({"arm_0": env.stay})
+    assert infos["arm_0"]["heard_dropped"] == 0
+    k = env.heard_slots
+    monkeypatch.setattr(env, "_heard_by", lambda i: [(1, 1)] * (k + 2))
+    obs, _, _, _, infos = env.step({"arm_0": env.stay})
+    assert infos["arm_0"]["heard_dropped"] == 2 and len(obs["arm_0"]["heard"]) == k
