@@ -175,14 +175,17 @@ AWAKE = PhysicsConfig(sleep_at_rest=False)
 
 def _as_listed_then(trace: list) -> list:
     """The trace with each step's ``touching_objects`` in the table's order, as that
-    commit listed them (since 2026-12-24 they come in the order the finger felt them)."""
+    commit listed them (since 2026-12-24 they come in the order the finger felt them), and
+    without ``heard_dropped`` (in infos since 2026-12-24; always 0 here)."""
     out = []
     for step in trace:
         infos = step[-1]
         fixed = {}
         for agent, info in infos.items():
             order = list(info["object_positions"])
-            fixed[agent] = {**info, "touching_objects": sorted(info["touching_objects"],
+            assert info.get("heard_dropped", 0) == 0
+            then = {k: v for k, v in info.items() if k != "heard_dropped"}
+            fixed[agent] = {**then, "touching_objects": sorted(info["touching_objects"],
                                                                key=order.index)}
         out.append((*step[:-1], fixed))
     return out
