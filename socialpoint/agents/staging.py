@@ -20,7 +20,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from socialpoint.agents.perception import CONSTRAINTS
-from socialpoint.curriculum import CURRICULUM, LAST_STAGE, LIFT_ORDER
+from socialpoint.curriculum import CURRICULUM, LAST_STAGE, LIFT_ORDER, check_held
 from socialpoint.validation import MAX_STEPS, flag, integer, number
 
 #: The stage that begins when a constraint is lifted (stage 1 has them all).
@@ -78,13 +78,8 @@ class StagingConfig:
         flag("see_presence", self.see_presence)
         integer("plateau_window", self.plateau_window, lo=1, hi=MAX_STEPS)
         number("plateau_margin", self.plateau_margin, lo=0.0, hi=1.0)
-        if isinstance(self.held, str) or not isinstance(self.held, tuple | list):
-            raise ValueError(f"held must be a list of constraints, got {self.held!r}")
-        for c in self.held:
-            if c not in LIFT_ORDER:
-                raise ValueError(f"held: unknown constraint {c!r} (the curriculum lifts "
-                                 f"{', '.join(LIFT_ORDER)})")
-        object.__setattr__(self, "held", tuple(self.held))
+        # any constraint the curriculum lifts (a robot saved at an earlier stage keeps its run's)
+        object.__setattr__(self, "held", check_held(self.held, LAST_STAGE))
 
 
 @dataclass

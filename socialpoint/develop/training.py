@@ -55,12 +55,7 @@ from socialpoint.curriculum import (
 )
 from socialpoint.develop.timeline import Timeline
 from socialpoint.env import SocialPointEnv, parallel_env
-from socialpoint.seating import (  # noqa: F401 (seat_beside re-exported)
-    seat_beside,
-    sees_body_at,
-    sees_body_from,
-    table_seats,
-)
+from socialpoint.seating import seat_beside, sees_body_from, table_seats  # noqa: F401 (re-exported)
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
     MAX_EVAL_TRIALS,
@@ -410,8 +405,8 @@ class DevelopConfig:
 
     def _caregiver_in_view(self) -> None:
         """Refuse presence with the caregiver where the student's camera cannot see her body
-        (:func:`caregiver_in_view`'s check, before any work: seats and camera are plain
-        numbers here)."""
+        (beside it: it could never tell whether she is there), before any work: the seats'
+        geometry (``socialpoint.seating``, held to where the world builds them by a test)."""
         robots, humans = table_seats(robots=self.robots, humans=self.humans, seats=self.seats,
                                      seating=self.seating)
         if not sees_body_from(seats=self.seats, camera=tuple(self.camera),
@@ -753,22 +748,6 @@ def _read_only(obs: Mapping[str, Mapping[str, np.ndarray]]) -> None:
             v.flags.writeable = False
 
 
-def caregiver_in_view(env: SocialPointEnv, cfg: DevelopConfig) -> None:
-    """Refuse a run with presence whose caregiver sits where the student's camera cannot
-    see her body (beside it: it could never tell whether she is there).
-
-    Raises:
-        ValueError: Naming both seats.
-    """
-    world = env.world
-    if not sees_body_at(world.cfg.table, world.cfg.camera, world.robot_seats[cfg.student],
-                        world.human_seats[0]):
-        raise ValueError(
-            f"presence: the caregiver at seat {world.human_seats[0]} is out of the view of "
-            f"{cfg.student_id}'s camera (seat {world.robot_seats[cfg.student]}); seat her "
-            f"across the table from the student (seating)")
-
-
 def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -> TrainingResult:
     """Train the robots at the table from a newborn state for ``cfg.steps`` steps.
 
@@ -803,8 +782,6 @@ def train(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None) -
         obs, infos = env.reset(seed=env_seed if first else None,
                                options=episode_options(cfg, current_stage(agent, cfg.stages).setup))
         _read_only(obs)
-        if first and cfg.presence:
-            caregiver_in_view(env, cfg)
         first = False
         states = {a: p.initial_state() for a, p in policies.items()}
         rewards = dict.fromkeys(policies, 0.0)
