@@ -51,6 +51,7 @@ lives here, in the human, and never in anything a robot runs.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -84,6 +85,11 @@ REAIM_DISTANCE = 0.01
 #: Height (m) of a taken object in the requester's lap: below the table top, where no
 #: camera sees it (``World.entities`` skips objects below -0.2 m).
 LAP_HEIGHT = -0.3
+#: How far a carried object's bottom stays above the top of the tallest object on the table
+#: while she carries it across (m).
+CARRY_CLEARANCE = 0.02
+#: Height of her hand above the centre of the object she carries (m).
+HOLD_ABOVE = 0.03
 #: Where the body, head and hand of a human who is away are kept (m, world): beyond every
 #: camera's far plane.
 AWAY = np.array([0.0, 0.0, -20.0])
@@ -120,6 +126,14 @@ def judge_pointing(world: World, robot: int, *, tolerance_deg: float) -> TableOb
         if angle <= best_angle:
             best, best_angle = obj, angle
     return best
+
+
+def _carry_height(world: World) -> float:
+    """Height of her hand (m) while she carries an object across the table: the carried
+    object's bottom ``CARRY_CLEARANCE`` above the top of the tallest object lying there (an
+    object's edge; the objects of one table share their size)."""
+    size = world.cfg.objects.size
+    return size + CARRY_CLEARANCE + size / 2.0 + HOLD_ABOVE
 
 
 @dataclass
@@ -529,18 +543,36 @@ class ScriptedHuman:
                     return p
         return p
 
-    def _pick_and_place(self, world: World, obj: TableObject, xy: np.ndarray) -> np.ndarray:
-        """Carry ``obj`` to ``xy`` (with placement noise) and go home; returns where it is put."""
-        noise = self.rng.normal(0.0, self.cfg.placement_noise, size=2)
-        xy = np.asarray(xy, dtype=np.float64) + noise
+    #: Placement-noise draws tried for a spot that must keep fitting (:meth:`_pick_and_place`).
+    NOISE_TRIES = 10
+
+    def _pick_and_place(self, world: World, obj: TableObject, xy: np.ndarray,
+                        fits: Callable[[np.ndarray], bool] | None = None) -> np.ndarray:
+        """Carry ``obj`` to ``xy`` (with placement noise) and go home; returns where it is put.
+
+        ``fits``: what the spot was chosen for (in reach or beyond it, free): the noise is
+        drawn again until the spot still fits (a presentation beyond the reach never lands
+        in it), and after ``NOISE_TRIES`` draws that do not she puts it at ``xy`` itself."""
+        xy = np.asarray(xy, dtype=np.float64)
+        for _ in range(self.NOISE_TRIES):
+            noisy = xy + self.rng.normal(0.0, self.cfg.placement_noise, size=2)
+            if fits is None or fits(noisy):
+                break
+        else:
+            noisy = xy
+        xy = noisy
         self.state.kept.discard(obj.name)                # out of her lap: in her hand
         pos = world.scene.position(obj)
         above = np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])
         z = world.scene.rest_height(obj)
+        high = _carry_height(world)
         st = self.state
         st.motions.append(_Motion(above))
-        st.motions.append(_Motion(np.array([xy[0], xy[1], z + 0.06]), carry=obj))
-        st.motions.append(_Motion(np.array([xy[0], xy[1], z + 0.03]), carry=obj, release=True))
+        # up, across above every object on the table, and down (not through them)
+        st.motions.append(_Motion(np.array([pos[0], pos[1], high]), carry=obj))
+        st.motions.append(_Motion(np.array([xy[0], xy[1], high]), carry=obj))
+        st.motions.append(_Motion(np.array([xy[0], xy[1], z + HOLD_ABOVE]), carry=obj,
+                                  release=True))
         st.motions.append(_Motion(self.rest.copy(), blocking=False))
         return xy
 
@@ -580,7 +612,8 @@ class ScriptedHuman:
             return
         world.log_event("present", human=self.index, robot=robot, object=obj.name,
                         in_reach=in_reach)
-        self._pick_and_place(world, obj, xy)
+        self._pick_and_place(world, obj, xy,
+                             lambda p: world.spot_fits(p, robot, in_reach=in_reach))
 
     def _present_through(self, world: World, step: int, obj: TableObject, robot: int,
                          via: int) -> None:
@@ -599,7 +632,8 @@ class ScriptedHuman:
                             object=obj.name, reason="no free spot beyond its reach that the "
                                                     "robot asked can push from every side")
             return
-        xy = self._pick_and_place(world, obj, xy)
+        xy = self._pick_and_place(
+            world, obj, xy, lambda p: world.spot_fits(p, robot, in_reach=False, reachable_by=via))
         wait = self._beyond(world, xy, robot)
         st = self.state
         # instead of going home after putting it down, her hand goes to wait for the push
@@ -719,9 +753,12 @@ class ScriptedHuman:
         self.state.kept.add(req.obj.name)               # hers until she presents it again
         lap, _ = seat_pose(world.cfg.table, self.seat, 0.12)
         st = self.state
+        high = _carry_height(world)
         st.motions.append(_Motion(np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])))
-        st.motions.append(_Motion(np.array([lap[0], lap[1], 0.10]), carry=req.obj))
-        st.motions.append(_Motion(np.array([lap[0], lap[1], LAP_HEIGHT + 0.03]), carry=req.obj))
+        st.motions.append(_Motion(np.array([pos[0], pos[1], high]), carry=req.obj))
+        st.motions.append(_Motion(np.array([lap[0], lap[1], high]), carry=req.obj))
+        st.motions.append(_Motion(np.array([lap[0], lap[1], LAP_HEIGHT + HOLD_ABOVE]),
+                                  carry=req.obj))
         # no release: she keeps it (kinematic, out of view) until she presents it again
         st.motions.append(_Motion(self.rest.copy(), blocking=False))
         return True
@@ -833,7 +870,7 @@ class ScriptedHuman:
             if m.carry is not None:
                 if not world.is_carried(m.carry):
                     world.set_carried(m.carry, True)
-                sim.move_body(m.carry.body, self.hand_pos - np.array([0.0, 0.0, 0.03]))
+                sim.move_body(m.carry.body, self.hand_pos - np.array([0.0, 0.0, HOLD_ABOVE]))
             if arrived:
                 motions.pop(0)
                 if m.carry is not None and m.release:

@@ -259,6 +259,13 @@ class Sim:
         self.client.changeDynamics(body, -1, **kwargs)
         self._wake(body)
 
+    def wake_touching(self, body: int) -> None:
+        """Wake every body that may sleep and is in contact with ``body`` (at the last
+        physics step): pybullet does not wake a sleeping body whose support is teleported
+        away, and it would hang in the air."""
+        for cp in pybullet.getContactPoints(bodyA=body, physicsClientId=self.cid):
+            self._wake(cp[2])
+
     def _wake(self, body: int) -> None:
         # pybullet does not wake a sleeping body it teleports or re-weighs: without this a
         # body put in the air would hang there.

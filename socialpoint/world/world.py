@@ -314,6 +314,28 @@ class World:
                 return p
         return None
 
+    def spot_fits(self, p: np.ndarray, robot: int, *, in_reach: bool,
+                  reachable_by: int | None = None) -> bool:
+        """Whether a table point is one :meth:`random_spot` could have returned: free, in
+        ``robot``'s reach (or beyond it, in its pointing band and no other robot's reach but
+        ``reachable_by``'s, which must hold it :attr:`reach_margin` inside its edges)."""
+        m = self.reach_margin
+        if reachable_by is None and not in_reach:
+            helper = self.cfg.objects.far_reachable_by
+            if helper is not None and helper != robot:
+                reachable_by = helper
+        if not self._in_region(robot, p, in_reach=in_reach):
+            return False
+        if reachable_by is not None:
+            if not self.arms[reachable_by].in_reach(p, margin=-m):
+                return False
+            if not in_reach and any(o.in_reach(p, margin=m) for k, o in enumerate(self.arms)
+                                    if k not in (robot, reachable_by)):
+                return False
+        elif not in_reach and any(o.in_reach(p, margin=m) for o in self.arms):
+            return False
+        return self.free_spot(p)
+
     def _in_region(self, robot: int, p: np.ndarray, *, in_reach: bool) -> bool:
         """Whether a table point lies in the region :meth:`random_spot` samples for
         ``robot`` (its reach, or its pointing band beyond it)."""
@@ -379,8 +401,10 @@ class World:
         return obj.body in self._carried
 
     def set_carried(self, obj: TableObject, carried: bool) -> None:
-        """Make an object kinematic while carried (mass 0) and dynamic again on release."""
+        """Make an object kinematic while carried (mass 0) and dynamic again on release;
+        what lies on it when it is picked up is woken (it falls once it is carried away)."""
         if carried:
+            self.sim.wake_touching(obj.body)
             self._carried.add(obj.body)
             self.sim.set_dynamics(obj.body, mass=0.0)
         else:

@@ -98,7 +98,7 @@ def test_a_held_run_ends_its_stages_as_the_run_does():
     from socialpoint.develop.run import stage3_requester
     from socialpoint.develop.training import train
 
-    ctl = DevelopConfig(seed=101, steps=1500, stages=4, eval_trials=1).control()
+    ctl = DevelopConfig(seed=101, steps=1800, stages=4, eval_trials=1).control()
     training = train(ctl)
     assert [c for c, _ in training.lifts] == ["vision", "objects", "others"]
     assert 3 in training.checkpoints[training.student]

@@ -1,7 +1,7 @@
 """The noisy default and the noise-free world: noise off (the ideal profile) with the
-noise-free controller reproduces the development made before noise existed, to the byte;
-with noise the robot learns from repeated samples and its stages lift when learning
-saturates, at steps that depend on what it saw."""
+noise-free controller reproduces stages 1-2 of the development made before noise existed,
+to the byte; with noise the robot learns from repeated samples and its stages lift when
+learning saturates, at steps that depend on what it saw."""
 
 from __future__ import annotations
 
@@ -15,18 +15,20 @@ from socialpoint.agents.persistence import memory_to_dict
 from socialpoint.develop import DevelopConfig, develop_one, train
 
 #: sha256 of the canonical JSON of {metrics, lifts, memory, timeline} of
-#: ``develop_one(DevelopConfig(seed=7, steps=1200, eval_trials=10))`` (which then drew 10
+#: ``develop_one(DevelopConfig(seed=7, steps=766, eval_trials=10))`` (which then drew 10
 #: reaching trials, as ``reach_trials=10`` does now) made on the code before
 #: noise, repeated sampling and probability-change saturation existed (commit 5503bc3,
 #: pybullet 3.2.7, numpy 2.4). A new pybullet or numpy may change the floats; re-record it
-#: on that commit then, never on this code.
-BEFORE_NOISE = "4d5dc6f9c687e4262730c96644b860ca33e9967e9a21c9e715a81c5e2fd10b8d"
+#: on that commit then, never on this code. Stages 1 and 2 and the step of the lift to
+#: stage 3: since 2026-12-24 a human carries an object above the others, not through them,
+#: which changes every carry of stage 3 on (1,200 steps, 4d5dc6f9..., until then).
+BEFORE_NOISE = "9d7d5498e423824805157de75e2d1a1f890803a4130c6ae27c633d81e2b49180"
 OLD_METRICS = ("reach_accuracy", "reach_trials", "touch_success_in_reach", "pointing_rate_far",
                "eval_trials")
 
 
 def test_noise_off_reproduces_the_figures_from_before_noise_exactly():
-    out = develop_one(DevelopConfig(seed=7, steps=1200, eval_trials=10, world="ideal",
+    out = develop_one(DevelopConfig(seed=7, steps=766, eval_trials=10, world="ideal",
                                     agent=DevelopmentalConfig.noise_free(), reach_trials=10,
                                     sleep_at_rest=False))
     record = {"m": {k: out.metrics[k] for k in OLD_METRICS}, "lifts": out.training.lifts,

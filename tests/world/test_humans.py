@@ -765,3 +765,126 @@ def test_a_bent_elbow_is_no_point(monkeypatch):
                         lambda: straight + np.array([0.0, math.radians(5.0), 0.0]))
     assert judge_pointing(w, 0, tolerance_deg=tol) is None
     w.close()
+
+
+def _lowest_pass_over(w: World, carried, other) -> list[float]:
+    """A frame hook recording, whenever ``carried`` is carried over ``other`` (their centres
+    within an object's width in the table plane), how far the carried object's bottom is
+    above ``other``'s top (m; negative: they overlap)."""
+    gaps: list[float] = []
+    size = w.cfg.objects.size
+
+    def hook(world: World) -> None:
+        if not world.is_carried(carried):
+            return
+        pc, po = world.scene.position(carried), world.scene.position(other)
+        if float(np.hypot(*(pc[:2] - po[:2]))) < size:
+            gaps.append(float(pc[2] - size / 2 - (po[2] + size / 2)))
+
+    w.frame_hook = hook
+    w.hook_every = 1
+    return gaps
+
+
+def _settle(w: World, step: int = 0) -> None:
+    for t in range(step, step + 6):
+        w.step([None], [], t)
+        if not any(h.busy for h in w.humans):
+            break
+
+
+@pytest.mark.parametrize("asleep", [True, False])
+def test_an_object_carried_across_the_table_passes_over_the_others(asleep):
+    """A human carries an object above the others, not through them: before, its centre
+    travelled 3 cm above theirs, so an object asleep on its way was passed through (they
+    overlapped by about 2 cm) and an awake one was shoved, up to 26 cm."""
+    w = World(cfg=WorldConfig(robots=1, humans=1, noise="ideal",
+                              human=HumanConfig(present=False, fetch=False, placement_noise=0.0),
+                              objects=ObjectsConfig(blocks=2, balls=0),
+                              physics=replace(WorldConfig().physics, sleep_at_rest=asleep)))
+    w.reset(np.random.SeedSequence(11))
+    arm = w.arms[0]
+    carried, other = w.scene.objects
+    a, c = arm.to_world(np.array([0.40, -0.12, 0.0]))[:2], arm.to_world(np.array([0.40, 0.16, 0.0]))[:2]
+    w.scene.place(carried, a)
+    w.scene.place(other, (a + c) / 2)
+    _settle(w)                                    # (asleep: they fall asleep where they lie)
+    lay = w.scene.position(other).copy()
+    gaps = _lowest_pass_over(w, carried, other)
+    w.humans[0]._pick_and_place(w, carried, c)
+    _settle(w, 6)
+    assert gaps, "the carried object never passed over the other"
+    assert min(gaps) > 0.005, f"the carried object passed {-min(gaps):.3f} m into the other"
+    assert np.linalg.norm(w.scene.position(other) - lay) < 0.002
+    assert np.linalg.norm(w.scene.position(carried)[:2] - c) < 0.01
+    w.close()
+
+
+def test_a_taken_object_goes_to_her_lap_over_the_others():
+    """What she takes goes to her lap above the objects between it and her."""
+    w = _world(HumanConfig(present=False, fetch=False, request=True, p_request=1.0,
+                           request_timeout=3), blocks=2)
+    arm = w.arms[0]
+    w.scene.place(w.scene.objects[0], arm.to_world(np.array([0.3, 0.1, 0.0]))[:2])
+    w.scene.place(w.scene.objects[1], arm.to_world(np.array([0.6, 0.6, 0.0]))[:2])
+    report = w.step([None], [], 0)
+    req = next(e for e in report.events if e["event"] == "request")
+    obj = next(o for o in w.scene.objects if o.name == req["object"])
+    other = next(o for o in w.scene.objects if o is not obj)
+    human = w.humans[0]
+    pos = w.scene.position(obj)
+    towards = (human.rest[:2] - pos[:2]) / np.linalg.norm(human.rest[:2] - pos[:2])
+    w.scene.place(obj, pos[:2] + 0.08 * towards)
+    w.scene.place(other, pos[:2] + 0.20 * towards)         # on the way to her lap
+    lay = w.scene.position(other).copy()
+    gaps = _lowest_pass_over(w, obj, other)
+    report = w.step([None], [], 1)
+    assert any(e["event"] == "took" for e in report.events)
+    _settle(w, 2)
+    assert gaps and min(gaps) > 0.005, gaps
+    assert np.linalg.norm(w.scene.position(other) - lay) < 0.002
+    w.close()
+
+
+def test_an_object_asleep_on_one_she_lifts_away_falls_to_the_table():
+    """Objects asleep on the one she picks up are woken (pybullet does not wake a sleeping
+    body whose support is teleported away: it hung in the air where it lay)."""
+    w = World(cfg=WorldConfig(robots=1, humans=1, noise="ideal",
+                              human=HumanConfig(present=False, fetch=False, placement_noise=0.0),
+                              objects=ObjectsConfig(blocks=2, balls=0)))
+    w.reset(np.random.SeedSequence(11))
+    arm = w.arms[0]
+    below, top = w.scene.objects
+    a = arm.to_world(np.array([0.40, -0.12, 0.0]))[:2]
+    size = w.cfg.objects.size
+    w.scene.place(below, a)
+    w.sim.move_body(top.body, (float(a[0]), float(a[1]), 1.5 * size + 0.001))
+    _settle(w)
+    for t in range(1, 40):                          # 2 s still: both fall asleep
+        w.step([None], [], t)
+    assert w.scene.position(top)[2] > size          # it lies on the other
+    w.humans[0]._pick_and_place(w, below, arm.to_world(np.array([0.40, 0.16, 0.0]))[:2])
+    _settle(w, 40)
+    assert w.scene.position(top)[2] < 0.6 * size, w.scene.position(top)
+    w.close()
+
+
+def test_placement_noise_never_moves_a_presentation_across_the_reach():
+    """The noise on where she puts an object down is drawn again while the spot no longer
+    fits what it was chosen for: a presentation beyond the reach never lands in it, one in
+    reach never beyond it (before, the noise was added after the spot was chosen: with
+    5 cm of noise 4 of 60 presentations crossed)."""
+    w = _world(HumanConfig(present=True, present_every=1, p_present_in_reach=0.5, fetch=False,
+                           placement_noise=0.05), blocks=4)
+    arm = w.arms[0]
+    crossed = presented = 0
+    for step in range(60):
+        report = w.step([None], [], step)          # (a step ends once she has put it down)
+        for e in report.events:
+            if e["event"] == "present":
+                obj = next(o for o in w.scene.objects if o.name == e["object"])
+                p = w.scene.position(obj)[:2]
+                presented += 1
+                crossed += arm.in_reach(p, margin=w.reach_margin) != e["in_reach"]
+    w.close()
+    assert presented >= 20 and crossed == 0, (crossed, presented)

@@ -77,14 +77,15 @@ def _digest(trace: list) -> str:
 
 #: The commit before noise existed: its world is what the ideal profile must reproduce.
 PRE_NOISE_COMMIT = "7726e1b"
-#: sha256 of ``_digest(_rollout())`` on the code of :data:`PRE_NOISE_COMMIT` (60 steps,
-#: 1 robot + 1 human, seed 3, 156 x 116 camera, project vision), by the machine it was
+#: sha256 of ``_digest(_rollout(**WATCHING))`` on the code of :data:`PRE_NOISE_COMMIT` (60
+#: steps, 1 robot + 1 human, seed 3, 156 x 116 camera, project vision), by the machine it was
 #: recorded on: the floats of a physics rollout depend on the CPU (libm and pybullet pick
 #: their code paths by its features), so this is the fallback for a checkout without git
 #: history; with history, the reference is computed from that commit, here and now.
 RECORDED_DIGESTS = {
-    "bfba56ea624aa46a59837c91422f07c001f316843e07be099a6700627ea4fe7b",   # 2026-12-15
-    "448e77d723a154c0b30eec712ddebd560103d95bfc7e494af15eb122ca62f1f9",   # AMD EPYC, AVX-512
+    # with every object beyond the reach and a human who never helps (:data:`WATCHING`,
+    # since 2026-12-24; the default table's were bfba56ea... and 448e77d7...)
+    "40ada5e438af1c56ea84e2b4b700ee445229d4532b829a35481910fc2faf3023",   # AMD EPYC, AVX-512
 }
 
 _REFERENCE_SCRIPT = """
@@ -154,8 +155,10 @@ def _feed(h, x):
 
 
 def digest_of_rollout(socialpoint, steps=60, seed=3):
+    from socialpoint.world.config import HumanConfig
     env = socialpoint.parallel_env(robots=1, humans=1, camera_width=156, camera_height=116,
-                                   max_cycles=steps + 5)
+                                   max_cycles=steps + 5,
+                                   human=HumanConfig(present=False, p_help=0.0), p_in_reach=0.0)
     trace = [env.reset(seed=seed)]
     rng = np.random.default_rng(1234)
     for _ in range(steps):
@@ -191,18 +194,27 @@ def _as_listed_then(trace: list) -> list:
     return out
 
 
+#: The table of the comparison with :data:`PRE_NOISE_COMMIT`: every object beyond the
+#: reach, and a human who judges pointing but never helps, so she carries nothing. Since
+#: 2026-12-24 a carried object goes up, across above the others and down (before, it went
+#: through them), which changes every carry's floats; the carrying is tested in
+#: tests/world/test_humans.py, and a carrying human's noise below.
+WATCHING = {"human": HumanConfig(present=False, p_help=0.0), "p_in_reach": 0.0}
+
+
 def test_ideal_profile_reproduces_the_noise_free_world_to_the_byte(tmp_path):
     reference = _pre_noise_digest(tmp_path)
-    default = _rollout(noise="ideal", physics=AWAKE)
+    default = _rollout(noise="ideal", physics=AWAKE, **WATCHING)
     assert _digest(_as_listed_then(default)) in reference, (
         f"the ideal world no longer reproduces the noise-free bytes of {PRE_NOISE_COMMIT} "
         f"(pybullet {metadata.version('pybullet')}, numpy {np.__version__})")
-    assert _digest(_as_listed_then(_rollout(noise=NoiseConfig.ideal(), physics=AWAKE))) in reference
-    assert _digest(_as_listed_then(_rollout(physics=AWAKE))) not in reference   # noisy by default
-    # objects asleep at rest are frozen where they lie: not the same floats
-    assert _digest(_as_listed_then(_rollout(noise="ideal"))) not in reference
+    assert _digest(_as_listed_then(_rollout(noise=NoiseConfig.ideal(), physics=AWAKE,
+                                            **WATCHING))) in reference
+    assert _digest(_as_listed_then(_rollout(physics=AWAKE, **WATCHING))) not in reference
+    # (noisy by default) objects asleep at rest are frozen where they lie: not the same floats
+    assert _digest(_as_listed_then(_rollout(noise="ideal", **WATCHING))) not in reference
     events = {e["event"] for step in default[1:] for e in step[4]["arm_0"]["events"]}
-    assert {"present", "fetch", "judged_pointing"} <= events   # the rollout compared something
+    assert "judged_pointing" in events and "fetch" not in events   # it compared something
     judged = [e for step in default[1:] for e in step[4]["arm_0"]["events"]
               if e["event"] == "judged_pointing"]
     assert all(set(e) == {"event", "human", "robot", "object", "helps"} for e in judged)
