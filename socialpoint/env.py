@@ -15,6 +15,7 @@ This environment is part of the socialpoint library.
 |--------------------|--------------------------------------------------------------|
 | Actions            | MultiDiscrete                                                |
 | Parallel API       | Yes                                                          |
+| AEC API            | ``socialpoint.env.env(...)`` (``parallel_to_aec``)           |
 | Manual control     | No                                                           |
 | Agents             | ``agents = ["arm_0", ..., "arm_{robots-1}"]``                |
 | Agents count       | 1-4                                                          |
@@ -195,7 +196,11 @@ Version history
   before. Since 2026-12-24: the spaces are kept by the env (a closed env is freed; they
   were cached for the life of the process), a copy made mid-episode (pickle, deepcopy)
   is stepped only after its own ``reset()``, and ``camera`` with a ``camera_width`` /
-  ``camera_height`` of its own is refused (the size was silently the camera's).
+  ``camera_height`` of its own is refused (the size was silently the camera's). A carried
+  object goes up, across above the others and down (it went through them), and what lies
+  on an object a human picks up falls; placement noise keeps a presented spot in or beyond
+  the reach as chosen: every carry's floats changed. ``env(...)``, the same table as an
+  AEC env (PettingZoo's module convention: ``parallel_env`` and ``env``).
 """
 
 from __future__ import annotations
@@ -207,7 +212,8 @@ from typing import Any
 import gymnasium
 import numpy as np
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
+from pettingzoo import AECEnv, ParallelEnv
+from pettingzoo.utils.conversions import parallel_to_aec
 
 from socialpoint.contract import PAD
 from socialpoint.curriculum import touch_success
@@ -241,6 +247,15 @@ def parallel_env(*, robots: int = 1, humans: int = 1, vision: str = "project",
     """
     return SocialPointEnv(robots=robots, humans=humans, vision=vision, render_mode=render_mode,
                           **options)
+
+
+def env(**kwargs: Any) -> AECEnv:
+    """The table as a PettingZoo ``AECEnv`` (agents act in turn; an env step runs once
+    every live agent has acted): :func:`parallel_env` with the same keyword arguments
+    through ``pettingzoo.utils.conversions.parallel_to_aec``. With this and
+    :func:`parallel_env` the module is what PettingZoo's test harness expects of an env
+    module (``max_cycles_test``)."""
+    return parallel_to_aec(parallel_env(**kwargs))
 
 
 class SocialPointEnv(ParallelEnv):

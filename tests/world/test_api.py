@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pettingzoo.test import parallel_api_test
+from pettingzoo.test import api_test, max_cycles_test, parallel_api_test
 
 COMBOS = [(1, 0), (1, 1), (2, 1), (1, 3), (3, 1), (4, 0), (3, 2), (4, 3)]
 
@@ -13,6 +13,17 @@ COMBOS = [(1, 0), (1, 1), (2, 1), (1, 3), (3, 1), (4, 0), (3, 2), (4, 3)]
 def test_parallel_api(make_env, robots, humans):
     env = make_env(robots=robots, humans=humans)          # the default table seats them all
     parallel_api_test(env, num_cycles=12)
+
+
+def test_the_module_is_an_env_module_for_pettingzoos_harness():
+    """``socialpoint.env`` has ``parallel_env`` and ``env`` (the AEC form): the harness's
+    max-cycles test truncates both at ``max_cycles``, and the AEC env passes its API test."""
+    import socialpoint.env as module
+
+    max_cycles_test(module)
+    aec = module.env(robots=2, humans=1, max_cycles=10, camera_width=156, camera_height=116)
+    api_test(aec, num_cycles=8)
+    aec.close()
 
 
 def test_every_allowed_combination_fits_the_default_table(make_env):
