@@ -55,22 +55,37 @@ def run_serial(specs: Sequence[JobSpec], *, on_step: Callable[[int], None] | Non
         queue.extend(more(res))
 
 
-def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _nothing
-                ) -> Iterator[JobResult]:
-    """Run the jobs in a pool of ``workers`` fresh (spawned) processes."""
+def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _nothing,
+                job: Callable[[JobSpec], JobResult] = _quiet_job) -> Iterator[JobResult]:
+    """Run the jobs in a pool of ``workers`` fresh (spawned) processes.
+
+    A job is handed to the pool only when a worker is free (the pool itself would take
+    more, and start them whatever happens meanwhile). If a job fails, no job starts after
+    it: the jobs the other workers are running are finished and yielded (the runner stores
+    them, so a resumed run does not make them again), and then the first failure is
+    raised. ``job``: what a worker runs for a spec (a module-level function; tests)."""
     ctx = multiprocessing.get_context("spawn")
+    queue = deque(specs)
+    failed: Exception | None = None
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        pending = {pool.submit(_quiet_job, s) for s in specs}
-        try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
+        running: set = set()
+        while True:
+            while failed is None and queue and len(running) < workers:
+                running.add(pool.submit(job, queue.popleft()))
+            if not running:
+                break
+            done, running = wait(running, return_when=FIRST_COMPLETED)
+            for fut in done:
+                try:
                     res = fut.result()
-                    yield res
-                    pending |= {pool.submit(_quiet_job, s) for s in more(res)}
-        finally:
-            for fut in pending:
-                fut.cancel()
+                except Exception as exc:           # the first failure: nothing more starts
+                    failed = failed or exc
+                    continue
+                yield res
+                if failed is None:
+                    queue.extend(more(res))
+    if failed is not None:
+        raise failed
 
 
 def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = None,

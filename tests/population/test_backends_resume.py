@@ -163,3 +163,21 @@ def test_a_lineage_on_ray_and_after_kill_9_equals_a_serial_run(tmp_path):
     assert all(after[j] == w for j, w in before.items())        # finished jobs never redone
     assert _final(out).equals(reference)
     assert dump(out) == dump(tmp_path / "serial")
+
+
+def test_a_failed_job_on_the_process_backend_lets_the_running_ones_finish_and_starts_no_more():
+    """A job that fails stops the run, but what the other worker was running is finished
+    and handed over (to be stored: a resumed run does not make it again) before the failure
+    is raised, and the queued jobs do not start (before, the running job's result was
+    dropped)."""
+    from socialpoint.population.backends import run_process
+    from socialpoint.population.jobs import JobError
+
+    from ._backend_jobs import sleep_or_fail
+
+    got = []
+    with pytest.raises(JobError, match="cannot take its seat"):
+        # the first job queued is the first a worker takes: it fails while the next runs
+        for res in run_process(["fails", *["2"] * 5], workers=2, job=sleep_or_fail):
+            got.append(res)
+    assert got == ["2"]                   # what was running is handed over, nothing more
