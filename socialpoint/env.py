@@ -197,7 +197,8 @@ Version history
   were cached for the life of the process), a copy made mid-episode (pickle, deepcopy)
   is stepped only after its own ``reset()``, and ``camera`` with a ``camera_width`` /
   ``camera_height`` of its own is refused (the size was silently the camera's). A carried
-  object goes up, across above the others and down (it went through them), and what lies
+  object goes up, across above the others and down, colliding with nothing (it went
+  through them, and could bump a robot's finger, which felt a touch), and what lies
   on an object a human picks up falls; placement noise keeps a presented spot in or beyond
   the reach as chosen: every carry's floats changed. ``env(...)``, the same table as an
   AEC env (PettingZoo's module convention: ``parallel_env`` and ``env``).

@@ -74,6 +74,8 @@ class Sim:
         self._timestep = float(timestep)
         self.sleep_at_rest = bool(sleep_at_rest)
         self._sleepers: set[int] = set()
+        #: (group, mask) of every colliding body built with ``add_body``.
+        self._filters: dict[int, tuple[int, int]] = {}
         self._client: BulletClient | None = None
         self._cid = -1
         self.steps_taken = 0
@@ -125,6 +127,7 @@ class Sim:
         c.setTimeStep(self._timestep)
         c.setPhysicsEngineParameter(numSolverIterations=30, deterministicOverlappingPairs=1)
         self._sleepers = set()
+        self._filters = {}
         self.steps_taken = 0
         self.epoch += 1
 
@@ -181,6 +184,7 @@ class Sim:
                                  baseOrientation=orientation)
         if collide:
             c.setCollisionFilterGroupMask(body, -1, group, mask)
+            self._filters[body] = (group, mask)
             c.changeDynamics(body, -1, lateralFriction=friction)
         if mass > 0.0 and self.sleep_at_rest:
             c.changeDynamics(body, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING)
@@ -258,6 +262,12 @@ class Sim:
         that may sleep is woken."""
         self.client.changeDynamics(body, -1, **kwargs)
         self._wake(body)
+
+    def set_ghost(self, body: int, ghost: bool) -> None:
+        """Make a body built with ``add_body`` collide with nothing (``ghost``) or with what
+        it collided with before."""
+        group, mask = (GROUP_GHOST, GROUP_GHOST) if ghost else self._filters[body]
+        self.client.setCollisionFilterGroupMask(body, -1, group, mask)
 
     def wake_touching(self, body: int) -> None:
         """Wake every body that may sleep and is in contact with ``body`` (at the last

@@ -401,14 +401,18 @@ class World:
         return obj.body in self._carried
 
     def set_carried(self, obj: TableObject, carried: bool) -> None:
-        """Make an object kinematic while carried (mass 0) and dynamic again on release;
-        what lies on it when it is picked up is woken (it falls once it is carried away)."""
+        """Make an object kinematic while carried (mass 0), colliding with nothing (as her
+        hand: she carries it round the robots' fingers), and dynamic and solid again on
+        release; what lies on it when it is picked up is woken (it falls once it is carried
+        away)."""
         if carried:
             self.sim.wake_touching(obj.body)
             self._carried.add(obj.body)
             self.sim.set_dynamics(obj.body, mass=0.0)
+            self.sim.set_ghost(obj.body, True)
         else:
             self._carried.discard(obj.body)
+            self.sim.set_ghost(obj.body, False)
             self.sim.set_dynamics(obj.body, mass=obj.mass)
 
     def log_event(self, kind: str, **data: Any) -> None:

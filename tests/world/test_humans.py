@@ -888,3 +888,28 @@ def test_placement_noise_never_moves_a_presentation_across_the_reach():
                 crossed += arm.in_reach(p, margin=w.reach_margin) != e["in_reach"]
     w.close()
     assert presented >= 20 and crossed == 0, (crossed, presented)
+
+
+def test_a_carried_object_passes_a_robots_finger_without_a_touch():
+    """What a human carries collides with nothing, as her hand does (she carries it round
+    the robots' fingers): a fetched object carried past a pointing finger used to bump it,
+    and the robot felt a touch in the step of the fetch (11 of seed 3301's ~150 fetches in
+    stage 4; 23 once she carried objects above the others)."""
+    w = _world(HumanConfig(present=False, fetch=False), blocks=1)
+    arm = w.arms[0]
+    field = _pointing_field(w, 10.0, 20.0)
+    w.step([field], [], 0)
+    tip = arm.fingertip_world().copy()
+    joints = arm.joint_angles().copy()
+    block = w.scene.objects[0]
+    w.set_carried(block, True)
+    w.sim.move_body(block.body, tip)                  # right through the finger
+    w.sim.step(24)
+    bits, bodies = arm.touch()
+    assert not bits.any() and not bodies
+    assert np.abs(arm.joint_angles() - joints).max() < 1e-3
+    w.set_carried(block, False)
+    w.scene.place(block, arm.to_world(np.array([0.3, 0.0, 0.0]))[:2])
+    w.sim.step(24)                                     # put down, it is solid again
+    assert w.scene.position(block)[2] > 0.0
+    w.close()
