@@ -36,6 +36,10 @@ from socialpoint.population.store import FORMAT as STORE_FORMAT
 _ID_COLUMNS = ["run", "job", "condition", "teacher", "generation", "agent", "policy", "seed"]
 
 
+#: The columns of :meth:`Run.series`.
+SERIES_COLUMNS = ("condition", "teacher", "seed", "agent", "policy", "stage", "step", "value")
+
+
 class RunError(Exception):
     """Not a run directory, a damaged one, or no such job / agent / stage in it. The message
     names the file and what is wrong with it."""
@@ -141,8 +145,7 @@ class Run:
         self._check_metric(metric)
         df = self.metrics(metric, agent=agent)
         df = df[df["step"] < self.experiment.steps]
-        return df[["condition", "teacher", "seed", "agent", "policy", "stage", "step", "value"]
-                  ].reset_index(drop=True)
+        return df[list(SERIES_COLUMNS)].reset_index(drop=True)
 
     def events(self, event: str | None = None, *, agent: str | None = None) -> pd.DataFrame:
         """Stage lifts, pointing episodes and helps."""

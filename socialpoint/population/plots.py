@@ -18,6 +18,7 @@ from socialpoint.agents.staging import CONSTRAINT_OF_STAGE
 from socialpoint.curriculum import PRESENCE_POINTING
 from socialpoint.figures import STAGE_NAMES
 from socialpoint.figures import png_bytes as _png
+from socialpoint.population.api import SERIES_COLUMNS
 
 
 def _colours(conditions: list[str]) -> dict[str, Any]:
@@ -35,8 +36,7 @@ def _band(ax: Any, df: Any, colour: Any, label: str) -> None:
 
 def _no_series() -> pd.DataFrame:
     """An empty series (the columns of ``Run.series``)."""
-    return pd.DataFrame(columns=["condition", "teacher", "seed", "agent", "policy", "stage",
-                                 "step", "value"])
+    return pd.DataFrame(columns=list(SERIES_COLUMNS))
 
 
 def conditions_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:

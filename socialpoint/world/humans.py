@@ -557,10 +557,8 @@ class ScriptedHuman:
         for _ in range(self.NOISE_TRIES):
             noisy = xy + self.rng.normal(0.0, self.cfg.placement_noise, size=2)
             if fits is None or fits(noisy):
+                xy = noisy
                 break
-        else:
-            noisy = xy
-        xy = noisy
         self.state.kept.discard(obj.name)                # out of her lap: in her hand
         pos = world.scene.position(obj)
         above = np.array([pos[0], pos[1], max(pos[2], 0.0) + 0.06])

@@ -287,43 +287,47 @@ class World:
         Returns:
             The spot (world xy, m), or None if none was found.
         """
-        if reachable_by is None and not in_reach:
-            helper = self.cfg.objects.far_reachable_by
-            if helper is not None and helper != robot:
-                reachable_by = helper
+        reachable_by = self._pusher(robot, in_reach=in_reach, reachable_by=reachable_by)
         if reachable_by is not None:
             return self._shared_spot(rng, robot, reachable_by, in_reach=in_reach)
         arm = self.arms[robot]
         reach = arm.cfg.reach
-        margin = self.reach_margin
         for _ in range(tries):
             if in_reach:
                 r = rng.uniform(arm.cfg.min_reach + 0.02, 0.9 * reach)
                 a = math.radians(rng.uniform(-50.0, 50.0))
             else:
-                r = rng.uniform(reach + margin + 0.02, 0.95)
+                r = rng.uniform(reach + self.reach_margin + 0.02, 0.95)
                 a = math.radians(rng.uniform(-40.0, 40.0))
             p = arm.to_world(np.array([r * math.cos(a), r * math.sin(a), 0.0]))[:2]
-            if not self.scene.on_table(p, margin=0.05):
-                continue
-            if in_reach != arm.in_reach(p, margin=margin):
-                continue
-            if not in_reach and any(other.in_reach(p, margin=margin) for other in self.arms):
-                continue
-            if self.free_spot(p):
+            if self._fits(p, robot, in_reach=in_reach, reachable_by=None):
                 return p
         return None
 
     def spot_fits(self, p: np.ndarray, robot: int, *, in_reach: bool,
                   reachable_by: int | None = None) -> bool:
-        """Whether a table point is one :meth:`random_spot` could have returned: free, in
-        ``robot``'s reach (or beyond it, in its pointing band and no other robot's reach but
-        ``reachable_by``'s, which must hold it :attr:`reach_margin` inside its edges)."""
-        m = self.reach_margin
+        """Whether a table point is one :meth:`random_spot` could have returned for the same
+        arguments: free, in ``robot``'s reach (or beyond it, in its pointing band and no other
+        robot's reach but ``reachable_by``'s, which must hold it :attr:`reach_margin` inside
+        its edges)."""
+        return self._fits(p, robot, in_reach=in_reach,
+                          reachable_by=self._pusher(robot, in_reach=in_reach,
+                                                    reachable_by=reachable_by))
+
+    def _pusher(self, robot: int, *, in_reach: bool, reachable_by: int | None) -> int | None:
+        """The robot that must be able to push an object at a spot for ``robot``:
+        ``reachable_by``, else for a spot beyond ``robot``'s reach
+        ``ObjectsConfig.far_reachable_by`` (unless that is ``robot`` itself)."""
         if reachable_by is None and not in_reach:
             helper = self.cfg.objects.far_reachable_by
             if helper is not None and helper != robot:
-                reachable_by = helper
+                return helper
+        return reachable_by
+
+    def _fits(self, p: np.ndarray, robot: int, *, in_reach: bool, reachable_by: int | None
+              ) -> bool:
+        """:meth:`spot_fits` with the pusher given (None: none)."""
+        m = self.reach_margin
         if not self._in_region(robot, p, in_reach=in_reach):
             return False
         if reachable_by is not None:
@@ -363,12 +367,7 @@ class World:
             r = rng.uniform(arm.cfg.min_reach + m, arm.cfg.reach - m)
             a = math.radians(rng.uniform(-90.0, 90.0))
             p = arm.to_world(np.array([r * math.cos(a), r * math.sin(a), 0.0]))[:2]
-            if not arm.in_reach(p, margin=-m) or not self._in_region(robot, p, in_reach=in_reach):
-                continue
-            if not in_reach and any(o.in_reach(p, margin=m) for k, o in enumerate(self.arms)
-                                    if k not in (robot, other)):
-                continue
-            if self.free_spot(p):
+            if self._fits(p, robot, in_reach=in_reach, reachable_by=other):
                 return p
         return None
 
