@@ -89,8 +89,15 @@ def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _noth
 
 
 def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = None,
-            more: Release = _nothing) -> Iterator[JobResult]:
-    """Run the jobs as Ray tasks: a local Ray with ``workers`` CPUs, or the cluster at ``address``."""
+            more: Release = _nothing,
+            job: Callable[[JobSpec], JobResult] = _quiet_job) -> Iterator[JobResult]:
+    """Run the jobs as Ray tasks: a local Ray with ``workers`` CPUs, or the cluster at ``address``.
+
+    As :func:`run_process`: a job is handed to Ray only when a CPU is free for it (the
+    local Ray's ``workers``, or the cluster's CPUs when it starts), and if a job fails
+    nothing starts after it; the jobs already running are finished and yielded, and then
+    the first failure is raised (a job that cannot run as its own :class:`JobError`).
+    ``job``: what a task runs for a spec (a module-level function; tests)."""
     try:
         import ray
     except ImportError:
@@ -108,23 +115,32 @@ def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = Non
                                f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
                                ) from None
         started = True
+    slots = workers if not address else max(1, int(ray.cluster_resources().get("CPU", workers)))
+    failed: BaseException | None = None
     try:
-        task = ray.remote(num_cpus=1, max_retries=2)(_quiet_job)
-        pending = [task.remote(s) for s in specs]
-        while pending:
+        task = ray.remote(num_cpus=1, max_retries=2)(job)
+        queue = deque(specs)
+        pending: list = []
+        while True:
+            while failed is None and queue and len(pending) < slots:
+                pending.append(task.remote(queue.popleft()))
+            if not pending:
+                break
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
                 try:
                     res = ray.get(ref)
-                except ray.exceptions.RayTaskError as exc:   # a job that cannot run: as itself
-                    if isinstance(exc.cause, JobError):
-                        raise exc.cause from None
-                    raise
+                except ray.exceptions.RayTaskError as exc:   # the first failure: nothing more starts
+                    failed = failed or (exc.cause if isinstance(exc.cause, JobError) else exc)
+                    continue
                 yield res
-                pending += [task.remote(s) for s in more(res)]
+                if failed is None:
+                    queue.extend(more(res))
     finally:
         if started:
             ray.shutdown()
+    if failed is not None:
+        raise failed
 
 
 #: Seconds to wait for a Ray cluster's head to answer before giving up.

@@ -165,19 +165,29 @@ def test_a_lineage_on_ray_and_after_kill_9_equals_a_serial_run(tmp_path):
     assert dump(out) == dump(tmp_path / "serial")
 
 
-def test_a_failed_job_on_the_process_backend_lets_the_running_ones_finish_and_starts_no_more():
+@pytest.mark.parametrize("backend", ["process", "ray"])
+def test_a_failed_job_lets_the_running_ones_finish_and_starts_no_more(backend):
     """A job that fails stops the run, but what the other worker was running is finished
     and handed over (to be stored: a resumed run does not make it again) before the failure
     is raised, and the queued jobs do not start (before, the running job's result was
-    dropped)."""
-    from socialpoint.population.backends import run_process
+    dropped; on Ray every job was started at once and the failure raised at once)."""
+    from socialpoint.population.backends import run_process, run_ray
     from socialpoint.population.jobs import JobError
 
     from ._backend_jobs import sleep_or_fail
 
+    run = run_process if backend == "process" else run_ray
+    if backend == "ray":      # Ray's workers do not have the tests on their path: send it whole
+        import sys
+
+        from ray import cloudpickle
+        cloudpickle.register_pickle_by_value(sys.modules[sleep_or_fail.__module__])
+    # long enough for the failing job's worker to have started before the other's ends
+    # (Ray starts its workers lazily)
+    others = "2" if backend == "process" else "8"
     got = []
     with pytest.raises(JobError, match="cannot take its seat"):
         # the first job queued is the first a worker takes: it fails while the next runs
-        for res in run_process(["fails", *["2"] * 5], workers=2, job=sleep_or_fail):
+        for res in run(["fails", *[others] * 5], workers=2, job=sleep_or_fail):
             got.append(res)
-    assert got == ["2"]                   # what was running is handed over, nothing more
+    assert got == [others]                # what was running is handed over, nothing more
