@@ -84,18 +84,21 @@ class SavedRobot:
         stay: The action value of keeping still (the seat's motor fields).
         names: It names what it acts on (a developmental robot with a voice).
         silent: It says nothing.
+        meta: The agent file's ``meta`` (what made it: its development, its generation).
     """
 
     def __init__(self, *, policy: Any, name: str, params: Mapping[str, Any], agent_file: str,
                  learn: bool = False, mode: str = "task", answer_p: float = 1.0,
                  overlook: float = 0.0, rng: np.random.Generator | None = None,
-                 stay: int | None = None, names: bool = False, silent: bool = False) -> None:
+                 stay: int | None = None, names: bool = False, silent: bool = False,
+                 meta: Mapping[str, Any] | None = None) -> None:
         if (answer_p < 1.0 or overlook > 0.0) and (rng is None or stay is None):
             raise ValueError("a noisy saved robot needs the seat's generator and stay action")
         self.policy = policy
         self.name = name
         self.params = dict(params)
         self.agent_file = agent_file
+        self.meta = dict(meta or {})
         self.learn = bool(learn)
         self.mode = mode
         self.answer_p = float(answer_p)
@@ -217,7 +220,7 @@ def make_saved(*, context: PolicyContext, rng: np.random.Generator,
     return SavedRobot(policy=saved.policy, name=saved.name, params=saved.params,
                       agent_file=str(path), learn=learn, mode=mode, answer_p=answer_p,
                       overlook=overlook, rng=rng, stay=context.n_motor_fields, names=names,
-                      silent=silent)
+                      silent=silent, meta=saved.meta)
 
 
 __all__ = ["MODES", "PARAMS", "SEAT_SIZES", "SavedRobot", "check_seat", "make_saved"]

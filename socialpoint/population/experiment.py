@@ -417,11 +417,21 @@ def _built(name: str, params: Mapping[str, Any], stages: int, camera: tuple[int,
 
 def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, stages: int,
             camera: tuple[int, int], *, agent: str = "arm_0") -> tuple[str, dict[str, Any]]:
+    name, params, _ = _seat_policy(ck, value, path, params, params_path, stages, camera,
+                                   agent=agent)
+    return name, params
+
+
+def _seat_policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str,
+                 stages: int, camera: tuple[int, int], *, agent: str = "arm_0"
+                 ) -> tuple[str, dict[str, Any], Any]:
+    """A seat's policy name and params, checked by building the policy as a job would
+    seat it; with the policy built (None when reading a finished run)."""
     name = ck.str_(value, path)
     if not isinstance(params, dict):
         raise ck.fail(params_path, f"expected a table, got {_kind(params)} {params!r}")
     if ck.reading:                            # (a finished run: what is installed now aside)
-        return name, dict(params)
+        return name, dict(params), None
     if name not in available_policies():
         raise ck.fail(path, f"unknown policy {name!r} (available: "
                             f"{', '.join(available_policies())})")
@@ -432,10 +442,10 @@ def _policy(ck: _Checker, value: Any, path: str, params: Any, params_path: str, 
             raise ck.fail(f"{params_path}.staging.{key}",
                           f"a developmental seat's {key} is the run's: set {by} instead")
     try:                      # the factory checks its own parameters
-        _built(name, params, stages, camera, words=ck.words, agent=agent)
+        built = _built(name, params, stages, camera, words=ck.words, agent=agent)
     except (TypeError, ValueError) as exc:
         raise ck.fail(params_path, str(exc)) from None
-    return name, dict(params)
+    return name, dict(params), built
 
 
 def policy_params(name: str, params: Mapping[str, Any], stages: int) -> dict[str, Any]:
@@ -702,8 +712,6 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
                    table: Table, stages: int, camera: tuple[int, int]) -> Teacher:
     """A robot teacher's profile: its agent file checked like a saved seat's, its seat
     beside the student, its generation from its file."""
-    from socialpoint.agents.agent_file import load_agent
-
     p = f"teachers.{name}"
     for key in _HUMAN_ONLY:
         if key in t:
@@ -722,10 +730,11 @@ def _robot_teacher(ck: _Checker, name: str, t: Mapping[str, Any], common: Mappin
     path = ck.str_(t["agent_file"], f"{p}.agent_file")
     voice = {k: True for k in ("names", "silent") if noise[k]}
     generation = 0                            # (reading a finished run: the file not opened)
-    if not ck.reading:
-        _policy(ck, "saved", f"{p}.agent_file", {"agent_file": path, **voice},
-                f"{p}.agent_file", stages, camera, agent=f"arm_{len(table.robots)}")
-        generation = load_agent(path).meta.get("generation", 0)
+    if not ck.reading:                        # the file is read once, by the seat's check
+        _, _, seat = _seat_policy(ck, "saved", f"{p}.agent_file", {"agent_file": path, **voice},
+                                  f"{p}.agent_file", stages, camera,
+                                  agent=f"arm_{len(table.robots)}")
+        generation = seat.meta.get("generation", 0)
         if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
             raise ck.fail(f"{p}.agent_file", f"{path}: meta.generation must be an integer "
                                              f">= 0, got {generation!r}")

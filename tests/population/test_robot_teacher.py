@@ -63,6 +63,21 @@ def test_a_robot_teacher_sits_beside_the_student_and_the_human_only_presents(tea
     assert (robot.generation, robot.teacher_kind) == (3, "robot")
 
 
+def test_a_robot_teacher_file_is_read_once_when_the_experiment_is_checked(teacher_file,
+                                                                         monkeypatch):
+    """Its seat's check and its generation come from one reading of the file (an agent
+    file can be megabytes)."""
+    import socialpoint.agents.agent_file as agent_file
+
+    reads = []
+    real = agent_file.read_agent_document
+    monkeypatch.setattr(agent_file, "read_agent_document",
+                        lambda path: reads.append(str(path)) or real(path))
+    exp = loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"'))
+    assert exp.teachers["robot"].generation == 2
+    assert reads == [str(teacher_file)]
+
+
 def test_a_job_with_a_robot_teacher_records_only_the_student(teacher_file):
     exp = loads_experiment(_experiment(f'kind = "robot"\nagent_file = "{teacher_file}"'))
     res = run_job(job_specs(exp)[1])
