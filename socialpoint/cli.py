@@ -251,7 +251,7 @@ def cmd_develop(args: argparse.Namespace) -> int:
     try:
         with _output_errors(out):
             run_develop(cfg, out, progress=not args.quiet, video=not args.no_video,
-                        resume=args.resume)
+                        resume=args.resume, workers=args.workers)
     except ResumeError as exc:
         raise UsageError(str(exc)) from None
     return 0
@@ -470,6 +470,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="finish an interrupted run into the same --out: the developments it "
                          "finished (the run, each control) are taken as they were, not run "
                          "again (the same command, else refused)")
+    de.add_argument("--workers", type=WORKERS, default=1,
+                    help="developments run at once (the run and its controls), each in a "
+                         "fresh process (default 1; 2 on 2 cores takes about half the time; "
+                         "the same files either way)")
     de.add_argument("--quiet", action="store_true", help="no progress bars")
     de.add_argument("--world", choices=NOISE_PROFILES, default="realistic",
                     help="noise profile of the world (ideal: noise-free)")

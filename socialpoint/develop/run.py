@@ -127,8 +127,13 @@ def stage3_requester(training: TrainingResult, agent: str | None = None) -> dict
     return held_at_stage_3(ck.agent)
 
 
+#: What asks a student in ``giving_success_robot_requester``: an agent document, None (the
+#: student itself as its stage 3 ended), or what to call with its training to get either.
+Requester = dict[str, Any] | Callable[[TrainingResult], dict[str, Any] | None] | None
+
+
 def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None,
-                measure_stages: int | None = None, requester: dict[str, Any] | None = None
+                measure_stages: int | None = None, requester: Requester = None
                 ) -> DevelopmentOutcome:
     """Train the robots from a newborn state, keep the student as it is (its agent
     document), then evaluate it with its memory frozen (on stages 1..``measure_stages``,
@@ -139,9 +144,12 @@ def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = N
         on_step: Called with the step index after every training step.
         measure_stages: Measure stages 1..this (default: the run's last stage).
         requester: The agent document of the stage-3 robot that requests of the student by
-            pointing (default: the student itself as its stage 3 ended, if it did).
+            pointing (default: the student itself as its stage 3 ended, if it did), or a
+            function called with the training, once it is done, that returns one or None.
     """
     training = train(cfg, on_step=on_step)
+    if callable(requester):
+        requester = requester(training)
     doc = training.agent_document(meta=agent_meta(cfg, training, measure_stages=measure_stages))
     metrics = evaluate(training.agent, cfg, stages=measure_stages,
                        requester=requester or stage3_requester(training))
@@ -368,15 +376,105 @@ def _record_a_give(env: Any, agent: Any, cfg: DevelopConfig, rng: np.random.Gene
         del frames[start:]
 
 
+# -- developments side by side -------------------------------------------------------------
+
+#: Training steps a worker reports at a time (the progress bar's grain).
+_TICK = 50
+
+
+def _title(label: str, names: Mapping[str, str]) -> str:
+    return {"main": "develop", "always_present": "caregiver always there"}.get(
+        label, f"control: {names.get(label)}")
+
+
+def develop_parallel(todo: Sequence[tuple[str, DevelopConfig]],
+                     outcomes: dict[str, DevelopmentOutcome], out: Path, *, stages: int,
+                     workers: int, progress: bool = True, job: Callable[..., Any] | None = None
+                     ) -> None:
+    """Run the developments ``todo`` ((label, config), the run itself labelled ``"main"``)
+    side by side in a pool of ``workers`` fresh (spawned) processes, each kept in ``out``
+    as it finishes (:func:`socialpoint.develop.resume.keep`) and read back into
+    ``outcomes``, so that they are what a resumed run would take: the same files as one
+    after the other. A control's evaluation waits for the run's training, whose stage-3
+    robot asks it in ``giving_success_robot_requester`` (a run already in ``outcomes``
+    has it at once). If one fails, the others finish and are kept (``--resume`` takes them),
+    then its error is raised. ``job``: what a worker runs for a development (a module-level
+    function with :func:`_develop_job`'s arguments; tests)."""
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from socialpoint.develop import resume as partial
+    from socialpoint.progress import Progress
+
+    ctx = multiprocessing.get_context("spawn")
+    failed: BaseException | None = None
+    with ctx.Manager() as manager:
+        shared, ready, ticks = manager.dict(), manager.Event(), manager.Queue()
+        if "main" in outcomes:
+            shared["requester"] = stage3_requester(outcomes["main"].training)
+            ready.set()
+        label = f"develop: {len(todo)} developments, {min(workers, len(todo))} at a time"
+        with Progress(total=sum(c.steps for _, c in todo), label=label, enabled=progress) as bar, \
+                ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
+            # the run itself first: every control's evaluation waits for its training
+            order = sorted(todo, key=lambda t: t[0] != "main")
+            running = {pool.submit(job or _develop_job, lab, c, stages, str(out), shared,
+                                   ready, ticks): (lab, c) for lab, c in order}
+            while running:
+                done, _ = wait(running, timeout=0.25, return_when=FIRST_COMPLETED)
+                while not ticks.empty():
+                    bar.update(ticks.get())
+                for fut in done:
+                    lab, c = running.pop(fut)
+                    try:
+                        back = fut.result()
+                    except BaseException as exc:          # the others finish, then it is raised
+                        failed = failed or exc
+                        if lab == "main" and not ready.is_set():
+                            shared["failed"] = True       # (the controls waiting for it stop)
+                            ready.set()
+                        continue
+                    outcomes[lab] = back if back is not None else partial.kept(out, lab, c)
+    if failed is not None:
+        raise failed
+
+
+def _develop_job(label: str, cfg: DevelopConfig, stages: int, out: str, shared: Any,
+                 ready: Any, ticks: Any) -> DevelopmentOutcome | None:
+    """One development in a worker of :func:`develop_parallel`: trained, evaluated and kept
+    in ``out`` (None; the outcome itself if its robot cannot be kept)."""
+    from socialpoint.develop import resume as partial
+
+    def on_step(step: int) -> None:
+        if (step + 1) % _TICK == 0:
+            ticks.put(_TICK)
+
+    def asks(training: TrainingResult) -> dict[str, Any] | None:
+        if label == "main":                      # its own stage-3 robot, for the controls too
+            doc = stage3_requester(training)
+            shared["requester"] = doc
+            ready.set()
+            return doc
+        ready.wait()
+        if shared.get("failed"):
+            raise RuntimeError("the development it is the control of failed")
+        return shared["requester"]
+
+    outcome = develop_one(cfg, on_step=on_step, measure_stages=stages, requester=asks)
+    return None if partial.keep(Path(out), label, outcome) else outcome
+
+
 # -- the command ----------------------------------------------------------------------------
 
 
 def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: bool = True,
-                echo: Callable[[str], None] = print, resume: bool = False) -> dict[str, Any]:
+                echo: Callable[[str], None] = print, resume: bool = False,
+                workers: int = 1) -> dict[str, Any]:
     """Train and evaluate (the run and its controls), write everything into ``out``. Each
     development is kept in ``out`` as it finishes (:mod:`socialpoint.develop.resume`);
     ``resume``: take those an interrupted run of the same command kept instead of running
-    them again.
+    them again. ``workers``: developments run at once, each in a fresh process
+    (:func:`develop_parallel`; the same files as one after the other, wall times aside).
 
     Raises:
         ResumeError: ``out`` holds an unfinished run and ``resume`` is off, or the run it
@@ -408,21 +506,27 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     if always_present(cfg) is not None:
         runs.append(("always_present", always_present(cfg)))
     outcomes: dict[str, DevelopmentOutcome] = {}
-    requester = None                  # the control is asked by the main run's stage-3 robot
+    todo = []
     for label, c in runs:
-        title = {"main": "develop", "always_present": "caregiver always there"}.get(
-            label, f"control: {names.get(label)}")
         got = partial.kept(out, label, c) if resume else None
         if got is not None:
-            echo(f"{title}: kept by the interrupted run, not run again")
+            echo(f"{_title(label, names)}: kept by the interrupted run, not run again")
             outcomes[label] = got
         else:
-            with Progress(total=c.steps, label=title, enabled=progress) as bar:
+            todo.append((label, c))
+    if workers > 1 and len(todo) > 1:
+        develop_parallel(todo, outcomes, out, stages=cfg.stages, workers=workers,
+                         progress=progress)
+    else:
+        for label, c in todo:
+            # the controls are asked by the main run's stage-3 robot
+            asks = stage3_requester(outcomes["main"].training) if "main" in outcomes else None
+            with Progress(total=c.steps, label=_title(label, names), enabled=progress) as bar:
                 outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
-                                              measure_stages=cfg.stages, requester=requester)
+                                              measure_stages=cfg.stages, requester=asks)
             partial.keep(out, label, outcomes[label])
-        if label == "main":
-            requester = stage3_requester(outcomes[label].training)
+    outcomes = {label: outcomes[label] for label, _ in runs}     # (the pictures' order)
+    requester = stage3_requester(outcomes["main"].training)
     main, control = outcomes["main"], outcomes.get("control")
     more = [outcomes[label] for label in list(names)[1:]]
     report = build_report(main, control, time.perf_counter() - t0, outcomes.get("always_present"),

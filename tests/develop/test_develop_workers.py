@@ -1,0 +1,59 @@
+"""``socialpoint develop --workers N``: the run and its controls side by side in fresh
+processes write the same files as one after the other (wall times aside); a development
+that fails lets the others finish and be kept, and nobody waits for it for ever."""
+
+from __future__ import annotations
+
+import pytest
+
+from socialpoint.cli import main
+from socialpoint.develop import DevelopConfig
+from socialpoint.develop.resume import PARTIAL_DIR
+from socialpoint.develop.run import develop_parallel
+
+from .test_resume import SMALL, _same_outputs
+
+
+def test_developments_side_by_side_write_the_same_files(tmp_path):
+    assert main(["develop", *SMALL, "--out", str(tmp_path / "serial")]) == 0
+    assert main(["develop", *SMALL, "--workers", "2", "--out", str(tmp_path / "two")]) == 0
+    _same_outputs(tmp_path / "two", tmp_path / "serial")
+    assert not (tmp_path / "two" / PARTIAL_DIR).exists()          # finished: nothing kept
+
+
+def _runs():
+    cfg = DevelopConfig(seed=3, steps=12, eval_trials=1)
+    return [("main", cfg), ("control", cfg.control(0))]
+
+
+def test_a_failed_run_stops_the_controls_waiting_for_it(tmp_path):
+    from ._parallel_jobs import main_fails
+
+    outcomes = {}
+    with pytest.raises(RuntimeError, match="the main development breaks"):
+        develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=False,
+                         job=main_fails)
+    assert outcomes == {}
+
+
+def test_a_failed_control_lets_the_run_finish_and_keeps_it(tmp_path):
+    from ._parallel_jobs import control_fails
+
+    outcomes = {}
+    with pytest.raises(RuntimeError, match="the control breaks"):
+        develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=False,
+                         job=control_fails)
+    assert list(outcomes) == ["main"]
+    assert sorted(p.name for p in (tmp_path / PARTIAL_DIR).iterdir()) == ["main.json"]
+
+
+@pytest.mark.slow
+def test_a_stage_4_run_side_by_side_is_asked_by_the_same_requester(tmp_path):
+    """Past stage 4's lift: the controls' evaluation waits for the run's stage-3 robot, which
+    asks them in giving_success_robot_requester, and every file is the same."""
+    args = ["--seed", "3301", "--stages", "4", "--steps", "2000", "--eval-trials", "4",
+            "--no-video", "--quiet"]
+    assert main(["develop", *args, "--out", str(tmp_path / "serial")]) == 0
+    assert main(["develop", *args, "--workers", "2", "--out", str(tmp_path / "two")]) == 0
+    assert (tmp_path / "serial" / "requester.json").is_file()
+    _same_outputs(tmp_path / "two", tmp_path / "serial")
