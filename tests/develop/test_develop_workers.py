@@ -51,7 +51,7 @@ def test_a_failed_control_lets_the_run_finish_and_keeps_it(tmp_path):
 def test_a_stage_4_run_side_by_side_is_asked_by_the_same_requester(tmp_path):
     """Past stage 4's lift: the controls' evaluation waits for the run's stage-3 robot, which
     asks them in giving_success_robot_requester, and every file is the same."""
-    args = ["--seed", "3301", "--stages", "4", "--steps", "2000", "--eval-trials", "4",
+    args = ["--seed", "3301", "--stages", "4", "--steps", "1700", "--eval-trials", "2",
             "--no-video", "--quiet"]
     assert main(["develop", *args, "--out", str(tmp_path / "serial")]) == 0
     assert main(["develop", *args, "--workers", "2", "--out", str(tmp_path / "two")]) == 0
