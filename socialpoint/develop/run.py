@@ -390,7 +390,7 @@ def _title(label: str, names: Mapping[str, str]) -> str:
 def develop_parallel(todo: Sequence[tuple[str, DevelopConfig]],
                      outcomes: dict[str, DevelopmentOutcome], out: Path, *, stages: int,
                      workers: int, progress: bool = True, job: Callable[..., Any] | None = None
-                     ) -> None:
+                     ) -> dict[str, Any] | None:
     """Run the developments ``todo`` ((label, config), the run itself labelled ``"main"``)
     side by side in a pool of ``workers`` fresh (spawned) processes, each kept in ``out``
     as it finishes (:func:`socialpoint.develop.resume.keep`) and read back into
@@ -398,8 +398,9 @@ def develop_parallel(todo: Sequence[tuple[str, DevelopConfig]],
     after the other. A control's evaluation waits for the run's training, whose stage-3
     robot asks it in ``giving_success_robot_requester`` (a run already in ``outcomes``
     has it at once). If one fails, the others finish and are kept (``--resume`` takes them),
-    then its error is raised. ``job``: what a worker runs for a development (a module-level
-    function with :func:`_develop_job`'s arguments; tests)."""
+    then its error is raised. Returns the run's stage-3 requester (:func:`stage3_requester`,
+    made once). ``job``: what a worker runs for a development (a module-level function with
+    :func:`_develop_job`'s arguments; tests)."""
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -435,8 +436,10 @@ def develop_parallel(todo: Sequence[tuple[str, DevelopConfig]],
                             ready.set()
                         continue
                     outcomes[lab] = back if back is not None else partial.kept(out, lab, c)
+        requester = shared.get("requester")
     if failed is not None:
         raise failed
+    return requester
 
 
 def _develop_job(label: str, cfg: DevelopConfig, stages: int, out: str, shared: Any,
@@ -515,18 +518,19 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
         else:
             todo.append((label, c))
     if workers > 1 and len(todo) > 1:
-        develop_parallel(todo, outcomes, out, stages=cfg.stages, workers=workers,
-                         progress=progress)
+        requester = develop_parallel(todo, outcomes, out, stages=cfg.stages, workers=workers,
+                                     progress=progress)
     else:
+        # the controls are asked by the main run's stage-3 robot (the run itself: by its own)
+        requester = stage3_requester(outcomes["main"].training) if "main" in outcomes else None
         for label, c in todo:
-            # the controls are asked by the main run's stage-3 robot
-            asks = stage3_requester(outcomes["main"].training) if "main" in outcomes else None
             with Progress(total=c.steps, label=_title(label, names), enabled=progress) as bar:
                 outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
-                                              measure_stages=cfg.stages, requester=asks)
+                                              measure_stages=cfg.stages, requester=requester)
             partial.keep(out, label, outcomes[label])
+            if label == "main":
+                requester = stage3_requester(outcomes[label].training)
     outcomes = {label: outcomes[label] for label, _ in runs}     # (the pictures' order)
-    requester = stage3_requester(outcomes["main"].training)
     main, control = outcomes["main"], outcomes.get("control")
     more = [outcomes[label] for label in list(names)[1:]]
     report = build_report(main, control, time.perf_counter() - t0, outcomes.get("always_present"),
