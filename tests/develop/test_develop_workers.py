@@ -4,6 +4,9 @@ that fails lets the others finish and be kept, and nobody waits for it for ever.
 
 from __future__ import annotations
 
+import multiprocessing
+import threading
+
 import pytest
 
 from socialpoint.cli import main
@@ -26,13 +29,31 @@ def _runs():
     return [("main", cfg), ("control", cfg.control(0))]
 
 
+#: Seconds after which a control still waiting for a failed run is killed (and the test fails
+#: rather than hangs); the test itself takes a few seconds.
+_HANG = 90.0
+
+
 def test_a_failed_run_stops_the_controls_waiting_for_it(tmp_path):
     from ._parallel_jobs import main_fails
 
+    killed = threading.Event()
+
+    def rescue() -> None:                 # a control waiting for ever: end it, and fail
+        killed.set()
+        for child in multiprocessing.active_children():
+            child.kill()
+
+    watchdog = threading.Timer(_HANG, rescue)
+    watchdog.start()
     outcomes = {}
-    with pytest.raises(RuntimeError, match="the main development breaks"):
-        develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=False,
-                         job=main_fails)
+    try:
+        with pytest.raises(RuntimeError, match="the main development breaks"):
+            develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=False,
+                             job=main_fails)
+    finally:
+        watchdog.cancel()
+    assert not killed.is_set(), f"the control still waited for the failed run after {_HANG} s"
     assert outcomes == {}
 
 
