@@ -3,14 +3,28 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 from socialpoint.population.jobs import JobError
 
 
 def sleep_or_fail(spec: str) -> str:
-    """``"fails"``: a job that cannot run (after 0.2 s); otherwise sleep ``float(spec)`` s."""
-    if spec == "fails":
+    """``"fails DIR"``: a job that cannot run (it leaves ``DIR/failed`` first); ``"waits
+    DIR"``: a job still running when that happens — it ends 1.5 s after ``DIR/failed``
+    appears (time for the failure to reach the runner), ``"waits"``, or after 60 s without
+    it, ``"waited alone"``; otherwise sleep ``float(spec)`` s."""
+    what, _, where = spec.partition(" ")
+    if what == "fails":
         time.sleep(0.2)
+        (Path(where) / "failed").touch()
         raise JobError("job fails: it cannot take its seat")
+    if what == "waits":
+        deadline = time.monotonic() + 60.0
+        while not (Path(where) / "failed").exists():
+            if time.monotonic() > deadline:
+                return "waited alone"
+            time.sleep(0.02)
+        time.sleep(1.5)
+        return what
     time.sleep(float(spec))
     return spec

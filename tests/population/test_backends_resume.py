@@ -166,7 +166,7 @@ def test_a_lineage_on_ray_and_after_kill_9_equals_a_serial_run(tmp_path):
 
 
 @pytest.mark.parametrize("backend", ["process", "ray"])
-def test_a_failed_job_lets_the_running_ones_finish_and_starts_no_more(backend):
+def test_a_failed_job_lets_the_running_ones_finish_and_starts_no_more(backend, tmp_path):
     """A job that fails stops the run, but what the other worker was running is finished
     and handed over (to be stored: a resumed run does not make it again) before the failure
     is raised, and the queued jobs do not start (before, the running job's result was
@@ -182,12 +182,11 @@ def test_a_failed_job_lets_the_running_ones_finish_and_starts_no_more(backend):
 
         from ray import cloudpickle
         cloudpickle.register_pickle_by_value(sys.modules[sleep_or_fail.__module__])
-    # long enough for the failing job's worker to have started before the other's ends
-    # (Ray starts its workers lazily)
-    others = "2" if backend == "process" else "8"
     got = []
     with pytest.raises(JobError, match="cannot take its seat"):
         # the first job queued is the first a worker takes: it fails while the next runs
-        for res in run(["fails", *[others] * 5], workers=2, job=sleep_or_fail):
+        # (which ends only once the failure has happened, however late its worker started)
+        for res in run([f"fails {tmp_path}", *[f"waits {tmp_path}"] * 5], workers=2,
+                       job=sleep_or_fail):
             got.append(res)
-    assert got == [others]                # what was running is handed over, nothing more
+    assert got == ["waits"]               # what was running is handed over, nothing more
