@@ -201,7 +201,10 @@ Version history
   through them, and could bump a robot's finger, which felt a touch), and what lies
   on an object a human picks up falls; placement noise keeps a presented spot in or beyond
   the reach as chosen: every carry's floats changed. ``env(...)``, the same table as an
-  AEC env (PettingZoo's module convention: ``parallel_env`` and ``env``).
+  AEC env (PettingZoo's module convention: ``parallel_env`` and ``env``). Since
+  2026-12-25: ``PhysicsConfig(visual_shapes=False)`` builds bodies without visual shapes
+  (the same physics and bytes, cheaper resets; ``render`` vision, ``render_mode`` and any
+  picture refused), which development runs use wherever they draw nothing.
 """
 
 from __future__ import annotations
@@ -302,6 +305,9 @@ class SocialPointEnv(ParallelEnv):
         self.vocabulary = self.cfg.vocabulary
         #: The words by token id, without their meanings: all a robot is told of them.
         self.words: tuple[str, ...] = self.vocabulary.tokens
+        if render_mode is not None and not self.cfg.physics.visual_shapes:
+            raise ValueError(f"render_mode={render_mode!r} draws the table: it needs "
+                             "PhysicsConfig(visual_shapes=True), got visual_shapes=False")
         self.render_mode = render_mode
         self.max_cycles = max_cycles
         self.world = World(cfg=self.cfg)

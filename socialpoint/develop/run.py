@@ -306,7 +306,7 @@ def record_episodes(agent: Any, cfg: DevelopConfig, *, episodes: int = 3,
     from socialpoint.viz import caption, draw_detections, mosaic
 
     helper = HumanConfig(present=False, fetch=True, p_help=1.0, help_delay=cfg.help_delay)
-    env = make_env(cfg, max_cycles=max(steps, 1 + GIVE_STEPS))
+    env = make_env(cfg, max_cycles=max(steps, 1 + GIVE_STEPS), images=True)
     world = env.world
     names = object_names(cfg)
     frames: list[np.ndarray] = []

@@ -548,8 +548,8 @@ class DevelopConfig:
 
 
 def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int | None = None,
-             seating: tuple[int, ...] | None = None, human: HumanConfig | None = None
-             ) -> SocialPointEnv:
+             seating: tuple[int, ...] | None = None, human: HumanConfig | None = None,
+             images: bool = False) -> SocialPointEnv:
     """The env of a development run: the configured table, its caregiver profile.
 
     Args:
@@ -557,6 +557,9 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
         max_cycles: Steps per episode (default: ``cfg.episode_length``).
         robots, seating, human: The table with another number of robots, another seating
             or another caregiver profile (default: the run's).
+        images: Pictures will be taken of it (frames, Fig. 4). Without, and with
+            ``project`` vision, its bodies have no visual shapes: the same physics, cheaper
+            resets (``PhysicsConfig.visual_shapes``).
     """
     return parallel_env(robots=cfg.robots if robots is None else robots, humans=cfg.humans,
                         seats=cfg.seats, seating=cfg.seating if seating is None else seating,
@@ -567,7 +570,8 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
                         human=cfg.caregiver() if human is None else human,
                         noise=cfg.world,
                         arm=ArmConfig(joint_sync=cfg.joint_sync, max_joint_speed=cfg.arm_speed),
-                        physics=PhysicsConfig(sleep_at_rest=cfg.sleep_at_rest),
+                        physics=PhysicsConfig(sleep_at_rest=cfg.sleep_at_rest,
+                                              visual_shapes=images or cfg.vision == "render"),
                         vocabulary=cfg.vocabulary, presence_cues=cfg.presence)
 
 
@@ -581,7 +585,7 @@ def episode_options(cfg: DevelopConfig, setup: Setup) -> dict[str, Any]:
 
 def camera_image(cfg: DevelopConfig) -> np.ndarray:
     """What the student's camera sees of the empty table at the start (for Fig. 4)."""
-    env = make_env(cfg, max_cycles=1)
+    env = make_env(cfg, max_cycles=1, images=True)
     env.reset(seed=cfg.seed, options={"human": IDLE, "layout": dict.fromkeys(object_names(cfg), "off")})
     image = env.world.camera_image(cfg.student)
     env.close()

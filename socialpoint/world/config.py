@@ -438,6 +438,11 @@ class PhysicsConfig:
             touch or a move). An object at rest on the table otherwise costs about as much
             to simulate as the arm; False: every object is simulated at every step (the
             physics of runs before 2026-12-23).
+        visual_shapes: Bodies are built with visual shapes, which every picture needs (the
+            ``render`` vision, ``render()``, frames and videos). False: collision shapes
+            alone — the same physics, byte for byte, and a scene about 40% cheaper to build
+            at every reset, but nothing to draw (a picture asked of such a world is an
+            error). For runs that draw nothing.
     """
 
     timestep: float = 1.0 / 240.0
@@ -446,6 +451,7 @@ class PhysicsConfig:
     settle_tolerance: float = 0.02
     check_every: int = 6
     sleep_at_rest: bool = True
+    visual_shapes: bool = True
 
     def __post_init__(self) -> None:
         for name in ("timestep", "min_step_time", "max_step_time", "settle_tolerance"):
@@ -455,6 +461,7 @@ class PhysicsConfig:
                 f"min_step_time ({self.min_step_time}) exceeds max_step_time ({self.max_step_time})")
         integer("check_every", self.check_every, lo=1, hi=10_000)
         flag("sleep_at_rest", self.sleep_at_rest)
+        flag("visual_shapes", self.visual_shapes)
         if self.max_step_time / self.timestep > 1_000_000:
             raise ValueError(f"max_step_time / timestep must be at most 1,000,000 physics steps, got "
                              f"{self.max_step_time} / {self.timestep}")
@@ -630,6 +637,9 @@ class WorldConfig:
                                  f"(0-{self.robots - 1}), got {helper!r}")
         if self.vision not in VISION_BACKENDS:
             raise ValueError(f"unknown vision backend {self.vision!r}; choose one of {VISION_BACKENDS}")
+        if self.vision == "render" and not self.physics.visual_shapes:
+            raise ValueError("vision='render' draws the robots' images: it needs "
+                             "PhysicsConfig(visual_shapes=True), got visual_shapes=False")
         n = self.robots + self.humans
         if n > self.table.seats:
             raise ValueError(

@@ -68,11 +68,15 @@ class Sim:
             (pybullet's sleeping: below its velocity threshold for 2 s of simulated time); a
             sleeping body is frozen, costs almost nothing to simulate, and wakes when an
             active body touches it or it is moved (``move_body``, a new mass).
+        visual_shapes: Build bodies with visual shapes (every picture needs them). Without,
+            bodies have collision shapes alone: the same physics, cheaper to build, and
+            :meth:`camera_image` and :meth:`segmentation` refuse to draw.
     """
 
-    def __init__(self, *, timestep: float, sleep_at_rest: bool) -> None:
+    def __init__(self, *, timestep: float, sleep_at_rest: bool, visual_shapes: bool = True) -> None:
         self._timestep = float(timestep)
         self.sleep_at_rest = bool(sleep_at_rest)
+        self.visual_shapes = bool(visual_shapes)
         self._sleepers: set[int] = set()
         #: (group, mask) of every colliding body built with ``add_body``.
         self._filters: dict[int, tuple[int, int]] = {}
@@ -150,8 +154,9 @@ class Sim:
             col_args = {"radius": radius, "height": length}   # pybullet names it differently
         else:  # pragma: no cover - internal misuse
             raise ValueError(f"unknown primitive {kind!r}")
-        vis = c.createVisualShape(geom, rgbaColor=list(rgba), visualFramePosition=offset,
-                                  visualFrameOrientation=orientation, **vis_args)
+        vis = (c.createVisualShape(geom, rgbaColor=list(rgba), visualFramePosition=offset,
+                                   visualFrameOrientation=orientation, **vis_args)
+               if self.visual_shapes else -1)
         col = (c.createCollisionShape(geom, collisionFramePosition=offset,
                                       collisionFrameOrientation=orientation, **col_args)
                if collide else -1)
@@ -410,7 +415,11 @@ class Sim:
 
         Returns:
             uint8 array of shape (height, width, 3).
+
+        Raises:
+            RuntimeError: The bodies were built without visual shapes.
         """
+        self._drawable()
         _, _, rgba, _, _ = self.client.getCameraImage(
             width, height,
             viewMatrix=view.ravel(order="F").tolist(),
@@ -430,6 +439,7 @@ class Sim:
 
         For tests and evaluation only: a robot's perception never sees it.
         """
+        self._drawable()
         _, _, _, _, seg = self.client.getCameraImage(
             width, height,
             viewMatrix=view.ravel(order="F").tolist(),
@@ -438,6 +448,11 @@ class Sim:
             flags=pybullet.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
         )
         return np.asarray(seg, dtype=np.int64).reshape(height, width)
+
+    def _drawable(self) -> None:
+        if not self.visual_shapes:
+            raise RuntimeError("this world was built without visual shapes "
+                               "(PhysicsConfig(visual_shapes=False)): it has nothing to draw")
 
     def view_matrix(self, eye: Sequence[float], target: Sequence[float],
                     up: Sequence[float]) -> np.ndarray:

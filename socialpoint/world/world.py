@@ -69,7 +69,8 @@ class World:
 
     def __init__(self, *, cfg: WorldConfig) -> None:
         self.cfg = cfg
-        self.sim = Sim(timestep=cfg.physics.timestep, sleep_at_rest=cfg.physics.sleep_at_rest)
+        self.sim = Sim(timestep=cfg.physics.timestep, sleep_at_rest=cfg.physics.sleep_at_rest,
+                       visual_shapes=cfg.physics.visual_shapes)
         self.scene = Scene(sim=self.sim, table=cfg.table, objects=cfg.objects)
         robot_seats, human_seats = cfg.seat_assignment()
         self.robot_seats = robot_seats
