@@ -184,7 +184,7 @@ def _simulate(
     chain_rel = 1.0
     for i, m in enumerate(chain):
         f = 1.0
-        for c in relied[i]:
+        for c in sorted(relied[i], key=condition_sort_key):   # (floats: one order everywhere)
             f *= m.post[c]
         chain_rel *= f
         steps.append(
@@ -440,7 +440,7 @@ class _Planner:
             if not ok:
                 continue
             f = 1.0
-            for c in produced:
+            for c in sorted(produced, key=condition_sort_key):  # (a set's order is the hash's)
                 f *= post[c]
             cands.append((f, mt, frozenset(rest) | mt.pre))
         cands.sort(key=lambda t: (-t[0], t[1].schema.id))

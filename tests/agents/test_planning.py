@@ -304,3 +304,34 @@ def test_a_plan_may_undo_a_condition_of_the_state_and_restore_it(finger):
     p = m.plan([effector(finger), obj("block", 2)], [obj("block", 4)], max_depth=4)
     assert p is not None and p.reliability == 1.0
     assert [s.schema.id for s in p.steps] == [move.id, back.id, last.id]
+
+
+_ORDER_PROBE = """
+from socialpoint.agents import SchemaMemory, TargetAction, effector, obj
+m = SchemaMemory()
+pre = [obj("block", 5)]
+for i in range(10):      # ball in 1 of 10, disc in 2, cylinder in 3: 0.1 * 0.2 * 0.3
+    post = [effector(5)] + [c for c, n in ((obj("ball", 7), 1), (obj("disc", 8), 2),
+                                          (obj("cylinder", 9), 3)) if i < n]
+    m.record(pre, TargetAction({effector(5)}), post)
+p = m.plan(pre, goal=[obj("ball", 7), obj("disc", 8), obj("cylinder", 9)])
+print(repr(p.reliability), repr(p.steps[0].probability))
+"""
+
+
+def test_a_plans_probabilities_are_the_same_bytes_in_every_process():
+    """The product of the probabilities a step is relied on for is taken in one order, not
+    a set's (which follows str hashing, random per process: 0.1 * 0.2 * 0.3 is
+    0.006000000000000001 in one order and 0.006 in another)."""
+    import os
+    import subprocess
+    import sys
+
+    got = set()
+    for seed in range(8):
+        env = {**os.environ, "PYTHONHASHSEED": str(seed)}
+        out = subprocess.run([sys.executable, "-c", _ORDER_PROBE], env=env, check=True,
+                             capture_output=True, text=True).stdout.split()
+        assert float(out[0]) == pytest.approx(0.006)
+        got.add(tuple(out))
+    assert len(got) == 1, got
