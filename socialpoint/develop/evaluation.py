@@ -249,8 +249,17 @@ class RequestTrial:
             np.linalg.norm(np.asarray(now[n][:2]) - self.rest)) >= TAKE_DISTANCE]
 
 
+def _start_field(env: SocialPointEnv, rng: np.random.Generator | None, start: int | None) -> int:
+    """The motor field a trial's finger goes to first: ``start``, else one drawn from ``rng``."""
+    if start is not None:
+        return start
+    if rng is None:
+        raise ValueError("a trial without a start field needs a generator to draw it from")
+    return int(rng.integers(env.n_motor_fields))
+
+
 def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
-                  layout: dict[str, Any], rng: np.random.Generator, *,
+                  layout: dict[str, Any], rng: np.random.Generator | None, *,
                   before_action: Callable[[int, str], None] | None = None,
                   requester: HumanConfig = REQUESTER, seed: int | None = None,
                   start: int | None = None) -> RequestTrial:
@@ -258,11 +267,12 @@ def request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
     robot's finger goes to a random motor field; the robot, frozen, then acts in task mode
     for up to ``GIVE_STEPS`` steps. ``before_action(t, asked)`` is called before its action
     ``t`` (labels for pictures). ``seed`` seeds the reset and ``start`` is the motor field
-    the finger goes to (default: the env's own generator goes on; one drawn from ``rng``):
-    given both, the trial can be run again exactly (:mod:`socialpoint.develop.replays`)."""
+    the finger goes to (default: the env's own generator goes on; one drawn from ``rng``,
+    which may be None when ``start`` is given): given both, the trial can be run again
+    exactly (:mod:`socialpoint.develop.replays`)."""
     env.reset(seed=seed, options={"human": requesting(env.cfg.humans, requester),
                                   "layout": layout})
-    k0 = int(rng.integers(env.n_motor_fields)) if start is None else start
+    k0 = _start_field(env, rng, start)
     obs, _, _, _, infos = env.step({agent: k0})
     asked = next((e for e in infos[agent]["events"]
                   if e["event"] == "request" and e["robot"] == index), None)
@@ -412,12 +422,12 @@ def robot_request_measure(s: EvalSession, *, env: SocialPointEnv | None = None
 
 def robot_request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int,
                         requester: Any, r: int, name: str, names: list[str],
-                        rng: np.random.Generator, *, seed: int | None = None,
+                        rng: np.random.Generator | None, *, seed: int | None = None,
                         start: int | None = None) -> bool | None:
     """One try of ``giving_success_robot_requester``: object ``name`` alone beyond the reach
     of the requesting robot (robot index ``r``), within that of robot ``index`` (``agent``);
     the requester acts first while the robot's finger goes to a random motor field (drawn
-    from ``rng``, or ``start``), then the robot acts for ``GIVE_STEPS`` steps and the
+    from ``rng``, or ``start`` with ``rng`` None), then the robot acts for ``GIVE_STEPS`` steps and the
     requester for one more. True when the requester touches the object (ground truth), False
     if not, None if it did not point at it (no request). ``seed`` seeds the reset (default:
     the env's own generator goes on)."""
@@ -427,7 +437,7 @@ def robot_request_trial(env: SocialPointEnv, policy: Any, agent: str, index: int
     obs, _ = env.reset(seed=seed, options={"human": IDLE, "layout": layout})
     rstate = requester.initial_state()
     ask, rstate = requester.step(obs[rid], 0.0, rstate, learn=False, mode="task")
-    k0 = int(rng.integers(env.n_motor_fields)) if start is None else start
+    k0 = _start_field(env, rng, start)
     obs, _, _, _, infos = env.step({agent: k0, rid: ask})
     if infos[rid]["pointing_at"] != name:
         return None                                  # it did not ask for the object

@@ -195,14 +195,13 @@ def _human_runs(env: Any, policy: Any, cfg: DevelopConfig, agent: str, *, words:
     layout = dict.fromkeys(object_names(cfg), Placement("in_reach", robot=index))
     requester = WORD_REQUESTER if words else REQUESTER
     put_back = _keeper(policy)
-    unused = np.random.default_rng(0)             # (the start is given: nothing is drawn)
 
     def run(_tries: int, reset_seed: int, start: int, first: int | None
             ) -> tuple[str | None, bool, list[int]]:
         put_back()
         answering = _Answering(policy, first, n_motor=env.n_motor_fields,
                                silence=[0] * env.cfg.max_utterance)
-        trial = request_trial(env, answering, agent, index, layout, unused,
+        trial = request_trial(env, answering, agent, index, layout, None,
                               requester=requester, seed=reset_seed, start=start)
         return trial.asked, trial.given, answering.candidates
 
@@ -215,7 +214,6 @@ def _robot_runs(env: Any, policy: Any, cfg: DevelopConfig, agent: str, requester
     r = len(env.possible_agents) - 1                # the requester: the last robot
     names = object_names(cfg)
     put_back, put_back_requester = _keeper(policy), _keeper(requester)
-    unused = np.random.default_rng(0)
 
     def run(tries: int, reset_seed: int, start: int, first: int | None
             ) -> tuple[str | None, bool, list[int]]:
@@ -226,7 +224,7 @@ def _robot_runs(env: Any, policy: Any, cfg: DevelopConfig, agent: str, requester
         name = names[tries % len(names)]
         try:
             given = robot_request_trial(env, answering, agent, index, requester, r, name,
-                                        names, unused, seed=reset_seed, start=start)
+                                        names, None, seed=reset_seed, start=start)
         except NoSpotError:
             return None, False, []                  # the two reaches share no free spot
         return (None, False, []) if given is None else (name, given, answering.candidates)
