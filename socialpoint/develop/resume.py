@@ -77,7 +77,7 @@ def keep(out: Path, label: str, outcome: Any) -> bool:
         "checkpoints": {str(s): {"memory": ck.memory, "agent": ck.agent}
                         for s, ck in sorted(training.snapshots.items())},
     }
-    (out / PARTIAL_DIR).mkdir(exist_ok=True)
+    (out / PARTIAL_DIR).mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / PARTIAL_DIR / f"{label}.json", doc)
     return True
 

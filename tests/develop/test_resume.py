@@ -145,3 +145,14 @@ def test_resume_with_nothing_kept_removes_an_earlier_runs_files_as_a_fresh_run(t
     assert (tmp_path / "notes.txt").read_text() == "mine" and (tmp_path / "report.json").is_file()
     assert "no unfinished develop run kept here to resume; running afresh" in said[0]
     assert "removed 2 files of an earlier run" in said[1]
+
+
+def test_run_develop_from_python_makes_its_output_directory(tmp_path):
+    """(docs/populations.md calls it so; before, a directory that did not exist yet failed
+    on keeping the first development in it.)"""
+    from socialpoint.develop import DevelopConfig, run_develop
+
+    out = tmp_path / "not" / "yet"
+    run_develop(DevelopConfig(seed=3, steps=12, eval_trials=1), out, progress=False,
+                video=False, echo=lambda _m: None)
+    assert (out / "report.json").is_file() and (out / "agent.json").is_file()
