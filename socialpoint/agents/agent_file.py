@@ -175,6 +175,9 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     missing = [k for k in _KEYS if k not in doc]
     if missing:
         raise fail(f"missing {missing[0]!r}")
+    unknown = sorted(str(k) for k in doc if k not in _KEYS)
+    if unknown:
+        raise fail(f"{unknown[0]!r} is not a part of an agent file (its parts: {', '.join(_KEYS)})")
     name, params, ctx, meta = doc["policy"], doc["params"], doc["context"], doc["meta"]
     if not isinstance(name, str) or not isinstance(params, dict) or not isinstance(meta, dict):
         raise fail("'policy' must be a string, 'params' and 'meta' objects")
@@ -224,6 +227,8 @@ def read_agent_document(path: str | os.PathLike[str]) -> Any:
         AgentFileError: No such file, not readable, empty, not text, truncated or damaged
             JSON (one line naming the file and the problem).
     """
+    if not os.fspath(path).strip():
+        raise AgentFileError(f"{os.fspath(path)!r} names no agent file")
     p = Path(path)
     try:
         raw = p.read_bytes()

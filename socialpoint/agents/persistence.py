@@ -63,6 +63,10 @@ FORMAT_VERSION = 1
 _KIND = "socialpoint.schema_memory"
 
 
+#: The parts of a saved memory besides its format_version and kind.
+_MEMORY_KEYS = ("config", "next_id", "visual_fields", "schemas", "mirror_links")
+
+
 class SchemaFormatError(ValueError):
     """A saved memory is corrupted, of a wrong version or otherwise invalid."""
 
@@ -244,9 +248,13 @@ def memory_from_dict(data: Any) -> SchemaMemory:
         )
     if data.get("kind") != _KIND:
         raise SchemaFormatError(f"'kind' must be {_KIND!r}, got {data.get('kind')!r}")
-    for key in ("config", "next_id", "visual_fields", "schemas", "mirror_links"):
+    for key in _MEMORY_KEYS:
         if key not in data:
             raise SchemaFormatError(f"missing {key!r}")
+    unknown = sorted(str(k) for k in data if k not in _MEMORY_KEYS and k not in ("format_version", "kind"))
+    if unknown:
+        raise SchemaFormatError(f"{unknown[0]!r} is not a part of a saved memory (its parts: "
+                                f"format_version, kind, {', '.join(_MEMORY_KEYS)})")
     config = data["config"]
     if not isinstance(config, dict):
         raise SchemaFormatError("'config' must be an object")

@@ -28,6 +28,10 @@ def generator_from_state(state: Mapping[str, Any]) -> np.random.Generator:
     if name not in _BIT_GENERATORS:
         raise ValueError(f"unknown bit generator {name!r} in the saved generator state")
     bit = _BIT_GENERATORS[name](0)
+    unknown = sorted(str(k) for k in state if k not in bit.state)
+    if unknown:
+        raise ValueError(f"{unknown[0]!r} is not a part of a saved {name} generator state (its "
+                         f"parts: {', '.join(bit.state)})")
     try:
         bit.state = dict(state)
     except (TypeError, ValueError, KeyError) as exc:

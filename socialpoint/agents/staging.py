@@ -174,6 +174,11 @@ class Staging:
     def from_dict(cls, data: dict, cfg: StagingConfig) -> Staging:
         """Inverse of :meth:`to_dict`."""
         st = cls(cfg=cfg)
+        parts = ("lifted", "novel", "stage_start", "windows", "in_window")
+        unknown = sorted(str(k) for k in data if k not in parts)
+        if unknown:
+            raise ValueError(f"{unknown[0]!r} is not a part of a saved staging (its parts: "
+                             f"{', '.join(parts)})")
         lifted = data["lifted"]
         if not isinstance(lifted, list) or len(lifted) > len(LIFT_ORDER):
             raise ValueError(f"staging lifted must be a list of at most {len(LIFT_ORDER)} "

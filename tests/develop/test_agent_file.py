@@ -320,6 +320,9 @@ def _set(state: dict, path: tuple, value) -> dict:
     (("motor_places", 0, 2), float("inf"), "motor_places distance of motor field"),
     (("runs_since_lift", 0), float("inf"), "runs_since_lift[0]"),
     (("bogus",), 1, "'bogus' is not a part of a developmental robot's state"),
+    (("staging", "bogus"), 1, "'bogus' is not a part of a saved staging"),
+    (("memory", "bogus"), 1, "'bogus' is not a part of a saved memory"),
+    (("rng", "bogus"), 1, "'bogus' is not a part of a saved PCG64 generator state"),
 ])
 def test_a_state_with_a_value_that_is_not_finite_or_an_unknown_part_is_refused_by_name(
         outcome, tmp_path, path, value, needle):
@@ -356,3 +359,9 @@ def test_a_context_field_of_the_wrong_type_is_refused_naming_it(outcome, tmp_pat
     with pytest.raises(ValueError, match=field):
         PolicyContext(**{**dict(n_motor_fields=3, image_width=8, image_height=8,
                                 utterance_slots=1), field: value})
+
+
+def test_an_unknown_top_level_part_of_an_agent_file_is_refused_by_name(outcome):
+    doc = dict(outcome.agent_document, bogus=1)
+    with pytest.raises(AgentFileError, match="'bogus' is not a part of an agent file"):
+        restore_agent(json.loads(json.dumps(doc)))
