@@ -614,6 +614,11 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                 raise ck.fail(f"teachers.{tname}.{field_}", f"{getattr(t, field_):g} needs a table "
                                                           "that shows who is there "
                                                           "(table.presence = true)")
+        if (t.kind == "human" and t.presence_every != _PLAIN.presence_every
+                and not table.presence):
+            raise ck.fail(f"teachers.{tname}.presence_every",
+                          f"{t.presence_every} needs a table that shows who is there "
+                          "(table.presence = true): without it nobody comes and goes")
     if table.presence and stages > 3:
         raise ck.fail("table.presence", f"presence is built through stage 3, got stages = "
                                         f"{stages}")
@@ -700,6 +705,14 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,
                                     stages=cstages, taught_by=taught_by, noise=noise, held=held))
 
+    reached = max(c.stages or stages for c in conditions)
+    if vocabulary is not None and reached < 5:
+        raise ck.fail("vocabulary", f"words are stage 5's (object words) on: it needs stages >= 5, "
+                                    f"got {reached}")
+    kinds = sum(n > 0 for n in (blocks, balls, cylinders, discs))
+    if reached >= 5 and kinds < 2:
+        raise ck.fail("table", f"words (stage 5 on) need at least two kinds of object to tell "
+                               f"apart, got {kinds} (blocks, balls, cylinders, discs)")
     return Experiment(name=name, description=description, seeds=seeds, steps=steps, stages=stages,
                       eval_trials=eval_trials, vision=vision, world=world, camera=camera,
                       episode_length=episode_length, arm_speed=arm_speed,
@@ -824,6 +837,8 @@ def loads_experiment(text: str, *, where: str = "<experiment>", reading: bool = 
 
 def load_experiment(path: str | Path) -> Experiment:
     """Read, parse and validate an experiment file."""
+    if not str(path).strip():
+        raise ExperimentError(f"{str(path)!r} names no experiment file")
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

@@ -51,7 +51,7 @@ from socialpoint.io import (
 )
 from socialpoint.population.backends import execute
 from socialpoint.population.experiment import Experiment
-from socialpoint.population.jobs import JobResult, JobSpec, job_specs, with_teacher_file
+from socialpoint.population.jobs import JobError, JobResult, JobSpec, job_specs, with_teacher_file
 from socialpoint.population.lineages import agreement
 from socialpoint.population.store import FILENAME, FileRecord, Store, StoreError
 from socialpoint.progress import Progress
@@ -91,11 +91,15 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
         StoreError: ``out`` holds another experiment, holds results and ``resume`` is off,
             is in use by another run, or its store is damaged.
         BackendError: The backend cannot start.
+        JobError: A job's development cannot be configured as the experiment says.
     """
     t0 = time.perf_counter()
     out = Path(out)
+    try:                       # every job's development config, before anything is written
+        specs = job_specs(exp)
+    except (ValueError, TypeError) as exc:  # (what the file's checks missed: named, no traceback)
+        raise JobError(f"experiment {exp.name!r} cannot run: {exc}") from None
     out.mkdir(parents=True, exist_ok=True)
-    specs = job_specs(exp)
     say = echo or (lambda _m: None)
     with _exclusive(out), Store(out / FILENAME) as store:
         ours = bool(store.meta())          # the directory held a run's store before this call

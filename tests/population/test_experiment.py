@@ -159,6 +159,18 @@ BROKEN = {
                                   "table.demonstrations: must be true or false"),
     "presence_every_zero": (GOOD.replace("p_help = 0.0", "p_help = 0.0\npresence_every = 0"),
                             "teachers.never.presence_every: must be >= 1"),
+    "presence_every_not_shown": (GOOD.replace("p_help = 0.0", "p_help = 0.0\npresence_every = 20"),
+                                 "teachers.never.presence_every: 20 needs a table that shows who "
+                                 "is there"),
+    "vocabulary_before_words": (GOOD.replace("[teachers.helpful]", '[vocabulary]\nball = "bal"\n'
+                                             'block = "blok"\nrequest = "gib"\ncylinder = "zyl"\n'
+                                             'disc = "disk"\n[teachers.helpful]'),
+                                "vocabulary: words are stage 5's (object words) on: it needs "
+                                "stages >= 5, got 3"),
+    "words_with_one_kind": (GOOD.replace("steps = 100", "steps = 100\nstages = 5\n[table]\n"
+                                         "balls = 0\nblocks = 2"),
+                            "table: words (stage 5 on) need at least two kinds of object to tell "
+                            "apart, got 1"),
     "presence_of_a_robot_teacher": (GOOD.replace("[teachers.never]\np_help = 0.0",
                                                  '[teachers.never]\nkind = "robot"\n'
                                                  'agent_file = "a.json"\np_present = 0.5'),
@@ -427,3 +439,21 @@ def test_a_caregiver_who_heeds_no_asking_reaches_the_jobs():
     assert asking.stages == 6
     deaf = {s.condition: s.develop for s in job_specs(asking)}
     assert not deaf["asking-never-heeded"].heed_asking and deaf["asking-heeded"].heed_asking
+
+
+def test_a_job_that_cannot_be_configured_is_one_line_before_anything_is_written(tmp_path):
+    """What the file's checks miss (here, forced past them) is refused by the runner as a
+    job error naming the reason, before the run directory is made (before: a traceback
+    from the runner, and an empty directory left behind)."""
+    from dataclasses import replace
+
+    from socialpoint.population import run_experiment
+    from socialpoint.population.jobs import JobError
+
+    exp = loads_experiment(GOOD)
+    never = replace(exp.teachers["never"], presence_every=20)      # past the file's checks
+    exp = replace(exp, teachers={**exp.teachers, "never": never})
+    with pytest.raises(JobError, match="experiment 'ok' cannot run: presence_every = 20 needs "
+                                       "presence"):
+        run_experiment(exp, tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
