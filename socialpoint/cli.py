@@ -87,10 +87,15 @@ def _out_dir(path: str, *, create: bool = True) -> Path:
     out = Path(path)
     if not create:
         there = out
-        while not there.exists() and there != there.parent:
-            there = there.parent
-        if not there.is_dir() or not os.access(there, os.W_OK | os.X_OK):
-            raise UsageError(f"output directory {path!r} is not writable")
+        try:                                   # (a name too long for the system raises)
+            while not there.exists() and there != there.parent:
+                there = there.parent
+            usable = there.is_dir() and os.access(there, os.W_OK | os.X_OK)
+        except OSError as exc:
+            raise UsageError(f"output directory {path!r} cannot be used: {exc.strerror}") from None
+        if not usable:
+            what = "is a file" if there == out else "is not writable"
+            raise UsageError(f"output directory {path!r} {what}")
         return out
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -108,11 +113,17 @@ def _writable_file(path: str) -> Path:
         raise UsageError(f"expected a file name, got {path!r}")
     p = Path(path)
     parent = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
+    try:                                       # (a name too long for the system raises)
+        is_dir, parent_is_dir = p.is_dir(), parent.is_dir()
+        denied = parent_is_dir and (not os.access(parent, os.W_OK | os.X_OK)
+                                    or (p.exists() and not os.access(p, os.W_OK)))
+    except OSError as exc:
+        raise UsageError(f"cannot write {path!r}: {exc.strerror}") from None
+    if is_dir:
         raise UsageError(f"{path!r} is a directory, not a file")
-    if not parent.is_dir():
+    if not parent_is_dir:
         raise UsageError(f"cannot write {path!r}: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+    if denied:
         raise UsageError(f"cannot write {path!r}: permission denied")
     return p
 
@@ -219,17 +230,23 @@ def cmd_develop(args: argparse.Namespace) -> int:
     from socialpoint.develop.training import kinds_on_table
     from socialpoint.vocabulary import VocabularyError, load_vocabulary
 
-    try:
-        vocabulary = None if args.vocabulary is None else load_vocabulary(args.vocabulary)
-    except VocabularyError as exc:
-        raise UsageError(f"--vocabulary: {exc}") from None
     if args.p_help_silent is not None and args.stages < 6:
         raise UsageError(f"--p-help-silent: asking is stage 6's (the caregiver expects to be "
                          f"asked from it on); use it with --stages 6 or 7, got --stages "
                          f"{args.stages}")
+    if args.vocabulary is not None and args.stages < 5:
+        raise UsageError(f"--vocabulary: words are stage 5's (object words) on; use it with "
+                         f"--stages 5, 6 or 7, got --stages {args.stages}")
+    if args.kinds < 2 and args.stages >= 5:
+        raise UsageError(f"--kinds {args.kinds}: words (stage 5 on) need at least two kinds of "
+                         f"object to tell apart, got --stages {args.stages}")
     if args.demonstrator and args.stages < 4:
         raise UsageError(f"--demonstrator: demonstrations are stage 4's (giving); use it with "
                          f"--stages 4, got --stages {args.stages}")
+    try:
+        vocabulary = None if args.vocabulary is None else load_vocabulary(args.vocabulary)
+    except VocabularyError as exc:
+        raise UsageError(f"--vocabulary: {exc}") from None
     try:
         cfg = DevelopConfig(seed=args.seed, steps=args.steps, vision=args.vision,
                             camera=(args.width, args.height), eval_trials=args.eval_trials,
@@ -375,7 +392,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     else:
         figures = run(quick=args.quick)
     if args.json:
-        write_json_atomic(args.json, figures)
+        with _output_errors(args.json):
+            write_json_atomic(args.json, figures)
     return 0
 
 

@@ -170,6 +170,8 @@ def load_vocabulary(path: str | Path) -> Vocabulary:
     Raises:
         VocabularyError: the file cannot be read or parsed, or an entry is bad (naming it).
     """
+    if not str(path).strip():
+        raise VocabularyError(f"{str(path)!r} names no vocabulary file")
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))

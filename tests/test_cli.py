@@ -63,6 +63,13 @@ def test_episode_is_deterministic(tmp_path):
     (["evaluate", "--agent", "x.json", "--seed", "-1"], "-1"),
     (["evaluate", "--agent", "missing.json", "--seed", "1"], "missing.json"),
     (["run", "nope.toml", "--workers", "100000"], "100000"),
+    (["run", ""], "'' names no experiment file"),
+    (["evaluate", "--agent", "", "--seed", "1"], "'' names no agent file"),
+    (["develop", "--stages", "5", "--vocabulary", ""], "'' names no vocabulary file"),
+    (["develop", "--vocabulary", "x.toml"], "--vocabulary: words are stage 5's"),
+    (["develop", "--kinds", "1", "--stages", "5"], "--kinds 1: words (stage 5 on) need at least "
+                                                   "two kinds"),
+    (["bench", "--develop", "--json", "x" * 300 + ".json"], "File name too long"),
 ])
 def test_bad_options_exit_2_with_one_line(args, needle, tmp_path):
     proc = subprocess.run([sys.executable, "-m", "socialpoint", *args], capture_output=True,
@@ -262,3 +269,17 @@ def test_the_options_refused_when_ignored_are_taken_when_they_apply(tmp_path, mo
     for extra in ([], ["--backend", "process", "--workers", "3"]):
         assert main(["run", str(tmp_path / "one.toml"), "--out", str(tmp_path / "r"), *extra]) == 0
     assert got["workers"] == [None, 3]
+
+
+@pytest.mark.parametrize("create", [True, False])
+def test_an_output_directory_whose_name_is_too_long_is_a_usage_error(create, tmp_path):
+    """(evaluate and replay check theirs without creating it, after their input files:
+    before, the system's error escaped as a traceback.)"""
+    from socialpoint.cli import UsageError, _out_dir
+
+    with pytest.raises(UsageError, match="File name too long"):
+        _out_dir(str(tmp_path / ("x" * 300) / "run"), create=create)
+    blocker = tmp_path / "taken"
+    blocker.write_text("a file")
+    with pytest.raises(UsageError, match="is a file" if not create else "taken"):
+        _out_dir(str(blocker), create=create)
