@@ -234,9 +234,6 @@ def cmd_develop(args: argparse.Namespace) -> int:
         raise UsageError(f"--p-help-silent: asking is stage 6's (the caregiver expects to be "
                          f"asked from it on); use it with --stages 6 or 7, got --stages "
                          f"{args.stages}")
-    if args.vocabulary is not None and args.stages < 5:
-        raise UsageError(f"--vocabulary: words are stage 5's (object words) on; use it with "
-                         f"--stages 5, 6 or 7, got --stages {args.stages}")
     if args.kinds < 2 and args.stages >= 5:
         raise UsageError(f"--kinds {args.kinds}: words (stage 5 on) need at least two kinds of "
                          f"object to tell apart, got --stages {args.stages}")

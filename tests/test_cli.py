@@ -66,7 +66,6 @@ def test_episode_is_deterministic(tmp_path):
     (["run", ""], "'' names no experiment file"),
     (["evaluate", "--agent", "", "--seed", "1"], "'' names no agent file"),
     (["develop", "--stages", "5", "--vocabulary", ""], "'' names no vocabulary file"),
-    (["develop", "--vocabulary", "x.toml"], "--vocabulary: words are stage 5's"),
     (["develop", "--kinds", "1", "--stages", "5"], "--kinds 1: words (stage 5 on) need at least "
                                                    "two kinds"),
     (["bench", "--develop", "--json", "x" * 300 + ".json"], "File name too long"),

@@ -706,9 +706,6 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                                     stages=cstages, taught_by=taught_by, noise=noise, held=held))
 
     reached = max(c.stages or stages for c in conditions)
-    if vocabulary is not None and reached < 5:
-        raise ck.fail("vocabulary", f"words are stage 5's (object words) on: it needs stages >= 5, "
-                                    f"got {reached}")
     kinds = sum(n > 0 for n in (blocks, balls, cylinders, discs))
     if reached >= 5 and kinds < 2:
         raise ck.fail("table", f"words (stage 5 on) need at least two kinds of object to tell "

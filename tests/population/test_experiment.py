@@ -162,11 +162,6 @@ BROKEN = {
     "presence_every_not_shown": (GOOD.replace("p_help = 0.0", "p_help = 0.0\npresence_every = 20"),
                                  "teachers.never.presence_every: 20 needs a table that shows who "
                                  "is there"),
-    "vocabulary_before_words": (GOOD.replace("[teachers.helpful]", '[vocabulary]\nball = "bal"\n'
-                                             'block = "blok"\nrequest = "gib"\ncylinder = "zyl"\n'
-                                             'disc = "disk"\n[teachers.helpful]'),
-                                "vocabulary: words are stage 5's (object words) on: it needs "
-                                "stages >= 5, got 3"),
     "words_with_one_kind": (GOOD.replace("steps = 100", "steps = 100\nstages = 5\n[table]\n"
                                          "balls = 0\nblocks = 2"),
                             "table: words (stage 5 on) need at least two kinds of object to tell "
