@@ -482,7 +482,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     cam = ck.list_(top.get("camera", [780, 580]), "camera")
     if len(cam) != 2:
         raise ck.fail("camera", f"expected [width, height], got {cam!r}")
-    camera = (ck.int_(cam[0], "camera[0]", lo=16, hi=4096), ck.int_(cam[1], "camera[1]", lo=16, hi=4096))
+    camera = (ck.int_(cam[0], "camera[0]", lo=8, hi=4096), ck.int_(cam[1], "camera[1]", lo=8, hi=4096))
     episode_length = ck.int_(top.get("episode_length", 60), "episode_length", lo=1, hi=MAX_EPISODE_LENGTH)
     arm_speed = ck.num(top.get("arm_speed", ARM_SPEED), "arm_speed", lo=0.5, hi=10.0)
     record_every = ck.int_(top.get("record_every", 10), "record_every", lo=1, hi=MAX_STEPS)
@@ -568,7 +568,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         kind = ck.str_(t.get("kind", "human"), f"{p}.kind", choices=("human", "robot"))
         common = {
             "placement_noise": ck.num(t.get("placement_noise", 0.01), f"{p}.placement_noise",
-                                      lo=0, hi=0.2),
+                                      lo=0, hi=1.0),              # (the world's and develop's)
             "present_every": ck.int_(t.get("present_every", 6), f"{p}.present_every", lo=1,
                                      hi=MAX_EPISODE_LENGTH)}
         if kind == "human":
@@ -578,7 +578,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             teachers[tname] = Teacher(
                 name=tname, kind=kind, **common,
                 p_help=ck.num(t.get("p_help", 1.0), f"{p}.p_help", lo=0, hi=1),
-                help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=10),
+                help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=3600),
                 p_present=ck.num(t.get("p_present", 1.0), f"{p}.p_present", lo=0, hi=1),
                 p_attending=ck.num(t.get("p_attending", 1.0), f"{p}.p_attending", lo=0, hi=1),
                 presence_every=ck.int_(t.get("presence_every", 10), f"{p}.presence_every", lo=1,

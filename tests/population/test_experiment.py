@@ -452,3 +452,20 @@ def test_a_job_that_cannot_be_configured_is_one_line_before_anything_is_written(
                                        "presence"):
         run_experiment(exp, tmp_path / "out", progress=False)
     assert not (tmp_path / "out").exists()
+
+
+def test_a_files_limits_are_the_commands_and_the_worlds():
+    """The same quantity takes the same range in an experiment file as on the command line
+    and in the world's configs (before: help_delay at most 10 s, placement_noise 0.2 m and
+    a camera 16 px in files, against 3600 s, 1 m and 8 px elsewhere)."""
+    exp = loads_experiment(GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_delay = 11.0\n"
+                                        "placement_noise = 0.5")
+                           .replace("steps = 100", "steps = 100\ncamera = [8, 8]"))
+    assert (exp.teachers["never"].help_delay, exp.teachers["never"].placement_noise) == (11.0, 0.5)
+    assert exp.camera == (8, 8)
+    for setting, needle in (("help_delay = 3601", "help_delay: must be <= 3600"),
+                            ("placement_noise = 1.5", "placement_noise: must be <= 1")):
+        with pytest.raises(ExperimentError, match=needle):
+            loads_experiment(GOOD.replace("p_help = 0.0", f"p_help = 0.0\n{setting}"))
+    with pytest.raises(ExperimentError, match="camera.0.: must be >= 8"):
+        loads_experiment(GOOD.replace("steps = 100", "steps = 100\ncamera = [7, 8]"))
