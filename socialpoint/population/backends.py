@@ -11,9 +11,11 @@ the dependency graph: nothing waits for a whole generation.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import socket
+import sys
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -108,8 +110,11 @@ def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = Non
             check_reachable(address)
         kwargs = {"address": address} if address else {"num_cpus": workers}
         try:
-            ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False,
-                     **kwargs)
+            # a cluster that answers but is not Ray's: its native client warns on stderr once
+            # a second until it gives up, and the error below says it in one line
+            with _native_stderr_to_devnull() if address else contextlib.nullcontext():
+                ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False,
+                         **kwargs)
         except (ConnectionError, RuntimeError, ValueError) as exc:
             raise BackendError(f"cannot start Ray{f' at {address!r}' if address else ''}: "
                                f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
@@ -141,6 +146,21 @@ def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = Non
             ray.shutdown()
     if failed is not None:
         raise failed
+
+
+@contextlib.contextmanager
+def _native_stderr_to_devnull() -> Iterator[None]:
+    """File descriptor 2 sent to the null device meanwhile (what native code writes there
+    too, which ``sys.stderr`` does not catch)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 #: Seconds to wait for a Ray cluster's head to answer before giving up.
