@@ -226,6 +226,7 @@ def _demonstrator_table() -> dict:
 def cmd_develop(args: argparse.Namespace) -> int:
     """One robot through stages 1-3 (or ``--stages``) with a helpful caregiver, and the
     control of its last stage (stage 3: a caregiver who never fetches)."""
+    from socialpoint.agents.developmental import DevelopmentalConfig
     from socialpoint.develop import DevelopConfig, run_develop
     from socialpoint.develop.training import kinds_on_table
     from socialpoint.vocabulary import VocabularyError, load_vocabulary
@@ -250,6 +251,9 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             world=args.world, p_help=args.p_help, help_delay=args.help_delay,
                             present_every=args.present_every, placement_noise=args.placement_noise,
                             stages=args.stages, joint_sync=args.joint_sync,
+                            straight_moves=args.straight_moves,
+                            **({"agent": DevelopmentalConfig(straight_ways=True)}
+                               if args.straight_moves else {}),
                             arm_speed=args.arm_speed, vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,
@@ -495,6 +499,10 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--joint-sync", action="store_true",
                     help="the arm's joints move in synchrony, arriving together (a straighter "
                          "push; default: each joint at its speed limit)")
+    de.add_argument("--straight-moves", action="store_true",
+                    help="the arm's moves over the table keep the fingertip on a straight line "
+                         "(a Cartesian controller; the robot reckons its ways so); default: "
+                         "joint-space moves")
     de.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=ArmConfig.max_joint_speed,
                     dest="arm_speed",
                     help="the arms' joint speed limit, rad/s")

@@ -114,6 +114,25 @@ def test_develop_joint_sync_reaches_the_run(tmp_path):
         assert report["config"]["joint_sync"] is want
 
 
+def test_develop_straight_moves_reach_the_arm_and_the_robots_reckoning(tmp_path):
+    from socialpoint.develop.training import make_env
+
+    for flag, want in (([], False), (["--straight-moves"], True)):
+        out = tmp_path / str(want)
+        assert main(["develop", "--steps", "12", "--eval-trials", "1", "--no-video", "--quiet",
+                     "--out", str(out), *flag]) == 0
+        config = json.loads((out / "report.json").read_text())["config"]
+        assert ("straight_moves" in config) is want             # (left out at the default)
+        assert config["agent"].get("straight_ways", False) is want
+        cfg = DevelopConfig.from_dict(config)
+        assert (cfg.straight_moves, cfg.agent.straight_ways) == (want, want)
+        env = make_env(cfg)
+        assert env.world.arms[0].cfg.straight_moves is want
+        env.close()
+    assert _one_line_2(_cli("develop", "--straight-moves", "--joint-sync", cwd=tmp_path)).endswith(
+        "joint_sync and straight_moves are two controllers: choose one")
+
+
 def test_develop_arm_speed_reaches_the_run_and_its_arm(tmp_path):
     from socialpoint.develop.training import make_env
 

@@ -61,7 +61,7 @@ from socialpoint.agents.social_values import (
 from socialpoint.agents.staging import Staging, StagingConfig
 from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.agents.voice import ALONE, Voice
-from socialpoint.validation import MAX_STEPS, integer, number, one_of, probability
+from socialpoint.validation import MAX_STEPS, flag, integer, number, one_of, probability
 
 #: What a perceptual schema records of a scene: the objects and the others in it.
 _WATCHED = _OTHERS | {"object"}
@@ -232,6 +232,10 @@ class DevelopmentalConfig:
             speed (lowered and straightened first when leaving the raised plane): a move
             that knocks the object on its way is a push, not a move beside it. 0: every
             move beside is offered (robots saved before 2026-12-23).
+        straight_ways: The way of a move over the table is reckoned as the straight line in
+            its image from where the effector is to where the goal field put it (a body
+            whose moves keep to a line: ``ArmConfig.straight_moves``), not from the joints
+            moving at one speed. False (the default): joint-space ways.
     """
 
     staging: StagingConfig = field(default_factory=StagingConfig)
@@ -275,6 +279,7 @@ class DevelopmentalConfig:
     word_reliability: float = 3.0
     sentence_samples: int = 60
     sweep_radius: float = 25.0
+    straight_ways: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.staging, StagingConfig):
@@ -298,6 +303,7 @@ class DevelopmentalConfig:
         number("approach_shrinkage", self.approach_shrinkage, lo=0.0)
         number("caution", self.caution, lo=0.0)
         number("sweep_radius", self.sweep_radius, lo=0.0, hi=1000.0)
+        flag("straight_ways", self.straight_ways)
         integer("approach_fields", self.approach_fields, lo=0, hi=1000)
         integer("generalise_every", self.generalise_every, lo=1, hi=MAX_STEPS)
         integer("plane_every", self.plane_every, lo=1, hi=MAX_STEPS)

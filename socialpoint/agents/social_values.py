@@ -780,6 +780,13 @@ class SocialValues:
         q1 = np.asarray(self.joints[start])
         q2 = np.array([self.joints[goals[i]] for i in idx])
         t = np.linspace(0.0, 1.0, 9)[1:]
+        if self.cfg.straight_ways and q1[2] <= LIFT_FELT:
+            hit = self._straight_sweeping(start, [goals[i] for i in idx], f)
+            if hit is not None:
+                out[idx] = hit
+                out.flags.writeable = False
+                memo[key] = out
+                return out
         lower = (q1[2] > LIFT_FELT) & (q2[:, 2] <= LIFT_FELT)
         via = np.where(lower[:, None], np.array([q1[0], 0.0, 0.0]), q1)
         pts = np.concatenate([_leg(q1, via, t), _leg(via, q2, t)], axis=1)   # (goals, points, 3)
@@ -796,6 +803,27 @@ class SocialValues:
         out.flags.writeable = False                          # kept: read, never written
         memo[key] = out
         return out
+
+
+    def _straight_sweeping(self, start: int, goals: list[int], f: int) -> np.ndarray | None:
+        """:meth:`_sweeping` for a body whose moves over the table keep to a straight line
+        (``straight_ways``): whether the segment in its image from where ``start`` put its
+        effector to where each goal did passes within ``sweep_radius`` px of field ``f``.
+        None where it has not seen its effector at ``start``."""
+        if self._uv_n[start] <= 0:
+            return None
+        a = self._uv_sum[start] / self._uv_n[start]
+        seen = np.array([self._uv_n[k] > 0 for k in goals])
+        b = np.array([self._uv_sum[k] / self._uv_n[k] if ok else a
+                      for k, ok in zip(goals, seen, strict=True)])
+        c = np.asarray(self.memory.visual_fields.centre(f))
+        d = b - a
+        length = np.sum(d * d, axis=1)
+        u = np.clip(np.where(length > 0, ((c - a) @ d.T) / np.where(length > 0, length, 1.0), 0.0),
+                    0.0, 1.0)
+        nearest = a + u[:, None] * d
+        r = self.cfg.sweep_radius * self.scale
+        return seen & (np.sum((nearest - c) ** 2, axis=1) <= r * r)
 
 
 def _leg(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -92,11 +92,11 @@ _LATER_DEFAULTS: dict[str, Any] = {**_PRESENCE_DEFAULTS, "demonstrations": True,
                                     "present_through": None, "arm_speed": 2.0,
                                     "shuffle_words": False, "p_help_silent": 0.3,
                                     "heed_asking": True, "sleep_at_rest": False,
-                                    "humans_speak": True, "held": ()}
+                                    "humans_speak": True, "held": (), "straight_moves": False}
 #: The same of the developmental agent's config and of its staging.
 _AGENT_PRESENCE_DEFAULTS: dict[str, Any] = {"presence_z": 2.0, "watch_weight": 0.0,
                                              "word_goal": 2.0, "word_reliability": 3.0,
-                                             "sentence_samples": 60}
+                                             "sentence_samples": 60, "straight_ways": False}
 #: The developmental agent's fields a config written before them does not name, at the
 #: values such a config ran with (read so by :meth:`DevelopConfig.from_dict`; written
 #: always): those an agent file of format 3 may lack (``ADDED_SINCE[3]``).
@@ -218,6 +218,9 @@ class DevelopConfig:
             starts a request.
         joint_sync: The arms move their joints in synchrony, every joint arriving together
             (``ArmConfig.joint_sync``); False: each joint at its speed limit.
+        straight_moves: The arms' moves over the table keep the fingertip on a straight
+            line (``ArmConfig.straight_moves``, a Cartesian controller; the robot reckons
+            the way of its moves as that line, ``DevelopmentalConfig.straight_ways``).
         arm_speed: The arms' joint speed limit (rad/s, ``ArmConfig.max_joint_speed``).
         far_reachable_by: A robot whose reach holds every spot drawn beyond another robot's
             reach (``ObjectsConfig.far_reachable_by``: a robot teacher beside the student);
@@ -295,6 +298,7 @@ class DevelopConfig:
     world: str = "realistic"
     p_request: float = 0.3
     joint_sync: bool = False
+    straight_moves: bool = False
     arm_speed: float = ArmConfig.max_joint_speed
     far_reachable_by: int | None = None
     other_humans: tuple[HumanProfile, ...] = ()
@@ -328,6 +332,9 @@ class DevelopConfig:
         one_of("vision", self.vision, ("project", "render"))
         one_of("world", self.world, NOISE_PROFILES)
         flag("joint_sync", self.joint_sync)
+        flag("straight_moves", self.straight_moves)
+        if self.joint_sync and self.straight_moves:
+            raise ValueError("joint_sync and straight_moves are two controllers: choose one")
         number("arm_speed (rad/s)", self.arm_speed, lo=0.5, hi=10.0)
         if self.far_reachable_by is not None:
             integer("far_reachable_by", self.far_reachable_by, lo=0, hi=self.robots - 1)
@@ -569,7 +576,8 @@ def make_env(cfg: DevelopConfig, *, max_cycles: int | None = None, robots: int |
                         max_cycles=max_cycles or cfg.episode_length,
                         human=cfg.caregiver() if human is None else human,
                         noise=cfg.world,
-                        arm=ArmConfig(joint_sync=cfg.joint_sync, max_joint_speed=cfg.arm_speed),
+                        arm=ArmConfig(joint_sync=cfg.joint_sync, max_joint_speed=cfg.arm_speed,
+                                      straight_moves=cfg.straight_moves),
                         physics=PhysicsConfig(sleep_at_rest=cfg.sleep_at_rest,
                                               visual_shapes=images or cfg.vision == "render"),
                         vocabulary=cfg.vocabulary, presence_cues=cfg.presence)

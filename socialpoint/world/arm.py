@@ -69,6 +69,24 @@ def motor_fields(cfg: ArmConfig) -> tuple[MotorField, ...]:
     return tuple(fields)
 
 
+def planar_joints(cfg: ArmConfig, x: float, y: float) -> tuple[float, float] | None:
+    """Inverse kinematics on the table plane: (joint1, joint2) (rad) that put the fingertip
+    at arm-local (x, y) (m), lift 0, within the joint ranges; None where no pose does (the
+    elbow bends one way only, so there is at most one)."""
+    l1, l2 = cfg.upper_length, cfg.fore_length
+    c = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    if not -1.0 - 1e-12 <= c <= 1.0 + 1e-12:
+        return None
+    c = min(max(c, -1.0), 1.0)               # (a straight arm's rounding)
+    j2 = math.acos(c)
+    j1 = math.atan2(y, x) - math.atan2(l2 * math.sin(j2), l1 + l2 * math.cos(j2))
+    lo, hi = (math.radians(a) for a in cfg.elbow_range_deg)
+    ylo, yhi = (math.radians(a) for a in cfg.yaw_range_deg)
+    if not (lo - 1e-9 <= j2 <= hi + 1e-9 and ylo - 1e-9 <= j1 <= yhi + 1e-9):
+        return None
+    return j1, j2
+
+
 def fingertip_local(cfg: ArmConfig, joint1: float, joint2: float, joint3: float) -> np.ndarray:
     """Forward kinematics: fingertip centre in the arm-local frame (m).
 
@@ -117,6 +135,9 @@ class Arm:
         self.body = -1
         self.current_field: int = 0
         self._waypoints: list[tuple[float, float, float]] = []
+        #: How many of the first waypoints are passed on the way (straight moves), not
+        #: settled at.
+        self._passing = 0
         self._state: tuple[tuple[float, ...], tuple[float, ...]] = ((0.0,) * 3, (0.0,) * 3)
         self._state_epoch = -1
         #: Fastest the fingertip can move (m/s): every joint at the speed limit, with the
@@ -166,6 +187,7 @@ class Arm:
         self.current_field = home_field
         self._commanded = targets
         self._waypoints = []
+        self._passing = 0
         self._drive(targets)
 
     def set_noise(self, rng: np.random.Generator | None, *, joint_sd_deg: float = 0.0,
@@ -235,11 +257,38 @@ class Arm:
             waypoints.append((self._commanded[0], 0.0, 0.0))      # lower first
         elif target.lifted and not lifted_now:
             waypoints.append((final[0], 0.0, 0.0))                # straighten, then lift
+        passing = []
+        if self.cfg.straight_moves and not waypoints and not target.lifted and not lifted_now:
+            passing = self._line(q, final)
+        waypoints = passing + waypoints
         waypoints.append(final)
         self._commanded = final
         self._waypoints = waypoints
+        self._passing = len(passing)
         self.current_field = field
         self._drive(self._waypoints[0])
+
+    #: Spacing (m) of a straight move's waypoints along its line.
+    STRAIGHT_STEP = 0.015
+    #: Joint error (rad) at which a straight move's waypoint on the way counts as passed.
+    STRAIGHT_PASS = 0.06
+
+    def _line(self, q: np.ndarray, final: tuple[float, float, float]) -> list[tuple[float, float, float]]:
+        """Waypoints (pybullet order) every ``STRAIGHT_STEP`` m on the straight line from the
+        fingertip's pose ``q`` (the paper's order) to ``final``, ends excluded; none if the
+        line leaves the envelope."""
+        cfg = self.cfg
+        a = fingertip_local(cfg, float(q[0]), float(q[1]), 0.0)[:2]
+        b = fingertip_local(cfg, final[0], final[2], 0.0)[:2]
+        n = int(float(np.linalg.norm(b - a)) // self.STRAIGHT_STEP)
+        out = []
+        for i in range(1, n + 1):
+            x, y = a + (b - a) * (i / (n + 1))
+            pose = planar_joints(cfg, float(x), float(y))
+            if pose is None:
+                return []
+            out.append((pose[0], 0.0, pose[1]))
+        return out
 
     def _joint_state(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Angles and velocities of the three joints in pybullet order, read once per
@@ -272,6 +321,12 @@ class Arm:
         q, qd = self._joint_state()
         w = self._waypoints[0]
         err = max(abs(q[0] - w[0]), abs(q[1] - w[1]), abs(q[2] - w[2]))
+        if self._passing:                          # on a straight move's way: pass it
+            if err < self.STRAIGHT_PASS:
+                self._waypoints.pop(0)
+                self._passing -= 1
+                self._drive(self._waypoints[0])
+            return False
         if err < self.settle_tolerance and max(abs(qd[0]), abs(qd[1]), abs(qd[2])) < 0.2:
             self._waypoints.pop(0)
             if not self._waypoints:

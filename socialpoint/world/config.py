@@ -55,6 +55,11 @@ class ArmConfig:
             its share of the largest joint change, so that every joint arrives together and
             the fingertip keeps nearer a straight line (as industrial controllers move);
             False (the default): every joint moves at ``max_joint_speed`` until it arrives.
+        straight_moves: A move over the table plane keeps the fingertip on the straight
+            line from where it is to the target (waypoints every ``STRAIGHT_STEP`` m on the
+            line, solved for the two planar joints and passed without stopping), as a
+            Cartesian controller moves; where the line leaves the arm's envelope, and for
+            lifted poses, the move is as without. False (the default): joint-space moves.
     """
 
     upper_length: float = 0.25
@@ -69,9 +74,13 @@ class ArmConfig:
     max_joint_speed: float = 2.0
     motor_force: float = 40.0
     joint_sync: bool = False
+    straight_moves: bool = False
 
     def __post_init__(self) -> None:
         flag("joint_sync", self.joint_sync)
+        flag("straight_moves", self.straight_moves)
+        if self.joint_sync and self.straight_moves:
+            raise ValueError("joint_sync and straight_moves are two controllers: choose one")
         for name in ("upper_length", "fore_length", "shoulder_height", "finger_length",
                      "tip_radius", "step_deg", "max_joint_speed", "motor_force"):
             _positive(name, getattr(self, name))

@@ -18,10 +18,11 @@ BODY = {0: ((0.0, 0.0, 0.0), (100, 400)), 1: ((0.5, 0.0, 0.0), (300, 400)),
 OBJECT_AT = (300, 400)          # where motor field 1 puts the finger
 
 
-def _robot(radius: float) -> tuple[DevelopmentalAgent, int]:
+def _robot(radius: float, *, straight: bool = False) -> tuple[DevelopmentalAgent, int]:
     agent = DevelopmentalAgent(n_motor_fields=10, image_width=780, utterance_slots=2,
                                rng=np.random.default_rng(0),
-                               config=DevelopmentalConfig(sweep_radius=radius))
+                               config=DevelopmentalConfig(sweep_radius=radius,
+                                                          straight_ways=straight))
     agent.staging.lifted = LIFTS[:3]
     for k, (q, uv) in BODY.items():
         agent.joints[k] = q
@@ -132,3 +133,21 @@ def test_a_move_that_would_knock_the_object_is_not_offered_as_a_move_beside_it()
         offered[radius] = sorted(c.motor for c in targets)
     assert offered[0.0] == [1, 2, 3]              # the reach, and both moves beside
     assert offered[25.0] == [1, 3]                # not the one whose way crosses the ball
+
+
+def test_a_body_whose_moves_keep_to_a_line_reckons_the_way_as_that_line():
+    """``straight_ways`` (a Cartesian arm, ``ArmConfig.straight_moves``): the way from motor
+    field 3's effector (100, 200) to motor field 2's (500, 400) is the segment between them
+    in its image, which passes (300, 300); in joint space it passes no pose it ran near
+    there."""
+    joints, _ = _robot(25.0)
+    straight, _ = _robot(25.0, straight=True)
+    mid = straight.memory.visual_fields.observe(300, 300)
+    assert joints.memory.visual_fields.observe(300, 300) == mid
+    assert joints._sweeping(3, [2], mid).tolist() == [False]
+    assert straight._sweeping(3, [2, 0, None], mid).tolist() == [True, False, False]
+    beside = straight.memory.visual_fields.observe(300, 360)       # ~54 px off the line
+    assert straight._sweeping(3, [2], beside).tolist() == [False]
+    # from the raised plane the arm lowers first: the joints' reckoning, as without
+    raised, f = _robot(25.0, straight=True)
+    assert raised._sweeping(4, [3], f).tolist() == [True]
