@@ -249,6 +249,9 @@ class Experiment:
         camera: Camera (width, height) in px.
         episode_length: Env steps per episode.
         arm_speed: The arms' joint speed limit (rad/s; ``DevelopConfig.arm_speed``).
+        straight_moves: The arms' moves over the table keep the fingertip on a straight
+            line (``DevelopConfig.straight_moves``; the students reckon their ways so, unless
+            a condition's params say otherwise).
         record_every: Steps between two samples of the schema counts.
         window: Steps per window of the training-time rates (pointing, touching, helps).
         table: The table.
@@ -271,6 +274,7 @@ class Experiment:
     camera: tuple[int, int] = (780, 580)
     episode_length: int = 60
     arm_speed: float = ARM_SPEED
+    straight_moves: bool = False
     record_every: int = 10
     window: int = 100
     table: Table = field(default_factory=Table)
@@ -378,8 +382,8 @@ def _join(path: str, key: str) -> str:
 # -- the schema ---------------------------------------------------------------------------------
 
 _TOP = {"name", "description", "seeds", "steps", "stages", "eval_trials", "vision", "world", "camera",
-        "episode_length", "arm_speed", "record_every", "window", "table", "teachers", "conditions",
-        "vocabulary"}
+        "episode_length", "arm_speed", "straight_moves", "record_every", "window", "table",
+        "teachers", "conditions", "vocabulary"}
 _TABLE = {"seats", "humans", "human_seats", "robots", "blocks", "balls", "cylinders", "discs",
           "human_profiles", "presence", "demonstrations"}
 _ROBOT = {"policy", "params", "seat"}
@@ -485,6 +489,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     camera = (ck.int_(cam[0], "camera[0]", lo=8, hi=4096), ck.int_(cam[1], "camera[1]", lo=8, hi=4096))
     episode_length = ck.int_(top.get("episode_length", 60), "episode_length", lo=1, hi=MAX_EPISODE_LENGTH)
     arm_speed = ck.num(top.get("arm_speed", ARM_SPEED), "arm_speed", lo=0.5, hi=10.0)
+    straight_moves = ck.bool_(top.get("straight_moves", False), "straight_moves")
     record_every = ck.int_(top.get("record_every", 10), "record_every", lo=1, hi=MAX_STEPS)
     window = ck.int_(top.get("window", 100), "window", lo=1, hi=MAX_STEPS)
     vocabulary = None
@@ -713,6 +718,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     return Experiment(name=name, description=description, seeds=seeds, steps=steps, stages=stages,
                       eval_trials=eval_trials, vision=vision, world=world, camera=camera,
                       episode_length=episode_length, arm_speed=arm_speed,
+                      straight_moves=straight_moves,
                       record_every=record_every, window=window,
                       table=table, teachers=teachers, conditions=tuple(conditions), source=source,
                       vocabulary=vocabulary)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
@@ -151,6 +151,8 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
             policies[0] = (cond.policy, dict(cond.params))
         student, params = policies[0]
         agent_cfg = developmental_config(params if student == "developmental" else {})
+        if exp.straight_moves and "straight_ways" not in params:
+            agent_cfg = replace(agent_cfg, straight_ways=True)    # its body's ways, reckoned so
         robots, seating, helper = len(seats), exp.table.seating, None
         if t.kind == "robot":                 # the teacher robot beside the student, frozen
             policies.append(("saved", {"agent_file": t.agent_file or TEACHER_TO_COME, **t.seat_params}))
@@ -161,6 +163,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
             cfg = DevelopConfig(seed=seed, steps=exp.steps, vision=exp.vision, world=exp.world,
                                 camera=exp.camera,
                                 episode_length=exp.episode_length, arm_speed=exp.arm_speed,
+                                straight_moves=exp.straight_moves,
                                 p_help=t.p_help,
                                 help_delay=t.help_delay, present_every=t.present_every,
                                 placement_noise=t.placement_noise, blocks=exp.table.blocks,

@@ -469,3 +469,18 @@ def test_a_files_limits_are_the_commands_and_the_worlds():
             loads_experiment(GOOD.replace("p_help = 0.0", f"p_help = 0.0\n{setting}"))
     with pytest.raises(ExperimentError, match="camera.0.: must be >= 8"):
         loads_experiment(GOOD.replace("steps = 100", "steps = 100\ncamera = [7, 8]"))
+
+
+def test_straight_moves_reach_every_job_and_its_students_reckoning():
+    assert all(not s.develop.straight_moves for s in job_specs(loads_experiment(GOOD)))
+    exp = loads_experiment(GOOD.replace("steps = 100", "steps = 100\nstraight_moves = true"))
+    specs = job_specs(exp)
+    assert exp.straight_moves and len(specs) == 4
+    assert all(s.develop.straight_moves and s.develop.agent.straight_ways for s in specs)
+    own = loads_experiment(GOOD.replace("steps = 100", "steps = 100\nstraight_moves = true")
+                           .replace('name = "b"', 'name = "b"\npolicy = "developmental"\n'
+                                                  'params = {straight_ways = false}'))
+    by = {s.condition: s.develop.agent.straight_ways for s in job_specs(own)}
+    assert by == {"a": True, "b": False}                 # a condition's own params win
+    with pytest.raises(ExperimentError, match="straight_moves: must be true or false, got 1"):
+        loads_experiment(GOOD.replace("steps = 100", "steps = 100\nstraight_moves = 1"))
