@@ -202,7 +202,7 @@ Version history
   on an object a human picks up falls; placement noise keeps a presented spot in or beyond
   the reach as chosen: every carry's floats changed. ``env(...)``, the same table as an
   AEC env (PettingZoo's module convention: ``parallel_env`` and ``env``). Since
-  2026-12-25: ``PhysicsConfig(visual_shapes=False)`` builds bodies without visual shapes
+  2026-12-24: ``PhysicsConfig(visual_shapes=False)`` builds bodies without visual shapes
   (the same physics and bytes, cheaper resets; ``render`` vision, ``render_mode`` and any
   picture refused), which development runs use wherever they draw nothing.
 """
