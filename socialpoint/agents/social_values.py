@@ -804,7 +804,6 @@ class SocialValues:
         memo[key] = out
         return out
 
-
     def _straight_sweeping(self, start: int, goals: list[int], f: int) -> np.ndarray | None:
         """:meth:`_sweeping` for a body whose moves over the table keep to a straight line
         (``straight_ways``): whether the segment in its image from where ``start`` put its
