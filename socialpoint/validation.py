@@ -15,7 +15,7 @@ This module imports nothing of socialpoint.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -119,3 +119,13 @@ def flag(name: str, value: Any) -> bool:
     if not isinstance(value, bool | np.bool_):
         raise TypeError(f"{name} must be true or false, got {value!r}")
     return bool(value)
+
+
+def parts_problem(data: Mapping[Any, Any], parts: Iterable[str], what: str) -> str | None:
+    """None if every key of ``data`` is one of ``parts``; else one line naming the first
+    unknown key (in sorted order) and the parts ``what`` has."""
+    parts = tuple(parts)
+    unknown = sorted(str(k) for k in data if k not in parts)
+    if not unknown:
+        return None
+    return f"{unknown[0]!r} is not a part of {what} (its parts: {', '.join(parts)})"

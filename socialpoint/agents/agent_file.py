@@ -49,6 +49,7 @@ import numpy as np
 
 from socialpoint.agents.policy import PolicyContext, get_policy, make_policy
 from socialpoint.io import json_default, jsonable, write_text_atomic
+from socialpoint.validation import parts_problem
 
 __all__ = ["AGENT_FORMAT_VERSION", "AgentFileError", "SavedAgent", "agent_document", "load_agent",
            "restore_agent", "save_agent"]
@@ -175,9 +176,9 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     missing = [k for k in _KEYS if k not in doc]
     if missing:
         raise fail(f"missing {missing[0]!r}")
-    unknown = sorted(str(k) for k in doc if k not in _KEYS)
-    if unknown:
-        raise fail(f"{unknown[0]!r} is not a part of an agent file (its parts: {', '.join(_KEYS)})")
+    problem = parts_problem(doc, _KEYS, "an agent file")
+    if problem:
+        raise fail(problem)
     name, params, ctx, meta = doc["policy"], doc["params"], doc["context"], doc["meta"]
     if not isinstance(name, str) or not isinstance(params, dict) or not isinstance(meta, dict):
         raise fail("'policy' must be a string, 'params' and 'meta' objects")

@@ -61,7 +61,15 @@ from socialpoint.agents.social_values import (
 from socialpoint.agents.staging import Staging, StagingConfig
 from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.agents.voice import ALONE, Voice
-from socialpoint.validation import MAX_STEPS, flag, integer, number, one_of, probability
+from socialpoint.validation import (
+    MAX_STEPS,
+    flag,
+    integer,
+    number,
+    one_of,
+    parts_problem,
+    probability,
+)
 
 #: What a perceptual schema records of a scene: the objects and the others in it.
 _WATCHED = _OTHERS | {"object"}
@@ -1363,10 +1371,9 @@ class DevelopmentalAgent(SocialValues):
 
         if not isinstance(state, Mapping):
             raise TypeError(f"state must be an object, got {type(state).__name__}")
-        unknown = sorted(str(k) for k in state if k not in _STATE_KEYS)
-        if unknown:
-            raise ValueError(f"{unknown[0]!r} is not a part of a developmental robot's state "
-                             f"(its parts: {', '.join(sorted(_STATE_KEYS))})")
+        problem = parts_problem(state, sorted(_STATE_KEYS), "a developmental robot's state")
+        if problem:
+            raise ValueError(problem)
         n_land, land_sq = _landings_from(state.get("landings", {"n": 0, "sq": [0.0, 0.0, 0.0]}))
         memory = memory_from_dict(state["memory"])
         memory.set_pending_generalisation(state["memory_pending"])

@@ -47,6 +47,7 @@ from socialpoint.agents.memory import SchemaMemory
 from socialpoint.agents.schema import Origin, PostConditionStats, Schema
 from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.io import atomic_open
+from socialpoint.validation import parts_problem
 
 __all__ = [
     "FORMAT_VERSION",
@@ -251,10 +252,9 @@ def memory_from_dict(data: Any) -> SchemaMemory:
     for key in _MEMORY_KEYS:
         if key not in data:
             raise SchemaFormatError(f"missing {key!r}")
-    unknown = sorted(str(k) for k in data if k not in _MEMORY_KEYS and k not in ("format_version", "kind"))
-    if unknown:
-        raise SchemaFormatError(f"{unknown[0]!r} is not a part of a saved memory (its parts: "
-                                f"format_version, kind, {', '.join(_MEMORY_KEYS)})")
+    problem = parts_problem(data, ("format_version", "kind", *_MEMORY_KEYS), "a saved memory")
+    if problem:
+        raise SchemaFormatError(problem)
     config = data["config"]
     if not isinstance(config, dict):
         raise SchemaFormatError("'config' must be an object")

@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from socialpoint.validation import parts_problem
+
 __all__ = ["generator_from_state", "generator_state"]
 
 #: Bit generators that can be restored (every generator of socialpoint's seed tree is a PCG64).
@@ -28,10 +30,9 @@ def generator_from_state(state: Mapping[str, Any]) -> np.random.Generator:
     if name not in _BIT_GENERATORS:
         raise ValueError(f"unknown bit generator {name!r} in the saved generator state")
     bit = _BIT_GENERATORS[name](0)
-    unknown = sorted(str(k) for k in state if k not in bit.state)
-    if unknown:
-        raise ValueError(f"{unknown[0]!r} is not a part of a saved {name} generator state (its "
-                         f"parts: {', '.join(bit.state)})")
+    problem = parts_problem(state, bit.state, f"a saved {name} generator state")
+    if problem:
+        raise ValueError(problem)
     try:
         bit.state = dict(state)
     except (TypeError, ValueError, KeyError) as exc:

@@ -778,8 +778,6 @@ class SocialValues:
         if not idx:
             return out
         q1 = np.asarray(self.joints[start])
-        q2 = np.array([self.joints[goals[i]] for i in idx])
-        t = np.linspace(0.0, 1.0, 9)[1:]
         if self.cfg.straight_ways and q1[2] <= LIFT_FELT:
             hit = self._straight_sweeping(start, [goals[i] for i in idx], f)
             if hit is not None:
@@ -787,6 +785,8 @@ class SocialValues:
                 out.flags.writeable = False
                 memo[key] = out
                 return out
+        q2 = np.array([self.joints[goals[i]] for i in idx])
+        t = np.linspace(0.0, 1.0, 9)[1:]
         lower = (q1[2] > LIFT_FELT) & (q2[:, 2] <= LIFT_FELT)
         via = np.where(lower[:, None], np.array([q1[0], 0.0, 0.0]), q1)
         pts = np.concatenate([_leg(q1, via, t), _leg(via, q2, t)], axis=1)   # (goals, points, 3)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 from socialpoint.agents.perception import CONSTRAINTS
 from socialpoint.curriculum import CURRICULUM, LAST_STAGE, LIFT_ORDER, check_held
-from socialpoint.validation import MAX_STEPS, flag, integer, number
+from socialpoint.validation import MAX_STEPS, flag, integer, number, parts_problem
 
 #: The stage that begins when a constraint is lifted (stage 1 has them all).
 STAGE_OF_CONSTRAINT: dict[str, int] = {s.lifts: s.number for s in CURRICULUM if s.lifts}
@@ -174,11 +174,10 @@ class Staging:
     def from_dict(cls, data: dict, cfg: StagingConfig) -> Staging:
         """Inverse of :meth:`to_dict`."""
         st = cls(cfg=cfg)
-        parts = ("lifted", "novel", "stage_start", "windows", "in_window")
-        unknown = sorted(str(k) for k in data if k not in parts)
-        if unknown:
-            raise ValueError(f"{unknown[0]!r} is not a part of a saved staging (its parts: "
-                             f"{', '.join(parts)})")
+        problem = parts_problem(data, ("lifted", "novel", "stage_start", "windows", "in_window"),
+                                "a saved staging")
+        if problem:
+            raise ValueError(problem)
         lifted = data["lifted"]
         if not isinstance(lifted, list) or len(lifted) > len(LIFT_ORDER):
             raise ValueError(f"staging lifted must be a list of at most {len(LIFT_ORDER)} "

@@ -331,10 +331,7 @@ class DevelopConfig:
         integer("steps", self.steps, lo=1, hi=MAX_STEPS)
         one_of("vision", self.vision, ("project", "render"))
         one_of("world", self.world, NOISE_PROFILES)
-        flag("joint_sync", self.joint_sync)
-        flag("straight_moves", self.straight_moves)
-        if self.joint_sync and self.straight_moves:
-            raise ValueError("joint_sync and straight_moves are two controllers: choose one")
+        ArmConfig(joint_sync=self.joint_sync, straight_moves=self.straight_moves)  # validates them
         number("arm_speed (rad/s)", self.arm_speed, lo=0.5, hi=10.0)
         if self.far_reachable_by is not None:
             integer("far_reachable_by", self.far_reachable_by, lo=0, hi=self.robots - 1)
