@@ -345,7 +345,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     target = f"runs/{exp.name}" if args.out is None else args.out
     if args.resume and target and not Path(target).is_dir():
         raise UsageError(f"--resume: there is no run directory {target!r} to resume")
-    out = _out_dir(target)
+    out = _out_dir(target, create=False)       # (made by the run, once its backend starts)
     try:
         with _output_errors(out):
             summary = run_experiment(exp, out, backend=args.backend, workers=args.workers,

@@ -16,6 +16,7 @@ import multiprocessing
 import os
 import socket
 import sys
+import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -100,26 +101,8 @@ def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = Non
     nothing starts after it; the jobs already running are finished and yielded, and then
     the first failure is raised (a job that cannot run as its own :class:`JobError`).
     ``job``: what a task runs for a spec (a module-level function; tests)."""
-    try:
-        import ray
-    except ImportError:
-        raise BackendError("the ray backend needs Ray: pip install 'socialpoint[ray]'") from None
-    started = False
-    if not ray.is_initialized():
-        if address:
-            check_reachable(address)
-        kwargs = {"address": address} if address else {"num_cpus": workers}
-        try:
-            # a cluster that answers but is not Ray's: its native client warns on stderr once
-            # a second until it gives up, and the error below says it in one line
-            with _native_stderr_to_devnull() if address else contextlib.nullcontext():
-                ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False,
-                         **kwargs)
-        except (ConnectionError, RuntimeError, ValueError) as exc:
-            raise BackendError(f"cannot start Ray{f' at {address!r}' if address else ''}: "
-                               f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
-                               ) from None
-        started = True
+    ray = _import_ray()
+    started = _start_ray(ray, workers=workers, address=address)
     slots = workers if not address else max(1, int(ray.cluster_resources().get("CPU", workers)))
     failed: BaseException | None = None
     try:
@@ -148,6 +131,67 @@ def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = Non
         raise failed
 
 
+def _import_ray():  # noqa: ANN202  (the ray module, imported only when asked for)
+    try:
+        import ray
+    except ImportError:
+        raise BackendError("the ray backend needs Ray: pip install 'socialpoint[ray]'") from None
+    return ray
+
+
+def _start_ray(ray, *, workers: int, address: str | None) -> bool:  # noqa: ANN001
+    """Connect to Ray (a local Ray with ``workers`` CPUs, or the cluster at ``address``)
+    unless this process already is; whether it connected now (and so should shut down)."""
+    if ray.is_initialized():
+        return False
+    if address:
+        check_reachable(address)
+    kwargs = {"address": address} if address else {"num_cpus": workers}
+    try:
+        # a cluster that answers but is not Ray's: its native client warns on stderr once
+        # a second until it gives up, and the error below says it in one line
+        with _native_stderr_to_devnull() if address else contextlib.nullcontext():
+            ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False,
+                     **kwargs)
+    except (ConnectionError, RuntimeError, ValueError) as exc:
+        raise BackendError(f"cannot start Ray{f' at {address!r}' if address else ''}: "
+                           f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                           ) from None
+    return True
+
+
+@contextlib.contextmanager
+def connected(backend: str, *, workers: int | None = None, address: str | None = None
+              ) -> Iterator[None]:
+    """What ``backend`` needs before its first job, started now and stopped at the end: Ray's
+    connection (a local Ray, or the cluster at ``address``), which :func:`execute` then uses;
+    nothing for the other backends. A run enters it before it writes anything, so a backend
+    that cannot start leaves nothing behind.
+
+    Raises:
+        BackendError: As :func:`execute`: an unknown backend, an address without Ray, Ray
+            missing, or a cluster that cannot be reached.
+    """
+    _check_backend(backend, address)
+    if backend != "ray":
+        yield
+        return
+    ray = _import_ray()
+    started = _start_ray(ray, workers=workers or default_workers(), address=address)
+    try:
+        yield
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _check_backend(backend: str, address: str | None) -> None:
+    if backend not in BACKENDS:
+        raise BackendError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    if address is not None and backend != "ray":
+        raise BackendError("--address names a Ray cluster; it needs --backend ray")
+
+
 @contextlib.contextmanager
 def _native_stderr_to_devnull() -> Iterator[None]:
     """File descriptor 2 sent to the null device meanwhile (what native code writes there
@@ -167,12 +211,23 @@ def _native_stderr_to_devnull() -> Iterator[None]:
 CONNECT_TIMEOUT = 10.0
 
 
+#: What an HTTP/2 client says first (RFC 9113 §3.4): the preface and an empty SETTINGS
+#: frame. Ray's cluster head (its GCS, and the Ray Client server behind ``ray://``) speaks
+#: gRPC, so it answers with a SETTINGS frame of its own.
+_HTTP2_HELLO = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+#: The frame type of SETTINGS, the fourth byte of a frame's 9-byte header.
+_SETTINGS = 4
+
+
 def check_reachable(address: str, *, timeout: float = CONNECT_TIMEOUT) -> None:
-    """Fail fast, with one line, if nothing answers at a Ray cluster address ``HOST:PORT``
-    (or ``ray://HOST:PORT``); Ray itself would keep retrying for minutes.
+    """Fail fast, with one line, unless a gRPC server answers at a Ray cluster address
+    ``HOST:PORT`` (or ``ray://HOST:PORT``): Ray itself would keep retrying for minutes, and
+    against a server that is not Ray's (one that accepts and says nothing, or speaks
+    another protocol) it waits longer still.
 
     Raises:
-        BackendError: A malformed address, or no answer within ``timeout`` seconds.
+        BackendError: A malformed address, no answer within ``timeout`` seconds, or an
+            answer that is not gRPC's.
     """
     if address == "auto":
         return
@@ -180,12 +235,30 @@ def check_reachable(address: str, *, timeout: float = CONNECT_TIMEOUT) -> None:
     host, sep, port = hostport.rpartition(":")
     if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise BackendError(f"a Ray cluster address is HOST:PORT (or ray://HOST:PORT), got {address!r}")
+    deadline = time.monotonic() + timeout
     try:
-        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
-            pass
+        conn = socket.create_connection((host.strip("[]"), int(port)), timeout=timeout)
     except OSError as exc:
         raise BackendError(f"cannot reach a Ray cluster at {address!r} within {timeout:g} s: "
                            f"{exc.strerror or exc}") from None
+    header = b""
+    with conn:
+        try:
+            conn.settimeout(max(0.1, deadline - time.monotonic()))
+            conn.sendall(_HTTP2_HELLO)
+            while len(header) < 9:
+                got = conn.recv(9 - len(header))
+                if not got:
+                    break
+                header += got
+        except TimeoutError:
+            raise BackendError(f"{address!r} accepts connections but does not answer as a Ray "
+                               f"cluster within {timeout:g} s") from None
+        except OSError:
+            pass                                  # (reset, or closed: not an answer)
+    if len(header) < 9 or header[3] != _SETTINGS:
+        raise BackendError(f"{address!r} answers, but not as a Ray cluster (no gRPC server "
+                           "there)")
 
 
 def execute(specs: Sequence[JobSpec], *, backend: str = "serial", workers: int | None = None,
@@ -202,10 +275,7 @@ def execute(specs: Sequence[JobSpec], *, backend: str = "serial", workers: int |
         address: A Ray cluster's address (``--address``); None starts a local Ray.
         on_step: Per-step callback (serial backend only, for the progress bar).
     """
-    if backend not in BACKENDS:
-        raise BackendError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
-    if address is not None and backend != "ray":
-        raise BackendError("--address names a Ray cluster; it needs --backend ray")
+    _check_backend(backend, address)
     if not specs:
         return iter(())
     n = workers or default_workers()

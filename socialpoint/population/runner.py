@@ -49,7 +49,7 @@ from socialpoint.io import (
     write_json_atomic,
     write_text_atomic,
 )
-from socialpoint.population.backends import execute
+from socialpoint.population.backends import connected, execute
 from socialpoint.population.experiment import Experiment
 from socialpoint.population.jobs import JobError, JobResult, JobSpec, job_specs, with_teacher_file
 from socialpoint.population.lineages import agreement
@@ -99,65 +99,69 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
         specs = job_specs(exp)
     except (ValueError, TypeError) as exc:  # (what the file's checks missed: named, no traceback)
         raise JobError(f"experiment {exp.name!r} cannot run: {exc}") from None
-    out.mkdir(parents=True, exist_ok=True)
     say = echo or (lambda _m: None)
-    with _exclusive(out), Store(out / FILENAME) as store:
-        ours = bool(store.meta())          # the directory held a run's store before this call
-        if not ours and _has_results(out):
-            raise StoreError(f"{out / FILENAME} holds no experiment although {out} holds a run's "
-                             "files (an emptied or truncated store); it cannot be trusted — remove "
-                             "the run directory or choose another --out")
-        store.claim(name=exp.name, digest=exp.digest, source=exp.source)
-        done = store.done_jobs()
-        if done and not resume:
-            raise StoreError(f"{out} already holds {len(done)} finished job(s) of this experiment; "
-                             "pass --resume to finish it, or choose another --out")
-        for job, problem in sorted(store.damaged_jobs(out).items()):
-            say(f"{job}: {problem}; running it again")
-            store.forget_job(job)
-            done.discard(job)
-        if ours:                           # (claim checked that it is this experiment's)
-            _remove_stale_temporaries(out)
-        write_text_atomic(out / "experiment.toml", exp.source)
-        write_text_atomic(out / "README.txt", run_readme(exp, command, out))
-        todo = [s for s in specs if s.job_id not in done]
-        say(f"{exp.name}: {len(specs)} jobs ({len(exp.conditions)} conditions x "
-            f"{len(exp.seeds)} seeds), {len(done)} already done, {len(todo)} to run on {backend}")
-        write_bytes_atomic(out / LINEAGE_FILE, lineage_graphml(specs))
-        steps = sum(s.develop.steps for s in todo)
-        with Progress(total=max(1, steps), label=f"run {exp.name}", enabled=progress and bool(todo)) as bar:
-            per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
-            # a job starts as soon as the jobs it reads have been stored: the job whose
-            # student teaches it, and the first job of its lineage (whose answers its drift is
-            # measured against; on a resume that one may be running again)
-            stored = set(done)
+    # the backend starts (Ray connects) before anything is written: one that cannot start
+    # leaves no run directory behind
+    with connected(backend, workers=workers, address=address):
+        out.mkdir(parents=True, exist_ok=True)
+        with _exclusive(out), Store(out / FILENAME) as store:
+            ours = bool(store.meta())          # the directory held a run's store before this call
+            if not ours and _has_results(out):
+                raise StoreError(f"{out / FILENAME} holds no experiment although {out} holds a run's "
+                                 "files (an emptied or truncated store); it cannot be trusted — remove "
+                                 "the run directory or choose another --out")
+            store.claim(name=exp.name, digest=exp.digest, source=exp.source)
+            done = store.done_jobs()
+            if done and not resume:
+                raise StoreError(f"{out} already holds {len(done)} finished job(s) of this experiment; "
+                                 "pass --resume to finish it, or choose another --out")
+            for job, problem in sorted(store.damaged_jobs(out).items()):
+                say(f"{job}: {problem}; running it again")
+                store.forget_job(job)
+                done.discard(job)
+            if ours:                           # (claim checked that it is this experiment's)
+                _remove_stale_temporaries(out)
+            write_text_atomic(out / "experiment.toml", exp.source)
+            write_text_atomic(out / "README.txt", run_readme(exp, command, out))
+            todo = [s for s in specs if s.job_id not in done]
+            say(f"{exp.name}: {len(specs)} jobs ({len(exp.conditions)} conditions x "
+                f"{len(exp.seeds)} seeds), {len(done)} already done, {len(todo)} to run on {backend}")
+            write_bytes_atomic(out / LINEAGE_FILE, lineage_graphml(specs))
+            steps = sum(s.develop.steps for s in todo)
+            with Progress(total=max(1, steps), label=f"run {exp.name}",
+                          enabled=progress and bool(todo)) as bar:
+                per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
+                # a job starts as soon as the jobs it reads have been stored: the job whose
+                # student teaches it, and the first job of its lineage (whose answers its drift is
+                # measured against; on a resume that one may be running again)
+                stored = set(done)
 
-            def needs(s: JobSpec) -> set[str]:
-                return {j for j in (s.teacher_job, s.root_job) if j is not None and j != s.job_id}
+                def needs(s: JobSpec) -> set[str]:
+                    return {j for j in (s.teacher_job, s.root_job) if j is not None and j != s.job_id}
 
-            waiting = [s for s in todo if needs(s) - stored]
-            def seated(s: JobSpec) -> JobSpec:
-                if s.teacher_job is None:
-                    return s
-                path = teacher_file(out, s.teacher_job)
-                return with_teacher_file(s, str(path.resolve()), str(path.relative_to(out)))
+                waiting = [s for s in todo if needs(s) - stored]
+                def seated(s: JobSpec) -> JobSpec:
+                    if s.teacher_job is None:
+                        return s
+                    path = teacher_file(out, s.teacher_job)
+                    return with_teacher_file(s, str(path.resolve()), str(path.relative_to(out)))
 
-            ready = [seated(s) for s in todo if s not in waiting]
+                ready = [seated(s) for s in todo if s not in waiting]
 
-            def released(res: JobResult) -> list[JobSpec]:
-                stored.add(res.spec.job_id)
-                now = [s for s in waiting if not needs(s) - stored]
-                for s in now:
-                    waiting.remove(s)
-                return [seated(s) for s in now]
+                def released(res: JobResult) -> list[JobSpec]:
+                    stored.add(res.spec.job_id)
+                    now = [s for s in waiting if not needs(s) - stored]
+                    for s in now:
+                        waiting.remove(s)
+                    return [seated(s) for s in now]
 
-            for res in execute(ready, backend=backend, workers=workers, address=address,
-                               on_step=per_step, more=released):
-                res.metrics.extend(drift_metrics(res, store))
-                store.write_job(res, backend=backend, files=write_checkpoints(out, res))
-                if per_step is None:
-                    bar.update(res.spec.develop.steps, note=res.spec.job_id)
-        write_outputs(out)
+                for res in execute(ready, backend=backend, workers=workers, address=address,
+                                   on_step=per_step, more=released):
+                    res.metrics.extend(drift_metrics(res, store))
+                    store.write_job(res, backend=backend, files=write_checkpoints(out, res))
+                    if per_step is None:
+                        bar.update(res.spec.develop.steps, note=res.spec.job_id)
+            write_outputs(out)
     return RunSummary(out=out, jobs=len(specs), skipped=len(done), ran=len(todo),
                       wall_seconds=time.perf_counter() - t0)
 

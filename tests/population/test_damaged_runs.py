@@ -4,9 +4,12 @@ project as a new user would.)"""
 
 from __future__ import annotations
 
+import contextlib
 import shutil
+import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -143,6 +146,57 @@ def test_resume_of_a_directory_that_does_not_exist_and_an_empty_out(tmp_path, ca
                      "no run directory", capsys)
     assert not missing.exists()
     _one_line_exit_2(["run", str(tmp_path / "tiny.toml"), "--out", ""], "--out", capsys)
+
+
+@contextlib.contextmanager
+def _listener(reply: bytes | None):
+    """A local TCP server that accepts every connection and then says ``reply`` (None:
+    nothing, the connection held open) — a port that answers but is not a Ray cluster."""
+    srv = socket.create_server(("127.0.0.1", 0))
+    held: list[socket.socket] = []
+
+    def serve() -> None:
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if reply is not None:
+                conn.sendall(reply)
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        yield f"127.0.0.1:{srv.getsockname()[1]}"
+    finally:
+        srv.close()
+        for conn in held:
+            conn.close()
+
+
+def test_a_port_that_answers_but_is_not_ray_fails_fast_and_leaves_nothing(tmp_path):
+    """Ray would wait minutes on a server that accepts and says nothing (measured: more
+    than 300 s) and on one that speaks another protocol; both are refused within the
+    timeout, in one line, before the run directory is made."""
+    with _listener(None) as silent:
+        t0 = time.monotonic()
+        with pytest.raises(BackendError, match="accepts connections but does not answer"):
+            check_reachable(silent, timeout=2)
+        assert time.monotonic() - t0 < 20
+    with _listener(b"HTTP/1.1 400 Bad Request\r\n\r\n") as http:
+        with pytest.raises(BackendError, match="answers, but not as a Ray cluster"):
+            check_reachable(http, timeout=5)
+        (tmp_path / "tiny.toml").write_text(tiny(STEPS))
+        out = tmp_path / "deep" / "r"
+        proc = subprocess.run([sys.executable, "-m", "socialpoint", "run", str(tmp_path / "tiny.toml"),
+                               "--out", str(out), "--backend", "ray", "--address", http],
+                              capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and http in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "deep").exists()        # nothing written: not even the directory
+    # a gRPC-shaped answer (a SETTINGS frame header) passes the check
+    with _listener(bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])) as grpc_like:
+        check_reachable(grpc_like, timeout=5)
 
 
 def test_an_unreachable_ray_cluster_fails_fast(tmp_path, capsys):
