@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import shlex
 import sys
 import time
@@ -39,8 +40,19 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:  # noqa: ANN002, ANN003
+        super().__init__(*args, **kwargs)
+        # every negative number is an option's value, "-inf", "-1e3" and "-nan" too (argparse
+        # takes only "-2" and "-.5" for numbers, and read "--arm-speed -inf" as a missing
+        # value); no option of ours looks like one
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
     def error(self, message: str) -> None:  # one line, exit 2, no usage dump
         raise UsageError(message)
+
+
+#: A token that is a negative number, however written (float() reads it).
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
 def _flag(kind: type, lo: float, hi: float):

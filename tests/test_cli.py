@@ -155,6 +155,16 @@ def test_develop_arm_speed_reaches_the_run_and_its_arm(tmp_path):
     assert main(["develop", "--arm-speed", "0.1", "--out", str(tmp_path / "x")]) == 2
 
 
+@pytest.mark.parametrize("value, shown", [("-inf", "-inf"), ("-1e3", "-1000.0"), ("-Infinity", "-inf"),
+                                          ("-2", "-2.0")])
+def test_a_negative_number_written_any_way_is_named_as_a_value(value, shown, tmp_path, capsys):
+    """argparse took only "-2" and "-.5" for numbers: "--arm-speed -inf" was a missing value."""
+    assert main(["develop", "--arm-speed", value, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(f"got {shown}") and "--arm-speed" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "x").exists()
+
+
 def test_bench_develop_reports_the_arm_speed_it_ran_with(tmp_path):
     figures = {}
     for speed in ("2", "4"):
