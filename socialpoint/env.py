@@ -101,7 +101,7 @@ moving, a human is still busy or an object is not at rest: the step ends there),
 Arguments
 ---------
 ``parallel_env(robots=1, humans=1, vision="project", render_mode=None,
-max_cycles=200, camera_width=780, camera_height=580, camera=None, seats=8, seating=None,
+max_cycles=200, camera_width=None, camera_height=None, camera=None, seats=8, seating=None,
 blocks=2, balls=2, cylinders=0, discs=0, p_in_reach=0.5, far_reachable_by=None,
 max_utterance=2,
 human=HumanConfig(), arm=ArmConfig(), physics=PhysicsConfig(), noise="realistic",
@@ -120,7 +120,8 @@ vocabulary=None, presence_cues=False)``
 * ``vision`` — ``"project"`` (analytic, fast, default) or ``"render"``
   (TinyRenderer image + OpenCV);
 * ``render_mode`` — None or ``"rgb_array"`` (an overhead view, uint8 HxWx3);
-* ``camera_width``, ``camera_height`` — each robot's image size (px); ``camera`` — a whole
+* ``camera_width``, ``camera_height`` — each robot's image size (px; 780 x 580 when
+  neither they nor ``camera`` are given); ``camera`` — a whole
   :class:`~socialpoint.world.config.CameraConfig` instead (its size then; giving it with a
   size of its own is refused);
 * ``max_cycles`` — steps per episode before truncation;
@@ -204,13 +205,18 @@ Version history
   AEC env (PettingZoo's module convention: ``parallel_env`` and ``env``). Since
   2026-12-24: ``PhysicsConfig(visual_shapes=False)`` builds bodies without visual shapes
   (the same physics and bytes, cheaper resets; ``render`` vision, ``render_mode`` and any
-  picture refused), which development runs use wherever they draw nothing.
+  picture refused), which development runs use wherever they draw nothing. Also
+  since 2026-12-24: an action list holding a boolean among its integers is refused (numpy read
+  ``[True, 0, 0]`` as field 1); ``camera`` with ``camera_width=780, camera_height=580``
+  given too is refused like any other size (the default could not be told from none);
+  ``max_cycles`` takes a numpy integer; a reset refused with ``NoSpotError`` leaves the
+  seed tree where it was.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import gymnasium
@@ -233,7 +239,7 @@ from socialpoint.world.config import (
     WorldConfig,
 )
 from socialpoint.world.vision import KINDS, OWNERS, Detection
-from socialpoint.world.world import World
+from socialpoint.world.world import NoSpotError, World
 
 RENDER_MODES = ("rgb_array",)
 
@@ -262,6 +268,12 @@ def env(**kwargs: Any) -> AECEnv:
     return parallel_to_aec(parallel_env(**kwargs))
 
 
+def _copy_of(seq: np.random.SeedSequence) -> np.random.SeedSequence:
+    """A seed sequence in the state of ``seq`` (the same children still to spawn)."""
+    return np.random.SeedSequence(seq.entropy, spawn_key=seq.spawn_key, pool_size=seq.pool_size,
+                                  n_children_spawned=seq.n_children_spawned)
+
+
 class SocialPointEnv(ParallelEnv):
     """Robot arms and scripted humans around a shared table (see the module docstring)."""
 
@@ -270,7 +282,8 @@ class SocialPointEnv(ParallelEnv):
 
     def __init__(self, *, robots: int = 1, humans: int = 1, vision: str = "project",
                  render_mode: str | None = None, max_cycles: int = 200,
-                 camera_width: int = 780, camera_height: int = 580, seats: int = 8,
+                 camera_width: int | None = None, camera_height: int | None = None,
+                 seats: int = 8,
                  seating: tuple[int, ...] | None = None, blocks: int = 2, balls: int = 2,
                  cylinders: int = 0, discs: int = 0,
                  p_in_reach: float = 0.5, far_reachable_by: int | None = None,
@@ -282,11 +295,14 @@ class SocialPointEnv(ParallelEnv):
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(f"unknown render_mode {render_mode!r}; choose None or one of "
                              f"{RENDER_MODES}")
-        if not isinstance(max_cycles, int) or isinstance(max_cycles, bool) or max_cycles < 1:
+        if (not isinstance(max_cycles, int | np.integer) or isinstance(max_cycles, bool)
+                or max_cycles < 1):
             raise ValueError(f"max_cycles must be a positive integer, got {max_cycles!r}")
+        max_cycles = int(max_cycles)
         if camera is None:
-            camera = CameraConfig(width=camera_width, height=camera_height)
-        elif (camera_width, camera_height) != (780, 580):
+            camera = CameraConfig(width=780 if camera_width is None else camera_width,
+                                  height=580 if camera_height is None else camera_height)
+        elif camera_width is not None or camera_height is not None:
             raise ValueError(f"camera={camera!r} and camera_width/camera_height "
                              f"{camera_width}x{camera_height}: give the size in one place")
         self.cfg = WorldConfig(
@@ -388,7 +404,10 @@ class SocialPointEnv(ParallelEnv):
                 any arm, optionally where another arm can push it, e.g.
                 ``Placement("far", robot=0, reachable_by=1)``); an object it places is
                 put there or the reset is refused (``NoSpotError``, naming it), never put
-                elsewhere; objects it does not name are placed at random. Other keys are
+                elsewhere — the episode that was running is then gone (``agents`` empty)
+                but the seed tree has not moved, so the next unseeded reset is the one the
+                refused reset would have been; objects it does not name are placed at
+                random. Other keys are
                 ignored with a warning.
         """
         if seed is not None and (not isinstance(seed, int | np.integer) or isinstance(seed, bool)
@@ -413,13 +432,21 @@ class SocialPointEnv(ParallelEnv):
             gymnasium.logger.warn(f"reset() ignores unknown options {sorted(options)}")
         # every argument checked before the seed tree moves: a refused reset changes nothing
         self.world.check_episode(human=human, layout=layout)
+        before = self._root
         if seed is not None:
             self._root = np.random.SeedSequence(int(seed))
         elif self._root is None:
             self._root = np.random.SeedSequence()
+        kept = _copy_of(self._root)
         (episode,) = self._root.spawn(1)
         self.agents = []                         # until the new episode is built
-        self.world.reset(episode, human=human, layout=layout)
+        try:
+            self.world.reset(episode, human=human, layout=layout)
+        except NoSpotError:
+            # no spot for a placed object: the episode is gone, but the seed tree is as it
+            # was, so the next reset is the one this would have been
+            self._root = before if seed is not None else kept
+            raise
         self.agents = list(self.possible_agents)
         self._closed = False
         self._cycle = 0
@@ -483,7 +510,15 @@ class SocialPointEnv(ParallelEnv):
         elif isinstance(action, int | np.integer) and not isinstance(action, bool):
             values = [action, *([PAD] * n_say)]
         else:
+            if isinstance(action, Sequence) and not isinstance(action, str | bytes):
+                for v in action:              # (numpy would read True among ints as 1)
+                    if isinstance(v, bool | np.bool_):
+                        raise TypeError(f"action for {agent} must hold integers, got {v!r} in "
+                                        f"{action!r}")
             arr = np.asarray(action)
+            if arr.dtype == object and all(isinstance(v, int) for v in arr.reshape(-1)):
+                raise ValueError(f"action for {agent} holds an integer too large for a motor "
+                                 f"field or token id: {action!r}")
             if arr.dtype.kind not in "iu":
                 raise TypeError(f"action for {agent} must hold integers, got {action!r} "
                                 f"(dtype {arr.dtype})")

@@ -35,6 +35,10 @@ def env(make_env):
     ({"motor": 400}, ValueError, "400"),
     ({"motor": 1, "say": 2}, TypeError, "got 2"),
     (True, TypeError, "True"),
+    ([True, 0, 0], TypeError, "True"),            # (numpy alone reads it as 1)
+    ((1, True, True), TypeError, "True"),
+    ([5, np.False_, 0], TypeError, "False"),
+    ([10**30, 0, 0], ValueError, "too large"),
 ])
 def test_malformed_or_out_of_range_actions_raise(env, action, error, needle):
     with pytest.raises(error) as info:
@@ -170,9 +174,23 @@ def test_spaces_are_kept_per_env_and_go_with_it():
 def test_a_camera_and_a_camera_size_are_not_both_given():
     with pytest.raises(ValueError, match="one place"):
         socialpoint.parallel_env(camera=CameraConfig(width=64, height=48), camera_width=100)
+    with pytest.raises(ValueError, match="one place"):      # the default size, given, too
+        socialpoint.parallel_env(camera=CameraConfig(width=64, height=48), camera_width=780,
+                                 camera_height=580)
     env = socialpoint.parallel_env(camera=CameraConfig(width=64, height=48))
     assert env.cfg.camera.width == 64
     env.close()
+    env = socialpoint.parallel_env(camera_height=100)
+    assert (env.cfg.camera.width, env.cfg.camera.height) == (780, 100)
+    env.close()
+
+
+def test_max_cycles_takes_a_numpy_integer_as_every_integer_argument_does():
+    env = socialpoint.parallel_env(max_cycles=np.int64(5))
+    assert env.max_cycles == 5 and type(env.max_cycles) is int
+    env.close()
+    with pytest.raises(ValueError, match="max_cycles"):
+        socialpoint.parallel_env(max_cycles=np.int64(0))
 
 
 def test_reset_options_layout_and_human(make_env):
@@ -258,6 +276,22 @@ def test_a_reset_that_fails_leaves_no_episode_to_step(make_env):
         env.step({"arm_0": 5})
     env.reset(seed=1)
     env.step({"arm_0": 5})
+
+
+@pytest.mark.parametrize("seeded", [False, True])
+def test_a_reset_with_no_spot_does_not_move_the_seed_tree(make_env, seeded):
+    """The next unseeded reset after a refused one is the episode it would have been."""
+    shared = {"ball_1": Placement("in_reach", robot=0, reachable_by=1)}   # no such spot
+    episodes = []
+    for refuse in (False, True):
+        env = make_env(robots=2, humans=1)
+        env.reset(seed=0)
+        if refuse:
+            with pytest.raises(NoSpotError):
+                env.reset(seed=7 if seeded else None, options={"layout": shared})
+        _, infos = env.reset()
+        episodes.append(infos["arm_0"]["object_positions"])
+    assert episodes[0] == episodes[1]
 
 
 def test_a_spoken_probe_must_say_meanings_the_vocabulary_has():
