@@ -93,6 +93,10 @@ class Policy(Protocol):
         """Learn from the last action of an episode."""
 
 
+#: Most motor fields a policy's seat may have.
+MAX_MOTOR_FIELDS = 100_000
+
+
 @dataclass(frozen=True, kw_only=True)
 class PolicyContext:
     """What a factory may know of the seat: sizes read from the env's spaces.
@@ -115,10 +119,11 @@ class PolicyContext:
     words: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
-        integer("n_motor_fields", self.n_motor_fields, lo=1)
+        # (a 1-degree grid of the arm has ~26,000 fields; more would not fit in memory)
+        integer("n_motor_fields", self.n_motor_fields, lo=1, hi=MAX_MOTOR_FIELDS)
         integer("image_width", self.image_width, lo=8, hi=4096)       # a camera's bounds
         integer("image_height", self.image_height, lo=8, hi=4096)
-        integer("utterance_slots", self.utterance_slots, lo=0)
+        integer("utterance_slots", self.utterance_slots, lo=0, hi=8)      # the env's bound
         if not isinstance(self.agent_id, str) or not self.agent_id:
             raise ValueError(f"agent_id must be a non-empty string, got {self.agent_id!r}")
         if self.words is not None:

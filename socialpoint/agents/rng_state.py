@@ -35,6 +35,9 @@ def generator_from_state(state: Mapping[str, Any]) -> np.random.Generator:
         raise ValueError(problem)
     try:
         bit.state = dict(state)
+    except OverflowError:                   # (a number out of the bit generator's range)
+        raise ValueError(f"damaged generator state: a number out of range in {dict(state)!r}"
+                         ) from None
     except (TypeError, ValueError, KeyError) as exc:
         raise ValueError(f"damaged generator state: {exc}") from None
     return np.random.Generator(bit)

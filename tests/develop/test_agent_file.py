@@ -323,6 +323,8 @@ def _set(state: dict, path: tuple, value) -> dict:
     (("staging", "bogus"), 1, "'bogus' is not a part of a saved staging"),
     (("memory", "bogus"), 1, "'bogus' is not a part of a saved memory"),
     (("rng", "bogus"), 1, "'bogus' is not a part of a saved PCG64 generator state"),
+    (("rng", "uinteger"), -1, "damaged generator state: a number out of range"),
+    (("rng", "state", "state"), 2**200, "damaged generator state: a number out of range"),
 ])
 def test_a_state_with_a_value_that_is_not_finite_or_an_unknown_part_is_refused_by_name(
         outcome, tmp_path, path, value, needle):
@@ -345,6 +347,7 @@ def test_a_state_with_a_value_that_is_not_finite_or_an_unknown_part_is_refused_b
 @pytest.mark.parametrize(("field", "value"), [
     ("image_width", "abc"), ("image_height", 1.5), ("image_width", True), ("n_motor_fields", 0),
     ("utterance_slots", -1), ("image_height", 100_000), ("agent_id", 3),
+    ("n_motor_fields", 10**12), ("utterance_slots", 10**9),     # (were a MemoryError)
 ])
 def test_a_context_field_of_the_wrong_type_is_refused_naming_it(outcome, tmp_path, field, value):
     """context.image_width = "abc" gave "unsupported operand type(s) for /" once the robot
