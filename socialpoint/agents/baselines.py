@@ -21,6 +21,7 @@ import numpy as np
 
 from socialpoint.agents.rng_state import generator_from_state, generator_state
 from socialpoint.contract import KINDS, OBJECT_KINDS, OWNERS
+from socialpoint.validation import MAX_STEPS, integer, parts_problem
 
 _EFFECTOR = 1 + KINDS.index("effector")
 _SELF = 1 + OWNERS.index("self")
@@ -95,9 +96,15 @@ class RandomBabbler:
         return {"steps": self.steps, "rng": generator_state(self.rng)}
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        """Restore :meth:`state_dict`."""
+        """Restore :meth:`state_dict`.
+
+        Raises:
+            ValueError: A part it does not have, or one missing or damaged (named).
+        """
+        _check_parts(state, ("steps", "rng"), "a random babbler's state")
+        steps = integer("steps", state["steps"], lo=0, hi=MAX_STEPS)
         self.rng = generator_from_state(state["rng"])
-        self.steps = int(state["steps"])
+        self.steps = steps
 
 
 def make_random_babbler(*, context: Any, rng: np.random.Generator,
@@ -280,16 +287,28 @@ class ReachingLearner:
         arrays = {"eff_sum": (self.eff_sum.shape, np.float64), "eff_n": (self.eff_n.shape, np.int64),
                   "touch_sum": (self.touch_sum.shape, np.float64),
                   "reach_n": (self.reach_n.shape, np.int64)}
+        _check_parts(state, ("steps", *arrays, "rng"), "a reaching learner's state")
         loaded = {}
         for name, (shape, dtype) in arrays.items():
-            a = np.asarray(state[name], dtype=dtype)
+            try:
+                a = np.asarray(state[name], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be an array of numbers, got {state[name]!r:.80}"
+                                 ) from None
             if a.shape != shape:
                 raise ValueError(f"{name} has shape {a.shape}, expected {shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} holds a value that is not a finite number")
+            if dtype is np.int64:
+                if np.any(a < 0) or np.any(a != np.round(a)) or np.any(a > MAX_STEPS):
+                    raise ValueError(f"{name} must hold counts (integers in [0, {MAX_STEPS:,}])")
+                a = a.astype(np.int64)
             loaded[name] = a
+        steps = integer("steps", state["steps"], lo=0, hi=MAX_STEPS)
         rng = generator_from_state(state["rng"])
         for name, a in loaded.items():
             setattr(self, name, a)
-        self.steps = int(state["steps"])
+        self.steps = steps
         self.rng = rng
 
 
@@ -300,3 +319,13 @@ def make_reaching_learner(*, context: Any, rng: np.random.Generator,
     return ReachingLearner(n_motor_fields=context.n_motor_fields,
                            image_size=(context.image_width, context.image_height),
                            utterance_slots=context.utterance_slots, rng=rng, config=cfg)
+
+
+def _check_parts(state: Any, parts: tuple[str, ...], what: str) -> None:
+    """Every part of ``parts`` there, and nothing else (a :exc:`ValueError` naming it)."""
+    if not isinstance(state, Mapping):
+        raise ValueError(f"{what} must be an object, got {state!r:.80}")
+    problem = parts_problem(state, parts, what)
+    missing = [p for p in parts if p not in state]
+    if problem or missing:
+        raise ValueError(problem or f"{what} has no {missing[0]!r} (its parts: {', '.join(parts)})")

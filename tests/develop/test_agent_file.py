@@ -11,7 +11,13 @@ import sys
 import numpy as np
 import pytest
 
-from socialpoint.agents.agent_file import AgentFileError, load_agent, restore_agent, save_agent
+from socialpoint.agents.agent_file import (
+    AgentFileError,
+    agent_document,
+    load_agent,
+    restore_agent,
+    save_agent,
+)
 from socialpoint.agents.baselines import ReachingLearner
 from socialpoint.agents.persistence import memory_to_dict
 from socialpoint.agents.policy import PolicyContext, make_policy
@@ -107,6 +113,41 @@ def test_baselines_round_trip_too(tmp_path):
         ap, sp = p.step(obs, 0.0, sp)
         aq, sq = q.step(obs, 0.0, sq)
         assert np.array_equal(ap, aq)
+
+
+def _baseline_document(name: str, params: dict) -> dict:
+    ctx = PolicyContext(n_motor_fields=342, image_width=390, image_height=290, utterance_slots=2)
+    p = make_policy(name, context=ctx, rng=np.random.Generator(np.random.PCG64(3)), params=params)
+    return agent_document(p, name=name, params=params, context=ctx)
+
+
+@pytest.mark.parametrize(("name", "change", "needle"), [
+    ("random-babbler", {"steps": "7"}, "steps must be an integer"),
+    ("random-babbler", {"steps": -3}, "steps must be an integer"),
+    ("random-babbler", {"steps": 1e400}, "steps must be an integer"),
+    ("random-babbler", {"bogus": 1}, "'bogus' is not a part of a random babbler's state"),
+    ("reaching-learner", {"steps": 2.5}, "steps must be an integer"),
+    ("reaching-learner", {"eff_n": [-1] * 342}, "eff_n must hold counts"),
+    ("reaching-learner", {"eff_sum": [[float("nan"), 0.0]] * 342}, "not a finite number"),
+    ("reaching-learner", {"extra": []}, "'extra' is not a part of a reaching learner's state"),
+])
+def test_a_baseline_state_that_is_damaged_is_refused_by_name(name, change, needle):
+    """The baselines took extra parts, steps of "7" or -3, NaN sums and negative counts."""
+    params = {"epsilon": 0.3} if name == "reaching-learner" else {}
+    doc = _baseline_document(name, params)
+    restore_agent(json.loads(json.dumps(doc)))                  # unchanged, it loads
+    bad = json.loads(json.dumps(dict(doc, state={**doc["state"], **change})))
+    with pytest.raises(AgentFileError, match="damaged state") as err:
+        restore_agent(bad)
+    assert needle in str(err.value), str(err.value)
+
+
+def test_a_developmental_state_is_not_taken_by_a_babbler(outcome):
+    """A developmental robot's file renamed "random-babbler" loaded as a babbler (its whole
+    state ignored) and reported stage 4."""
+    doc = dict(outcome.agent_document, policy="random-babbler", params={})
+    with pytest.raises(AgentFileError, match="is not a part of a random babbler's state"):
+        restore_agent(json.loads(json.dumps(doc)))
 
 
 def _damaged_files(tmp_path, good: dict) -> dict[str, bytes]:
