@@ -13,7 +13,13 @@ from typing import Any
 import cv2
 import numpy as np
 
-from socialpoint.agents.agent_file import SavedAgent, load_agent, read_agent_document, restore_agent
+from socialpoint.agents.agent_file import (
+    AgentFileError,
+    SavedAgent,
+    load_agent,
+    read_agent_document,
+    restore_agent,
+)
 from socialpoint.agents.persistence import save_memory
 from socialpoint.agents.policy import lifts_of, memory_of, stage_of, summary_of
 from socialpoint.agents.staging import STAGE_OF_CONSTRAINT
@@ -247,6 +253,43 @@ def _measured_to(cfg: DevelopConfig, meta: Mapping[str, Any]) -> int:
     return cfg.stages if stages is None else stages
 
 
+def saved_run(saved: SavedAgent, *, to: str = "evaluate") -> tuple[DevelopConfig, str]:
+    """The development run a saved robot names (``meta.develop``) and its seat there
+    (``meta.agent``), checked against the robot: that seat of the run's table has the sizes
+    and words the robot was trained with (its ``context``).
+
+    Raises:
+        ValueError: No run named, a damaged one (naming the part), or a table that is not
+            the robot's (naming the size).
+    """
+    from socialpoint.agents.policy import PolicyContext
+    from socialpoint.agents.saved import check_seat
+
+    meta = saved.meta
+    if "develop" not in meta:
+        raise ValueError(f"the agent file names no development run (meta.develop) to {to} at")
+    if not isinstance(meta["develop"], Mapping):
+        raise ValueError(f"meta.develop must be a development config (an object), got "
+                         f"{meta['develop']!r:.60}")
+    try:
+        cfg = DevelopConfig.from_dict(meta["develop"])
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"meta.develop: {exc}") from None
+    agent = meta.get("agent", cfg.student_id)
+    seats = [f"arm_{i}" for i in range(cfg.robots)]
+    if agent not in seats:
+        raise ValueError(f"meta.agent must be one of the run's robots {seats}, got {agent!r}")
+    if "training" in meta and not isinstance(meta["training"], Mapping):
+        raise ValueError(f"meta.training must be an object, got {meta['training']!r:.60}")
+    table = make_env(cfg)
+    try:
+        check_seat(saved.context, PolicyContext.from_env(table, agent),
+                   where="the table of its run (meta.develop)")
+    finally:
+        table.close()
+    return cfg, agent
+
+
 def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
                    requester: Any = None) -> dict[str, Any]:
     """Evaluate a saved robot on fresh episodes (no training) at the table it was trained at,
@@ -262,11 +305,8 @@ def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
         ValueError: The agent file holds no development run to evaluate at.
     """
     meta = saved.meta
-    if "develop" not in meta:
-        raise ValueError("the agent file names no development run (meta.develop) to evaluate at")
-    cfg = DevelopConfig.from_dict(meta["develop"])
+    cfg, agent = saved_run(saved)
     cfg = replace(cfg, seed=seed, eval_trials=trials or cfg.eval_trials)
-    agent = meta.get("agent", cfg.student_id)
     stages = meta.get("measure_stages")
     _measured_to(cfg, meta)                     # checks it
     metrics = evaluate(saved.policy, cfg, agent=agent, requester=requester, stages=stages)
@@ -609,6 +649,34 @@ def _held_requester(path: str | Path) -> dict[str, Any]:
     return held_at_stage_3(doc)
 
 
+def _seat_requester(doc: dict[str, Any], path: str | Path, cfg: DevelopConfig, agent: str
+                    ) -> SavedAgent:
+    """The requesting robot of agent document ``doc`` (read from ``path``), checked against
+    its seat beside ``agent`` at ``cfg``'s table (unchecked where there is no such seat:
+    then no one asks).
+
+    Raises:
+        AgentFileError: It was trained for other seat sizes or words (naming ``path``).
+    """
+    from socialpoint.agents.policy import PolicyContext
+    from socialpoint.agents.saved import check_seat
+    from socialpoint.develop.replays import requester_table
+
+    asked_by = restore_agent(doc, where=str(path))
+    try:
+        table = requester_table(cfg, agent)
+    except ValueError:
+        return asked_by                    # no seat beside it: no one asks (the measure says)
+    try:
+        check_seat(asked_by.context, PolicyContext.from_env(table, table.possible_agents[-1]),
+                   where=f"{path}: as the requester")
+    except ValueError as exc:
+        raise AgentFileError(str(exc)) from None
+    finally:
+        table.close()
+    return asked_by
+
+
 def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bool = False,
                requester: str | Path | None = None, progress: bool = True,
                echo: Callable[[str], None] = print) -> dict[str, Any]:
@@ -623,17 +691,12 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
         AgentFileError: A file cannot be loaded (one line naming it and the problem).
         ValueError: The file names no development run, or a bad value.
     """
-    from socialpoint.agents.policy import PolicyContext
-    from socialpoint.agents.saved import check_seat
-    from socialpoint.develop.replays import COLUMNS, replay_requests, requester_table
+    from socialpoint.develop.replays import COLUMNS, replay_requests
     from socialpoint.progress import Progress
 
     saved = load_agent(path)
     meta = saved.meta
-    if "develop" not in meta:
-        raise ValueError("the agent file names no development run (meta.develop) to replay at")
-    cfg = DevelopConfig.from_dict(meta["develop"])
-    agent = meta.get("agent", cfg.student_id)
+    cfg, agent = saved_run(saved, to="replay")
     # below the stage of its requests the robot is never asked: no replay, nothing measured
     needed, what = (7, "--words (two-word requests)") if words else (4, "replay (requests to give)")
     if _measured_to(cfg, meta) < needed:
@@ -643,14 +706,7 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
     if requester is not None:
         if words:
             raise ValueError("--words and --requester: a requesting robot asks by pointing")
-        asked_by = restore_agent(_held_requester(requester), where=str(requester))
-        table = requester_table(cfg, agent)
-        try:
-            check_seat(asked_by.context, PolicyContext.from_env(table, table.possible_agents[-1]),
-                       where=str(requester))
-        finally:
-            table.close()
-        asker = asked_by.policy
+        asker = _seat_requester(_held_requester(requester), requester, cfg, agent).policy
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()
     with Progress(total=trials, label="replay", enabled=progress) as bar:
@@ -686,15 +742,16 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
         AgentFileError: A file cannot be loaded (one line naming it and the problem).
     """
     saved = load_agent(path)
+    cfg, agent = saved_run(saved)
+    measured = _measured_to(cfg, saved.meta)      # (a control may be measured on more)
     asker = None
     if requester is not None:
         asker = _held_requester(requester)        # a bad file is named first
-        developed = saved.meta.get("develop", {}).get("stages", 0)
-        measured = saved.meta.get("measure_stages") or 0     # a control, measured on more
-        if max(int(developed), int(measured)) < 4:
+        if measured < 4:
             raise ValueError(f"--requester needs a robot developed to stage 4 (giving), or a "
                              f"control measured on it; this one was developed to stage "
-                             f"{developed}")
+                             f"{cfg.stages}")
+        _seat_requester(asker, requester, cfg, agent)   # before any measure runs
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()
     report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker)

@@ -318,6 +318,7 @@ class DevelopConfig:
 
     def __post_init__(self) -> None:
         flag("presence", self.presence)
+        integer("stages", self.stages, lo=1, hi=LAST_STAGE)       # (before what it bounds)
         object.__setattr__(self, "held", check_held(self.held, self.stages))
         flag("humans_speak", self.humans_speak)
         flag("sleep_at_rest", self.sleep_at_rest)
@@ -538,9 +539,16 @@ class DevelopConfig:
             d["agent"] = developmental_config(agent)
         for key in ("camera", "seating", "held"):
             if d.get(key) is not None:
+                if isinstance(d[key], str | bytes) or not isinstance(d[key], list | tuple):
+                    raise TypeError(f"{key} must be a list, got {d[key]!r}")
                 d[key] = tuple(d[key])
         if d.get("policies") is not None:
-            d["policies"] = tuple((n, dict(p)) for n, p in d["policies"])
+            seats = d["policies"]
+            if not isinstance(seats, list | tuple) or not all(
+                    isinstance(p, list | tuple) and len(p) == 2 and isinstance(p[1], Mapping)
+                    for p in seats):
+                raise TypeError(f"policies must be a list of [policy name, params], got {seats!r}")
+            d["policies"] = tuple((n, dict(p)) for n, p in seats)
         if "other_humans" in d:
             if not isinstance(d["other_humans"], list | tuple) or not all(
                     isinstance(h, Mapping) for h in d["other_humans"]):

@@ -226,6 +226,58 @@ def test_evaluate_with_a_requester_that_cannot_be_loaded_exits_2_naming_it(outco
     assert report["giving_success_robot_requester"] is not None
 
 
+@pytest.mark.parametrize(("change", "needle"), [
+    ({"develop": []}, "meta.develop must be a development config"),
+    ({"develop": "x"}, "meta.develop must be a development config"),
+    ({"develop": {"stages": "4"}}, "meta.develop: stages must be an integer"),
+    ({"develop": {"camera": 5}}, "meta.develop: camera must be a list"),
+    ({"develop": {"policies": [1]}}, "meta.develop: policies must be a list of [policy name"),
+    ({"develop": {"camera": [390, 290]}},            # the file's own robot sees 780 x 580
+     "the table of its run (meta.develop): the robot was trained with image_width = 780"),
+    ({"training": "ab"}, "meta.training must be an object"),
+    ({"agent": "arm_7"}, "meta.agent must be one of the run's robots"),
+])
+def test_a_saved_run_that_is_not_the_robots_is_refused_naming_the_part(outcome, tmp_path, change,
+                                                                       needle):
+    """meta.develop = [] was an AttributeError traceback with --requester; a camera that is
+    not the robot's gave a report of zeros; the other edits said nothing of where."""
+    from socialpoint.develop.run import run_evaluate
+
+    meta = dict(outcome.agent_document["meta"])
+    for key, value in change.items():
+        meta[key] = ({**meta[key], **value} if isinstance(value, dict) and key == "develop"
+                     else value)
+    doc = dict(outcome.agent_document, meta=meta)
+    file = tmp_path / "agent.json"
+    file.write_text(json.dumps(doc))
+    for requester in (None, file):
+        with pytest.raises(ValueError) as err:
+            run_evaluate(file, tmp_path / "ev", seed=1, trials=1, requester=requester,
+                         echo=lambda _: None)
+        assert needle in str(err.value), str(err.value)
+    assert not (tmp_path / "ev").exists()
+
+
+def test_a_requester_for_another_seat_is_refused_before_any_measure_naming_it(outcome, tmp_path):
+    """It was refused after the stage 1-3 measures had run, naming the agent file."""
+    control = dict(outcome.agent_document)
+    control["meta"] = {**control["meta"], "measure_stages": 4}
+    ctl = tmp_path / "control.json"
+    ctl.write_text(json.dumps(control))
+    odd = dict(outcome.agent_document)
+    odd["context"] = {**odd["context"], "words": ["<pad>", "w1", "w2", "w3", "w4", "w5"]}
+    asker = tmp_path / "odd_asker.json"
+    asker.write_text(json.dumps(odd))
+    proc = subprocess.run([sys.executable, "-m", "socialpoint", "evaluate", "--agent", str(ctl),
+                           "--seed", "1", "--requester", str(asker), "--out", str(tmp_path / "ev")],
+                          capture_output=True, text=True, timeout=120)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0].startswith(f"socialpoint: error: {asker}: as the requester: the robot was "
+                               "trained hearing the words"), lines[0]
+    assert not (tmp_path / "ev").exists()             # (made before the measures ran)
+
+
 def test_an_agent_without_a_development_cannot_be_evaluated(outcome):
     saved = restore_agent(outcome.training.agent_document(meta={}))
     with pytest.raises(ValueError, match="no development run"):
