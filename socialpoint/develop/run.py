@@ -510,6 +510,21 @@ def _develop_job(label: str, cfg: DevelopConfig, stages: int, out: str, shared: 
 # -- the command ----------------------------------------------------------------------------
 
 
+def _remove_stale_temporaries(out: Path) -> None:
+    """Temporary files of a run's atomic writes cut short by a kill (never a finished file,
+    nor one ``develop`` does not write): of its outputs in ``out``, and of the developments
+    kept in ``out/.develop``."""
+    from socialpoint.develop.resume import PARTIAL_DIR
+    from socialpoint.io import temporary_of
+
+    ours = set(develop_outputs())
+    for tmp in [*out.glob(".*.tmp"), *(out / PARTIAL_DIR).glob(".*.tmp")]:
+        name = temporary_of(tmp.name)
+        kept = tmp.parent.name == PARTIAL_DIR and name is not None and name.endswith(".json")
+        if name is not None and (name in ours or kept) and tmp.is_file():
+            tmp.unlink(missing_ok=True)
+
+
 def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: bool = True,
                 echo: Callable[[str], None] = print, resume: bool = False,
                 workers: int = 1) -> dict[str, Any]:
@@ -539,6 +554,7 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
             (out / name).unlink()
         if stale:
             echo(f"{out}: removed {len(stale)} files of an earlier run ({', '.join(stale)})")
+    _remove_stale_temporaries(out)
 
     t0 = time.perf_counter()
     runs = [("main", cfg)]

@@ -69,6 +69,23 @@ def test_an_interrupted_run_resumes_to_the_same_files(tmp_path, monkeypatch):
     _same_outputs(out, whole)
 
 
+def test_a_resumed_run_removes_the_temporaries_a_kill_left_and_nothing_else(tmp_path, monkeypatch):
+    """A kill -9 during an atomic write left e.g. ``.requester.json.gu9nvreg.tmp`` (767 KB)
+    beside the finished files, and no later run removed it."""
+    out = tmp_path / "resumed"
+    monkeypatch.setattr(run_module, "develop_one", _Interrupt(2))
+    assert main(["develop", *SMALL, "--out", str(out)]) == 130
+    left = [out / ".requester.json.gu9nvreg.tmp", out / ".report.json.a1b2c3d4.tmp",
+            out / PARTIAL_DIR / ".control.json.zz99zz99.tmp"]
+    theirs = [out / ".notes.txt.a1b2c3d4.tmp", out / "mine.tmp"]      # not develop's: kept
+    for p in (*left, *theirs):
+        p.write_bytes(b"half")
+    monkeypatch.setattr(run_module, "develop_one", _Interrupt(None))
+    assert main(["develop", *SMALL, "--out", str(out), "--resume"]) == 0
+    assert not any(p.exists() for p in left)
+    assert all(p.exists() for p in theirs)
+
+
 def test_an_unfinished_run_is_not_written_over_nor_resumed_with_other_settings(
         tmp_path, monkeypatch, capsys):
     out = tmp_path / "run"
