@@ -1,9 +1,15 @@
-"""Shared fixtures: small cameras keep TinyRenderer cheap in tests."""
+"""Shared fixtures: small cameras keep TinyRenderer cheap in tests; a killed run's leftovers."""
 
 from __future__ import annotations
 
 import ast
+import contextlib
+import os
 import pathlib
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -71,3 +77,58 @@ def _absolute(path: pathlib.Path, level: int, module: str | None) -> str:
     parts = list(path.relative_to(pathlib.Path(__file__).resolve().parents[1]).with_suffix("").parts)
     base = parts[: len(parts) - level]
     return ".".join(base + ([module] if module else []))
+
+
+def _children(pid: int) -> list[int]:
+    """The live processes whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and _alive(int(stat.parent.name)):
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state not in ("Z", "X")           # (a zombie nobody reaps has exited)
+
+
+@pytest.fixture
+def killed_run_left():
+    """``left(argv, children=n)``: start ``socialpoint *argv``, wait until it has ``n`` live
+    child processes, kill it with SIGKILL, and return those of them still alive 30 s later
+    (then killed, so that no test leaves any behind)."""
+    if not pathlib.Path("/proc/self/stat").exists():
+        pytest.skip("reads /proc")
+
+    def left(argv: list[str], *, children: int) -> list[int]:
+        proc = subprocess.Popen([sys.executable, "-m", "socialpoint", *argv],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        kids: list[int] = []
+        try:
+            deadline = time.monotonic() + 120
+            while len(kids) < children and time.monotonic() < deadline:
+                time.sleep(0.5)
+                kids = _children(proc.pid)
+            assert len(kids) >= children, f"the run started {kids}, not {children} processes"
+            time.sleep(2.0)                                  # at work
+        finally:
+            proc.send_signal(signal.SIGKILL)
+            proc.wait(timeout=30)
+        deadline = time.monotonic() + 30
+        while any(_alive(k) for k in kids) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        alive = [k for k in kids if _alive(k)]
+        for k in alive:
+            with contextlib.suppress(OSError):
+                os.kill(k, signal.SIGKILL)
+        return alive
+
+    return left

@@ -4,6 +4,7 @@ agent files and pictures. ``socialpoint evaluate``: a saved robot on fresh episo
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -443,20 +444,26 @@ def develop_parallel(todo: Sequence[tuple[str, DevelopConfig]],
     :func:`_develop_job`'s arguments; tests)."""
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from multiprocessing.managers import SyncManager
 
     from socialpoint.develop import resume as partial
+    from socialpoint.processes import exit_with_parent
     from socialpoint.progress import Progress
 
     ctx = multiprocessing.get_context("spawn")
     failed: BaseException | None = None
-    with ctx.Manager() as manager:
+    manager = SyncManager(ctx=ctx)
+    manager.start(exit_with_parent, (os.getpid(),))     # (a killed run leaves no process)
+    with manager:
         shared, ready, ticks = manager.dict(), manager.Event(), manager.Queue()
         if "main" in outcomes:
             shared["requester"] = stage3_requester(outcomes["main"].training)
             ready.set()
         label = f"develop: {len(todo)} developments, {min(workers, len(todo))} at a time"
         with Progress(total=sum(c.steps for _, c in todo), label=label, enabled=progress) as bar, \
-                ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
+                ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx,
+                                    initializer=exit_with_parent,
+                                    initargs=(os.getpid(),)) as pool:
             # the run itself first: every control's evaluation waits for its training
             order = sorted(todo, key=lambda t: t[0] != "main")
             running = {pool.submit(job or _develop_job, lab, c, stages, str(out), shared,

@@ -22,6 +22,7 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from socialpoint.population.jobs import JobError, JobResult, JobSpec, run_job
+from socialpoint.processes import exit_with_parent
 
 BACKENDS = ("serial", "process", "ray")
 #: ``more(result)``: the jobs a finished job has made ready.
@@ -70,7 +71,8 @@ def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _noth
     ctx = multiprocessing.get_context("spawn")
     queue = deque(specs)
     failed: Exception | None = None
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent,
+                             initargs=(os.getpid(),)) as pool:   # (a killed run leaves none)
         running: set = set()
         while True:
             while failed is None and queue and len(running) < workers:

@@ -78,3 +78,15 @@ def test_a_stage_4_run_side_by_side_is_asked_by_the_same_requester(tmp_path):
     assert main(["develop", *args, "--workers", "2", "--out", str(tmp_path / "two")]) == 0
     assert (tmp_path / "serial" / "requester.json").is_file()
     _same_outputs(tmp_path / "two", tmp_path / "serial")
+
+
+
+@pytest.mark.slow
+def test_a_run_killed_with_sigkill_leaves_no_worker_behind(tmp_path, killed_run_left):
+    """The manager and both workers of a killed ``develop --workers 2`` lived on, finished
+    their developments and wrote them into the dead run's directory."""
+    left = killed_run_left(["develop", "--seed", "3", "--steps", "3000", "--eval-trials", "1",
+                            "--no-video", "--quiet", "--workers", "2",
+                            "--out", str(tmp_path / "r")], children=3)  # the manager, 2 workers
+    assert left == [], f"processes of the killed run still alive: {left}"
+    assert not (tmp_path / "r" / PARTIAL_DIR / "main.json").exists()   # nothing written after

@@ -272,3 +272,12 @@ def test_resume_removes_its_own_stale_temporaries_and_only_those(finished, tmp_p
         assert not (out / name).exists(), name
     for name in _FOREIGN_TEMPORARIES:
         assert (out / name).read_text() == "keep me?", name
+
+
+@pytest.mark.slow
+def test_a_process_run_killed_with_sigkill_leaves_no_worker_behind(tmp_path, killed_run_left):
+    """Its pool's workers lived on after the run was killed, developing into its directory."""
+    (tmp_path / "tiny.toml").write_text(tiny(3000))
+    left = killed_run_left(["run", str(tmp_path / "tiny.toml"), "--out", str(tmp_path / "r"),
+                            "--backend", "process", "--workers", "2", "--quiet"], children=2)
+    assert left == [], f"processes of the killed run still alive: {left}"
