@@ -13,7 +13,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2] / "socialpoint" / "population
 ALLOWED = ("socialpoint.develop", "socialpoint.agents", "socialpoint.io", "socialpoint.progress",
            "socialpoint.figures", "socialpoint.curriculum", "socialpoint.validation",
            "socialpoint.population", "socialpoint.seating", "socialpoint.vocabulary",
-           "socialpoint.development_figures")
+           "socialpoint.development_figures", "socialpoint.processes")
 
 
 def test_population_modules_import_only_the_allowed_parts():
