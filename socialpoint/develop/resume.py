@@ -8,11 +8,13 @@ included), its evaluation's figures, its training record and its stage checkpoin
 
 The kept files are written atomically and removed once the run's own files are written;
 a directory holding some is an unfinished run, which ``develop`` without ``--resume``
-refuses to write over.
+refuses to write over. Each holds the SHA-256 of its contents: a kept file changed since
+it was written (an edit, a damaged disk) is refused, naming it, instead of being taken.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from collections.abc import Mapping
@@ -22,12 +24,13 @@ from typing import Any
 from socialpoint.agents.agent_file import AgentFileError, restore_agent
 from socialpoint.develop.timeline import Timeline
 from socialpoint.develop.training import Checkpoint, DevelopConfig, TrainingResult
-from socialpoint.io import jsonable, write_json_atomic
+from socialpoint.io import json_default, jsonable, write_json_atomic
 
 #: The directory (in the output directory) that keeps the finished developments.
 PARTIAL_DIR = ".develop"
 _KIND = "socialpoint.develop_partial"
-_FORMAT = 1
+#: 2 added ``digest`` (a kept file of format 1 is taken unchecked).
+_FORMAT = 2
 
 
 class ResumeError(ValueError):
@@ -77,9 +80,18 @@ def keep(out: Path, label: str, outcome: Any) -> bool:
         "checkpoints": {str(s): {"memory": ck.memory, "agent": ck.agent}
                         for s, ck in sorted(training.snapshots.items())},
     }
+    doc = json.loads(json.dumps(doc, default=json_default))   # as it will read back
+    doc["digest"] = _digest(doc)
     (out / PARTIAL_DIR).mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / PARTIAL_DIR / f"{label}.json", doc)
     return True
+
+
+def _digest(doc: Mapping[str, Any]) -> str:
+    """SHA-256 of a kept document's contents (its ``digest`` aside), in canonical JSON."""
+    body = {k: v for k, v in doc.items() if k != "digest"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 def _same_robot(a: Mapping[str, Any], b: Mapping[str, Any] | None) -> bool:
@@ -105,8 +117,12 @@ def kept(out: Path, label: str, cfg: DevelopConfig) -> Any | None:
         doc = json.loads(path.read_bytes().decode("utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ResumeError(f"{path}: damaged ({exc}); remove it to run that development again") from None
-    if not isinstance(doc, Mapping) or doc.get("kind") != _KIND or doc.get("format") != _FORMAT:
+    if not isinstance(doc, Mapping) or doc.get("kind") != _KIND or doc.get("format") not in (
+            1, _FORMAT):
         raise ResumeError(f"{path}: not a kept development of this version")
+    if doc.get("format") == _FORMAT and doc.get("digest") != _digest(doc):
+        raise ResumeError(f"{path}: damaged (its contents have changed since it was written); "
+                          "remove it to run that development again")
     want = cfg.to_dict()
     if doc.get("config") != want:
         got = doc.get("config") if isinstance(doc.get("config"), Mapping) else {}

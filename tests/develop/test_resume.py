@@ -107,6 +107,33 @@ def test_an_unfinished_run_is_not_written_over_nor_resumed_with_other_settings(
     assert not (out / "report.json").exists()
 
 
+@pytest.mark.parametrize("edit", ["metrics", "timeline", "lifts", "student"])
+def test_a_kept_development_changed_since_it_was_written_is_refused(tmp_path, monkeypatch, capsys,
+                                                                   edit):
+    """Edits that still parse were tracebacks (a timeline row without its keys, a metric that
+    is not a number: after report.json was written), or silently taken (a bogus student)."""
+    out = tmp_path / "run"
+    monkeypatch.setattr(run_module, "develop_one", _Interrupt(2))
+    assert main(["develop", *SMALL, "--out", str(out)]) == 130
+    path = out / PARTIAL_DIR / "main.json"
+    doc = json.loads(path.read_text())
+    if edit == "metrics":
+        doc["metrics"]["reach_accuracy"] = "x"
+    elif edit == "timeline":
+        doc["timeline"][0] = {"step": 1}
+    elif edit == "lifts":
+        doc["lifts"] = [["vision", -1]]
+    else:
+        doc["student"] = "arm_9"
+    path.write_text(json.dumps(doc))
+    monkeypatch.setattr(run_module, "develop_one", _Interrupt(None))
+    capsys.readouterr()
+    assert main(["develop", *SMALL, "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(path) in err[0] and "changed since it was written" in err[0], err
+    assert not (out / "report.json").exists() and path.exists()
+
+
 def test_resume_with_nothing_kept_runs_everything(tmp_path, monkeypatch):
     count = _Interrupt(None)
     monkeypatch.setattr(run_module, "develop_one", count)
