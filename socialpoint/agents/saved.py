@@ -45,6 +45,7 @@ is saved as the robot itself, not as a reference to its file.
 
 from __future__ import annotations
 
+import contextvars
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -187,6 +188,11 @@ def check_seat(trained: PolicyContext, seat: PolicyContext, *, where: str) -> No
                          f"{list(seat.heard_words[1:])}")
 
 
+#: The agent files whose saved seats are being loaded, outermost first (a cycle is refused).
+_LOADING: contextvars.ContextVar[tuple[Path, ...]] = contextvars.ContextVar("saved_loading",
+                                                                             default=())
+
+
 def make_saved(*, context: PolicyContext, rng: np.random.Generator,
                params: Mapping[str, Any]) -> SavedRobot:
     """The ``"saved"`` policy factory. ``rng`` drives only the seat's noises (``answer_p``,
@@ -215,7 +221,16 @@ def make_saved(*, context: PolicyContext, rng: np.random.Generator,
     silent = flag("saved parameter 'silent'", params.get("silent", False))
     if names and silent:
         raise ValueError("saved parameters 'names' and 'silent' exclude each other, got both true")
-    saved = load_agent(path)                  # AgentFileError is a ValueError naming the file
+    chain = _LOADING.get()
+    here = Path(path).resolve()
+    if here in chain:                         # a saved seat that is (or leads back to) itself
+        raise ValueError(f"saved parameter 'agent_file' {str(path)!r} leads back to itself "
+                         f"(through {len(chain)} saved seat(s)): a robot cannot be its own seat")
+    token = _LOADING.set((*chain, here))
+    try:
+        saved = load_agent(path)              # AgentFileError is a ValueError naming the file
+    finally:
+        _LOADING.reset(token)
     check_seat(saved.context, context, where=str(path))
     return SavedRobot(policy=saved.policy, name=saved.name, params=saved.params,
                       agent_file=str(path), learn=learn, mode=mode, answer_p=answer_p,

@@ -234,3 +234,25 @@ def test_a_noise_free_seat_never_draws_and_noises_are_checked(agent_file):
         _seat(agent_file, answer_p=1.5)
     with pytest.raises(ValueError, match=r"overlook' must be a number in \[0, 1\], got -0.1"):
         _seat(agent_file, overlook=-0.1)
+
+
+def test_a_saved_seat_that_leads_back_to_itself_is_refused_in_one_short_line(tmp_path):
+    """A file whose saved seat was itself recursed until JSON gave up: a 15,392-character
+    error repeating the path ~100 times and ending in "damaged JSON (nested too deeply)"."""
+    ctx = PolicyContext(n_motor_fields=342, image_width=390, image_height=290, utterance_slots=2)
+    babbler = make_policy("random-babbler", context=ctx, rng=np.random.Generator(np.random.PCG64(0)),
+                          params={})
+    from socialpoint.agents.agent_file import agent_document, load_agent
+
+    doc = agent_document(babbler, name="random-babbler", params={}, context=ctx)
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text(json.dumps(dict(doc, policy="saved", params={"agent_file": str(a)})))
+    for path, seat in ((a, a), (b, a)):          # itself; another whose seat is itself
+        if path == b:
+            b.write_text(json.dumps(dict(doc, policy="saved", params={"agent_file": str(seat)})))
+        with pytest.raises(AgentFileError, match="leads back to itself") as err:
+            load_agent(path)
+        assert len(str(err.value)) < 400, str(err.value)
+    # a chain that ends is taken: b's seat is a robot of its own
+    a.write_text(json.dumps(doc))
+    assert load_agent(b).name == "saved"
