@@ -1374,6 +1374,7 @@ class DevelopmentalAgent(SocialValues):
         problem = parts_problem(state, sorted(_STATE_KEYS), "a developmental robot's state")
         if problem:
             raise ValueError(problem)
+        _check_shapes(state)
         n_land, land_sq = _landings_from(state.get("landings", {"n": 0, "sq": [0.0, 0.0, 0.0]}))
         memory = memory_from_dict(state["memory"])
         memory.set_pending_generalisation(state["memory_pending"])
@@ -1516,6 +1517,37 @@ _STATE_KEYS = frozenset({
     "runs_since_lift", "effector_samples", "joints", "landings", "motor_vision_map",
     "map_order", "motor_places", "target_fields", "approaches", "body_reckoned", "plane_pool",
     "rng", "voice", "watched"})
+
+
+#: The shape of the state's parts that are read by unpacking: a list of rows of that many
+#: items (an int), a list of integers ("ints"), or an object ("object").
+_STATE_SHAPES: dict[str, int | str] = {
+    "motor_vision_map": 3, "joints": 2, "effector_samples": 3, "motor_places": 3,
+    "map_order": "ints", "runs_since_lift": "ints", "target_fields": "object",
+    "approaches": "object", "plane_pool": "object", "watched": "object"}
+
+
+def _check_shapes(state: Mapping[str, Any]) -> None:
+    """Each part of :data:`_STATE_SHAPES` that ``state`` has is of its shape.
+
+    Raises:
+        ValueError: Naming the part, its shape and the first item that is not.
+    """
+    for name, shape in _STATE_SHAPES.items():
+        if name not in state:
+            continue
+        value = state[name]
+        if shape == "object":
+            if not isinstance(value, Mapping):
+                raise ValueError(f"{name} must be an object, got {value!r:.60}")
+            continue
+        if isinstance(value, str | bytes | Mapping) or not isinstance(value, list | tuple):
+            raise ValueError(f"{name} must be a list, got {value!r:.60}")
+        for i, item in enumerate(value):
+            if shape == "ints":
+                integer(f"{name}[{i}]", item)
+            elif not isinstance(item, list | tuple) or len(item) != shape:
+                raise ValueError(f"{name}[{i}] must be a row of {shape} items, got {item!r:.60}")
 
 
 def _landings_from(landings: Any) -> tuple[int, np.ndarray]:

@@ -129,6 +129,8 @@ class PolicyContext:
         if self.words is not None:
             if isinstance(self.words, str | bytes):
                 raise ValueError(f"words must be a sequence of words, got the string {self.words!r}")
+            if not isinstance(self.words, list | tuple):
+                raise ValueError(f"words must be a sequence of words, got {self.words!r:.60}")
             words = tuple(self.words)
             if (len(words) < 2 or words[0] != DEFAULT_WORDS[0]
                     or not all(isinstance(w, str) and w for w in words)

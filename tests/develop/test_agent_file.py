@@ -416,6 +416,10 @@ def _set(state: dict, path: tuple, value) -> dict:
     (("staging", "bogus"), 1, "'bogus' is not a part of a saved staging"),
     (("memory", "bogus"), 1, "'bogus' is not a part of a saved memory"),
     (("rng", "bogus"), 1, "'bogus' is not a part of a saved PCG64 generator state"),
+    (("target_fields",), [], "target_fields must be an object"),     # (were Python's words)
+    (("map_order",), ["x"], "map_order[0] must be an integer"),
+    (("motor_vision_map",), [[1, 2]], "motor_vision_map[0] must be a row of 3 items"),
+    (("joints",), 5, "joints must be a list"),
     (("rng", "uinteger"), -1, "damaged generator state: a number out of range"),
     (("rng", "state", "state"), 2**200, "damaged generator state: a number out of range"),
 ])
@@ -441,6 +445,7 @@ def test_a_state_with_a_value_that_is_not_finite_or_an_unknown_part_is_refused_b
     ("image_width", "abc"), ("image_height", 1.5), ("image_width", True), ("n_motor_fields", 0),
     ("utterance_slots", -1), ("image_height", 100_000), ("agent_id", 3),
     ("n_motor_fields", 10**12), ("utterance_slots", 10**9),     # (were a MemoryError)
+    ("words", 5),
 ])
 def test_a_context_field_of_the_wrong_type_is_refused_naming_it(outcome, tmp_path, field, value):
     """context.image_width = "abc" gave "unsupported operand type(s) for /" once the robot
