@@ -458,8 +458,9 @@ def build_parser() -> argparse.ArgumentParser:
                  "DIR/report.json, DIR/agent.json and DIR/agent_control.json (the whole trained "
                  "robots, for `socialpoint evaluate`; stage 7 also DIR/agent_control_2.json, words "
                  "shuffled), DIR/memory.json, DIR/memory_control.json (stage 7 also "
-                 "DIR/memory_control_2.json), DIR/requester.json (stages 4+: the stage-3 robot "
-                 "that asked in giving_success_robot_requester), "
+                 "DIR/memory_control_2.json), DIR/requester.json (stages 4+, once the robot "
+                 "passed stage 3: the stage-3 robot that asked in "
+                 "giving_success_robot_requester), "
                  "DIR/schema_growth.png (Fig. 3), DIR/teaching.png, DIR/presence.png (with "
                  "--presence), DIR/visual_fields.png (Fig. 4), "
                  "DIR/schemas.txt (paper §V tables), DIR/episodes.gif.")

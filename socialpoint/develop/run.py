@@ -725,6 +725,11 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
     if _measured_to(cfg, meta) < needed:
         raise ValueError(f"{what} needs a robot developed to stage {needed}, or a control "
                          f"measured on it; this one was developed to stage {cfg.stages}")
+    reached = stage_of(saved.policy)       # (a control is held back a stage: it is asked too)
+    if meta.get("measure_stages") is None and reached < needed - 1:
+        raise ValueError(f"{what} needs a robot that reached stage {needed - 1} or more; this "
+                         f"one's run went to stage {cfg.stages} but its robot reached stage "
+                         f"{reached} (train it longer)")
     asker = None
     if requester is not None:
         if words:

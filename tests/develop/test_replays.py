@@ -4,6 +4,8 @@ reset, the first action is the one asked for, and a better first action shows in
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -201,7 +203,17 @@ def test_a_robot_below_the_stage_of_its_requests_is_refused_naming_its_stage(tmp
         assert len(err) == 1 and needle in err[0] and str(agent) in err[0], err
         assert f"this one was developed to stage {stages}" in err[0]
         assert not out.exists()
-    out = tmp_path / "r4"                                     # stage 4, asked by pointing: runs
-    assert main(["replay", "--agent", str(tmp_path / "s4" / "agent.json"), "--trials", "1",
-                 "--quiet", "--out", str(out)]) == 0
+    # a stage-4 run whose robot, after 6 steps, is still babbling (it replayed 0 candidates)
+    agent = tmp_path / "s4" / "agent.json"
+    assert main(["replay", "--agent", str(agent), "--trials", "1", "--quiet", "--out",
+                 str(tmp_path / "r4")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "needs a robot that reached stage 3 or more" in err[0], err
+    assert "its robot reached stage 1" in err[0] and not (tmp_path / "r4").exists()
+    out = tmp_path / "r4c"             # the control of a stage-4 run, measured on it: runs
+    control = json.loads((tmp_path / "s4" / "agent_control.json").read_text())
+    control["meta"]["measure_stages"] = 4
+    (tmp_path / "ctl.json").write_text(json.dumps(control))
+    assert main(["replay", "--agent", str(tmp_path / "ctl.json"), "--trials", "1", "--quiet",
+                 "--out", str(out)]) == 0
     assert (out / "replay.json").is_file()
