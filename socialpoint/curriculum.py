@@ -302,6 +302,9 @@ def check_held(held: Any, stages: int) -> tuple[str, ...]:
             or not all(isinstance(c, str) for c in held):
         raise ValueError(f"held must be a list of constraint names, got {held!r}")
     lifted = LIFT_ORDER[:stages - 1]
+    twice = next((c for i, c in enumerate(held) if c in held[:i]), None)
+    if twice is not None:
+        raise ValueError(f"held: {twice!r} is named twice")
     for c in held:
         if c not in lifted:
             raise ValueError(f"held: {c!r} is not lifted by stages 2-{stages} (they lift "

@@ -50,6 +50,9 @@ WORLD_PROFILES = ("ideal", "realistic")
 #: holds equal).
 ARM_SPEED = 2.0
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+#: Longest name of an experiment, condition or teacher: each names a directory or file of
+#: the run (``memories/<condition>/...``), well inside a file system's 255 bytes.
+MAX_NAME = 64
 
 
 class ExperimentError(ValueError):
@@ -355,6 +358,9 @@ class _Checker:
             raise self.fail(path, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
         if name and not _NAME.fullmatch(value):
             raise self.fail(path, f"{value!r} is not a name (letters, digits, '_', '-', '.')")
+        if name and len(value) > MAX_NAME:    # (it names files and directories of the run)
+            raise self.fail(path, f"a name is at most {MAX_NAME} characters, got "
+                                  f"{len(value)}: {value[:20]!r}...")
         return value
 
     def bool_(self, value: Any, path: str) -> bool:
@@ -653,6 +659,10 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         cname = ck.str_(c["name"], f"{p}.name", name=True)
         if any(x.name == cname for x in conditions):
             raise ck.fail(f"{p}.name", f"condition {cname!r} is defined twice")
+        alike = next((x.name for x in conditions if x.name.lower() == cname.lower()), None)
+        if alike is not None:              # (their memories/ folders would be one on some disks)
+            raise ck.fail(f"{p}.name", f"condition {cname!r} differs from {alike!r} only in "
+                                       "case")
         taught_by = noise = None
         if "taught_by" in c:
             taught_by = ck.str_(c["taught_by"], f"{p}.taught_by")
@@ -835,6 +845,8 @@ def loads_experiment(text: str, *, where: str = "<experiment>", reading: bool = 
         raise ExperimentError(f"{where}: not valid TOML: {exc}") from None
     except RecursionError:
         raise ExperimentError(f"{where}: not valid TOML (nested too deeply)") from None
+    except ValueError as exc:      # e.g. an integer of more digits than Python converts
+        raise ExperimentError(f"{where}: not valid TOML: {str(exc).splitlines()[0]}") from None
     return parse_experiment(data, where=where, source=text, reading=reading)
 
 

@@ -37,6 +37,12 @@ BROKEN = {
     "not_toml": ('name = "x"\nseeds = [0,\n', "not valid TOML"),
     "nested_too_deeply": ("x = " + "[" * 200_000, "nested too deeply"),
     "name_with_a_newline": (GOOD.replace('name = "a"', 'name = "a\\n"'), "is not a name"),
+    "an_integer_of_5000_digits": (GOOD.replace("steps = 100", "steps = 1" + "0" * 5000),
+                                  "not valid TOML: Exceeds the limit"),     # (was a traceback)
+    "a_condition_name_too_long_for_a_file": (GOOD.replace('name = "a"', f'name = "{"c" * 300}"'),
+                                             "conditions[0].name: a name is at most 64"),
+    "names_that_differ_only_in_case": (GOOD.replace('name = "b"', 'name = "A"'),
+                                       "condition 'A' differs from 'a' only in case"),
     "robot_teacher_for_a_full_table": (
         GOOD.replace("steps = 100", "steps = 100\n[table]\n" + "[[table.robots]]\n" * 4)
         .replace('name = "b"\nteacher = "never"', 'name = "b"\ntaught_by = "a"'),
@@ -207,6 +213,7 @@ def test_giving_pairs_others_lifted_with_others_never_lifted():
     ('["hearing"]', "conditions[1].held: 'hearing' is not lifted by stages 2-4"),
     ('"others"', "conditions[1].held: must be a list of constraint names, got 'others'"),
     ('["objects"]', "conditions[1].held: 'objects' cannot be held"),
+    ('["others", "others"]', "conditions[1].held: 'others' is named twice"),
     ('["others"]\npolicy = "reaching-learner"',
      "conditions[1].held: only a developmental student has constraints to hold"),
 ])
