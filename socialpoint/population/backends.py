@@ -71,8 +71,9 @@ def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _noth
     ctx = multiprocessing.get_context("spawn")
     queue = deque(specs)
     failed: Exception | None = None
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent,
-                             initargs=(os.getpid(),)) as pool:   # (a killed run leaves none)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent,
+                               initargs=(os.getpid(),))      # (a killed run leaves none)
+    try:
         running: set = set()
         while True:
             while failed is None and queue and len(running) < workers:
@@ -89,8 +90,27 @@ def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _noth
                 yield res
                 if failed is None:
                     queue.extend(more(res))
+    except BaseException:
+        # interrupted (Ctrl-C, SIGINT to this process alone, the caller gone): the jobs
+        # running are stopped now, not waited for and then dropped
+        _stop_workers(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     if failed is not None:
         raise failed
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate a pool's worker processes (its jobs are lost: the runner has not stored
+    them, so a resumed run makes them again)."""
+    stop = getattr(pool, "terminate_workers", None)     # (Python 3.14's own)
+    if stop is not None:
+        stop()
+        return
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        if proc.is_alive():
+            proc.terminate()
 
 
 def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = None,

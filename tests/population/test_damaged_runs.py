@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -281,3 +282,24 @@ def test_a_process_run_killed_with_sigkill_leaves_no_worker_behind(tmp_path, kil
     left = killed_run_left(["run", str(tmp_path / "tiny.toml"), "--out", str(tmp_path / "r"),
                             "--backend", "process", "--workers", "2", "--quiet"], children=2)
     assert left == [], f"processes of the killed run still alive: {left}"
+
+
+@pytest.mark.slow
+def test_a_process_run_interrupted_alone_stops_its_jobs_at_once(tmp_path):
+    """SIGINT to the run alone (``kill -INT``, a supervisor) waited for the running jobs to
+    finish and then dropped them (62 s for jobs of 3,000 steps, nothing stored)."""
+    (tmp_path / "tiny.toml").write_text(tiny(20000))
+    proc = subprocess.Popen([sys.executable, "-m", "socialpoint", "run", str(tmp_path / "tiny.toml"),
+                             "--out", str(tmp_path / "r"), "--backend", "process", "--workers", "2",
+                             "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not (tmp_path / "r" / "README.txt").exists() and time.monotonic() < deadline:
+            time.sleep(0.5)
+        time.sleep(5.0)                                  # the workers are developing
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(timeout=90)                       # (jobs of 20,000 steps take minutes)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert rc == 130, proc.stderr.read()
