@@ -6,7 +6,7 @@
 
     run = load_run("runs/default")
     run.final()                         # one row per job and robot, a column per final metric
-    run.series("pointing_rate_far_play")  # condition, seed, step, value
+    run.series("pointing_rate_far_play")  # condition, teacher, seed, agent, policy, stage, step, value
     run.plot_conditions()               # matplotlib Figure: Fig. 3 per condition + pointing
     run.memory("helpful/seed-0")        # the student's SchemaMemory at the end of its last stage
     run.agent("helpful/seed-0").policy  # the whole trained robot, from its agent file
@@ -141,7 +141,8 @@ class Run:
 
     def series(self, metric: str, *, agent: str | None = "arm_0") -> pd.DataFrame:
         """A training-time series (``schemas``, ``visual_fields``, ``pointing_rate_far_play``,
-        ``touch_rate_play``, ``help_rate_play``): condition, seed, agent, stage, step, value."""
+        ``touch_rate_play``, ``help_rate_play``): :data:`SERIES_COLUMNS` (condition, teacher,
+        seed, agent, policy, stage, step, value)."""
         self._check_metric(metric)
         df = self.metrics(metric, agent=agent)
         df = df[df["step"] < self.experiment.steps]
