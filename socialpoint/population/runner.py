@@ -104,12 +104,13 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
     # leaves no run directory behind
     with connected(backend, workers=workers, address=address):
         out.mkdir(parents=True, exist_ok=True)
-        with _exclusive(out), Store(out / FILENAME) as store:
+        db = out / FILENAME
+        if _has_results(out) and (not db.is_file() or db.stat().st_size == 0):
+            raise StoreError(_untrusted(out))      # (refused before opening it would write it)
+        with _exclusive(out), Store(db) as store:
             ours = bool(store.meta())          # the directory held a run's store before this call
             if not ours and _has_results(out):
-                raise StoreError(f"{out / FILENAME} holds no experiment although {out} holds a run's "
-                                 "files (an emptied or truncated store); it cannot be trusted — remove "
-                                 "the run directory or choose another --out")
+                raise StoreError(_untrusted(out))
             store.claim(name=exp.name, digest=exp.digest, source=exp.source)
             done = store.done_jobs()
             if done and not resume:
@@ -255,6 +256,13 @@ def write_checkpoints(out: Path, res: JobResult) -> list[FileRecord]:
         write_bytes_atomic(path, data)
         records.append(FileRecord.of(str(path.relative_to(out)), data))
     return records
+
+
+def _untrusted(out: Path) -> str:
+    """Why a run directory whose results have lost their store is refused."""
+    return (f"{out / FILENAME} holds no experiment although {out} holds a run's files (an "
+            "emptied or truncated store); it cannot be trusted — remove the run directory or "
+            "choose another --out")
 
 
 def _has_results(out: Path) -> bool:

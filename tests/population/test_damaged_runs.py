@@ -101,6 +101,10 @@ def test_a_damaged_store_is_refused_with_one_line(finished, tmp_path, damage, ca
     with pytest.raises(RunError, match=str(db)):
         load_run(out)
     _one_line_exit_2(["run", str(toml), "--out", str(out), "--resume", "--quiet"], str(db), capsys)
+    if damage == "empty":          # the refusal left it as it was (it wrote an empty store)
+        assert db.stat().st_size == 0
+        with pytest.raises(RunError, match="empty results store"):
+            load_run(out)
     with pytest.raises(StoreError, match=str(db)) if damage != "empty" else _nothing():
         Store(db).close()
 
