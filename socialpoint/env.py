@@ -432,12 +432,11 @@ class SocialPointEnv(ParallelEnv):
             gymnasium.logger.warn(f"reset() ignores unknown options {sorted(options)}")
         # every argument checked before the seed tree moves: a refused reset changes nothing
         self.world.check_episode(human=human, layout=layout)
-        before = self._root
+        before = None if self._root is None else _copy_of(self._root)   # (spawning moves it)
         if seed is not None:
             self._root = np.random.SeedSequence(int(seed))
         elif self._root is None:
             self._root = np.random.SeedSequence()
-        kept = _copy_of(self._root)
         (episode,) = self._root.spawn(1)
         self.agents = []                         # until the new episode is built
         try:
@@ -445,7 +444,7 @@ class SocialPointEnv(ParallelEnv):
         except NoSpotError:
             # no spot for a placed object: the episode is gone, but the seed tree is as it
             # was, so the next reset is the one this would have been
-            self._root = before if seed is not None else kept
+            self._root = before
             raise
         self.agents = list(self.possible_agents)
         self._closed = False

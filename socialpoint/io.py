@@ -12,7 +12,7 @@ import json
 import os
 import re
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -38,6 +38,16 @@ def temporary_of(filename: str) -> str | None:
     name, no directory), or None if ``filename`` is not such a temporary."""
     match = _TEMPORARY.fullmatch(filename)
     return match["name"] if match else None
+
+
+def remove_temporaries(found: Iterable[Path], written_here: Callable[[str], Any]) -> None:
+    """Remove each of ``found`` that is the temporary of an atomic write cut short (by a
+    kill) of a file ``written_here(name)`` says is one's own: never a finished file, nor
+    the temporary of a file someone else writes."""
+    for tmp in found:
+        name = temporary_of(tmp.name)
+        if name is not None and written_here(name) and tmp.is_file():
+            tmp.unlink(missing_ok=True)
 
 
 @contextlib.contextmanager

@@ -292,7 +292,8 @@ def saved_run(saved: SavedAgent, *, to: str = "evaluate") -> tuple[DevelopConfig
 
 
 def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
-                   requester: Any = None) -> dict[str, Any]:
+                   requester: Any = None, run: tuple[DevelopConfig, str] | None = None
+                   ) -> dict[str, Any]:
     """Evaluate a saved robot on fresh episodes (no training) at the table it was trained at,
     with the evaluation seeded by ``seed``: the same keys as ``develop``'s report for the
     robot. With the seed its development used, the figures are ``develop``'s exactly.
@@ -300,13 +301,15 @@ def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
     Training-record measures (behaviour during play, stage lifts) cannot be re-measured
     from a saved robot; they are copied from the agent file under ``trained``. ``requester``
     (an agent document or a policy) requests by pointing in
-    ``giving_success_robot_requester``; None: that measure is None.
+    ``giving_success_robot_requester``; None: that measure is None. ``run``: what
+    :func:`saved_run` said of it, if asked already (default: asked now).
 
     Raises:
-        ValueError: The agent file holds no development run to evaluate at.
+        ValueError: The agent file holds no development run to evaluate at, or one that
+            is not the robot's (:func:`saved_run`).
     """
     meta = saved.meta
-    cfg, agent = saved_run(saved)
+    cfg, agent = saved_run(saved) if run is None else run
     cfg = replace(cfg, seed=seed, eval_trials=trials or cfg.eval_trials)
     stages = meta.get("measure_stages")
     _measured_to(cfg, meta)                     # checks it
@@ -522,14 +525,10 @@ def _remove_stale_temporaries(out: Path) -> None:
     nor one ``develop`` does not write): of its outputs in ``out``, and of the developments
     kept in ``out/.develop``."""
     from socialpoint.develop.resume import PARTIAL_DIR
-    from socialpoint.io import temporary_of
+    from socialpoint.io import remove_temporaries
 
-    ours = set(develop_outputs())
-    for tmp in [*out.glob(".*.tmp"), *(out / PARTIAL_DIR).glob(".*.tmp")]:
-        name = temporary_of(tmp.name)
-        kept = tmp.parent.name == PARTIAL_DIR and name is not None and name.endswith(".json")
-        if name is not None and (name in ours or kept) and tmp.is_file():
-            tmp.unlink(missing_ok=True)
+    remove_temporaries(out.glob(".*.tmp"), set(develop_outputs()).__contains__)
+    remove_temporaries((out / PARTIAL_DIR).glob(".*.tmp"), lambda name: name.endswith(".json"))
 
 
 def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: bool = True,
@@ -782,7 +781,7 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
         _seat_requester(asker, requester, cfg, agent)   # before any measure runs
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()
-    report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker)
+    report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker, run=(cfg, agent))
     report["agent_file"] = str(path)
     if requester is not None:
         report["requester_file"] = str(requester)

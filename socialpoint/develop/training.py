@@ -360,7 +360,13 @@ class DevelopConfig:
         integer("stages", self.stages, lo=1, hi=LAST_STAGE)
         if not isinstance(self.agent, DevelopmentalConfig):
             raise TypeError(f"agent must be a DevelopmentalConfig, got {self.agent!r}")
+        if self.seating is not None and not (isinstance(self.seating, tuple) and all(
+                isinstance(i, int | np.integer) and not isinstance(i, bool) for i in self.seating)):
+            raise ValueError(f"seating must be a tuple of seat indices, got {self.seating!r}")
         if self.policies is not None:
+            if not isinstance(self.policies, tuple):
+                raise ValueError(f"policies must be a tuple of (policy name, params), got "
+                                 f"{self.policies!r}")
             if len(self.policies) != self.robots:
                 raise ValueError(f"policies must name one (policy, params) per robot seat "
                                  f"({self.robots}), got {len(self.policies)}")
@@ -538,17 +544,11 @@ class DevelopConfig:
                 agent = {**_AGENT_LATER_DEFAULTS, **agent}
             d["agent"] = developmental_config(agent)
         for key in ("camera", "seating", "held"):
-            if d.get(key) is not None:
-                if isinstance(d[key], str | bytes) or not isinstance(d[key], list | tuple):
-                    raise TypeError(f"{key} must be a list, got {d[key]!r}")
+            if isinstance(d.get(key), list):      # (anything else: __post_init__ names it)
                 d[key] = tuple(d[key])
-        if d.get("policies") is not None:
-            seats = d["policies"]
-            if not isinstance(seats, list | tuple) or not all(
-                    isinstance(p, list | tuple) and len(p) == 2 and isinstance(p[1], Mapping)
-                    for p in seats):
-                raise TypeError(f"policies must be a list of [policy name, params], got {seats!r}")
-            d["policies"] = tuple((n, dict(p)) for n, p in seats)
+        if isinstance(d.get("policies"), list):
+            d["policies"] = tuple((p[0], dict(p[1])) if isinstance(p, list | tuple) and len(p) == 2
+                                  and isinstance(p[1], Mapping) else p for p in d["policies"])
         if "other_humans" in d:
             if not isinstance(d["other_humans"], list | tuple) or not all(
                     isinstance(h, Mapping) for h in d["other_humans"]):

@@ -44,7 +44,7 @@ import networkx as nx
 
 from socialpoint.io import (
     json_default,
-    temporary_of,
+    remove_temporaries,
     write_bytes_atomic,
     write_json_atomic,
     write_text_atomic,
@@ -102,67 +102,63 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
     say = echo or (lambda _m: None)
     # the backend starts (Ray connects) before anything is written: one that cannot start
     # leaves no run directory behind
-    with connected(backend, workers=workers, address=address):
-        out.mkdir(parents=True, exist_ok=True)
-        db = out / FILENAME
-        if _has_results(out) and (not db.is_file() or db.stat().st_size == 0):
-            raise StoreError(_untrusted(out))      # (refused before opening it would write it)
-        with _exclusive(out), Store(db) as store:
-            ours = bool(store.meta())          # the directory held a run's store before this call
-            if not ours and _has_results(out):
-                raise StoreError(_untrusted(out))
-            store.claim(name=exp.name, digest=exp.digest, source=exp.source)
-            done = store.done_jobs()
-            if done and not resume:
-                raise StoreError(f"{out} already holds {len(done)} finished job(s) of this experiment; "
-                                 "pass --resume to finish it, or choose another --out")
-            for job, problem in sorted(store.damaged_jobs(out).items()):
-                say(f"{job}: {problem}; running it again")
-                store.forget_job(job)
-                done.discard(job)
-            if ours:                           # (claim checked that it is this experiment's)
-                _remove_stale_temporaries(out)
-            write_text_atomic(out / "experiment.toml", exp.source)
-            write_text_atomic(out / "README.txt", run_readme(exp, command, out))
-            todo = [s for s in specs if s.job_id not in done]
-            say(f"{exp.name}: {len(specs)} jobs ({len(exp.conditions)} conditions x "
-                f"{len(exp.seeds)} seeds), {len(done)} already done, {len(todo)} to run on {backend}")
-            write_bytes_atomic(out / LINEAGE_FILE, lineage_graphml(specs))
-            steps = sum(s.develop.steps for s in todo)
-            with Progress(total=max(1, steps), label=f"run {exp.name}",
-                          enabled=progress and bool(todo)) as bar:
-                per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
-                # a job starts as soon as the jobs it reads have been stored: the job whose
-                # student teaches it, and the first job of its lineage (whose answers its drift is
-                # measured against; on a resume that one may be running again)
-                stored = set(done)
+    with connected(backend, workers=workers, address=address), \
+            _exclusive(_made(out)), Store(_trusted_store(out)) as store:
+        ours = bool(store.meta())          # the directory held a run's store before this call
+        if not ours and _has_results(out):
+            raise StoreError(_untrusted(out))
+        store.claim(name=exp.name, digest=exp.digest, source=exp.source)
+        done = store.done_jobs()
+        if done and not resume:
+            raise StoreError(f"{out} already holds {len(done)} finished job(s) of this experiment; "
+                             "pass --resume to finish it, or choose another --out")
+        for job, problem in sorted(store.damaged_jobs(out).items()):
+            say(f"{job}: {problem}; running it again")
+            store.forget_job(job)
+            done.discard(job)
+        if ours:                           # (claim checked that it is this experiment's)
+            _remove_stale_temporaries(out)
+        write_text_atomic(out / "experiment.toml", exp.source)
+        write_text_atomic(out / "README.txt", run_readme(exp, command, out))
+        todo = [s for s in specs if s.job_id not in done]
+        say(f"{exp.name}: {len(specs)} jobs ({len(exp.conditions)} conditions x "
+            f"{len(exp.seeds)} seeds), {len(done)} already done, {len(todo)} to run on {backend}")
+        write_bytes_atomic(out / LINEAGE_FILE, lineage_graphml(specs))
+        steps = sum(s.develop.steps for s in todo)
+        with Progress(total=max(1, steps), label=f"run {exp.name}",
+                      enabled=progress and bool(todo)) as bar:
+            per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
+            # a job starts as soon as the jobs it reads have been stored: the job whose
+            # student teaches it, and the first job of its lineage (whose answers its drift is
+            # measured against; on a resume that one may be running again)
+            stored = set(done)
 
-                def needs(s: JobSpec) -> set[str]:
-                    return {j for j in (s.teacher_job, s.root_job) if j is not None and j != s.job_id}
+            def needs(s: JobSpec) -> set[str]:
+                return {j for j in (s.teacher_job, s.root_job) if j is not None and j != s.job_id}
 
-                waiting = [s for s in todo if needs(s) - stored]
-                def seated(s: JobSpec) -> JobSpec:
-                    if s.teacher_job is None:
-                        return s
-                    path = teacher_file(out, s.teacher_job)
-                    return with_teacher_file(s, str(path.resolve()), str(path.relative_to(out)))
+            waiting = [s for s in todo if needs(s) - stored]
+            def seated(s: JobSpec) -> JobSpec:
+                if s.teacher_job is None:
+                    return s
+                path = teacher_file(out, s.teacher_job)
+                return with_teacher_file(s, str(path.resolve()), str(path.relative_to(out)))
 
-                ready = [seated(s) for s in todo if s not in waiting]
+            ready = [seated(s) for s in todo if s not in waiting]
 
-                def released(res: JobResult) -> list[JobSpec]:
-                    stored.add(res.spec.job_id)
-                    now = [s for s in waiting if not needs(s) - stored]
-                    for s in now:
-                        waiting.remove(s)
-                    return [seated(s) for s in now]
+            def released(res: JobResult) -> list[JobSpec]:
+                stored.add(res.spec.job_id)
+                now = [s for s in waiting if not needs(s) - stored]
+                for s in now:
+                    waiting.remove(s)
+                return [seated(s) for s in now]
 
-                for res in execute(ready, backend=backend, workers=workers, address=address,
-                                   on_step=per_step, more=released):
-                    res.metrics.extend(drift_metrics(res, store))
-                    store.write_job(res, backend=backend, files=write_checkpoints(out, res))
-                    if per_step is None:
-                        bar.update(res.spec.develop.steps, note=res.spec.job_id)
-            write_outputs(out)
+            for res in execute(ready, backend=backend, workers=workers, address=address,
+                               on_step=per_step, more=released):
+                res.metrics.extend(drift_metrics(res, store))
+                store.write_job(res, backend=backend, files=write_checkpoints(out, res))
+                if per_step is None:
+                    bar.update(res.spec.develop.steps, note=res.spec.job_id)
+        write_outputs(out)
     return RunSummary(out=out, jobs=len(specs), skipped=len(done), ran=len(todo),
                       wall_seconds=time.perf_counter() - t0)
 
@@ -265,6 +261,25 @@ def _untrusted(out: Path) -> str:
             "choose another --out")
 
 
+def _made(out: Path) -> Path:
+    """``out``, made if it is not there yet."""
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _trusted_store(out: Path) -> Path:
+    """The store of ``out``, refused while a run's results have lost it (emptied or gone)
+    before opening it would write it.
+
+    Raises:
+        StoreError: ``out`` holds results but no store, or an empty one.
+    """
+    db = out / FILENAME
+    if _has_results(out) and (not db.is_file() or db.stat().st_size == 0):
+        raise StoreError(_untrusted(out))
+    return db
+
+
 def _has_results(out: Path) -> bool:
     memories = out / "memories"
     return memories.is_dir() and any(memories.iterdir())
@@ -341,14 +356,9 @@ def _remove_stale_temporaries(out: Path) -> None:
     """Temporary files of this run's atomic writes cut short by a kill (never a finished
     file, nor a file the run does not write): at the top of ``out``, in ``plots/`` and under
     ``memories/``."""
-    places = [(out.glob(".*.tmp"), _TOP_FILES.__contains__),
-              ((out / "plots").glob(".*.tmp"), _PLOT_FILE.fullmatch),
-              ((out / "memories").rglob(".*.tmp"), _MEMORY_FILE.fullmatch)]
-    for temporaries, written_here in places:
-        for tmp in temporaries:
-            name = temporary_of(tmp.name)
-            if name is not None and written_here(name) and tmp.is_file():
-                tmp.unlink(missing_ok=True)
+    remove_temporaries(out.glob(".*.tmp"), _TOP_FILES.__contains__)
+    remove_temporaries((out / "plots").glob(".*.tmp"), _PLOT_FILE.fullmatch)
+    remove_temporaries((out / "memories").rglob(".*.tmp"), _MEMORY_FILE.fullmatch)
 
 
 def write_outputs(out: str | Path) -> None:

@@ -230,8 +230,9 @@ def test_evaluate_with_a_requester_that_cannot_be_loaded_exits_2_naming_it(outco
     ({"develop": []}, "meta.develop must be a development config"),
     ({"develop": "x"}, "meta.develop must be a development config"),
     ({"develop": {"stages": "4"}}, "meta.develop: stages must be an integer"),
-    ({"develop": {"camera": 5}}, "meta.develop: camera must be a list"),
-    ({"develop": {"policies": [1]}}, "meta.develop: policies must be a list of [policy name"),
+    ({"develop": {"camera": 5}}, "meta.develop: camera must be (width, height), got 5"),
+    ({"develop": {"policies": [1]}}, "meta.develop: policies[0] must be (policy name, params)"),
+    ({"develop": {"seating": 5}}, "meta.develop: seating must be a tuple of seat indices"),
     ({"develop": {"camera": [390, 290]}},            # the file's own robot sees 780 x 580
      "the table of its run (meta.develop): the robot was trained with image_width = 780"),
     ({"training": "ab"}, "meta.training must be an object"),
