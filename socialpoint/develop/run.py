@@ -442,21 +442,21 @@ def develop_parallel(todo: Sequence[tuple[str, DevelopConfig]],
     after the other. A control's evaluation waits for the run's training, whose stage-3
     robot asks it in ``giving_success_robot_requester`` (a run already in ``outcomes``
     has it at once). If one fails, the others finish and are kept (``--resume`` takes them),
-    then its error is raised. Returns the run's stage-3 requester (:func:`stage3_requester`,
+    then its error is raised; interrupted, it stops them at once (their workers ignore
+    SIGINT: the run decides). Returns the run's stage-3 requester (:func:`stage3_requester`,
     made once). ``job``: what a worker runs for a development (a module-level function with
     :func:`_develop_job`'s arguments; tests)."""
     import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import ProcessPoolExecutor
     from multiprocessing.managers import SyncManager
 
-    from socialpoint.develop import resume as partial
-    from socialpoint.processes import exit_with_parent
+    from socialpoint.processes import spawning, start_worker, stop_workers
     from socialpoint.progress import Progress
 
     ctx = multiprocessing.get_context("spawn")
-    failed: BaseException | None = None
     manager = SyncManager(ctx=ctx)
-    manager.start(exit_with_parent, (os.getpid(),))     # (a killed run leaves no process)
+    with spawning():
+        manager.start(start_worker, (os.getpid(),))    # (a killed run leaves no process)
     with manager:
         shared, ready, ticks = manager.dict(), manager.Event(), manager.Queue()
         if "main" in outcomes:
@@ -465,31 +465,52 @@ def develop_parallel(todo: Sequence[tuple[str, DevelopConfig]],
         label = f"develop: {len(todo)} developments, {min(workers, len(todo))} at a time"
         with Progress(total=sum(c.steps for _, c in todo), label=label, enabled=progress) as bar, \
                 ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx,
-                                    initializer=exit_with_parent,
+                                    initializer=start_worker,
                                     initargs=(os.getpid(),)) as pool:
             # the run itself first: every control's evaluation waits for its training
             order = sorted(todo, key=lambda t: t[0] != "main")
-            running = {pool.submit(job or _develop_job, lab, c, stages, str(out), shared,
-                                   ready, ticks): (lab, c) for lab, c in order}
-            while running:
-                done, _ = wait(running, timeout=0.25, return_when=FIRST_COMPLETED)
-                while not ticks.empty():
-                    bar.update(ticks.get())
-                for fut in done:
-                    lab, c = running.pop(fut)
-                    try:
-                        back = fut.result()
-                    except BaseException as exc:          # the others finish, then it is raised
-                        failed = failed or exc
-                        if lab == "main" and not ready.is_set():
-                            shared["failed"] = True       # (the controls waiting for it stop)
-                            ready.set()
-                        continue
-                    outcomes[lab] = back if back is not None else partial.kept(out, lab, c)
+            with spawning():
+                running = {pool.submit(job or _develop_job, lab, c, stages, str(out), shared,
+                                       ready, ticks): (lab, c) for lab, c in order}
+            try:
+                failed = _collect(running, outcomes, out, shared, ready, ticks, bar)
+            except BaseException:
+                # interrupted (Ctrl-C, SIGINT to this process alone): the developments
+                # running are stopped now, not waited for (``--resume`` makes them again)
+                stop_workers(pool)
+                raise
         requester = shared.get("requester")
     if failed is not None:
         raise failed
     return requester
+
+
+def _collect(running: dict[Any, tuple[str, DevelopConfig]], outcomes: dict[str, Any], out: Path,
+             shared: Any, ready: Any, ticks: Any, bar: Any) -> BaseException | None:
+    """Wait for the developments ``running`` (future -> (label, config)) of
+    :func:`develop_parallel`, counting their ticks on ``bar`` and reading each kept one into
+    ``outcomes``; returns the first failure (the others are let finish)."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    from socialpoint.develop import resume as partial
+
+    failed: BaseException | None = None
+    while running:
+        done, _ = wait(running, timeout=0.25, return_when=FIRST_COMPLETED)
+        while not ticks.empty():
+            bar.update(ticks.get())
+        for fut in done:
+            lab, c = running.pop(fut)
+            try:
+                back = fut.result()
+            except BaseException as exc:          # the others finish, then it is raised
+                failed = failed or exc
+                if lab == "main" and not ready.is_set():
+                    shared["failed"] = True       # (the controls waiting for it stop)
+                    ready.set()
+                continue
+            outcomes[lab] = back if back is not None else partial.kept(out, lab, c)
+    return failed
 
 
 def _develop_job(label: str, cfg: DevelopConfig, stages: int, out: str, shared: Any,

@@ -22,7 +22,7 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from socialpoint.population.jobs import JobError, JobResult, JobSpec, run_job
-from socialpoint.processes import exit_with_parent
+from socialpoint.processes import spawning, start_worker, stop_workers
 
 BACKENDS = ("serial", "process", "ray")
 #: ``more(result)``: the jobs a finished job has made ready.
@@ -71,13 +71,14 @@ def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _noth
     ctx = multiprocessing.get_context("spawn")
     queue = deque(specs)
     failed: Exception | None = None
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent,
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=start_worker,
                                initargs=(os.getpid(),))      # (a killed run leaves none)
     try:
         running: set = set()
         while True:
             while failed is None and queue and len(running) < workers:
-                running.add(pool.submit(job, queue.popleft()))
+                with spawning():                   # (a worker may start here)
+                    running.add(pool.submit(job, queue.popleft()))
             if not running:
                 break
             done, running = wait(running, return_when=FIRST_COMPLETED)
@@ -93,24 +94,12 @@ def run_process(specs: Sequence[JobSpec], *, workers: int, more: Release = _noth
     except BaseException:
         # interrupted (Ctrl-C, SIGINT to this process alone, the caller gone): the jobs
         # running are stopped now, not waited for and then dropped
-        _stop_workers(pool)
+        stop_workers(pool)
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
     if failed is not None:
         raise failed
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Terminate a pool's worker processes (its jobs are lost: the runner has not stored
-    them, so a resumed run makes them again)."""
-    stop = getattr(pool, "terminate_workers", None)     # (Python 3.14's own)
-    if stop is not None:
-        stop()
-        return
-    for proc in list(getattr(pool, "_processes", {}).values()):
-        if proc.is_alive():
-            proc.terminate()
 
 
 def run_ray(specs: Sequence[JobSpec], *, workers: int, address: str | None = None,

@@ -17,3 +17,19 @@ def control_fails(label, cfg, stages, out, shared, ready, ticks):
     if label != "main":
         raise RuntimeError("the control breaks")
     return _develop_job(label, cfg, stages, out, shared, ready, ticks)
+
+
+def interrupt_self(label, cfg, stages, out, shared, ready, ticks):
+    """Whether SIGINT was ignored from the worker's start, and what one sent to the worker
+    itself (a Ctrl-C reaches the whole process group) then did."""
+    import os
+    import signal
+    import time
+
+    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.3)
+    except KeyboardInterrupt:
+        return ignored, "interrupted"
+    return ignored, "slept"

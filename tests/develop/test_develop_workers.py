@@ -5,7 +5,11 @@ that fails lets the others finish and be kept, and nobody waits for it for ever.
 from __future__ import annotations
 
 import multiprocessing
+import signal
+import subprocess
+import sys
 import threading
+import time
 
 import pytest
 
@@ -66,6 +70,52 @@ def test_a_failed_control_lets_the_run_finish_and_keeps_it(tmp_path):
                          job=control_fails)
     assert list(outcomes) == ["main"]
     assert sorted(p.name for p in (tmp_path / PARTIAL_DIR).iterdir()) == ["main.json"]
+
+
+def test_workers_leave_an_interrupt_to_the_run(tmp_path):
+    """A Ctrl-C reaches every process of the run's group: a worker (or the manager) still
+    importing printed a traceback of its own beside the run's one line. They ignore SIGINT
+    from their start, and the run stops them."""
+    from ._parallel_jobs import interrupt_self
+
+    outcomes = {}
+    develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=False,
+                     job=interrupt_self)
+    assert outcomes == {"main": (True, "slept"), "control": (True, "slept")}
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # the run's own, back
+
+
+@pytest.mark.slow
+def test_a_run_interrupted_alone_stops_its_developments_at_once(tmp_path):
+    """SIGINT to the run alone (``kill -INT``, a supervisor) waited for the developments
+    running to finish (25 s for developments of 3,500 steps); with its workers ignoring
+    SIGINT it would have waited whatever their length. One line, exit 130, nobody left."""
+    from conftest import _alive, _children
+
+    proc = subprocess.Popen([sys.executable, "-m", "socialpoint", "develop", "--seed", "3",
+                             "--steps", "40000", "--eval-trials", "1", "--no-video", "--quiet",
+                             "--workers", "2", "--out", str(tmp_path / "r")],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        kids: list[int] = []
+        deadline = time.monotonic() + 120
+        while len(kids) < 3 and time.monotonic() < deadline:     # the manager, 2 workers
+            time.sleep(0.5)
+            kids = _children(proc.pid)
+        time.sleep(3.0)                                           # developing
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(timeout=60)                # (developments of 40,000 steps take minutes)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err = proc.stderr.read()
+    assert rc == 130, err
+    assert err.strip().splitlines() == ["socialpoint: interrupted"]
+    deadline = time.monotonic() + 10
+    while any(_alive(k) for k in kids) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not [k for k in kids if _alive(k)]
+    assert not (tmp_path / "r" / PARTIAL_DIR / "main.json").exists()
 
 
 @pytest.mark.slow

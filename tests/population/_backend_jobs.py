@@ -28,3 +28,19 @@ def sleep_or_fail(spec: str) -> str:
         return what
     time.sleep(float(spec))
     return spec
+
+
+def interrupt_self(spec: str) -> tuple[bool, str]:
+    """Whether SIGINT was ignored from the worker's start, and what one sent to the worker
+    itself (a Ctrl-C reaches the whole process group) then did: ``"slept"`` through it or
+    ``"interrupted"``."""
+    import os
+    import signal
+
+    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.3)
+    except KeyboardInterrupt:
+        return ignored, "interrupted"
+    return ignored, "slept"

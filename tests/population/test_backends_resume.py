@@ -190,3 +190,16 @@ def test_a_failed_job_lets_the_running_ones_finish_and_starts_no_more(backend, t
                        job=sleep_or_fail):
             got.append(res)
     assert got == ["waits"]               # what was running is handed over, nothing more
+
+
+def test_process_workers_leave_an_interrupt_to_the_run():
+    """A Ctrl-C reaches every process of the run's group: a worker unpickling its first job
+    or importing the package printed a traceback of its own beside the run's one line. They
+    ignore SIGINT from their start (the run stops them)."""
+    from socialpoint.population.backends import run_process
+
+    from ._backend_jobs import interrupt_self
+
+    got = list(run_process(["a", "b", "c"], workers=2, job=interrupt_self))
+    assert got == [(True, "slept")] * 3
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # the run's own, back
