@@ -219,8 +219,10 @@ class DevelopConfig:
         joint_sync: The arms move their joints in synchrony, every joint arriving together
             (``ArmConfig.joint_sync``); False: each joint at its speed limit.
         straight_moves: The arms' moves over the table keep the fingertip on a straight
-            line (``ArmConfig.straight_moves``, a Cartesian controller; the robot reckons
-            the way of its moves as that line, ``DevelopmentalConfig.straight_ways``).
+            line (``ArmConfig.straight_moves``, a Cartesian controller). The robot reckons
+            the way of its moves as that line only with ``agent=DevelopmentalConfig(
+            straight_ways=True)``, which ``develop --straight-moves`` and an experiment
+            file's ``straight_moves`` set for it; alone, this changes the arm, not the robot.
         arm_speed: The arms' joint speed limit (rad/s, ``ArmConfig.max_joint_speed``).
         far_reachable_by: A robot whose reach holds every spot drawn beyond another robot's
             reach (``ObjectsConfig.far_reachable_by``: a robot teacher beside the student);
