@@ -78,11 +78,12 @@ def test_workers_leave_an_interrupt_to_the_run(tmp_path):
     from their start, and the run stops them."""
     from ._parallel_jobs import interrupt_self
 
+    before = signal.getsignal(signal.SIGINT)
     outcomes = {}
     develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=False,
                      job=interrupt_self)
     assert outcomes == {"main": (True, "slept"), "control": (True, "slept")}
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # the run's own, back
+    assert signal.getsignal(signal.SIGINT) is before   # the run's own handler, back
 
 
 @pytest.mark.slow

@@ -200,6 +200,7 @@ def test_process_workers_leave_an_interrupt_to_the_run():
 
     from ._backend_jobs import interrupt_self
 
+    before = signal.getsignal(signal.SIGINT)
     got = list(run_process(["a", "b", "c"], workers=2, job=interrupt_self))
     assert got == [(True, "slept")] * 3
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # the run's own, back
+    assert signal.getsignal(signal.SIGINT) is before   # the run's own handler, back
