@@ -2,6 +2,6 @@
 
 import sys
 
-from socialpoint.cli import main
+from socialpoint.console import main
 
 sys.exit(main())

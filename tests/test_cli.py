@@ -311,3 +311,36 @@ def test_an_output_directory_whose_name_is_too_long_is_a_usage_error(create, tmp
     blocker.write_text("a file")
     with pytest.raises(UsageError, match="is a file" if not create else "taken"):
         _out_dir(str(blocker), create=create)
+
+
+class _InterruptingImport:
+    """A finder that raises KeyboardInterrupt when ``socialpoint.cli`` is imported: a Ctrl-C
+    while the command line is still loading."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name == "socialpoint.cli":
+            raise KeyboardInterrupt
+        return None
+
+
+def test_a_ctrl_c_while_the_command_line_loads_is_one_line(monkeypatch, capsys):
+    """A Ctrl-C in the first tenths of a second (importing numpy, OpenCV, the package) was a
+    traceback from inside an import, and the process died of the signal (exit -2)."""
+    from socialpoint import console
+
+    monkeypatch.delitem(sys.modules, "socialpoint.cli")
+    monkeypatch.setattr(sys, "meta_path", [_InterruptingImport(), *sys.meta_path])
+    assert console.main() == 130
+    assert capsys.readouterr().err == "socialpoint: interrupted\n"
+
+
+def test_the_console_script_and_python_m_run_the_same_command_line():
+    from importlib.metadata import entry_points
+
+    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "socialpoint"]
+    assert script.value == "socialpoint.console:main"
+    out = subprocess.run([sys.executable, "-m", "socialpoint", "episode", "--steps", "0"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == [
+        "socialpoint: error: argument --steps: must be an integer in [1, 100,000], got 0"]
