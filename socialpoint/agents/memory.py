@@ -30,7 +30,6 @@ specific schema above any general one.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Iterable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
@@ -55,7 +54,7 @@ from socialpoint.agents.schema import (
 )
 from socialpoint.agents.specific_index import SpecificIndex
 from socialpoint.agents.visual_fields import VisualFields
-from socialpoint.validation import probability
+from socialpoint.validation import number, probability
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -590,7 +589,7 @@ class SchemaMemory:
             action: A ground :class:`MotorAction` or :class:`TargetAction`.
             post: The state after (``touching()`` is added when any sensor
                 touches).
-            reward: Reward received (finite).
+            reward: Reward received (a finite number; numpy scalars are taken).
 
         Raises:
             TypeError / ValueError: Bad conditions, action or reward.
@@ -607,9 +606,7 @@ class SchemaMemory:
         for c in pre_s:
             if not c.is_ground:
                 raise ValueError(f"recorded pre-condition must be ground, got {c!r}")
-        if isinstance(reward, bool) or not isinstance(reward, (int, float)) or not math.isfinite(reward):
-            raise ValueError(f"reward must be a finite number, got {reward!r}")
-        reward = float(reward)
+        reward = number("reward", reward)   # numpy scalars too (an env's rewards)
         pre_s, post_s, action = self._intern(pre_s), self._intern(post_s), self._intern_action(action)
 
         sid = self._by_key.get((pre_s, action))

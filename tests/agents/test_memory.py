@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from socialpoint.agents import (
@@ -211,3 +212,14 @@ def test_queries_that_take_a_state_take_a_state_index_too():
     goal = [effector(7)]
     assert m.best_for_goal(idx, goal) == m.best_for_goal(state, goal) is not None
     assert str(m.plan(idx, to_reward=True)) == str(m.plan(state, to_reward=True)) != "None"
+
+
+@pytest.mark.parametrize("reward", [np.float32(1.0), np.int64(1), np.float16(1.0)])
+def test_record_takes_numpy_rewards_as_an_env_gives_them(reward):
+    m = SchemaMemory()
+    s = m.record([], M1, [effector(1)], reward=reward).schema
+    assert s.total_reward == 1.0 and type(s.total_reward) is float and s.rewarded == 1
+    with pytest.raises(ValueError, match="reward must be a finite number.*nan"):
+        m.record([], M1, [], reward=np.float32("nan"))
+    with pytest.raises(ValueError, match="reward must be a finite number.*True"):
+        m.record([], M1, [], reward=np.True_)
