@@ -63,11 +63,17 @@ from socialpoint.agents.conditions import (
     variables_of,
 )
 from socialpoint.agents.schema import Schema
+from socialpoint.validation import integer
 
 if TYPE_CHECKING:
     from socialpoint.agents.memory import Match, SchemaMemory
 
-__all__ = ["Plan", "PlanStep", "TRANSIENT_KINDS", "chaining_graph", "plan"]
+__all__ = ["MAX_PLAN_DEPTH", "Plan", "PlanStep", "TRANSIENT_KINDS", "chaining_graph", "plan"]
+
+#: Longest plan :func:`plan` searches for (``max_depth``): the search recurses once per
+#: step and keeps one level of relaxed reachability per step, so a depth beyond this
+#: would end in a RecursionError or in memory exhausted (the robot plans 3 or 4 deep).
+MAX_PLAN_DEPTH = 100
 
 #: Condition kinds that do not persist from one step to the next.
 TRANSIENT_KINDS: frozenset[str] = frozenset({"touching", "heard"})
@@ -484,7 +490,7 @@ def plan(
         state: The current ground state, or a :class:`StateIndex` of it.
         goal: Ground conditions to reach; or pass ``to_reward=True``.
         to_reward: Plan to any rewarding schema instead of a goal.
-        max_depth: Maximum number of steps (>= 1).
+        max_depth: Maximum number of steps, in [1, :data:`MAX_PLAN_DEPTH`] (100).
 
     Returns:
         The plan, or None if none is found within ``max_depth``. A goal that
@@ -492,15 +498,14 @@ def plan(
 
     Raises:
         ValueError: Neither or both of ``goal`` and ``to_reward``; empty or
-            non-ground goal; bad ``max_depth``.
+            non-ground goal; a ``max_depth`` that is not an integer in [1, 100].
         TypeError: ``memory`` is not a SchemaMemory; ``state`` or ``goal`` is
             not an iterable of conditions.
     """
     _check_memory(memory)
     if (goal is None) == (not to_reward):
         raise ValueError("pass exactly one of goal=... or to_reward=True")
-    if isinstance(max_depth, bool) or not isinstance(max_depth, int) or max_depth < 1:
-        raise ValueError(f"max_depth must be an int >= 1, got {max_depth!r}")
+    max_depth = integer("max_depth", max_depth, lo=1, hi=MAX_PLAN_DEPTH)
     st = state.state if isinstance(state, StateIndex) else normalise_state(state)
     goal_s: frozenset[Condition] | None = None
     if goal is not None:

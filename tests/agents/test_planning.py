@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import sys
+
 import networkx as nx
+import numpy as np
 import pytest
 
 from socialpoint.agents import (
@@ -15,6 +18,7 @@ from socialpoint.agents import (
     obj,
     touching,
 )
+from socialpoint.agents.planning import MAX_PLAN_DEPTH
 
 FAR, NEAR, MID = 203, 12, 90
 
@@ -335,3 +339,25 @@ def test_a_plans_probabilities_are_the_same_bytes_in_every_process():
         assert float(out[0]) == pytest.approx(0.006)
         got.add(tuple(out))
     assert len(got) == 1, got
+
+
+def _pushing_chain(n: int) -> SchemaMemory:
+    """Pushes that move a ball one field on, n times, and a rewarded touch at the end."""
+    m = SchemaMemory()
+    for f in range(n):
+        m.record([obj("ball", f)], MotorAction(f), [obj("ball", f + 1)])
+    m.record([obj("ball", n)], reach(n), [obj("ball", n), touching()], reward=1.0)
+    return m
+
+
+def test_max_depth_has_a_bound_not_a_recursion_error_or_exhausted_memory():
+    m = _pushing_chain(120)
+    assert MAX_PLAN_DEPTH == 100
+    # a deeper search recursed once per step (RecursionError at ~1000 steps) and kept a
+    # level of reachability per step (max_depth=10**9 was killed for memory)
+    for bad in (MAX_PLAN_DEPTH + 1, 10**9, sys.maxsize, True, 2.0):
+        with pytest.raises(ValueError, match=r"max_depth must be an integer in \[1, 100\]"):
+            m.plan([obj("ball", 0)], to_reward=True, max_depth=bad)
+    p = m.plan([obj("ball", 21)], to_reward=True, max_depth=MAX_PLAN_DEPTH)
+    assert len(p) == 100 and p.reliability == 1.0
+    assert len(m.plan([obj("ball", 118)], to_reward=True, max_depth=np.int64(3))) == 3
