@@ -30,6 +30,7 @@ specific schema above any general one.
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from collections.abc import Iterable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
@@ -68,6 +69,11 @@ _EMPTY: frozenset[Condition] = frozenset()
 
 def _check_ground_set(name: str, conds: Iterable[Condition]) -> frozenset[Condition]:
     return as_condition_set(conds, name=name)
+
+
+def _is_id(x: object) -> bool:
+    """Whether ``x`` can be a schema id: an integer (numpy's too), never a bool or float."""
+    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
 
 
 def _check_action(action: object, *, perceptual: bool) -> Action:
@@ -180,22 +186,20 @@ class SchemaMemory:
         return iter(list(self._schemas.values()))
 
     def __contains__(self, schema_id: object) -> bool:
-        try:
-            return schema_id in self._schemas
-        except TypeError:  # unhashable: not an id
-            return False
+        # (True == 1 and 1.0 == 1 as dict keys: only integers are ids)
+        return _is_id(schema_id) and schema_id in self._schemas
 
     def __getitem__(self, schema_id: int) -> Schema:
-        """The schema with id ``schema_id``.
+        """The schema with id ``schema_id`` (an int; numpy integers are taken).
 
         Raises:
-            KeyError: No schema with this id (naming it); every method taking
-                a schema id raises the same.
+            KeyError: No schema with this id (naming it), or not an integer id
+                (``True``, ``1.0``); every method taking a schema id raises the same.
         """
-        try:
-            return self._schemas[schema_id]
-        except (KeyError, TypeError):
-            raise KeyError(f"no schema with id {schema_id!r}") from None
+        s = self._schemas.get(schema_id) if _is_id(schema_id) else None
+        if s is None:
+            raise KeyError(f"no schema with id {schema_id!r}")
+        return s
 
     def __repr__(self) -> str:
         return (
@@ -847,7 +851,7 @@ class SchemaMemory:
                 raise TypeError(f"schema_ids must be an iterable of ids, got {schema_ids!r}")
             ids = list(schema_ids)
             for gid in ids:
-                if not (isinstance(gid, int) and gid in self._gen):
+                if not (_is_id(gid) and gid in self._gen):
                     self[gid]
                     raise ValueError(f"schema {gid} is not general")
         return self._gen.matches(idx, ids, binding)

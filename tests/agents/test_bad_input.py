@@ -7,6 +7,7 @@ import copy
 import json
 import re
 
+import numpy as np
 import pytest
 
 from socialpoint.agents import (
@@ -329,3 +330,21 @@ def test_a_robot_needs_the_word_slots_of_its_last_stage(last_stage, slots, ok):
     else:
         with pytest.raises(ValueError, match=f"stage {last_stage} .* got {slots}"):
             build()
+
+
+
+@pytest.mark.parametrize("bad", [True, 1.0, np.float64(1.0)])
+@pytest.mark.parametrize("call", [
+    lambda m, x: m[x],
+    lambda m, x: m.goal_of(x),
+    lambda m, x: m.counter_examples(x),
+    lambda m, x: m.linked_schemas(x),
+    lambda m, x: m.general_matches([], schema_ids=[x]),
+])
+def test_a_bool_or_a_float_is_not_a_schema_id(call, bad):
+    m, _ = _memory_with_general()
+    assert m[1].id == 1 and m[np.int64(1)].id == 1 and np.int64(1) in m
+    # True == 1 and 1.0 == 1 as dict keys: they answered for schema 1
+    assert bad not in m
+    with pytest.raises(KeyError, match=re.escape(repr(bad))):
+        call(m, bad)
