@@ -783,7 +783,15 @@ class SchemaMemory:
         """Specific schemas that bring ``condition`` about (in post, not in pre), in id order.
 
         General schemas that could bring it about: :meth:`general_producers`.
+
+        Raises:
+            TypeError: ``condition`` is not a Condition.
+            ValueError: ``condition`` holds a variable.
         """
+        if not isinstance(condition, Condition):
+            raise TypeError(f"condition must be a Condition, got {condition!r}")
+        if not condition.is_ground:
+            raise ValueError(f"condition must be ground, got {condition!r}")
         return [self._spec.matches[i] for i in sorted(self._spec.producers.get(condition, ()))]
 
     # ------------------------------------------------------------------ query surface

@@ -348,3 +348,16 @@ def test_a_bool_or_a_float_is_not_a_schema_id(call, bad):
     assert bad not in m
     with pytest.raises(KeyError, match=re.escape(repr(bad))):
         call(m, bad)
+
+
+@pytest.mark.parametrize("bad, exc", [
+    ("effector 3", TypeError), (("effector", 3), TypeError), ([effector(3)], TypeError),
+    (effector(Var("x")), ValueError),
+])
+def test_producers_refuse_what_is_not_a_ground_condition_as_general_producers_do(bad, exc):
+    m, _ = _memory_with_general()
+    assert [mt.schema.id for mt in m.producers(obj("block", 56))] == [4]
+    # a string or tuple answered [] (nothing brings it about), a list "unhashable type"
+    for call in (m.producers, m.general_producers):
+        with pytest.raises(exc, match=re.escape(repr(bad))):
+            call(bad)
