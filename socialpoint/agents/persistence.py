@@ -47,7 +47,7 @@ from socialpoint.agents.memory import SchemaMemory
 from socialpoint.agents.schema import Origin, PostConditionStats, Schema
 from socialpoint.agents.visual_fields import VisualFields
 from socialpoint.io import atomic_open
-from socialpoint.validation import parts_problem
+from socialpoint.validation import integer_problem, parts_problem
 
 __all__ = [
     "FORMAT_VERSION",
@@ -314,12 +314,18 @@ def save_memory(memory: SchemaMemory, path: str | os.PathLike[str], *, indent: i
     Args:
         memory: The memory.
         path: Target file; its directory must exist.
-        indent: JSON indentation (None for compact).
+        indent: JSON indentation: None for compact, spaces per level (an integer in
+            [0, 100]) or a string of spaces and tabs.
 
     Raises:
         TypeError: ``memory`` is not a SchemaMemory (nothing is written).
+        ValueError: A bad ``indent`` (nothing is written).
     """
     data = memory_to_dict(memory)
+    if (indent is not None and not (isinstance(indent, str) and not indent.strip(" \t"))
+            and integer_problem(indent, lo=0, hi=100)):
+        raise ValueError("indent must be None, an integer in [0, 100] or a string of spaces "
+                         f"and tabs, got {indent!r}")
     _atomic_write(Path(path), lambda f: json.dump(data, f, indent=indent, allow_nan=False))
 
 

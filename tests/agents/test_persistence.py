@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 
 import networkx as nx
 import pytest
@@ -149,3 +150,20 @@ def test_graphml_export(tmp_path):
     kinds = {d["kind"] for _, _, d in g.edges(data=True)}
     assert kinds == {"chain", "mirror"}
     assert persistence.graph_attributes_ok(m.chaining_graph())
+
+
+@pytest.mark.parametrize("indent", ["xx", "//", 2.5, -1, True, 101])
+def test_a_bad_indent_is_refused_before_anything_is_written(tmp_path, indent):
+    # "xx" wrote a file load_memory refused ("not valid JSON"), 2.5 failed inside json
+    path = tmp_path / "mem.json"
+    with pytest.raises(ValueError, match=re.escape(f"indent must be None, an integer in [0, 100] "
+                                                   f"or a string of spaces and tabs, got {indent!r}")):
+        save_memory(rich_memory(), path, indent=indent)
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("indent", [None, 0, 2, "\t", "  "])
+def test_every_indent_save_memory_takes_loads_back(tmp_path, indent):
+    m = rich_memory()
+    save_memory(m, tmp_path / "mem.json", indent=indent)
+    assert memory_to_dict(load_memory(tmp_path / "mem.json")) == memory_to_dict(m)
