@@ -164,9 +164,16 @@ _REGISTRY: dict[str, PolicyFactory] = {}
 
 
 def register_policy(name: str, factory: PolicyFactory, *, replace: bool = False) -> None:
-    """Register ``factory`` under ``name`` (``replace=False`` refuses a taken name)."""
+    """Register ``factory`` under ``name`` (``replace=False`` refuses a taken name).
+
+    Raises:
+        ValueError: ``name`` is not a non-empty string, or is taken.
+        TypeError: ``factory`` is not callable.
+    """
     if not isinstance(name, str) or not name:
         raise ValueError(f"a policy name must be a non-empty string, got {name!r}")
+    if not callable(factory):
+        raise TypeError(f"policy {name!r}: the factory must be callable, got {factory!r:.80}")
     if name in _REGISTRY and not replace and _REGISTRY[name] is not factory:
         raise ValueError(f"a policy named {name!r} is already registered")
     _REGISTRY[name] = factory

@@ -289,3 +289,13 @@ def test_a_step_without_learn_and_mode_is_refused_when_the_policy_is_made():
         if name == "numpy-state-test" and name not in available_policies():
             register_policy(name, lambda **kw: _NumpyState())    # step(o, r, s, **_): taken
         assert isinstance(make_policy(name, context=CTX, rng=_rng(), params={}), Policy)
+
+
+@pytest.mark.parametrize("factory", [None, 3, "my_package.module:make", DevelopmentalAgent(
+    n_motor_fields=10, image_width=64, utterance_slots=1, rng=np.random.default_rng(0))])
+def test_a_factory_that_is_not_callable_is_refused_when_registered(factory):
+    # it was taken, and make_policy failed later with "'int' object is not callable"
+    with pytest.raises(TypeError, match="'not-callable-test': the factory must be callable"):
+        register_policy("not-callable-test", factory)
+    with pytest.raises(KeyError, match="unknown policy 'not-callable-test'"):
+        get_policy("not-callable-test")
