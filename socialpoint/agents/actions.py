@@ -46,7 +46,8 @@ class MotorAction:
             ``joint1=0.69 joint2=0.87 joint3=0``.
 
     Raises:
-        TypeError: ``field`` is not an int, or a joint is not a number.
+        TypeError: ``field`` is not an int, ``joints`` is not a sequence (a string, a
+            single number) or a joint is not a number.
         ValueError: ``field`` is negative or a joint is not finite.
     """
 
@@ -61,6 +62,9 @@ class MotorAction:
             raise ValueError(f"MotorAction field must be non-negative, got {f!r}")
         object.__setattr__(self, "field", int(f))
         if self.joints is not None:
+            if isinstance(self.joints, str | bytes) or not isinstance(self.joints, Iterable):
+                raise TypeError(f"MotorAction joints must be a sequence of numbers or None, "
+                                f"got {self.joints!r}")
             joints = []
             for j in self.joints:
                 if isinstance(j, bool) or not isinstance(j, (int, float, np.number)):
@@ -87,7 +91,8 @@ class TargetAction:
             schemas. Any iterable is accepted and stored as a frozenset.
 
     Raises:
-        TypeError: An item is not a :class:`Condition`.
+        TypeError: ``conditions`` is not an iterable of conditions (a single one, a
+            string) or an item is not a :class:`Condition`.
         ValueError: The set is empty.
     """
 
@@ -96,7 +101,7 @@ class TargetAction:
     def __post_init__(self) -> None:
         conds = self.conditions
         if not isinstance(conds, frozenset):
-            if isinstance(conds, Condition) or not isinstance(conds, Iterable):
+            if isinstance(conds, Condition | str | bytes) or not isinstance(conds, Iterable):
                 raise TypeError(
                     f"TargetAction needs an iterable of Condition, got {conds!r}"
                 )

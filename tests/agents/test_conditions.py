@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -148,3 +149,18 @@ def test_importing_the_schema_memory_loads_no_simulator():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("joints", [0.5, np.float64(0.5), "0.5", b"05"])
+def test_motor_joints_that_are_not_a_sequence_are_refused_naming_them(joints):
+    # a number failed with "'float' object is not iterable"; a string was read a character
+    # at a time ("joint angle must be a number, got '0'")
+    needle = f"joints must be a sequence of numbers or None, got {joints!r}"
+    with pytest.raises(TypeError, match=re.escape(needle)):
+        MotorAction(3, joints=joints)
+    assert MotorAction(3, joints=np.array([0.5, 1.0])).joints == (0.5, 1.0)
+
+
+def test_a_target_action_of_one_string_is_refused_naming_it():
+    with pytest.raises(TypeError, match="iterable of Condition, got 'effector 3'"):
+        TargetAction("effector 3")       # was: "must be a Condition, got 'e'"
