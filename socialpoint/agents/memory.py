@@ -55,7 +55,7 @@ from socialpoint.agents.schema import (
 )
 from socialpoint.agents.specific_index import SpecificIndex
 from socialpoint.agents.visual_fields import VisualFields
-from socialpoint.validation import number, probability
+from socialpoint.validation import flag, number, probability
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -755,8 +755,10 @@ class SchemaMemory:
 
         Raises:
             ValueError: Empty goal, or a goal holding a variable.
-            TypeError: ``state`` or ``goal`` is not an iterable of conditions.
+            TypeError: ``state`` or ``goal`` is not an iterable of conditions;
+                ``motor_only`` or ``general`` is not a bool.
         """
+        motor_only, general = flag("motor_only", motor_only), flag("general", general)
         goal_s = _check_ground_set("goal", goal)
         if not goal_s:
             raise ValueError("goal must not be empty")
@@ -911,7 +913,11 @@ class SchemaMemory:
         Args:
             state: Ground conditions, or a :class:`StateIndex` of them.
             general: Include general instances (``False``: specific only).
+
+        Raises:
+            TypeError: ``general`` is not a bool.
         """
+        general = flag("general", general)
         if isinstance(state, StateIndex):
             idx: StateIndex | None = state
             st = state.state

@@ -63,7 +63,7 @@ from socialpoint.agents.conditions import (
     variables_of,
 )
 from socialpoint.agents.schema import Schema
-from socialpoint.validation import integer
+from socialpoint.validation import flag, integer
 
 if TYPE_CHECKING:
     from socialpoint.agents.memory import Match, SchemaMemory
@@ -500,9 +500,10 @@ def plan(
         ValueError: Neither or both of ``goal`` and ``to_reward``; empty or
             non-ground goal; a ``max_depth`` that is not an integer in [1, 100].
         TypeError: ``memory`` is not a SchemaMemory; ``state`` or ``goal`` is
-            not an iterable of conditions.
+            not an iterable of conditions; ``to_reward`` is not a bool.
     """
     _check_memory(memory)
+    to_reward = flag("to_reward", to_reward)
     if (goal is None) == (not to_reward):
         raise ValueError("pass exactly one of goal=... or to_reward=True")
     max_depth = integer("max_depth", max_depth, lo=1, hi=MAX_PLAN_DEPTH)

@@ -361,3 +361,20 @@ def test_producers_refuse_what_is_not_a_ground_condition_as_general_producers_do
     for call in (m.producers, m.general_producers):
         with pytest.raises(exc, match=re.escape(repr(bad))):
             call(bad)
+
+
+@pytest.mark.parametrize("name, call", [
+    ("to_reward", lambda m, x: m.plan([obj("block", 4)], to_reward=x)),
+    ("to_reward", lambda m, x: plan(m, [obj("block", 4)], [touching()], to_reward=x)),
+    ("motor_only", lambda m, x: m.best_for_goal([obj("block", 4)], [touching()], motor_only=x)),
+    ("general", lambda m, x: m.best_for_goal([obj("block", 4)], [touching()], general=x)),
+    ("general", lambda m, x: m.rewarding_matches([obj("block", 4)], general=x)),
+])
+@pytest.mark.parametrize("bad", ["no", "False", 1, None])
+def test_flags_of_the_queries_are_bools_not_anything_truthy(name, call, bad):
+    # to_reward="False" planned to reward; motor_only="no" kept only motor schemas
+    m, _ = _memory_with_general()
+    with pytest.raises(TypeError, match=f"{name} must be true or false, got {bad!r}"):
+        call(m, bad)
+    assert m.best_for_goal([obj("block", 4)], [touching()], motor_only=np.False_, general=np.True_)
+    assert m.plan([obj("block", 4)], to_reward=np.True_) is not None
