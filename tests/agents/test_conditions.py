@@ -164,3 +164,17 @@ def test_motor_joints_that_are_not_a_sequence_are_refused_naming_them(joints):
 def test_a_target_action_of_one_string_is_refused_naming_it():
     with pytest.raises(TypeError, match="iterable of Condition, got 'effector 3'"):
         TargetAction("effector 3")       # was: "must be a Condition, got 'e'"
+
+
+def test_every_condition_kind_has_its_factory_in_socialpoint_agents():
+    import socialpoint.agents as agents
+    from socialpoint.agents import CONDITION_KINDS
+
+    # present() and attending() were only in socialpoint.agents.conditions, though an
+    # unknown kind's error names them among the kinds
+    factories = {"object": "obj"}
+    for kind in CONDITION_KINDS:
+        name = factories.get(kind, kind)
+        assert name in agents.__all__, name
+        assert getattr(agents, name).__module__ == "socialpoint.agents.conditions"
+    assert str(agents.present()) == "Someone present" and agents.attending().kind == "attending"
