@@ -73,7 +73,7 @@ def _check_ground_set(name: str, conds: Iterable[Condition]) -> frozenset[Condit
 
 def _is_id(x: object) -> bool:
     """Whether ``x`` can be a schema id: an integer (numpy's too), never a bool or float."""
-    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
+    return type(x) is int or (isinstance(x, numbers.Integral) and not isinstance(x, bool))
 
 
 def _check_action(action: object, *, perceptual: bool) -> Action:
