@@ -279,7 +279,10 @@ class HumanConfig:
         p_present_in_reach: Probability that a presentation lands in reach.
         fetch: Fetch an object that a robot points at into that robot's reach.
         p_help: Probability that a judged pointing gesture is answered by a fetch.
-        help_delay: Seconds of sustained pointing before the human reacts.
+        help_delay: Seconds of sustained pointing before the human reacts. She times a
+            gesture within one env step (its timer starts afresh at every step), so the
+            delay must be below ``PhysicsConfig.max_step_time`` (a table refuses one that is
+            not: such a caregiver never answers, and every pointing step times out).
         pointing_tolerance_deg: Largest angle between the robot's eye-fingertip ray
             and the ray to the object for the human to judge it as pointed at.
         drop_at: Where a fetched object is put down, in the robot's frame: (fraction
@@ -430,6 +433,21 @@ class HumanConfig:
         _probability("p_present", self.p_present)
         _probability("p_attending", self.p_attending)
         integer("presence_every", self.presence_every, lo=1, hi=MAX_EPISODE_LENGTH)
+
+
+def check_help_delay(human: HumanConfig, physics: PhysicsConfig) -> None:
+    """Refuse a caregiver whose ``help_delay`` no env step lasts: she times a gesture within
+    one step (from its start, or from when the arm settled), and a step lasts at most
+    ``physics.max_step_time``, so she would never answer and every pointing step would time
+    out.
+
+    Raises:
+        ValueError: Naming both values.
+    """
+    if human.help_delay >= physics.max_step_time:
+        raise ValueError(f"help_delay {human.help_delay!r} s must be below PhysicsConfig."
+                         f"max_step_time ({physics.max_step_time!r} s): she times a gesture "
+                         "within one env step, so she would never answer it")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -639,6 +657,7 @@ class WorldConfig:
             raise TypeError(f"vocabulary must be a Vocabulary, got {self.vocabulary!r}")
         integer("robots", self.robots, lo=1, hi=4)
         integer("humans", self.humans, lo=0, hi=3)
+        check_help_delay(self.human, self.physics)
         for name, helper in (("far_reachable_by", self.objects.far_reachable_by),
                              ("present_through", self.human.present_through)):
             if helper is not None and helper >= self.robots:

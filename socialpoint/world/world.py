@@ -27,7 +27,7 @@ import numpy as np
 
 from socialpoint.world.arm import Arm
 from socialpoint.world.camera import Camera
-from socialpoint.world.config import HumanConfig, Placement, WorldConfig
+from socialpoint.world.config import HumanConfig, Placement, WorldConfig, check_help_delay
 from socialpoint.world.humans import HAND_RADIUS, ScriptedHuman, judge_pointing
 from socialpoint.world.scene import FINGER_RGBA, Scene, TableObject, seat_pose
 from socialpoint.world.sim import Sim
@@ -128,6 +128,7 @@ class World:
                                  f"{h.drop_at[0] * arm.reach:.3f} m from the base, inside the "
                                  f"{arm.min_reach:.3f} m the folded arm leaves unreachable "
                                  f"(fraction >= {arm.min_reach / arm.reach:.3f})")
+            check_help_delay(h, self.cfg.physics)
             if h.present_through is not None and h.present_through >= len(self.arms):
                 raise ValueError(f"present_through must be one of the {len(self.arms)} robots "
                                  f"(0-{len(self.arms) - 1}), got {h.present_through!r}")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import socialpoint
-from socialpoint.world.config import CameraConfig, HumanConfig, Placement
+from socialpoint.world.config import CameraConfig, HumanConfig, PhysicsConfig, Placement, WorldConfig
 from socialpoint.world.world import NoSpotError
 
 
@@ -396,3 +396,19 @@ def test_tokens_heard_beyond_the_slots_are_counted_in_infos(make_env, monkeypatc
     monkeypatch.setattr(env, "_heard_by", lambda i: [(1, 1)] * (k + 2))
     obs, _, _, _, infos = env.step({"arm_0": env.stay})
     assert infos["arm_0"]["heard_dropped"] == 2 and len(obs["arm_0"]["heard"]) == k
+
+
+def test_a_help_delay_no_env_step_lasts_is_refused(make_env):
+    """She times a gesture within one env step: a help_delay of max_step_time (4 s) or more
+    was accepted, and she never answered a held point (every step timing out at 4 s)."""
+    slow = HumanConfig(present=False, help_delay=4.5)
+    with pytest.raises(ValueError, match=r"help_delay 4\.5 .*max_step_time \(4\.0"):
+        socialpoint.parallel_env(human=slow)
+    with pytest.raises(ValueError, match=r"help_delay 5\.0 .*max_step_time \(4\.0"):
+        WorldConfig(human=HumanConfig(help_delay=5.0))
+    # a longer step holds it; below the step's length it is taken as before
+    WorldConfig(human=slow, physics=PhysicsConfig(max_step_time=5.0))
+    env = make_env()
+    with pytest.raises(ValueError, match=r"help_delay 4\.5"):     # an episode's profile too
+        env.reset(seed=0, options={"human": slow})
+    env.reset(seed=0, options={"human": HumanConfig(present=False, help_delay=3.9)})
