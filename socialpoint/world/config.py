@@ -47,7 +47,9 @@ class ArmConfig:
         tip_radius: Radius of the fingertip sphere (the end effector) (m).
         step_deg: Joint increment of the motor fields (degrees).
         yaw_range_deg: Inclusive range of joint 1 (degrees, 0 = towards the table centre).
-        elbow_range_deg: Inclusive range of joint 2 (degrees, 0 = straight arm).
+        elbow_range_deg: Inclusive range of joint 2 (degrees, 0 = straight arm): from 0
+            (the straight arm the lifted poses, the reach and the pointing judgement are
+            at; the elbow bends one way only) to the most folded elbow, at most 180.
         lift_deg: Lift angles of joint 3 available with a straight arm (degrees, > 0).
         max_joint_speed: Joint speed limit of the position controller (rad/s).
         motor_force: Maximum motor torque (N m).
@@ -92,6 +94,9 @@ class ArmConfig:
             hi = number(f"{name}[1]", pair[1], lo=-180.0, hi=180.0)
             if not lo <= hi:
                 raise ValueError(f"{name} must be (low, high) with low <= high, got {(lo, hi)!r}")
+        if self.elbow_range_deg[0] != 0 or not self.elbow_range_deg[1] > 0:
+            raise ValueError(f"elbow_range_deg must be (0, most folded > 0): 0 is the straight "
+                             f"arm the lifted poses are at, got {self.elbow_range_deg!r}")
         if not isinstance(self.lift_deg, tuple | list) or any(
                 number("lift_deg angle", a) <= 0.0 or a >= 90.0 for a in self.lift_deg):
             raise ValueError(f"lift_deg must hold angles in (0, 90), got {self.lift_deg!r}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -184,3 +185,13 @@ def test_far_spots_can_be_kept_where_a_neighbour_can_push_them():
     assert not any(inside) and all(far)
     with pytest.raises(ValueError, match="far_reachable_by must be one of the 2 robots"):
         WorldConfig(robots=2, objects=ObjectsConfig(far_reachable_by=2))
+
+
+@pytest.mark.parametrize("elbow", [(20.0, 130.0), (-30.0, 130.0), (0.0, 0.0)])
+def test_an_elbow_range_that_does_not_start_straight_is_refused(elbow):
+    """The lifted poses are at a straight elbow (0). A range from 20 degrees was accepted:
+    without noise the lifted poses ran outside it, and with the default noise every one was
+    clipped to a 20 degree elbow, which no human judges a point (it never fetched)."""
+    with pytest.raises(ValueError, match=r"elbow_range_deg must be \(0, .*" + re.escape(repr(elbow))):
+        ArmConfig(elbow_range_deg=elbow)
+    assert ArmConfig(elbow_range_deg=(0.0, 90.0)).min_reach > ArmConfig().min_reach
