@@ -308,12 +308,13 @@ class SocialPointEnv(ParallelEnv):
         self.cfg = WorldConfig(
             robots=robots, humans=humans, vision=vision,
             seating=None if seating is None else tuple(seating),
-            max_utterance=max_utterance, arm=arm or ArmConfig(), camera=camera,
+            max_utterance=max_utterance, arm=ArmConfig() if arm is None else arm, camera=camera,
             table=TableConfig(seats=seats),
             objects=ObjectsConfig(blocks=blocks, balls=balls, cylinders=cylinders, discs=discs,
                                   p_in_reach=p_in_reach,
                                   far_reachable_by=far_reachable_by),
-            human=human or HumanConfig(), physics=physics or PhysicsConfig(),
+            human=HumanConfig() if human is None else human,
+            physics=PhysicsConfig() if physics is None else physics,
             noise=NoiseConfig.named(noise),
             vocabulary=DEFAULT_VOCABULARY if vocabulary is None else vocabulary,
             presence_cues=presence_cues)

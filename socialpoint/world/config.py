@@ -660,6 +660,13 @@ class WorldConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.vocabulary, Vocabulary):
             raise TypeError(f"vocabulary must be a Vocabulary, got {self.vocabulary!r}")
+        for name, kind in (("arm", ArmConfig), ("camera", CameraConfig), ("table", TableConfig),
+                           ("objects", ObjectsConfig), ("human", HumanConfig),
+                           ("physics", PhysicsConfig)):
+            if not isinstance(getattr(self, name), kind):
+                article = "an" if kind.__name__[0] in "AEIOU" else "a"
+                raise TypeError(f"{name} must be {article} {kind.__name__}, got "
+                                f"{getattr(self, name)!r}")
         integer("robots", self.robots, lo=1, hi=4)
         integer("humans", self.humans, lo=0, hi=3)
         check_help_delay(self.human, self.physics)

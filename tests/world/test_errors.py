@@ -412,3 +412,21 @@ def test_a_help_delay_no_env_step_lasts_is_refused(make_env):
     with pytest.raises(ValueError, match=r"help_delay 4\.5"):     # an episode's profile too
         env.reset(seed=0, options={"human": slow})
     env.reset(seed=0, options={"human": HumanConfig(present=False, help_delay=3.9)})
+
+
+@pytest.mark.parametrize(("kwargs", "needle"), [
+    ({"human": {"p_help": 0.5}}, "human must be a HumanConfig, got {'p_help': 0.5}"),
+    ({"human": False}, "human must be a HumanConfig, got False"),
+    ({"arm": {"step_deg": 5}}, "arm must be an ArmConfig, got {'step_deg': 5}"),
+    ({"physics": {"timestep": 0.01}}, "physics must be a PhysicsConfig, got {'timestep': 0.01}"),
+    ({"camera": (64, 48)}, "camera must be a CameraConfig, got (64, 48)"),
+])
+def test_a_component_config_of_another_type_is_a_type_error_naming_it(kwargs, needle):
+    """A dict (as read from a file) for a component config failed deep in the world with an
+    AttributeError ("'dict' object has no attribute 'present_through'"); a false value
+    (human=False) was silently the default profile."""
+    with pytest.raises(TypeError) as info:
+        socialpoint.parallel_env(**kwargs)
+    assert needle in str(info.value)
+    with pytest.raises(TypeError, match="objects must be an ObjectsConfig, got None"):
+        WorldConfig(objects=None)
