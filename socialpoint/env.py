@@ -307,7 +307,7 @@ class SocialPointEnv(ParallelEnv):
                              f"{camera_width}x{camera_height}: give the size in one place")
         self.cfg = WorldConfig(
             robots=robots, humans=humans, vision=vision,
-            seating=None if seating is None else tuple(seating),
+            seating=seating,
             max_utterance=max_utterance, arm=ArmConfig() if arm is None else arm, camera=camera,
             table=TableConfig(seats=seats),
             objects=ObjectsConfig(blocks=blocks, balls=balls, cylinders=cylinders, discs=discs,

@@ -8,10 +8,18 @@ durations in seconds of simulated time. Every config validates itself in
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 from socialpoint.contract import OBJECT_KINDS
-from socialpoint.validation import MAX_EPISODE_LENGTH, flag, integer, number, probability
+from socialpoint.validation import (
+    MAX_EPISODE_LENGTH,
+    flag,
+    integer,
+    integer_problem,
+    number,
+    probability,
+)
 from socialpoint.vocabulary import DEFAULT_VOCABULARY, REQUEST, Vocabulary
 
 VISION_BACKENDS = ("project", "render")
@@ -686,12 +694,19 @@ class WorldConfig:
                 f"{self.robots} robots + {self.humans} humans = {n} participants do not fit "
                 f"{self.table.seats} seats; pass seats={n} (a TableConfig(seats={n})) or fewer agents")
         if self.seating is not None:
+            if isinstance(self.seating, str | bytes | Mapping) or not isinstance(
+                    self.seating, Iterable):
+                raise TypeError(f"seating must list the seat indices (robots then humans), "
+                                f"got {self.seating!r}")
             seats = tuple(self.seating)
             if len(seats) != n:
                 raise ValueError(f"seating must list {n} seats (robots then humans), got {seats!r}")
             for s in seats:
-                if not isinstance(s, int) or not 0 <= s < self.table.seats:
-                    raise ValueError(f"seat {s!r} is not a seat of a {self.table.seats}-seat table")
+                if integer_problem(s, lo=0, hi=self.table.seats - 1):
+                    raise ValueError(f"seat {s!r} is not a seat of a {self.table.seats}-seat "
+                                     f"table (an integer in [0, {self.table.seats - 1}])")
+            seats = tuple(int(s) for s in seats)
+            object.__setattr__(self, "seating", seats)
             if len(set(seats)) != len(seats):
                 raise ValueError(f"seating puts two participants on one seat: {seats!r}")
         integer("max_utterance", self.max_utterance, lo=1, hi=8)

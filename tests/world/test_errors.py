@@ -430,3 +430,19 @@ def test_a_component_config_of_another_type_is_a_type_error_naming_it(kwargs, ne
     assert needle in str(info.value)
     with pytest.raises(TypeError, match="objects must be an ObjectsConfig, got None"):
         WorldConfig(objects=None)
+
+
+def test_seating_takes_integers_only_and_says_what_a_seat_is():
+    """A boolean seat was taken for a number (seating=(True, 4) put the robot at seat 1),
+    a numpy integer was refused as "not a seat" (np.int64(0) is a seat), and a bare
+    integer failed with "'int' object is not iterable"."""
+    with pytest.raises(ValueError, match=r"seat True is not a seat of a 8-seat table"):
+        socialpoint.parallel_env(seating=(True, 4))
+    with pytest.raises(TypeError, match="seating must list the seat indices .*got 4"):
+        socialpoint.parallel_env(seating=4)
+    with pytest.raises(TypeError, match="seating must list the seat indices .*got '04'"):
+        WorldConfig(seating="04")
+    cfg = WorldConfig(seating=np.array([2, 6]))
+    assert cfg.seating == (2, 6) and all(type(s) is int for s in cfg.seating)
+    assert cfg.seat_assignment() == ((2,), (6,))
+    assert WorldConfig(seating=[0, 4]) == WorldConfig(seating=(0, 4))
