@@ -23,6 +23,8 @@ from socialpoint.validation import (
 from socialpoint.vocabulary import DEFAULT_VOCABULARY, REQUEST, Vocabulary
 
 VISION_BACKENDS = ("project", "render")
+#: The least lift (degrees) of a finger that a human judges a point (``judge_pointing``).
+POINTING_MIN_LIFT_DEG = 3.0
 
 
 def _positive(name: str, value: float) -> None:
@@ -58,7 +60,9 @@ class ArmConfig:
         elbow_range_deg: Inclusive range of joint 2 (degrees, 0 = straight arm): from 0
             (the straight arm the lifted poses, the reach and the pointing judgement are
             at; the elbow bends one way only) to the most folded elbow, at most 180.
-        lift_deg: Lift angles of joint 3 available with a straight arm (degrees, > 0).
+        lift_deg: Lift angles of joint 3 available with a straight arm (degrees, in
+            [6, 90)): a human judges a finger lifted by less than
+            :data:`POINTING_MIN_LIFT_DEG` (3) no point, and actuator noise can halve a lift.
         max_joint_speed: Joint speed limit of the position controller (rad/s).
         motor_force: Maximum motor torque (N m).
         joint_sync: Synchronised point-to-point moves: each joint's speed limit is scaled by
@@ -105,9 +109,12 @@ class ArmConfig:
         if self.elbow_range_deg[0] != 0 or not self.elbow_range_deg[1] > 0:
             raise ValueError(f"elbow_range_deg must be (0, most folded > 0): 0 is the straight "
                              f"arm the lifted poses are at, got {self.elbow_range_deg!r}")
+        low = 2 * POINTING_MIN_LIFT_DEG
         if not isinstance(self.lift_deg, tuple | list) or any(
-                number("lift_deg angle", a) <= 0.0 or a >= 90.0 for a in self.lift_deg):
-            raise ValueError(f"lift_deg must hold angles in (0, 90), got {self.lift_deg!r}")
+                number("lift_deg angle", a) < low or a >= 90.0 for a in self.lift_deg):
+            raise ValueError(f"lift_deg must hold angles in [{low:g}, 90) (a human judges a lift "
+                             f"below {POINTING_MIN_LIFT_DEG:g} degrees no point, and actuator "
+                             f"noise can halve a lift), got {self.lift_deg!r}")
 
     @property
     def reach(self) -> float:

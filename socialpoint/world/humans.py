@@ -59,7 +59,7 @@ import numpy as np
 
 from socialpoint.seating import HUMAN_OUTSET, TORSO_SIZE, box_corners, torso_box
 from socialpoint.vocabulary import REQUEST
-from socialpoint.world.config import HumanConfig, NoiseConfig
+from socialpoint.world.config import POINTING_MIN_LIFT_DEG, HumanConfig, NoiseConfig
 from socialpoint.world.scene import (
     BODY_CUE_RGBA,
     BODY_RGBA,
@@ -113,7 +113,7 @@ def judge_pointing(world: World, robot: int, *, tolerance_deg: float) -> TableOb
     """
     arm = world.arms[robot]
     q = arm.joint_angles()
-    if q[2] < math.radians(3.0) or abs(q[1]) > math.radians(3.0):
+    if q[2] < math.radians(POINTING_MIN_LIFT_DEG) or abs(q[1]) > math.radians(3.0):
         return None
     cam = world.cameras[robot]
     tip = arm.fingertip_world()

@@ -195,3 +195,14 @@ def test_an_elbow_range_that_does_not_start_straight_is_refused(elbow):
     with pytest.raises(ValueError, match=r"elbow_range_deg must be \(0, .*" + re.escape(repr(elbow))):
         ArmConfig(elbow_range_deg=elbow)
     assert ArmConfig(elbow_range_deg=(0.0, 90.0)).min_reach > ArmConfig().min_reach
+
+
+@pytest.mark.parametrize("lift", [(2.0,), (10.0, 4.0)])
+def test_a_lift_no_human_judges_a_point_is_refused(lift):
+    """A human judges a finger lifted by less than 3 degrees no point, and actuator noise
+    can halve a lift: lift_deg=(2,) was accepted and none of its 19 lifted poses was ever
+    judged pointing (none fetched), and a 3.5 degree lift landed below 3 under the default
+    noise."""
+    with pytest.raises(ValueError, match=r"lift_deg must hold angles in \[6, 90\)"):
+        ArmConfig(lift_deg=lift)
+    assert ArmConfig(lift_deg=(6.0, 89.0)).lift_deg == (6.0, 89.0)
