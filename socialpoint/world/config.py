@@ -115,6 +115,8 @@ class ArmConfig:
             raise ValueError(f"lift_deg must hold angles in [{low:g}, 90) (a human judges a lift "
                              f"below {POINTING_MIN_LIFT_DEG:g} degrees no point, and actuator "
                              f"noise can halve a lift), got {self.lift_deg!r}")
+        for name in ("yaw_range_deg", "elbow_range_deg", "lift_deg"):   # (a list: unhashable)
+            object.__setattr__(self, name, tuple(getattr(self, name)))
 
     @property
     def reach(self) -> float:
@@ -427,6 +429,7 @@ class HumanConfig:
         if not 0.1 <= frac <= 0.95 or not -60 <= az <= 60:
             raise ValueError(f"drop_at must be (fraction of reach in [0.1, 0.95], azimuth in "
                              f"[-60, 60] deg), got {self.drop_at!r}")
+        object.__setattr__(self, "drop_at", tuple(self.drop_at))     # (a list: unhashable)
         integer("request_timeout", self.request_timeout, lo=1, hi=MAX_EPISODE_LENGTH)
         if not isinstance(self.say_first, tuple) or not all(
                 isinstance(m, str) and m for m in self.say_first):

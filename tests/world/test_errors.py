@@ -446,3 +446,14 @@ def test_seating_takes_integers_only_and_says_what_a_seat_is():
     assert cfg.seating == (2, 6) and all(type(s) is int for s in cfg.seating)
     assert cfg.seat_assignment() == ((2,), (6,))
     assert WorldConfig(seating=[0, 4]) == WorldConfig(seating=(0, 4))
+
+
+def test_a_config_given_lists_equals_and_hashes_as_one_given_tuples():
+    """A list (as read from JSON or TOML) was kept as given: HumanConfig(drop_at=[0.6, 0.0])
+    was unequal to HumanConfig() and, like ArmConfig(lift_deg=[...]), unhashable."""
+    from socialpoint.world.config import ArmConfig
+    assert HumanConfig(drop_at=[0.6, 0.0]) == HumanConfig()
+    arm = ArmConfig(lift_deg=[10.0, 20.0, 30.0, 40.0], yaw_range_deg=[-90.0, 90.0],
+                    elbow_range_deg=[0.0, 130.0])
+    assert arm == ArmConfig() and hash(arm) == hash(ArmConfig())
+    assert hash(WorldConfig(arm=arm, human=HumanConfig(drop_at=[0.6, 0.0]))) == hash(WorldConfig())
