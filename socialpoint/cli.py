@@ -482,7 +482,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "answers a point made without the request word (with it: --p-help; "
                          "default 0.3)")
     de.add_argument("--help-delay", type=_float_flag(0.0, 3600.0), default=0.2, dest="help_delay",
-                    help="seconds of pointing before the caregiver reacts")
+                    help="seconds of pointing before the caregiver reacts (below 4: she times a "
+                         "gesture within one env step, which lasts at most 4 s)")
     de.add_argument("--present-every", type=_int_flag(1, 100_000), default=6, dest="present_every",
                     help="steps between two presentations of an object")
     de.add_argument("--placement-noise", type=_float_flag(0.0, 1.0), default=0.01,

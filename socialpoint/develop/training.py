@@ -73,6 +73,7 @@ from socialpoint.world.config import (
     HumanConfig,
     ObjectsConfig,
     PhysicsConfig,
+    check_help_delay,
 )
 
 IDLE = HumanConfig(present=False, fetch=False, request=False, speak=False)
@@ -124,7 +125,8 @@ class HumanProfile:
 
     Attributes:
         p_help: Probability of fetching what a robot points at.
-        help_delay: Seconds of pointing before they react.
+        help_delay: Seconds of pointing before they react (below ``PhysicsConfig.max_step_time``,
+            4 s: she times a gesture within one env step).
         present_every: Steps between two presentations of an object.
         placement_noise: Standard deviation (m) of where they put objects.
         p_present: Probability that they are at their seat (``HumanConfig.p_present``).
@@ -154,11 +156,12 @@ class HumanProfile:
             if unknown:
                 raise ValueError(f"unknown behaviour {unknown[0]!r}; choose from "
                                  f"{sorted(BEHAVIOURS)}")
-        HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
-                    present_every=self.present_every,
-                    placement_noise=self.placement_noise, p_present=self.p_present,
-                    p_attending=self.p_attending,
-                    presence_every=self.presence_every)          # validates them
+        check_help_delay(HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
+                                     present_every=self.present_every,
+                                     placement_noise=self.placement_noise,
+                                     p_present=self.p_present, p_attending=self.p_attending,
+                                     presence_every=self.presence_every),  # validates them
+                         PhysicsConfig())                 # (the table develop runs at)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields; presence fields only where they differ from always there and
@@ -188,7 +191,8 @@ class DevelopConfig:
         camera: Camera (width, height) in pixels.
         episode_length: Env steps per episode.
         p_help: Probability that the caregiver fetches what the robot points at.
-        help_delay: Seconds of pointing before the caregiver reacts.
+        help_delay: Seconds of pointing before the caregiver reacts (below
+            ``PhysicsConfig.max_step_time``, 4 s: she times a gesture within one env step).
         present_every: Steps between two presentations of an object.
         blocks: Blocks on the table once objects are introduced.
         balls: Balls on the table once objects are introduced.
@@ -376,11 +380,12 @@ class DevelopConfig:
                 if (not isinstance(seat, tuple | list) or len(seat) != 2
                         or not isinstance(seat[0], str) or not isinstance(seat[1], Mapping)):
                     raise ValueError(f"policies[{i}] must be (policy name, params), got {seat!r}")
-        HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
-                    present_every=self.present_every, p_request=self.p_request,
-                    placement_noise=self.placement_noise, p_present=self.p_present,
-                    p_attending=self.p_attending,
-                    presence_every=self.presence_every)          # validates them
+        check_help_delay(HumanConfig(p_help=self.p_help, help_delay=self.help_delay,
+                                     present_every=self.present_every, p_request=self.p_request,
+                                     placement_noise=self.placement_noise,
+                                     p_present=self.p_present, p_attending=self.p_attending,
+                                     presence_every=self.presence_every),  # validates them
+                         PhysicsConfig())                 # (the table develop runs at)
         if not isinstance(self.other_humans, tuple) or not all(
                 isinstance(h, HumanProfile) for h in self.other_humans):
             raise TypeError(f"other_humans must be a tuple of HumanProfile, got {self.other_humans!r}")

@@ -163,6 +163,7 @@ def test_develop_command_writes_its_outputs(tmp_path):
     (["--p-help", "1.5"], "1.5"),
     (["--p-help", "nan"], "nan"),
     (["--help-delay", "-1"], "-1"),
+    (["--help-delay", "4"], "help_delay 4.0 s must be below"),   # (was a traceback in training)
     (["--world", "moon"], "moon"),
 ])
 def test_develop_bad_options_exit_2_with_one_line(args, needle, tmp_path):
@@ -236,3 +237,15 @@ def test_the_tables_counter_example_is_a_point_answered_by_a_fetch(helpful):
     assert helpful.agent.reach_plane(int(m.group(2))) is True
     came = [(k, float(p)) for k, p in re.findall(r"\| Object (\w+) in field \d+ \(p=([0-9.]+)", d)]
     assert any(k == m.group(1) and p >= 0.5 for k, p in came), came
+
+
+def test_a_caregiver_who_would_never_answer_is_refused_by_the_config():
+    """She times a gesture within one env step (at most ``PhysicsConfig.max_step_time``, 4 s):
+    ``DevelopConfig`` and every human profile refuse a help_delay she would never reach."""
+    from socialpoint.develop.training import HumanProfile
+
+    with pytest.raises(ValueError, match=r"help_delay 4\.0 s must be below"):
+        DevelopConfig(help_delay=4.0)
+    with pytest.raises(ValueError, match=r"help_delay 10\.0 s must be below"):
+        HumanProfile(help_delay=10.0)
+    assert DevelopConfig(help_delay=3.9).help_delay == 3.9

@@ -461,6 +461,20 @@ def test_a_job_that_cannot_be_configured_is_one_line_before_anything_is_written(
     assert not (tmp_path / "out").exists()
 
 
+def test_a_teacher_who_would_never_answer_is_refused_before_the_run(tmp_path):
+    """A help_delay no env step lasts (4 s or more) is taken by the file's check (a number
+    up to 3600) and refused, naming it, before anything is written: before, it failed in
+    the first job with a traceback from the world."""
+    from socialpoint.population import run_experiment
+    from socialpoint.population.jobs import JobError
+
+    exp = loads_experiment(GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_delay = 5.0"))
+    with pytest.raises(JobError, match=r"experiment 'ok' cannot run: help_delay 5\.0 s must be "
+                                       r"below PhysicsConfig\.max_step_time"):
+        run_experiment(exp, tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_files_limits_are_the_commands_and_the_worlds():
     """The same quantity takes the same range in an experiment file as on the command line
     and in the world's configs (before: help_delay at most 10 s, placement_noise 0.2 m and
