@@ -754,6 +754,11 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
     if requester is not None:
         if words:
             raise ValueError("--words and --requester: a requesting robot asks by pointing")
+        from socialpoint.develop.replays import requester_table
+
+        # the seat beside it, which replaying needs (evaluate's measure says None without
+        # it, so _seat_requester lets it pass): refused before anything is made
+        requester_table(cfg, agent).close()
         asker = _seat_requester(_held_requester(requester), requester, cfg, agent).policy
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()

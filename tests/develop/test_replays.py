@@ -217,3 +217,27 @@ def test_a_robot_below_the_stage_of_its_requests_is_refused_naming_its_stage(tmp
     assert main(["replay", "--agent", str(tmp_path / "ctl.json"), "--trials", "1", "--quiet",
                  "--out", str(out)]) == 0
     assert (out / "replay.json").is_file()
+
+
+def test_a_requester_with_no_seat_beside_the_robot_is_refused_before_anything_is_made(
+        tmp_path, capsys):
+    """``replay --requester`` of a robot whose table has no free seat beside it (both
+    neighbours taken) is one line and no output directory: before, the directory was made
+    and the refusal came after, from the replay's own table (evaluate's measure is then
+    None and runs on)."""
+    assert main(["develop", "--stages", "4", "--steps", "6", "--eval-trials", "1",
+                 "--no-video", "--quiet", "--world", "ideal", "--width", "96", "--height",
+                 "72", "--out", str(tmp_path / "s4")]) == 0
+    control = json.loads((tmp_path / "s4" / "agent_control.json").read_text())
+    control["meta"]["measure_stages"] = 4           # (a control measured on stage 4: it runs)
+    (tmp_path / "asker.json").write_text(json.dumps(control))
+    control["meta"]["develop"].update(seats=3, humans=2, seating=[0, 1, 2])
+    (tmp_path / "full.json").write_text(json.dumps(control))
+    capsys.readouterr()
+    out = tmp_path / "r"
+    assert main(["replay", "--agent", str(tmp_path / "full.json"), "--requester",
+                 str(tmp_path / "asker.json"), "--trials", "1", "--quiet", "--out",
+                 str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no free seat beside arm_0 for a requesting robot" in err[0], err
+    assert not out.exists()
