@@ -30,6 +30,10 @@ MAX_STEPS = 10_000_000
 MAX_EVAL_TRIALS = 10_000
 #: Longest episode (env steps).
 MAX_EPISODE_LENGTH = 100_000
+#: Shortest episode of a development (env steps): a developmental robot learns from a step,
+#: and counts it towards its stage, at the next step of the same episode, so with one step
+#: an episode no constraint ever lifts (the env itself takes episodes of one step).
+MIN_DEVELOP_EPISODE = 2
 #: Most parallel workers of a backend.
 MAX_WORKERS = 256
 

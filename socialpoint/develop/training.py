@@ -61,6 +61,7 @@ from socialpoint.validation import (
     MAX_EVAL_TRIALS,
     MAX_SEED,
     MAX_STEPS,
+    MIN_DEVELOP_EPISODE,
     flag,
     integer,
     number,
@@ -189,7 +190,8 @@ class DevelopConfig:
         steps: Agent steps (env steps) of training.
         vision: ``"project"`` or ``"render"``.
         camera: Camera (width, height) in pixels.
-        episode_length: Env steps per episode.
+        episode_length: Env steps per episode (at least 2: a developmental robot counts a
+            step towards its stage at the next step of its episode).
         p_help: Probability that the caregiver fetches what the robot points at.
         help_delay: Seconds of pointing before the caregiver reacts (below
             ``PhysicsConfig.max_step_time``, 4 s: she times a gesture within one env step).
@@ -351,7 +353,8 @@ class DevelopConfig:
             raise ValueError(f"camera must be (width, height), got {self.camera!r}")
         for name, v in zip(("camera width", "camera height"), self.camera, strict=True):
             integer(name, v, lo=8, hi=4096)
-        integer("episode_length", self.episode_length, lo=1, hi=MAX_EPISODE_LENGTH)
+        integer("episode_length", self.episode_length, lo=MIN_DEVELOP_EPISODE,
+                hi=MAX_EPISODE_LENGTH)
         integer("eval_trials", self.eval_trials, lo=1, hi=MAX_EVAL_TRIALS)
         if self.reach_trials is not None:
             integer("reach_trials", self.reach_trials, lo=1, hi=MAX_EVAL_TRIALS)

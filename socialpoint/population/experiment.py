@@ -35,6 +35,7 @@ from socialpoint.validation import (
     MAX_SEED,
     MAX_SEEDS,
     MAX_STEPS,
+    MIN_DEVELOP_EPISODE,
 )
 from socialpoint.vocabulary import Vocabulary, vocabulary_problem
 
@@ -493,7 +494,8 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     if len(cam) != 2:
         raise ck.fail("camera", f"expected [width, height], got {cam!r}")
     camera = (ck.int_(cam[0], "camera[0]", lo=8, hi=4096), ck.int_(cam[1], "camera[1]", lo=8, hi=4096))
-    episode_length = ck.int_(top.get("episode_length", 60), "episode_length", lo=1, hi=MAX_EPISODE_LENGTH)
+    episode_length = ck.int_(top.get("episode_length", 60), "episode_length",
+                            lo=MIN_DEVELOP_EPISODE, hi=MAX_EPISODE_LENGTH)
     arm_speed = ck.num(top.get("arm_speed", ARM_SPEED), "arm_speed", lo=0.5, hi=10.0)
     straight_moves = ck.bool_(top.get("straight_moves", False), "straight_moves")
     record_every = ck.int_(top.get("record_every", 10), "record_every", lo=1, hi=MAX_STEPS)

@@ -475,6 +475,26 @@ def test_a_teacher_who_would_never_answer_is_refused_before_the_run(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_an_episode_of_one_step_is_refused_on_load_in_one_line(tmp_path):
+    """A developmental robot counts a step towards its stage at the next step of the same
+    episode: with ``episode_length = 1`` none was ever counted, and a run went on for all its
+    steps in stage 1 (2,000 steps with a staging that lifts by step 345 at 2). The file and
+    ``DevelopConfig`` now take at least 2 (the env itself still takes episodes of one step)."""
+    from socialpoint.develop import DevelopConfig
+
+    assert loads_experiment(GOOD.replace("steps = 100", "steps = 100\nepisode_length = 2"))
+    path = tmp_path / "one.toml"
+    path.write_text(GOOD.replace("steps = 100", "steps = 100\nepisode_length = 1"))
+    r = subprocess.run([sys.executable, "-m", "socialpoint", "run", str(path), "--out",
+                        str(tmp_path / "out"), "--quiet"], capture_output=True, text=True)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1, r.stderr
+    assert "episode_length: must be >= 2, got 1" in err[0]
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(ValueError, match=r"episode_length must be an integer in \[2, "):
+        DevelopConfig(episode_length=1)
+
+
 def test_a_files_limits_are_the_commands_and_the_worlds():
     """The same quantity takes the same range in an experiment file as on the command line
     and in the world's configs (before: help_delay at most 10 s, placement_noise 0.2 m and
