@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -126,6 +127,19 @@ TARGETS = {"env_over_physics_project": 1.5, "render_perception_over_bare": 1.2,
            "develop_wall_over_physics": 1.25}
 
 
+def develop_config(*, seed: int, steps: int, stages: int, arm_speed: float, kinds: int) -> Any:
+    """The :class:`~socialpoint.develop.DevelopConfig` :func:`develop` runs.
+
+    Raises:
+        ValueError: A bad value or combination (words need two kinds), naming it.
+    """
+    from socialpoint.develop import DevelopConfig
+    from socialpoint.develop.training import kinds_on_table
+
+    return DevelopConfig(seed=seed, steps=steps, stages=stages, arm_speed=arm_speed,
+                         **kinds_on_table(kinds))
+
+
 def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
             arm_speed: float = ArmConfig.max_joint_speed, kinds: int = 2,
             echo: Callable[[str], None] = print) -> dict:
@@ -140,11 +154,10 @@ def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
         ``develop.wall_over_physics``, with ``develop.seed``, ``develop.stages`` and
         ``develop.arm_speed``.
     """
-    from socialpoint.develop import DevelopConfig, train
-    from socialpoint.develop.training import kinds_on_table
+    from socialpoint.develop import train
 
-    t = train(DevelopConfig(seed=seed, steps=steps, stages=stages, arm_speed=arm_speed,
-                            **kinds_on_table(kinds))).timing
+    t = train(develop_config(seed=seed, steps=steps, stages=stages, arm_speed=arm_speed,
+                             kinds=kinds)).timing
     out = {"develop.seed": seed, "develop.stages": stages, "develop.arm_speed": arm_speed,
            "develop.kinds": kinds,
            "develop.wall_s": t["wall_s"],

@@ -398,10 +398,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.json is not None:
         _writable_file(args.json)                    # before the work, not after
     if args.develop:
-        from socialpoint.bench import develop
+        from socialpoint.bench import develop, develop_config
 
-        figures = develop(**{name: default if getattr(args, name) is None else getattr(args, name)
-                             for name, default in _BENCH_DEFAULTS.items()})
+        chosen = {name: default if getattr(args, name) is None else getattr(args, name)
+                  for name, default in _BENCH_DEFAULTS.items()}
+        try:
+            develop_config(**chosen)                 # a bad combination, before the work
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+        figures = develop(**chosen)
     else:
         figures = run(quick=args.quick)
     if args.json:

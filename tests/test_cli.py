@@ -247,6 +247,9 @@ def test_a_directory_where_an_output_file_goes_is_one_line_naming_it(command, tm
      "--seed is the development's (--develop)"),
     (["bench", "--kinds", "3"], "--kinds is the development's (--develop)"),
     (["bench", "--develop", "--quick"], "--quick makes the environment benchmark shorter"),
+    # (develop refused it; bench ran a stage-5 development with one kind on the table)
+    (["bench", "--develop", "--kinds", "1", "--stages", "5"],
+     "words (stage 5 on) need at least two kinds of object"),
 ])
 def test_an_option_that_would_be_ignored_is_refused_in_one_line(args, needle, tmp_path):
     (tmp_path / "one.toml").write_text(ONE_JOB)

@@ -367,6 +367,11 @@ class DevelopConfig:
         integer("seats", self.seats, lo=1, hi=8)
         integer("student", self.student, lo=0, hi=self.robots - 1)
         integer("stages", self.stages, lo=1, hi=LAST_STAGE)
+        kinds = sum(n > 0 for n in (self.blocks, self.balls, self.cylinders, self.discs))
+        if self.stages >= 5 and kinds < 2:
+            raise ValueError(f"words (stage 5 on) need at least two kinds of object to tell "
+                             f"apart, got {kinds} (blocks, balls, cylinders, discs) with "
+                             f"stages={self.stages}")
         if not isinstance(self.agent, DevelopmentalConfig):
             raise TypeError(f"agent must be a DevelopmentalConfig, got {self.agent!r}")
         if self.seating is not None and not (isinstance(self.seating, tuple) and all(

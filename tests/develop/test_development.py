@@ -249,3 +249,11 @@ def test_a_caregiver_who_would_never_answer_is_refused_by_the_config():
     with pytest.raises(ValueError, match=r"help_delay 10\.0 s must be below"):
         HumanProfile(help_delay=10.0)
     assert DevelopConfig(help_delay=3.9).help_delay == 3.9
+
+
+def test_words_need_two_kinds_in_the_config_too():
+    """The command line and experiment files refused a stage-5 run with one kind on the
+    table; the library (and ``bench --develop``) took it."""
+    with pytest.raises(ValueError, match=r"need at least two kinds of object .* got 1"):
+        DevelopConfig(stages=5, balls=0)
+    assert DevelopConfig(stages=4, balls=0).stages == 4
