@@ -67,7 +67,11 @@ def integer_problem(value: Any, *, lo: int | None = None, hi: int | None = None)
 def number_problem(value: Any, *, lo: float | None = None, hi: float | None = None,
                    positive: bool = False) -> str | None:
     """What is wrong with ``value`` as a finite number in [lo, hi] (``positive``: > 0), or None."""
-    if not _is_number(value) or not math.isfinite(float(value)):
+    try:
+        finite = _is_number(value) and math.isfinite(float(value))
+    except OverflowError:               # an int too large for a float (10**400)
+        finite = False
+    if not finite:
         return f"must be a finite number{_range(lo, hi)}, got {value!r}"
     if positive and not value > 0:
         return f"must be a positive number, got {value!r}"
