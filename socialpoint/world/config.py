@@ -412,8 +412,7 @@ class HumanConfig:
     def __post_init__(self) -> None:
         for name in ("present", "fetch", "request", "speak", "shuffle_words", "demonstrate",
                      "expect_asking", "heed_asking", "expect_sentences"):
-            if not isinstance(getattr(self, name), bool):
-                raise TypeError(f"{name} must be true or false, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, flag(name, getattr(self, name)))  # (numpy's: bool)
         integer("present_every", self.present_every, lo=1, hi=MAX_EPISODE_LENGTH)
         _probability("p_present_in_reach", self.p_present_in_reach)
         _probability("p_help", self.p_help)

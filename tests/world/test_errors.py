@@ -457,3 +457,16 @@ def test_a_config_given_lists_equals_and_hashes_as_one_given_tuples():
                     elbow_range_deg=[0.0, 130.0])
     assert arm == ArmConfig() and hash(arm) == hash(ArmConfig())
     assert hash(WorldConfig(arm=arm, human=HumanConfig(drop_at=[0.6, 0.0]))) == hash(WorldConfig())
+
+
+def test_a_caregiver_takes_numpy_booleans_as_the_shared_flag_check_does():
+    """HumanConfig refused np.bool_ for its flags (its own isinstance(..., bool)) while the
+    shared validation.flag, which every other config uses, takes numpy booleans."""
+    flags = ("present", "fetch", "request", "speak", "shuffle_words", "demonstrate",
+             "expect_asking", "heed_asking", "expect_sentences")
+    given = HumanConfig(**{name: np.bool_(getattr(HumanConfig(), name)) for name in flags})
+    assert given == HumanConfig() and hash(given) == hash(HumanConfig())
+    assert all(type(getattr(given, name)) is bool for name in flags)
+    assert HumanConfig(speak=np.True_).speak is True
+    with pytest.raises(TypeError, match=r"^fetch must be true or false, got 1$"):
+        HumanConfig(fetch=1)
