@@ -55,7 +55,7 @@ from socialpoint.agents.schema import (
 )
 from socialpoint.agents.specific_index import SpecificIndex
 from socialpoint.agents.visual_fields import VisualFields
-from socialpoint.validation import flag, number, probability
+from socialpoint.validation import flag, integer, number, probability
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -148,8 +148,7 @@ class SchemaMemory:
         link_threshold: float = 0.5,
         retain_experience: bool = False,
     ) -> None:
-        if isinstance(min_examples, bool) or not isinstance(min_examples, int) or min_examples < 2:
-            raise ValueError(f"min_examples must be an int >= 2, got {min_examples!r}")
+        min_examples = integer("min_examples", min_examples, lo=2)   # (numpy's too: an int)
         if visual_fields is not None and not isinstance(visual_fields, VisualFields):
             raise TypeError(f"visual_fields must be VisualFields, got {visual_fields!r}")
         self.visual_fields: VisualFields = visual_fields if visual_fields is not None else VisualFields()

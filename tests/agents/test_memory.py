@@ -223,3 +223,17 @@ def test_record_takes_numpy_rewards_as_an_env_gives_them(reward):
         m.record([], M1, [], reward=np.float32("nan"))
     with pytest.raises(ValueError, match="reward must be a finite number.*True"):
         m.record([], M1, [], reward=np.True_)
+
+
+def test_min_examples_takes_a_numpy_integer_as_the_shared_validator_does():
+    """min_examples refused np.int64(3) (its own isinstance(..., int)) where every other
+    integer setting takes numpy integers; it is kept as an int (a memory's saved config)."""
+    import json
+
+    import numpy as np
+    m = SchemaMemory(min_examples=np.int64(3))
+    assert m.min_examples == 3 and type(m.min_examples) is int
+    assert json.loads(json.dumps(m.config()))["min_examples"] == 3
+    for bad in (1, True, 2.0, np.float64(3.0)):
+        with pytest.raises(ValueError, match=r"^min_examples must be an integer >= 2, got "):
+            SchemaMemory(min_examples=bad)
