@@ -695,13 +695,21 @@ class SchemaMemory:
         Raises:
             TypeError: ``pre`` is not a set of conditions, or ``action`` is not
                 an action or ``None``.
+            ValueError: ``pre`` or ``action`` is not ground (as :meth:`record` and
+                :meth:`record_observation` refuse them).
         """
         pre_s = _check_ground_set("pre", pre)
         _check_action(action, perceptual=True)
         if action is None:
             return (normalise_state(pre_s), None) not in self._by_key
-        if (pre_s, action) in self._by_key:
+        if (pre_s, action) in self._by_key:     # (ground: recorded contexts are)
             return False
+        # a context record refuses (the same errors): never new, never covered
+        if isinstance(action, TargetAction) and not all(c.is_ground for c in action.conditions):
+            raise ValueError(f"recorded action must be ground, got {action}")
+        for c in pre_s:
+            if not c.is_ground:
+                raise ValueError(f"recorded pre-condition must be ground, got {c!r}")
         if not self._gen:
             return True
         return not self._gen.for_context(pre_s, action)

@@ -237,3 +237,27 @@ def test_min_examples_takes_a_numpy_integer_as_the_shared_validator_does():
     for bad in (1, True, 2.0, np.float64(3.0)):
         with pytest.raises(ValueError, match=r"^min_examples must be an integer >= 2, got "):
             SchemaMemory(min_examples=bad)
+
+
+def test_would_be_new_refuses_a_context_record_refuses():
+    """would_be_new answered True (or, under a general schema, False) for a non-ground
+    pre-condition or target, where record refuses that context: it raises record's error."""
+    x = Var("x")
+    for m in (SchemaMemory(), SchemaMemory(min_examples=2)):
+        for f in (3, 5, 9):           # (the second memory makes a general schema of them)
+            m.record([obj("block", f)], TargetAction({effector(f)}),
+                     [obj("block", f), effector(f), touching()], reward=1.0)
+        m.generalise()
+        for pre, action, needle in (
+                ([effector(x)], M1, r"^recorded pre-condition must be ground, got effector\(\$x\)$"),
+                ([obj("block", x)], TargetAction({effector(x)}),
+                 r"^recorded action must be ground, got "),
+                ([obj("block", x)], TargetAction({effector(3)}),
+                 r"^recorded pre-condition must be ground, got object\('block', \$x\)$")):
+            with pytest.raises(ValueError, match=needle) as recorded:
+                m.record(pre, action, [])
+            with pytest.raises(ValueError, match=needle) as asked:
+                m.would_be_new(pre, action)
+            assert str(asked.value) == str(recorded.value)
+        assert not m.would_be_new([obj("block", 3)], TargetAction({effector(3)}))
+        assert m.would_be_new([obj("block", 3)], M1)
