@@ -173,13 +173,30 @@ class Schema:
             variables_of(self.pre) | action_variables(self.action) | variables_of(p),
         )
         object.__setattr__(self, "_var_order", tuple(sorted(self._vars)))
-        if self.activations < 0 or self.rewarded < 0 or self.rewarded > self.activations:
+        i, a, r, f, c = self.id, self.activations, self.rewarded, self.failures, self.counter_example_of
+        if not (type(i) is int and type(a) is int and type(r) is int and type(f) is int
+                and i >= 0 and f >= 0 and 0 <= r <= a
+                and (c is None or (type(c) is int and c >= 0))):    # (the usual case, fast)
+            self._check_counts()
+        if not math.isfinite(self.total_reward):
+            raise ValueError(f"schema {self.id}: total_reward must be finite")
+
+    def _check_counts(self) -> None:
+        """Refuse an id or a count that is not a non-negative int (as ``PostConditionStats``
+        refuses its counts: never a bool, a float or a numpy integer) and rewarded
+        activations beyond the activations."""
+        for name in ("id", "activations", "rewarded", "failures", "counter_example_of"):
+            v = getattr(self, name)
+            if name == "counter_example_of" and v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"schema {self.id!r}: {name} must be a non-negative int, "
+                                 f"got {v!r}")
+        if self.rewarded > self.activations:
             raise ValueError(
                 f"schema {self.id}: bad counts activations={self.activations} "
                 f"rewarded={self.rewarded}"
             )
-        if not math.isfinite(self.total_reward):
-            raise ValueError(f"schema {self.id}: total_reward must be finite")
 
     # -- derived -------------------------------------------------------------
 

@@ -378,3 +378,37 @@ def test_flags_of_the_queries_are_bools_not_anything_truthy(name, call, bad):
         call(m, bad)
     assert m.best_for_goal([obj("block", 4)], [touching()], motor_only=np.False_, general=np.True_)
     assert m.plan([obj("block", 4)], to_reward=np.True_) is not None
+
+
+@pytest.mark.parametrize(("changes", "needle"), [
+    ({"id": True}, "id must be a non-negative int, got True"),
+    ({"id": -1}, "id must be a non-negative int, got -1"),
+    ({"id": 1.0}, "id must be a non-negative int, got 1.0"),
+    ({"id": np.int64(1)}, "id must be a non-negative int, got np.int64(1)"),
+    ({"activations": 2.5}, "activations must be a non-negative int, got 2.5"),
+    ({"activations": -1, "rewarded": -1}, "activations must be a non-negative int, got -1"),
+    ({"rewarded": False}, "rewarded must be a non-negative int, got False"),
+    ({"failures": -3}, "failures must be a non-negative int, got -3"),
+    ({"failures": 0.5}, "failures must be a non-negative int, got 0.5"),
+    ({"counter_example_of": True}, "counter_example_of must be a non-negative int, got True"),
+    ({"counter_example_of": -2}, "counter_example_of must be a non-negative int, got -2"),
+    ({"activations": 1, "rewarded": 2}, "bad counts activations=1 rewarded=2"),
+])
+def test_a_schema_built_by_hand_refuses_a_bad_id_or_count(changes, needle):
+    """Schema(...) took id=True, id=-1 and any failures or (non-negative-compared) counts:
+    it refuses them as PostConditionStats refuses its counts, naming the field."""
+    from socialpoint.agents import Schema
+    given = {"id": 0, "pre": frozenset(), "action": MotorAction(1), "activations": 2,
+             "rewarded": 1, **changes}
+    with pytest.raises(ValueError, match=re.escape(needle)):
+        Schema(**given)
+
+
+def test_a_schema_takes_plain_ints_and_the_memory_still_makes_them():
+    from socialpoint.agents import Origin, Schema
+    s = Schema(id=0, pre=frozenset(), action=MotorAction(1), activations=3, rewarded=3,
+               failures=1, counter_example_of=7, origin=Origin.COUNTER_EXAMPLE)
+    assert (s.id, s.activations, s.rewarded, s.failures, s.counter_example_of) == (0, 3, 3, 1, 7)
+    m = SchemaMemory()
+    r = m.record([], MotorAction(1), [effector(1)], reward=np.float64(1.0))
+    assert r.schema.rewarded == 1 and m.record([], MotorAction(1), []).schema.activations == 2
