@@ -42,7 +42,10 @@ cameras see of her (``body``, ``face``) is all they can know of it.
 With caregiver noise (``NoiseConfig.reaction_sd_log``, ``p_misjudge``) the delay before
 the human reacts to a gesture is drawn per gesture (log-normal, median ``help_delay``)
 and now and then she misreads what is pointed at; ``judged_pointing`` events then say
-so (``reaction_delay``, ``misjudged``, ``fetches``).
+so (``reaction_delay``, ``misjudged``, ``fetches``). A misread gesture is answered by
+fetching the other object nearest to the one pointed at beyond the robot's reach or, with
+none, not at all (she does not notice it): its event says ``helps`` false, ``fetches``
+None. ``helps`` is always whether she answers the gesture.
 
 The judgement "this robot is pointing at that object" (:func:`judge_pointing`)
 lives here, in the human, and never in anything a robot runs.
@@ -452,6 +455,8 @@ class ScriptedHuman:
                         misjudged = bool(self.noise_rng.random() < self.noise.p_misjudge)
                         if misjudged:
                             fetches = self._misread(world, robot, obj)
+                            # no other object to take it for: she does not notice it
+                            helps = helps and fetches is not None
                         world.log_event("judged_pointing", human=self.index, robot=robot,
                                         object=obj.name, helps=helps, reaction_delay=delay,
                                         misjudged=misjudged,

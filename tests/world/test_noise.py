@@ -464,6 +464,10 @@ def test_a_misjudged_point_fetches_the_nearest_other_far_object_or_goes_unnotice
         judged = next(e for e in events if e["event"] == "judged_pointing")
         assert judged["misjudged"] and judged["fetches"] is None
         assert not any(e["event"] == "fetch" for e in events)    # she did not notice
+        assert judged["helps"] is False      # (was True: as if she answered it)
+    for events in two_far:
+        judged = next(e for e in events if e["event"] == "judged_pointing")
+        assert judged["helps"] is True       # a misread gesture she answers
 
 
 # -- configuration ---------------------------------------------------------------------------
