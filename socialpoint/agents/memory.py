@@ -71,6 +71,19 @@ def _check_ground_set(name: str, conds: Iterable[Condition]) -> frozenset[Condit
     return as_condition_set(conds, name=name)
 
 
+def _check_ground_condition(condition: object) -> None:
+    """Refuse anything but a ground :class:`Condition` (a query's ``condition``).
+
+    Raises:
+        TypeError: Not a Condition.
+        ValueError: It holds a variable.
+    """
+    if not isinstance(condition, Condition):
+        raise TypeError(f"condition must be a Condition, got {condition!r}")
+    if not condition.is_ground:
+        raise ValueError(f"condition must be ground, got {condition!r}")
+
+
 def _is_id(x: object) -> bool:
     """Whether ``x`` can be a schema id: an integer (numpy's too), never a bool or float."""
     return type(x) is int or (isinstance(x, numbers.Integral) and not isinstance(x, bool))
@@ -797,10 +810,7 @@ class SchemaMemory:
             TypeError: ``condition`` is not a Condition.
             ValueError: ``condition`` holds a variable.
         """
-        if not isinstance(condition, Condition):
-            raise TypeError(f"condition must be a Condition, got {condition!r}")
-        if not condition.is_ground:
-            raise ValueError(f"condition must be ground, got {condition!r}")
+        _check_ground_condition(condition)
         return [self._spec.matches[i] for i in sorted(self._spec.producers.get(condition, ()))]
 
     # ------------------------------------------------------------------ query surface
@@ -953,10 +963,7 @@ class SchemaMemory:
             TypeError: ``condition`` is not a Condition.
             ValueError: ``condition`` holds a variable.
         """
-        if not isinstance(condition, Condition):
-            raise TypeError(f"condition must be a Condition, got {condition!r}")
-        if not condition.is_ground:
-            raise ValueError(f"condition must be ground, got {condition!r}")
+        _check_ground_condition(condition)
         if not self._gen:
             return []
         schemas = self._schemas

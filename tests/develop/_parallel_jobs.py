@@ -20,16 +20,8 @@ def control_fails(label, cfg, stages, out, shared, ready, ticks):
 
 
 def interrupt_self(label, cfg, stages, out, shared, ready, ticks):
-    """Whether SIGINT was ignored from the worker's start, and what one sent to the worker
-    itself (a Ctrl-C reaches the whole process group) then did."""
-    import os
-    import signal
-    import time
+    """The population backends' :func:`interrupt_self` in a development's worker: whether
+    SIGINT was ignored from the worker's start, and what one sent to the worker itself did."""
+    from population._backend_jobs import interrupt_self as once
 
-    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
-    try:
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(0.3)
-    except KeyboardInterrupt:
-        return ignored, "interrupted"
-    return ignored, "slept"
+    return once(label)
