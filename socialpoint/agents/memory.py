@@ -170,9 +170,7 @@ class SchemaMemory:
         self.general_threshold = probability("general_threshold", general_threshold)
         self.lift_threshold = probability("lift_threshold", lift_threshold)
         self.link_threshold = probability("link_threshold", link_threshold)
-        if not isinstance(retain_experience, bool):
-            raise TypeError(f"retain_experience must be a bool, got {retain_experience!r}")
-        self.retain_experience = retain_experience
+        self.retain_experience = flag("retain_experience", retain_experience)
 
         self._next_id = 0
         self._version = 0

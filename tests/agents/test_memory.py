@@ -261,3 +261,15 @@ def test_would_be_new_refuses_a_context_record_refuses():
             assert str(asked.value) == str(recorded.value)
         assert not m.would_be_new([obj("block", 3)], TargetAction({effector(3)}))
         assert m.would_be_new([obj("block", 3)], M1)
+
+
+def test_retain_experience_takes_a_numpy_boolean_as_the_shared_validator_does():
+    """It refused np.True_ (its own isinstance(..., bool)) where every other flag takes numpy
+    booleans; kept as a bool, and anything else is still refused, naming it."""
+    import numpy as np
+
+    m = SchemaMemory(retain_experience=np.True_)
+    assert m.retain_experience is True
+    for bad in (1, "yes", None):
+        with pytest.raises(TypeError, match=r"^retain_experience must be true or false, got "):
+            SchemaMemory(retain_experience=bad)
