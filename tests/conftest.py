@@ -79,6 +79,13 @@ def _absolute(path: pathlib.Path, level: int, module: str | None) -> str:
     return ".".join(base + ([module] if module else []))
 
 
+def default_sigint() -> None:
+    """A subprocess's ``preexec_fn``: SIGINT back to its default disposition. A test runner
+    started as a background job inherits SIGINT ignored (POSIX), and so would the run a test
+    means to interrupt; Python then installs no KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _children(pid: int) -> list[int]:
     """The live processes whose parent is ``pid`` (Linux /proc)."""
     out = []

@@ -91,12 +91,13 @@ def test_a_run_interrupted_alone_stops_its_developments_at_once(tmp_path):
     """SIGINT to the run alone (``kill -INT``, a supervisor) waited for the developments
     running to finish (25 s for developments of 3,500 steps); with its workers ignoring
     SIGINT it would have waited whatever their length. One line, exit 130, nobody left."""
-    from conftest import _alive, _children
+    from conftest import _alive, _children, default_sigint
 
     proc = subprocess.Popen([sys.executable, "-m", "socialpoint", "develop", "--seed", "3",
                              "--steps", "40000", "--eval-trials", "1", "--no-video", "--quiet",
                              "--workers", "2", "--out", str(tmp_path / "r")],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_sigint)
     try:
         kids: list[int] = []
         deadline = time.monotonic() + 120

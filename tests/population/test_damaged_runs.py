@@ -292,10 +292,13 @@ def test_a_process_run_killed_with_sigkill_leaves_no_worker_behind(tmp_path, kil
 def test_a_process_run_interrupted_alone_stops_its_jobs_at_once(tmp_path):
     """SIGINT to the run alone (``kill -INT``, a supervisor) waited for the running jobs to
     finish and then dropped them (62 s for jobs of 3,000 steps, nothing stored)."""
+    from conftest import default_sigint
+
     (tmp_path / "tiny.toml").write_text(tiny(20000))
     proc = subprocess.Popen([sys.executable, "-m", "socialpoint", "run", str(tmp_path / "tiny.toml"),
                              "--out", str(tmp_path / "r"), "--backend", "process", "--workers", "2",
-                             "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                             "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_sigint)   # (a background runner ignores SIGINT)
     try:
         deadline = time.monotonic() + 120
         while not (tmp_path / "r" / "README.txt").exists() and time.monotonic() < deadline:
