@@ -73,6 +73,8 @@ class Sim:
             :meth:`camera_image` and :meth:`segmentation` refuse to draw.
     """
 
+    _closed = False        # (a copy pickled before the flag existed is open)
+
     def __init__(self, *, timestep: float, sleep_at_rest: bool, visual_shapes: bool = True) -> None:
         self._timestep = float(timestep)
         self.sleep_at_rest = bool(sleep_at_rest)
@@ -82,6 +84,9 @@ class Sim:
         self._filters: dict[int, tuple[int, int]] = {}
         self._client: BulletClient | None = None
         self._cid = -1
+        #: ``close()`` called since the last ``reset()``: its bodies are gone, and a call
+        #: that needs them raises instead of connecting a new, empty client.
+        self._closed = False
         self.steps_taken = 0
         #: Increases whenever the simulated state may have changed (a step, a reset, a joint
         #: teleport): readings cached under an older epoch are stale.
@@ -93,8 +98,17 @@ class Sim:
 
     @property
     def client(self) -> BulletClient:
-        """The pybullet client, connected on first access."""
+        """The pybullet client, connected on first access.
+
+        Raises:
+            RuntimeError: After :meth:`close` and before the next :meth:`reset` (the bodies
+                are gone; connecting a new client would answer of an empty world, and leave
+                the client connected).
+        """
         if self._client is None:
+            if self._closed:
+                raise RuntimeError("this simulation is closed (close()): its bodies are gone; "
+                                   "reset() connects a new client")
             with _quiet_native_output():
                 self._client = BulletClient(connection_mode=pybullet.DIRECT)
             self._cid = self._client._client
@@ -115,7 +129,9 @@ class Sim:
         return state
 
     def close(self) -> None:
-        """Disconnect; safe to call any number of times."""
+        """Disconnect; safe to call any number of times. Until the next :meth:`reset`, what
+        needs the client raises ``RuntimeError``."""
+        self._closed = True
         if self._client is not None:
             try:
                 self._client.disconnect()
@@ -124,7 +140,9 @@ class Sim:
             self._client = None
 
     def reset(self) -> None:
-        """Remove every body and restore gravity and the timestep."""
+        """Remove every body and restore gravity and the timestep (connecting a client if
+        there is none, after :meth:`close` too)."""
+        self._closed = False
         c = self.client
         c.resetSimulation()
         c.setGravity(0.0, 0.0, -9.81)
