@@ -519,6 +519,18 @@ class PhysicsConfig:
 #: Image width (px) of the paper's camera (AVT Stingray F-046C, 780 x 580): the width at
 #: which :attr:`NoiseConfig.centroid_sd_px` is given.
 REFERENCE_WIDTH = 780
+#: Image height (px) of the paper's camera.
+REFERENCE_HEIGHT = 580
+
+
+def equivalent_width(width: int, height: int) -> float:
+    """The width (px) of a camera of the paper's 780:580 aspect whose pixels span the same
+    angle as this one's: what pixel sizes given "at 780 px" scale with. The field of view is
+    vertical (:attr:`CameraConfig.vertical_fov_deg`), so the height sets a pixel's angle: the
+    width itself at the paper's aspect, else ``height * 780 / 580``."""
+    if width * REFERENCE_HEIGHT == height * REFERENCE_WIDTH:
+        return width
+    return height * REFERENCE_WIDTH / REFERENCE_HEIGHT
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -544,7 +556,8 @@ class NoiseConfig:
             uniformly from [1 - spread, 1 + spread].
         centroid_sd_px: Standard deviation of the Gaussian jitter of every detection's
             pixel centroid, per axis, in pixels at :data:`REFERENCE_WIDTH` (780 px) and
-            scaled with the image width: the same angle at any resolution.
+            scaled with the image width: the same angle at any resolution (at another
+            aspect, with :func:`equivalent_width`, as the field of view is vertical).
         centroid_quantum_px: Detections are reported on a grid of this many pixels at any
             resolution (1: whole pixels, the centre of the pixel the centroid falls in;
             0: not quantised). Fixed in pixels, so a lower resolution loses precision.

@@ -35,7 +35,7 @@ import numpy as np
 
 from socialpoint.contract import KINDS, OBJECT_KINDS, OWNERS, PRESENCE_KINDS  # noqa: E402  (re-exported)
 from socialpoint.world.camera import Camera
-from socialpoint.world.config import REFERENCE_WIDTH, NoiseConfig
+from socialpoint.world.config import REFERENCE_WIDTH, NoiseConfig, equivalent_width
 from socialpoint.world.scene import BODY_CUE_RGBA, FACE_RGBA, FINGER_RGBA, HAND_RGBA, KIND_RGBA
 
 
@@ -124,7 +124,8 @@ class RenderVision:
         min_value: Pixels darker than this (0-255) are background.
         min_area: Components smaller than this are ignored as noise: pixels at the paper's
             780-px width, scaled with the square of the image's width (at least 1 px; an
-            area at the same angle), so that a fingertip
+            area at the same angle; at another aspect than 780:580, of its
+            :func:`~socialpoint.world.config.equivalent_width`), so that a fingertip
             seen across the table at 156 px is still found where ``project`` puts it.
         presence: Also look for the humans' bodies and faces (a table that shows presence,
             ``WorldConfig.presence_cues``).
@@ -173,7 +174,8 @@ class RenderVision:
                    else type(image).__name__)
             raise ValueError(f"the render backend needs this camera's RGB image, uint8 of "
                              f"shape {want}; got {got}")
-        min_area = max(1, round(self.min_area * (image.shape[1] / REFERENCE_WIDTH) ** 2))
+        scale = equivalent_width(image.shape[1], image.shape[0]) / REFERENCE_WIDTH
+        min_area = max(1, round(self.min_area * scale ** 2))
         labels = self.labels(image)
         dets: list[Detection] = []
         present = np.unique(labels)
@@ -209,7 +211,8 @@ class DetectionNoise:
 
     The centroid jitter is Gaussian with a standard deviation of ``centroid_sd_px`` at
     the paper's 780-px width, scaled with the image width (the same angle at any
-    resolution: lighting, vibration, the blob's shape); the reported centroid is then put
+    resolution: lighting, vibration, the blob's shape; at another aspect, with its
+    :func:`~socialpoint.world.config.equivalent_width`); the reported centroid is then put
     on a grid of ``centroid_quantum_px`` pixels (fixed in pixels, so a lower resolution
     loses precision), and each detection is missed with probability ``p_missed``.
 
@@ -224,7 +227,7 @@ class DetectionNoise:
                  height: int) -> None:
         self.rng = rng
         #: Jitter standard deviation at this camera's resolution (px).
-        self.sd = noise.centroid_sd_px * width / REFERENCE_WIDTH
+        self.sd = noise.centroid_sd_px * equivalent_width(width, height) / REFERENCE_WIDTH
         self.quantum = noise.centroid_quantum_px
         self.p_missed = noise.p_missed
         # The largest centroid inside the image that the observation's float32 keeps there.

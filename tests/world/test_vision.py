@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from socialpoint.world.config import CameraConfig, ObjectsConfig, WorldConfig
+from socialpoint.world.config import CameraConfig, ObjectsConfig, WorldConfig, equivalent_width
 from socialpoint.world.vision import ProjectVision, RenderVision
 from socialpoint.world.world import World
 
@@ -75,7 +75,8 @@ TOLERANCE_PX = 1.5
 EFFECTOR_TOLERANCE = 0.007
 
 
-def _offsets(w: World, seed: int) -> list[tuple[str, float, float]]:
+def _offsets(w: World, seed: int, effector_tolerance: float = EFFECTOR_TOLERANCE
+             ) -> list[tuple[str, float, float]]:
     """(kind, du, dv) of every entity that render (OpenCV on the image) finds where
     project puts it, with the same owner, over every robot's camera (entities hidden,
     outside the image or near its border skipped); fails on a disagreement beyond the
@@ -102,7 +103,8 @@ def _offsets(w: World, seed: int) -> list[tuple[str, float, float]]:
             assert same, f"render found no {pd.owner} {e.kind} (seed {seed}, robot {robot})"
             best = min(same, key=lambda d: np.hypot(d.u - uv[0], d.v - uv[1]))
             err = float(np.hypot(best.u - uv[0], best.v - uv[1]))
-            tol = EFFECTOR_TOLERANCE * width if e.kind == "effector" else TOLERANCE_PX
+            tol = (effector_tolerance * equivalent_width(width, height) if e.kind == "effector"
+                   else TOLERANCE_PX)
             assert err <= tol, (f"{pd.owner} {e.kind} off by {err:.2f} px, more than "
                                 f"{tol:.2f} (seed {seed}, robot {robot}, {width} px)")
             out.append((e.kind, best.u - float(uv[0]), best.v - float(uv[1])))
@@ -133,6 +135,41 @@ def test_render_and_project_agree(width, height):
     balls = np.array([(du, dv) for k, du, dv in offsets if k == "ball"])
     assert len(balls) >= 5
     assert np.all(np.abs(balls.mean(axis=0)) < 0.2), balls.mean(axis=0)
+
+
+@pytest.mark.parametrize(("width", "height"), [(780, 200), (200, 580)])
+def test_render_and_project_agree_on_a_camera_of_another_aspect(width, height):
+    """The field of view is vertical, so a wide, short camera has big pixels: its smallest
+    blob scales with the height, not the width (before: at 780 x 200 render dropped the
+    other robot's fingertip, 2 px, as smaller than the 780-px minimum of 3). Objects and
+    hands agree within 1.5 px; a fingertip within 1% of the equivalent width (measured: up
+    to 0.97% at 780 x 200, whose horizontal field is wide, 0.34% at 200 x 580)."""
+    offsets = []
+    for seed in range(3):
+        w = _world(seed, width, height)
+        rng = np.random.default_rng(seed)
+        for t in range(3):
+            if t:
+                w.step([int(rng.integers(len(a.fields))) for a in w.arms], [], t)
+            offsets += _offsets(w, seed, effector_tolerance=0.01)
+        w.close()
+    assert {"ball", "effector"} <= {k for k, _, _ in offsets}
+
+
+def test_detection_jitter_is_the_same_angle_at_another_aspect():
+    """Jitter is fixed in angle; the height sets a pixel's angle (vertical field of view):
+    a 200 x 580 camera's pixels are the 780 x 580 camera's, a 780 x 200 one's 2.9 times
+    wider (before: scaled with the width, sd 0.26 and 1 px)."""
+    from socialpoint.world.config import NoiseConfig
+    from socialpoint.world.vision import DetectionNoise
+
+    def sd(width, height):
+        return DetectionNoise(np.random.default_rng(0), NoiseConfig(centroid_sd_px=1.0),
+                              width=width, height=height).sd
+
+    assert sd(780, 580) == 1.0 and sd(390, 290) == 0.5
+    assert sd(200, 580) == pytest.approx(1.0)
+    assert sd(780, 200) == pytest.approx(200 / 580)
 
 
 def test_the_camera_tells_four_kinds_of_object_apart():
