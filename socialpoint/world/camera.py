@@ -77,14 +77,18 @@ class Camera:
         """Project world points to pixels.
 
         Args:
-            points: World points (m), shape (n, 3).
+            points: World points (m), shape (n, 3) (or one point, shape (3,)).
 
         Returns:
             (uv, visible): uv of shape (n, 2) in pixels; visible is a bool array,
             True where the point is in front of the camera, between the clipping
             planes and inside the image.
         """
-        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.shape[-1:] != (3,) or pts.ndim > 2:
+            raise ValueError(f"project takes world points of shape (n, 3) (or one of shape "
+                             f"(3,)), got shape {pts.shape}")
+        pts = pts.reshape(-1, 3)
         h = np.c_[pts, np.ones(len(pts))] @ self._pv.T
         w = h[:, 3]
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -251,3 +251,15 @@ def test_render_refuses_an_image_not_of_its_camera():
         vision.detect(w.cameras[0], [], 0, np.zeros((290, 390, 3)))
     assert vision.detect(w.cameras[0], [], 0, w.camera_image(0))   # its own image: fine
     w.close()
+
+
+def test_project_refuses_points_that_are_not_3d():
+    """Before: (3, 2) points were silently read as two 3-D points, (2, 3) ones."""
+    from socialpoint.world.camera import Camera
+
+    cam = Camera(cfg=CameraConfig(), base_xy=(0.6, 0.0), base_yaw=np.pi)
+    for bad in (np.zeros((3, 2)), np.zeros((2, 2, 3)), np.zeros(6)):
+        with pytest.raises(ValueError, match=r"shape \(n, 3\)"):
+            cam.project(bad)
+    assert cam.project(np.zeros(3))[0].shape == (1, 2)
+    assert cam.project(np.zeros((0, 3)))[0].shape == (0, 2)
