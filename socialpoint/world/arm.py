@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from socialpoint.validation import integer_problem
 from socialpoint.world.config import ArmConfig
 from socialpoint.world.sim import Sim
 
@@ -247,6 +248,9 @@ class Arm:
         """
         if field is None:
             return
+        problem = integer_problem(field, lo=0, hi=len(self.fields) - 1)
+        if problem:                        # (-1 or True indexed the table silently)
+            raise ValueError(f"motor field {problem}")
         target = self.fields[field]
         current = self.fields[self.current_field]
         q = self.joint_angles()

@@ -206,3 +206,18 @@ def test_a_lift_no_human_judges_a_point_is_refused(lift):
     with pytest.raises(ValueError, match=r"lift_deg must hold angles in \[6, 90\)"):
         ArmConfig(lift_deg=lift)
     assert ArmConfig(lift_deg=(6.0, 89.0)).lift_deg == (6.0, 89.0)
+
+
+def test_a_motor_field_command_must_be_an_index_of_the_table():
+    """Before: command(-1) took the last field and command(True) field 1, silently."""
+    from socialpoint.env import parallel_env
+
+    env = parallel_env(robots=1, humans=1)
+    env.reset(seed=0)
+    arm = env.world.arms[0]
+    for bad in (-1, True, 2.5, len(arm.fields)):
+        with pytest.raises(ValueError, match="motor field must be an integer"):
+            arm.command(bad)
+    arm.command(np.int64(3))
+    assert arm.current_field == 3
+    env.close()
