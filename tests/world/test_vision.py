@@ -116,11 +116,9 @@ def _agreeing(w: World, seed: int) -> list[str]:
     return [kind for kind, _, _ in _offsets(w, seed)]
 
 
-@pytest.mark.parametrize(("width", "height"), [(156, 116), (390, 290), (780, 580)])
-def test_render_and_project_agree(width, height):
-    """Objects, hands and both robots' fingertips, the arms at their home fields and after
-    moves to random motor fields; and no bias: a ball's mean offset under 0.2 px on each
-    axis (render's pixel centres where the camera's matrices put them)."""
+def _offsets_over_moves(width: int, height: int, **kw) -> list[tuple[str, float, float]]:
+    """:func:`_offsets` on three seeds, the arms at their home fields and after two moves to
+    random motor fields."""
     offsets = []
     for seed in range(3):
         w = _world(seed, width, height)
@@ -128,8 +126,17 @@ def test_render_and_project_agree(width, height):
         for t in range(3):
             if t:
                 w.step([int(rng.integers(len(a.fields))) for a in w.arms], [], t)
-            offsets += _offsets(w, seed)
+            offsets += _offsets(w, seed, **kw)
         w.close()
+    return offsets
+
+
+@pytest.mark.parametrize(("width", "height"), [(156, 116), (390, 290), (780, 580)])
+def test_render_and_project_agree(width, height):
+    """Objects, hands and both robots' fingertips, the arms at their home fields and after
+    moves to random motor fields; and no bias: a ball's mean offset under 0.2 px on each
+    axis (render's pixel centres where the camera's matrices put them)."""
+    offsets = _offsets_over_moves(width, height)
     kinds = {k for k, _, _ in offsets}
     assert {"block", "ball", "effector"} <= kinds, kinds
     balls = np.array([(du, dv) for k, du, dv in offsets if k == "ball"])
@@ -144,15 +151,7 @@ def test_render_and_project_agree_on_a_camera_of_another_aspect(width, height):
     other robot's fingertip, 2 px, as smaller than the 780-px minimum of 3). Objects and
     hands agree within 1.5 px; a fingertip within 1% of the equivalent width (measured: up
     to 0.97% at 780 x 200, whose horizontal field is wide, 0.34% at 200 x 580)."""
-    offsets = []
-    for seed in range(3):
-        w = _world(seed, width, height)
-        rng = np.random.default_rng(seed)
-        for t in range(3):
-            if t:
-                w.step([int(rng.integers(len(a.fields))) for a in w.arms], [], t)
-            offsets += _offsets(w, seed, effector_tolerance=0.01)
-        w.close()
+    offsets = _offsets_over_moves(width, height, effector_tolerance=0.01)
     assert {"ball", "effector"} <= {k for k, _, _ in offsets}
 
 
