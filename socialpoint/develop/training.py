@@ -422,6 +422,11 @@ class DevelopConfig:
             raise ValueError("presence needs a caregiver at the table, got humans = 0")
         else:
             self._caregiver_in_view()
+        # the table as the world will build it (before any work: train built it first)
+        table_seats(robots=self.robots, humans=self.humans, seats=self.seats,
+                    seating=self.seating)
+        ObjectsConfig(blocks=self.blocks, balls=self.balls, cylinders=self.cylinders,
+                      discs=self.discs)
         if self.shuffle_words and self.stages < 5:
             raise ValueError(f"shuffle_words is stage 5's control (words): it needs stages >= 5, "
                              f"got stages = {self.stages}")

@@ -257,3 +257,15 @@ def test_words_need_two_kinds_in_the_config_too():
     with pytest.raises(ValueError, match=r"need at least two kinds of object .* got 1"):
         DevelopConfig(stages=5, balls=0)
     assert DevelopConfig(stages=4, balls=0).stages == 4
+
+
+@pytest.mark.parametrize(("kw", "needle"), [
+    ({"blocks": 12, "balls": 12}, "at most 12 objects fit the table, got 24"),
+    ({"robots": 4, "humans": 3, "seats": 6}, "7 participants do not fit 6 seats"),
+    ({"seating": (0, 0)}, r"two participants on one seat: \(0, 0\)"),
+])
+def test_a_table_the_world_cannot_build_is_refused_by_the_config(kw, needle):
+    """The config took it and the first env build (train, develop) refused it: the same
+    errors, at construction."""
+    with pytest.raises(ValueError, match=needle):
+        DevelopConfig(**kw)
