@@ -84,6 +84,20 @@ def _check_ground_condition(condition: object) -> None:
         raise ValueError(f"condition must be ground, got {condition!r}")
 
 
+def _check_recorded(pre: frozenset[Condition], action: Action) -> None:
+    """Refuse a context :meth:`SchemaMemory.record` cannot record: a target action or a
+    pre-condition holding a variable.
+
+    Raises:
+        ValueError: Naming the first one.
+    """
+    if isinstance(action, TargetAction) and not all(c.is_ground for c in action.conditions):
+        raise ValueError(f"recorded action must be ground, got {action}")
+    for c in pre:
+        if not c.is_ground:
+            raise ValueError(f"recorded pre-condition must be ground, got {c!r}")
+
+
 def _is_id(x: object) -> bool:
     """Whether ``x`` can be a schema id: an integer (numpy's too), never a bool or float."""
     return type(x) is int or (isinstance(x, numbers.Integral) and not isinstance(x, bool))
@@ -614,12 +628,8 @@ class SchemaMemory:
                 f"action must be MotorAction or TargetAction, got {action!r}; "
                 "use record_observation for perceptual schemas"
             )
-        if isinstance(action, TargetAction) and not all(c.is_ground for c in action.conditions):
-            raise ValueError(f"recorded action must be ground, got {action}")
+        _check_recorded(pre_s, action)
         post_s = normalise_state(_check_ground_set("post", post))
-        for c in pre_s:
-            if not c.is_ground:
-                raise ValueError(f"recorded pre-condition must be ground, got {c!r}")
         reward = number("reward", reward)   # numpy scalars too (an env's rewards)
         pre_s, post_s, action = self._intern(pre_s), self._intern(post_s), self._intern_action(action)
 
@@ -715,12 +725,7 @@ class SchemaMemory:
             return (normalise_state(pre_s), None) not in self._by_key
         if (pre_s, action) in self._by_key:     # (ground: recorded contexts are)
             return False
-        # a context record refuses (the same errors): never new, never covered
-        if isinstance(action, TargetAction) and not all(c.is_ground for c in action.conditions):
-            raise ValueError(f"recorded action must be ground, got {action}")
-        for c in pre_s:
-            if not c.is_ground:
-                raise ValueError(f"recorded pre-condition must be ground, got {c!r}")
+        _check_recorded(pre_s, action)    # a context record refuses: the same errors
         if not self._gen:
             return True
         return not self._gen.for_context(pre_s, action)

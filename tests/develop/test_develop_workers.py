@@ -78,12 +78,18 @@ def test_workers_leave_an_interrupt_to_the_run(tmp_path):
     from their start, and the run stops them."""
     from ._parallel_jobs import interrupt_self
 
-    before = signal.getsignal(signal.SIGINT)
     outcomes = {}
-    develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=False,
-                     job=interrupt_self)
+    # (a runner started as a background job ignores SIGINT, and so would the workers
+    # whatever the run did: with Python's own handler here the test can fail)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=False,
+                         job=interrupt_self)
+        after = signal.getsignal(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, before)
     assert outcomes == {"main": (True, "slept"), "control": (True, "slept")}
-    assert signal.getsignal(signal.SIGINT) is before   # the run's own handler, back
+    assert after is signal.default_int_handler     # the run's own handler, back
 
 
 @pytest.mark.slow

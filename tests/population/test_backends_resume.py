@@ -200,7 +200,13 @@ def test_process_workers_leave_an_interrupt_to_the_run():
 
     from ._backend_jobs import interrupt_self
 
-    before = signal.getsignal(signal.SIGINT)
-    got = list(run_process(["a", "b", "c"], workers=2, job=interrupt_self))
+    # (a runner started as a background job ignores SIGINT, and so would the workers
+    # whatever the run did: with Python's own handler here the test can fail)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        got = list(run_process(["a", "b", "c"], workers=2, job=interrupt_self))
+        after = signal.getsignal(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, before)
     assert got == [(True, "slept")] * 3
-    assert signal.getsignal(signal.SIGINT) is before   # the run's own handler, back
+    assert after is signal.default_int_handler     # the run's own handler, back
