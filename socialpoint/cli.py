@@ -240,7 +240,7 @@ def cmd_develop(args: argparse.Namespace) -> int:
     control of its last stage (stage 3: a caregiver who never fetches)."""
     from socialpoint.agents.developmental import DevelopmentalConfig
     from socialpoint.develop import DevelopConfig, run_develop
-    from socialpoint.develop.training import kinds_on_table
+    from socialpoint.develop.training import kinds_on_table, reckoning_its_arm
     from socialpoint.vocabulary import VocabularyError, load_vocabulary
 
     if args.p_help_silent is not None and args.stages < 6:
@@ -264,8 +264,8 @@ def cmd_develop(args: argparse.Namespace) -> int:
                             present_every=args.present_every, placement_noise=args.placement_noise,
                             stages=args.stages, joint_sync=args.joint_sync,
                             straight_moves=args.straight_moves,
-                            **({"agent": DevelopmentalConfig(straight_ways=True)}
-                               if args.straight_moves else {}),
+                            agent=reckoning_its_arm(DevelopmentalConfig(),
+                                                    straight_moves=args.straight_moves),
                             arm_speed=args.arm_speed, vocabulary=vocabulary, presence=args.presence,
                             p_present=args.p_present, p_attending=args.p_attending,
                             presence_every=args.presence_every,

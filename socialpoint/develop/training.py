@@ -120,6 +120,13 @@ def agent_params(agent: DevelopmentalConfig) -> dict[str, Any]:
     return d
 
 
+def reckoning_its_arm(agent: DevelopmentalConfig, *, straight_moves: bool) -> DevelopmentalConfig:
+    """The controller ``agent`` reckoning the ways of its moves as its arm makes them: as
+    straight lines in its image (``straight_ways``) when the arm's moves over the table are
+    straight (``straight_moves``); else ``agent`` as it is."""
+    return replace(agent, straight_ways=True) if straight_moves else agent
+
+
 @dataclass(frozen=True, kw_only=True)
 class HumanProfile:
     """A scripted human's own profile (see :attr:`DevelopConfig.other_humans`).

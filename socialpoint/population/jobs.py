@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
@@ -130,7 +130,7 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
     """Every job of an experiment, conditions in file order, then seeds."""
     from socialpoint.agents.policy import developmental_config
     from socialpoint.develop import DevelopConfig
-    from socialpoint.develop.training import HumanProfile
+    from socialpoint.develop.training import HumanProfile, reckoning_its_arm
 
     others = tuple(HumanProfile(p_help=h.p_help, help_delay=h.help_delay,
                                 present_every=h.present_every, placement_noise=h.placement_noise,
@@ -151,8 +151,8 @@ def job_specs(exp: Experiment) -> list[JobSpec]:
             policies[0] = (cond.policy, dict(cond.params))
         student, params = policies[0]
         agent_cfg = developmental_config(params if student == "developmental" else {})
-        if exp.straight_moves and "straight_ways" not in params:
-            agent_cfg = replace(agent_cfg, straight_ways=True)    # its body's ways, reckoned so
+        if "straight_ways" not in params:                   # its body's ways, reckoned so
+            agent_cfg = reckoning_its_arm(agent_cfg, straight_moves=exp.straight_moves)
         robots, seating, helper = len(seats), exp.table.seating, None
         if t.kind == "robot":                 # the teacher robot beside the student, frozen
             policies.append(("saved", {"agent_file": t.agent_file or TEACHER_TO_COME, **t.seat_params}))
