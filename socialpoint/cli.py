@@ -29,7 +29,7 @@ from socialpoint.validation import (
     integer_problem,
     number_problem,
 )
-from socialpoint.world.config import NOISE_PROFILES, ArmConfig
+from socialpoint.world.config import MIN_ARM_SPEED, NOISE_PROFILES, ArmConfig
 
 if TYPE_CHECKING:
     from socialpoint.env import SocialPointEnv
@@ -522,9 +522,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the arm's moves over the table keep the fingertip on a straight line "
                          "(a Cartesian controller; the robot reckons its ways so); default: "
                          "joint-space moves")
-    de.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=ArmConfig.max_joint_speed,
+    de.add_argument("--arm-speed", type=_float_flag(MIN_ARM_SPEED, 10.0), default=ArmConfig.max_joint_speed,
                     dest="arm_speed",
-                    help="the arms' joint speed limit, rad/s")
+                    help=f"the arms' joint speed limit, rad/s (at least {MIN_ARM_SPEED:g}: a "
+                         f"step lasts at most 4 s, and the arm's yaw crosses its range within one)")
     de.add_argument("--demonstrator", action="store_true",
                     help="an experimenter at the robot's side (seat 2; the caregiver across, "
                          "seat 4) who only, in stage 4, shows how the caregiver's request is "
@@ -610,7 +611,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"the development's steps (--develop; default {d['steps']})")
     be.add_argument("--stages", type=_int_flag(1, LAST_STAGE), default=None,
                     help=f"the development's last stage (--develop; default {d['stages']})")
-    be.add_argument("--arm-speed", type=_float_flag(0.5, 10.0), default=None, dest="arm_speed",
+    be.add_argument("--arm-speed", type=_float_flag(MIN_ARM_SPEED, 10.0), default=None, dest="arm_speed",
                     help=f"the arms' joint speed limit, rad/s (--develop; default "
                          f"{d['arm_speed']:g})")
     be.add_argument("--kinds", type=_int_flag(1, 4), default=None,

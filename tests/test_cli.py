@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -347,3 +348,29 @@ def test_the_console_script_and_python_m_run_the_same_command_line():
     assert out.returncode == 2
     assert out.stderr.strip().splitlines() == [
         "socialpoint: error: argument --steps: must be an integer in [1, 100,000], got 0"]
+
+
+@pytest.mark.parametrize("where", ["develop", "bench", "experiment", "config"])
+def test_an_arm_too_slow_for_a_step_is_refused_everywhere_it_is_set(where, tmp_path, capsys):
+    """--arm-speed took 0.5-0.79 rad/s, at which the arm's longest moves never finish within
+    an env step (a third of random moves timed out at 0.5): one line and exit 2 now."""
+    from socialpoint.world.config import MIN_ARM_SPEED
+
+    slow = 0.6
+    if where == "config":
+        with pytest.raises(ValueError, match=r"arm_speed.*in \[0\.8, 10\], got 0\.6"):
+            DevelopConfig(arm_speed=slow)
+        assert DevelopConfig(arm_speed=MIN_ARM_SPEED).arm_speed == MIN_ARM_SPEED
+        return
+    if where == "experiment":
+        good = Path(__file__).resolve().parents[1] / "populations" / "giving.toml"
+        path = tmp_path / "slow.toml"
+        path.write_text(good.read_text().replace("stages = 4", f"stages = 4\narm_speed = {slow}"))
+        argv = ["run", str(path), "--out", str(tmp_path / "x")]
+    else:
+        argv = [where, *(["--develop"] if where == "bench" else []), "--arm-speed", str(slow),
+                "--out" if where == "develop" else "--json", str(tmp_path / "x")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "arm_speed" in err.replace("-", "_") and "0.6" in err
+    assert not (tmp_path / "x").exists()

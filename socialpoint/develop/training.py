@@ -69,6 +69,7 @@ from socialpoint.validation import (
 )
 from socialpoint.vocabulary import Vocabulary
 from socialpoint.world.config import (
+    MIN_ARM_SPEED,
     NOISE_PROFILES,
     ArmConfig,
     HumanConfig,
@@ -348,7 +349,7 @@ class DevelopConfig:
         one_of("vision", self.vision, ("project", "render"))
         one_of("world", self.world, NOISE_PROFILES)
         ArmConfig(joint_sync=self.joint_sync, straight_moves=self.straight_moves)  # validates them
-        number("arm_speed (rad/s)", self.arm_speed, lo=0.5, hi=10.0)
+        number("arm_speed (rad/s)", self.arm_speed, lo=MIN_ARM_SPEED, hi=10.0)
         if self.far_reachable_by is not None:
             integer("far_reachable_by", self.far_reachable_by, lo=0, hi=self.robots - 1)
         if self.present_through is not None:

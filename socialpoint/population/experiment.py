@@ -50,6 +50,9 @@ WORLD_PROFILES = ("ideal", "realistic")
 #: The arms' joint speed limit by default (rad/s; ``DevelopConfig.arm_speed``, which a test
 #: holds equal).
 ARM_SPEED = 2.0
+#: The slowest it takes (rad/s; ``socialpoint.world.config.MIN_ARM_SPEED``, which a test
+#: holds equal: an env step holds the arm's longest move).
+MIN_ARM_SPEED = 0.8
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 #: Longest name of an experiment, condition or teacher: each names a directory or file of
 #: the run (``memories/<condition>/...``), well inside a file system's 255 bytes.
@@ -496,7 +499,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
     camera = (ck.int_(cam[0], "camera[0]", lo=8, hi=4096), ck.int_(cam[1], "camera[1]", lo=8, hi=4096))
     episode_length = ck.int_(top.get("episode_length", 60), "episode_length",
                             lo=MIN_DEVELOP_EPISODE, hi=MAX_EPISODE_LENGTH)
-    arm_speed = ck.num(top.get("arm_speed", ARM_SPEED), "arm_speed", lo=0.5, hi=10.0)
+    arm_speed = ck.num(top.get("arm_speed", ARM_SPEED), "arm_speed", lo=MIN_ARM_SPEED, hi=10.0)
     straight_moves = ck.bool_(top.get("straight_moves", False), "straight_moves")
     record_every = ck.int_(top.get("record_every", 10), "record_every", lo=1, hi=MAX_STEPS)
     window = ck.int_(top.get("window", 100), "window", lo=1, hi=MAX_STEPS)

@@ -457,6 +457,31 @@ class HumanConfig:
         integer("presence_every", self.presence_every, lo=1, hi=MAX_EPISODE_LENGTH)
 
 
+#: The slowest joint speed the develop CLI, experiment files and ``DevelopConfig`` take
+#: (rad/s): the default arm's yaw crosses its 180 degrees in 3.9 s, within an env step's
+#: ``PhysicsConfig.max_step_time`` (4 s; :func:`check_arm_speed`).
+MIN_ARM_SPEED = 0.8
+
+
+def check_arm_speed(arm: ArmConfig, physics: PhysicsConfig) -> None:
+    """Refuse an arm too slow for an env step to hold its longest move: the step ends at
+    ``physics.max_step_time`` wherever the arm is, so a joint that needs longer to cross its
+    range at ``arm.max_joint_speed`` would leave such moves unfinished at every try (at
+    0.5 rad/s, 47 of 150 steps to random motor fields timed out; none at 2 rad/s).
+
+    Raises:
+        ValueError: Naming the speed, the longest travel and the step's limit.
+    """
+    travel = math.radians(max(arm.yaw_range_deg[1] - arm.yaw_range_deg[0],
+                              arm.elbow_range_deg[1] - arm.elbow_range_deg[0]))
+    if travel / arm.max_joint_speed >= physics.max_step_time:
+        raise ValueError(f"max_joint_speed {arm.max_joint_speed!r} rad/s is too slow: the "
+                         f"arm's longest joint travel ({travel:.2f} rad) would take "
+                         f"{travel / arm.max_joint_speed:.2f} s, and an env step ends at "
+                         f"PhysicsConfig.max_step_time ({physics.max_step_time!r} s) wherever "
+                         f"the arm is (at least {travel / physics.max_step_time:.2f} rad/s)")
+
+
 def check_help_delay(human: HumanConfig, physics: PhysicsConfig) -> None:
     """Refuse a caregiver whose ``help_delay`` no env step lasts: she times a gesture within
     one step (from its start, or from when the arm settled), and a step lasts at most
@@ -700,6 +725,7 @@ class WorldConfig:
         integer("robots", self.robots, lo=1, hi=4)
         integer("humans", self.humans, lo=0, hi=3)
         check_help_delay(self.human, self.physics)
+        check_arm_speed(self.arm, self.physics)
         for name, helper in (("far_reachable_by", self.objects.far_reachable_by),
                              ("present_through", self.human.present_through)):
             if helper is not None and helper >= self.robots:

@@ -70,7 +70,7 @@ BROKEN = {
     "unknown_teacher_key": (GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_dealy = 1.0"),
                             "teachers.never.help_dealy: unknown key"),
     "arm_speed_too_slow": (GOOD.replace("steps = 100", "steps = 100\narm_speed = 0.1"),
-                           "arm_speed: must be >= 0.5, got 0.1"),
+                           "arm_speed: must be >= 0.8, got 0.1"),
     "presents_on_a_human": (GOOD.replace("p_help = 0.0", "p_help = 0.0\npresents = true"),
                             "teachers.never.presents: only a robot teacher has presents"),
     "presents_not_a_flag": (GOOD.replace("[[conditions]]", '[teachers.shows]\nkind = "robot"\n'
@@ -379,9 +379,11 @@ def test_a_robot_teacher_that_presents_reaches_the_jobs():
 
 def test_the_arm_speed_reaches_the_jobs():
     from socialpoint.develop import DevelopConfig
-    from socialpoint.world.config import ArmConfig
+    from socialpoint.population import experiment
+    from socialpoint.world.config import MIN_ARM_SPEED, ArmConfig
 
     default = ArmConfig().max_joint_speed                    # the population package's copy
+    assert experiment.MIN_ARM_SPEED == MIN_ARM_SPEED          # (and of the slowest)
     assert loads_experiment(GOOD).arm_speed == DevelopConfig().arm_speed == default
     assert all(j.develop.arm_speed == default for j in job_specs(loads_experiment(GOOD)))
     fast = loads_experiment(GOOD.replace("steps = 100", "steps = 100\narm_speed = 4"))

@@ -11,7 +11,15 @@ import numpy as np
 import pytest
 
 import socialpoint
-from socialpoint.world.config import CameraConfig, HumanConfig, PhysicsConfig, Placement, WorldConfig
+from socialpoint.world.config import (
+    MIN_ARM_SPEED,
+    ArmConfig,
+    CameraConfig,
+    HumanConfig,
+    PhysicsConfig,
+    Placement,
+    WorldConfig,
+)
 from socialpoint.world.world import NoSpotError
 
 
@@ -412,6 +420,23 @@ def test_a_help_delay_no_env_step_lasts_is_refused(make_env):
     with pytest.raises(ValueError, match=r"help_delay 4\.5"):     # an episode's profile too
         env.reset(seed=0, options={"human": slow})
     env.reset(seed=0, options={"human": HumanConfig(present=False, help_delay=3.9)})
+
+
+def test_an_arm_too_slow_for_its_longest_move_within_a_step_is_refused():
+    """An env step ends at max_step_time wherever the arm is: at 0.5 rad/s a yaw across its
+    180 degrees takes 6.3 s, and 47 of 150 steps to random motor fields timed out, every
+    long move unfinished, without a word but an event."""
+    with pytest.raises(ValueError, match=r"max_joint_speed 0\.5 rad/s is too slow: .*3\.14 rad"
+                                         r".*6\.28 s.*max_step_time \(4\.0 s\).*0\.79 rad/s"):
+        socialpoint.parallel_env(arm=ArmConfig(max_joint_speed=0.5))
+    with pytest.raises(ValueError, match="too slow"):
+        WorldConfig(arm=ArmConfig(max_joint_speed=0.78))
+    WorldConfig(arm=ArmConfig(max_joint_speed=MIN_ARM_SPEED))        # 3.93 s: it fits
+    with pytest.raises(ValueError, match=r"\(2\.27 rad\)"):      # the elbow's 130 degrees
+        WorldConfig(arm=ArmConfig(max_joint_speed=0.5, yaw_range_deg=(-45.0, 45.0)))
+    WorldConfig(arm=ArmConfig(max_joint_speed=0.5, yaw_range_deg=(-45.0, 45.0),
+                              elbow_range_deg=(0.0, 100.0)))           # 3.49 s
+    WorldConfig(arm=ArmConfig(max_joint_speed=0.5), physics=PhysicsConfig(max_step_time=7.0))
 
 
 @pytest.mark.parametrize(("kwargs", "needle"), [
