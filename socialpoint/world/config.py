@@ -322,7 +322,8 @@ class HumanConfig:
             the request word and X's word.
         shuffle_words: When speaking, name objects with a word drawn at random (her own
             generator) from the words of the kinds on the table, whatever the object — the
-            control of stage 5, whose words say nothing of what they name.
+            control of stage 5, whose words say nothing of what they name. Without ``speak``
+            it changes nothing (a shuffled run's profile before stage 5, when she is silent).
         say_first: Meanings (object kinds, ``"request"``) she says, in the table's
             vocabulary, in the first env step of an episode and does nothing else then (an
             evaluation's spoken probe: a word heard alone, a two-word request); needs
