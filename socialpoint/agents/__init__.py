@@ -48,7 +48,7 @@ from socialpoint.agents.persistence import (
     memory_to_dict,
     save_memory,
 )
-from socialpoint.agents.planning import Plan, PlanStep, chaining_graph, plan
+from socialpoint.agents.planning import MAX_PLAN_DEPTH, Plan, PlanStep, chaining_graph, plan
 from socialpoint.agents.schema import Origin, PostConditionStats, Schema
 from socialpoint.agents.tables import format_memory, format_schema, format_table
 from socialpoint.agents.visual_fields import VisualFields
@@ -56,6 +56,7 @@ from socialpoint.agents.visual_fields import VisualFields
 __all__ = [
     "CONDITION_KINDS",
     "FORMAT_VERSION",
+    "MAX_PLAN_DEPTH",
     "SENSORS",
     "WORLD_KINDS",
     "Action",
