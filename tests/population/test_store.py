@@ -7,6 +7,7 @@ import re
 import sqlite3
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -213,3 +214,31 @@ def test_figure_3_has_a_colour_for_every_condition():
                                                 "only_far_present": False} for s in range(5)],
                                      lifts=[]) for i in range(6)}
     assert schema_growth_png(runs)[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_python_api_example_of_docs_populations_runs(small_run, monkeypatch):
+    """docs/populations.md, "Python API and notebooks": its block runs as written on the
+    small run, with that run's directory and conditions in place of the default lineage's
+    (gen-0 and clean-1 there, helpful and never-fetches here)."""
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    from socialpoint.agents import SchemaMemory
+
+    matplotlib.use("Agg")
+    doc = Path(__file__).resolve().parents[2] / "docs" / "populations.md"
+    section = doc.read_text().split("## Python API and notebooks", 1)[1]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    assert 'load_run("runs/default")' in code and '"gen-0/seed-0"' in code
+    code = (code.replace('"runs/default"', repr(str(small_run)))
+            .replace("gen-0", "helpful").replace("clean-1", "never-fetches"))
+    ns: dict[str, object] = {}
+    monkeypatch.setattr("builtins.print", lambda *a, **k: ns.setdefault("printed", a))
+    exec(compile(code, str(doc), "exec"), ns)
+    plt.close("all")
+    run = ns["run"]
+    assert isinstance(run.memory("helpful/seed-0", stage=2), SchemaMemory)
+    assert run.agent_path("helpful/seed-0", stage=3).name == "agent-stage-3.json"
+    assert list(run.series("pointing_rate_far_play").columns) == [
+        "condition", "teacher", "seed", "agent", "policy", "stage", "step", "value"]
+    assert "## A. Motor babbling" in ns["printed"][0]
