@@ -7,7 +7,7 @@ name, its parameters and the seat's sizes) and free-form metadata from whoever s
 (e.g. the development run that trained it)::
 
     {
-      "format_version": 4,
+      "format_version": 6,
       "kind": "socialpoint.agent",
       "policy": "developmental",
       "params": {...},                       # the factory's params
