@@ -55,3 +55,31 @@ def test_the_schema_memory_api_the_doc_lists_is_reexported_from_socialpoint_agen
         assert name in socialpoint.agents.__all__, name
         assert hasattr(socialpoint.agents, name), name
     assert socialpoint.agents.MAX_PLAN_DEPTH == 100          # "`MAX_PLAN_DEPTH`, 100"
+
+
+def _cli_flags() -> dict[str, set[str]]:
+    import argparse
+
+    from socialpoint.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {name: {o for a in p._actions for o in a.option_strings} - {"-h", "--help"}
+            for name, p in sub.choices.items()}
+
+
+def test_the_readme_command_table_names_the_flags_each_command_has():
+    """Each row of the README's command table names only its command's flags, and the table
+    with the line below it names every flag of every command."""
+    text = (ROOT / "README.md").read_text()
+    table = text.split("Command line:", 1)[1].split("## Pointing emerges", 1)[0]
+    flags = _cli_flags()
+    named: set[str] = set()
+    for command, synopsis in re.findall(r"^\| `socialpoint (\w+)([^`]*)`", table, re.M):
+        shown = set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", synopsis))
+        assert shown <= flags[command], (command, shown - flags[command])
+        named |= {f"{command} {f}" for f in shown}
+    below = set(re.findall(r"(?<![\w-])--[a-z][a-z-]*",
+                           table.split("lists every flag", 1)[1]))
+    missing = sorted(f"{c} {f}" for c, fs in flags.items() for f in fs
+                     if f"{c} {f}" not in named and f not in below and c != "run")
+    assert not missing, missing     # `run` has its own section (Population experiments)
