@@ -539,7 +539,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "caregiver attending, turned away and away")
     de.add_argument("--p-present", type=_float_flag(0.0, 1.0), default=1.0, dest="p_present",
                     help="probability that the caregiver is at her seat (with --presence; "
-                         "below 1, the run is also compared with her always there)")
+                         "this or --p-attending below 1: the run is also compared with her "
+                         "always there and attending)")
     de.add_argument("--p-attending", type=_float_flag(0.0, 1.0), default=1.0,
                     dest="p_attending",
                     help="probability that, at her seat, she attends to the table (only then "
