@@ -80,6 +80,11 @@ def test_the_readme_command_table_names_the_flags_each_command_has():
         named |= {f"{command} {f}" for f in shown}
     below = set(re.findall(r"(?<![\w-])--[a-z][a-z-]*",
                            table.split("lists every flag", 1)[1]))
+    # `run` has its own synopsis, in "Population experiments"
+    run = text.split("## Population experiments", 1)[1].split("` runs every", 1)[0]
+    assert run.lstrip().startswith("`socialpoint run EXPERIMENT.toml")
+    named |= {f"run {f}" for f in re.findall(r"(?<![\w-])--[a-z][a-z-]*", run)}
+    assert {f.split()[1] for f in named if f.startswith("run ")} <= flags["run"]
     missing = sorted(f"{c} {f}" for c, fs in flags.items() for f in fs
-                     if f"{c} {f}" not in named and f not in below and c != "run")
-    assert not missing, missing     # `run` has its own section (Population experiments)
+                     if f"{c} {f}" not in named and f not in below)
+    assert not missing, missing
