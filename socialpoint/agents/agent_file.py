@@ -27,8 +27,8 @@ file and the problem.
 
 Version history: 2 added the developmental robot's ``plane_weight``,
 ``neighbour_evidence``, ``kind_weight`` and ``landing_surprise`` (with
-``landing_resolution_deg``, which acts only through it, and its state's ``landings``); 3 its ``approach_anywhere``
-(on by default since); 4 its ``sweep_radius`` (25 px by default since); 5 its
+``landing_resolution_deg``, which acts only through it, and its state's ``landings``); 3
+its ``approach_anywhere`` (on by default since); 4 its ``sweep_radius`` (25 px by default since); 5 its
 ``approach_task_prior`` (``"per_object"`` by default since); 6 its ``word_goal_discounted``
 (off by default since: a heard word counts the same for every way of acting on the kind it
 names). An older file
