@@ -10,7 +10,11 @@ never saw, up to ``--schemas``) and with more motor fields (a 5° arm: 1,369 fie
 Target (issue: development at the speed of its physics): the decision <= 1 ms median on
 one core at 342 motor fields and a few thousand schemas, growing no worse than linearly.
 
-    python benchmarks/bench_controller.py [--seed 101] [--steps 2500] [--json FILE]
+    python benchmarks/bench_controller.py [--seed 101] [--steps 2500] [--stages 3] [--json FILE]
+
+``--stages 4 --steps 3500`` times stage 4's decisions too (giving: the values of reaches
+for objects near others, and of moving beside them first), by stretch as before; growth
+is measured on a stage-3 robot only (``--stages 3``).
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ def _timed(method_name: str, sink: list[tuple[int, float, int]]):
     return original, timed
 
 
-def in_training(seed: int, steps: int) -> tuple[dict, DevelopmentalAgent]:
+def in_training(seed: int, steps: int, stages: int = 3) -> tuple[dict, DevelopmentalAgent]:
     """Decision and step times during one development, by stretch of training."""
     choose: list[tuple[int, float, int]] = []
     whole: list[tuple[int, float, int]] = []
@@ -47,7 +51,7 @@ def in_training(seed: int, steps: int) -> tuple[dict, DevelopmentalAgent]:
     orig_step, timed_step = _timed("step", whole)
     DevelopmentalAgent._choose, DevelopmentalAgent.step = timed_choose, timed_step
     try:
-        result = train(DevelopConfig(seed=seed, steps=steps))
+        result = train(DevelopConfig(seed=seed, steps=steps, stages=stages))
     finally:
         DevelopmentalAgent._choose, DevelopmentalAgent.step = orig_choose, orig_step
     stretches = {}
@@ -115,15 +119,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=101)
     parser.add_argument("--steps", type=int, default=2500)
+    parser.add_argument("--stages", type=int, default=3, choices=range(1, 8), metavar="1-7")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    figures, agent = in_training(args.seed, args.steps)
+    figures, agent = in_training(args.seed, args.steps, args.stages)
     for name, row in figures["stretches"].items():
         print(f"{name:>16}: decision {row['decision_ms_median']:.3f} ms, whole step "
               f"{row['step_ms_median']:.3f} ms (median), {row['schemas_at_end']} schemas")
     print(f"all steps: decision {figures['decision_ms_median']:.3f} ms median "
           f"(target <= 1 ms: {'met' if figures['decision_ms_median'] <= 1 else 'MISSED'}), "
           f"whole step {figures['step_ms_median']:.3f} ms")
+    if args.stages != 3:                 # growth is measured on the stage-3 robot
+        if args.json:
+            write_json_atomic(args.json, figures)
+        return
     # growth with schemas: the trained robot with its memory inflated
     cfg = DevelopConfig(seed=args.seed, steps=args.steps)
     growth = {len(agent.memory): decisions(agent, cfg)}
