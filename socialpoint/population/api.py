@@ -30,6 +30,7 @@ import pandas as pd
 
 from socialpoint.agents.persistence import SchemaFormatError, memory_from_dict
 from socialpoint.population.experiment import Experiment, ExperimentError, loads_experiment
+from socialpoint.population.jobs import EVENTS
 from socialpoint.population.store import FILENAME, FileRecord
 from socialpoint.population.store import FORMAT as STORE_FORMAT
 
@@ -126,6 +127,12 @@ class Run:
 
     def metrics(self, metric: str | None = None, *, agent: str | None = None) -> pd.DataFrame:
         """The tidy metrics table (optionally one metric, one agent)."""
+        if metric is not None:
+            self._check_metric(metric)
+        self._check_agent(agent)
+        return self._metric_rows(metric, agent)
+
+    def _metric_rows(self, metric: str | None, agent: str | None) -> pd.DataFrame:
         return self._ordered(self._filtered("metrics", "condition, seed, agent, metric, step",
                                             metric=metric, agent=agent))
 
@@ -133,7 +140,8 @@ class Run:
         """Final numbers (frozen evaluation, schema counts, stage reached, lift steps):
         one row per job and robot, one column per metric — the student (``arm_0``) by
         default; ``agent=None``: every robot that learnt (at a table of several)."""
-        df = self.metrics(agent=agent)
+        self._check_agent(agent)
+        df = self._metric_rows(None, agent)
         df = df[df["step"] == self.experiment.steps]
         wide = df.pivot_table(index=_ID_COLUMNS, columns="metric", values="value", aggfunc="first")
         wide.columns.name = None
@@ -143,19 +151,27 @@ class Run:
         """A training-time series (``schemas``, ``visual_fields``, ``pointing_rate_far_play``,
         ``touch_rate_play``, ``help_rate_play``): :data:`SERIES_COLUMNS` (condition, teacher,
         seed, agent, policy, stage, step, value)."""
-        self._check_metric(metric)
-        df = self.metrics(metric, agent=agent)
+        self._check_metric(metric, "series")
+        self._check_agent(agent)
+        df = self._metric_rows(metric, agent)
         df = df[df["step"] < self.experiment.steps]
         return df[list(SERIES_COLUMNS)].reset_index(drop=True)
 
     def events(self, event: str | None = None, *, agent: str | None = None) -> pd.DataFrame:
-        """Stage lifts, pointing episodes and helps."""
+        """Stage lifts, pointing episodes and helps (``event``: one of
+        :data:`~socialpoint.population.jobs.EVENTS`)."""
+        if event is not None and event not in EVENTS:
+            raise RunError(f"no event {event!r}: a run records {', '.join(EVENTS)}")
+        self._check_agent(agent)
         return self._ordered(self._filtered("events", "condition, seed, agent, step",
                                             event=event, agent=agent))
 
     def answers(self, job: str | None = None, *, agent: str | None = "arm_0") -> pd.DataFrame:
         """What robots did when asked for an object (:mod:`socialpoint.develop.probes`): job,
         agent (``teacher``: a robot teacher), probe, asked, answer."""
+        if job is not None:
+            self._check_job(job)
+        self._check_agent(agent, also=("teacher",))
         return self._filtered("answers", "job, agent, probe", job=job, agent=agent)
 
     def lineage_table(self) -> pd.DataFrame:
@@ -174,7 +190,7 @@ class Run:
         """A final metric along every lineage: lineage (its conditions, ``" > "``-joined),
         seed, generation, job, condition, value (NaN where the job has no such figure). A job
         that several lineages share (a tree) appears in each."""
-        self._check_metric(metric)
+        self._check_metric(metric, "final")
         values = _by_job(self.final(agent=agent), metric)
         rows = [(g.name, g.seed, gen, job, job.rsplit("/", 1)[0], values.get(job, float("nan")))
                 for g in self._lineages() for job, gen in zip(g.jobs, g.generations, strict=True)]
@@ -208,6 +224,7 @@ class Run:
     def timeline(self, job: str, agent: str = "arm_0") -> pd.DataFrame:
         """One robot's per-step record."""
         self._check_job(job)
+        self._check_agent(agent)
         return self._query("SELECT * FROM timeline WHERE job = ? AND agent = ? ORDER BY step", (job, agent))
 
     def summary(self) -> dict[str, Any]:
@@ -235,15 +252,29 @@ class Run:
             shown = ", ".join(done[:12]) + (f", ... ({len(done)} in all)" if len(done) > 12 else "")
             raise RunError(f"no finished job {job!r} in {self.path} (finished: {shown or 'none'})")
 
-    def metric_names(self) -> list[str]:
-        """Every metric the run's store holds (final and training-time), sorted."""
-        return sorted(self._query("SELECT DISTINCT metric FROM metrics")["metric"])
+    def metric_names(self, kind: str | None = None) -> list[str]:
+        """Every metric the run's store holds, sorted: final and training-time, or only the
+        training-time series (``kind="series"``, rows at steps before the last) or the
+        final numbers (``kind="final"``, at step = steps)."""
+        where = {None: "", "series": " WHERE step < ?", "final": " WHERE step = ?"}[kind]
+        params = () if kind is None else (self.experiment.steps,)
+        return sorted(self._query(f"SELECT DISTINCT metric FROM metrics{where}", params)["metric"])
 
-    def _check_metric(self, metric: str) -> None:
-        known = self.metric_names()
+    def _check_metric(self, metric: str, kind: str | None = None) -> None:
+        known = self.metric_names(kind)
         if metric not in known:
-            raise RunError(f"no metric {metric!r} in {self.path} (its metrics: "
+            what = {None: "", "series": " training-time", "final": " final"}[kind]
+            raise RunError(f"no{what} metric {metric!r} in {self.path} (its{what} metrics: "
                            f"{', '.join(known) or 'none'})")
+
+    def _check_agent(self, agent: str | None, *, also: tuple[str, ...] = ()) -> None:
+        """Refuse a robot that no finished job of the run has (``also``: other names the
+        table asked for takes, such as ``answers``' ``teacher``, a robot teacher)."""
+        if agent is None:
+            return
+        known = sorted(self._query("SELECT DISTINCT agent FROM agents")["agent"])
+        if known and agent not in known and agent not in also:
+            raise RunError(f"no robot {agent!r} in {self.path} (its robots: {', '.join(known)})")
 
     # -- checkpoints ----------------------------------------------------------------------
 

@@ -32,6 +32,8 @@ class JobError(Exception):
     voice lifted). The message names the job, its teacher's file and why."""
 
 
+#: The events a job records (the ``events`` table): stage lifts, pointing episodes, fetches.
+EVENTS = ("stage_lift", "pointing", "help")
 #: Final per-agent numbers taken from a policy's ``summary()``.
 SUMMARY_METRICS = ("schemas", "general_schemas", "counter_examples", "visual_fields",
                    "motor_fields_mapped", "motor_schemas")

@@ -45,7 +45,7 @@ def conditions_figure(run: Any, *, agent: str = "arm_0") -> plt.Figure:
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8.5, 6.8), sharex=True,
                                  gridspec_kw={"height_ratios": [3, 2]})
     colours = _colours(run.conditions)
-    known = run.metric_names()             # (a run of few steps or plug-ins may lack them)
+    known = run.metric_names("series")     # (a run of few steps or plug-ins may lack them)
     schemas, pointing = (run.series(m, agent=agent) if m in known else _no_series()
                          for m in ("schemas", "pointing_rate_far_play"))
     lifts = run.events("stage_lift", agent=agent)

@@ -191,16 +191,52 @@ def test_a_misspelt_job_or_metric_is_refused_with_what_there_is(small):
     that did not finish is refused listing the finished ones."""
     from socialpoint.population import RunError
 
-    with pytest.raises(RunError, match=r"no metric 'pointing_rate' in .* \(its metrics: .*"
-                                       r"pointing_rate_far_play"):
+    with pytest.raises(RunError, match=r"no training-time metric 'pointing_rate' in .* \(its "
+                                       r"training-time metrics: .*pointing_rate_far_play"):
         small.series("pointing_rate")
-    with pytest.raises(RunError, match="no metric 'nonmetric'"):
+    with pytest.raises(RunError, match="no final metric 'nonmetric'"):
         small.by_generation("nonmetric")
     assert not small.series("schemas").empty
     first = small.jobs()["job"].iloc[0]
     with pytest.raises(RunError, match=rf"no finished job 'nobody/seed-0' in .* \(finished: "
                                        rf"{re.escape(first)}"):
         small.timeline("nobody/seed-0")
+
+
+def test_a_metric_robot_or_event_the_run_lacks_is_refused_not_an_empty_table(small):
+    """A final-only metric asked as a series (``reach_accuracy``), a series-only one along
+    the lineages (``help_rate_play``), a misspelt metric or event, a robot no job has and a
+    job that did not finish gave empty tables (or NaN values) without a word; each is now
+    refused naming it and what the run has."""
+    from socialpoint.population import RunError
+
+    job = small.jobs()["job"].iloc[0]
+    refused = {
+        "no training-time metric 'reach_accuracy'.*training-time metrics: .*schemas":
+            lambda: small.series("reach_accuracy"),
+        "no final metric 'help_rate_play'.*final metrics: .*reach_accuracy":
+            lambda: small.by_generation("help_rate_play"),
+        "no metric 'pointing_rate'": lambda: small.metrics("pointing_rate"),
+        "no event 'stage_lfit': a run records stage_lift, pointing, help":
+            lambda: small.events("stage_lfit"),
+        r"no robot 'arm_1' in .* \(its robots: arm_0\)": lambda: small.final(agent="arm_1"),
+        "no robot 'arm_2'": lambda: small.timeline(job, agent="arm_2"),
+        "no robot 'arm_3'": lambda: small.series("schemas", agent="arm_3"),
+        "no robot 'arm_4'": lambda: small.events(agent="arm_4"),
+        "no robot 'arm_5'": lambda: small.metrics(agent="arm_5"),
+        "no robot 'arm_6'": lambda: small.answers(agent="arm_6"),
+        "no finished job 'nobody/seed-0'": lambda: small.answers("nobody/seed-0"),
+    }
+    for message, call in refused.items():
+        with pytest.raises(RunError, match=message):
+            call()
+    # what the run has still reads
+    assert set(small.events()["event"]) <= {"stage_lift", "pointing", "help"}
+    assert not small.events("stage_lift").empty
+    assert len(small.final(agent=None)) == len(small.final()) == 4
+    assert not small.series("schemas", agent="arm_0").empty
+    assert small.answers(agent="teacher").empty        # (no robot teacher in this run)
+    assert not small.answers(job).empty and not small.metrics("reach_accuracy").empty
 
 
 def test_figure_3_has_a_colour_for_every_condition():
