@@ -592,7 +592,8 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--backend", choices=("serial", "process", "ray"), default="serial",
                     help="where jobs run")
     ru.add_argument("--workers", type=WORKERS, default=None,
-                    help="parallel workers (process, ray; default: usable CPUs)")
+                    help="parallel workers (process, local ray; default: usable CPUs; a cluster "
+                         "at --address runs as many jobs as it has CPUs)")
     ru.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
     ru.add_argument("--resume", action="store_true",
                     help="finish an interrupted run, skipping done jobs")

@@ -180,10 +180,10 @@ def connected(backend: str, *, workers: int | None = None, address: str | None =
     that cannot start leaves nothing behind.
 
     Raises:
-        BackendError: As :func:`execute`: an unknown backend, an address without Ray, Ray
-            missing, or a cluster that cannot be reached.
+        BackendError: As :func:`execute`: an unknown backend, an address without Ray,
+            workers with an address, Ray missing, or a cluster that cannot be reached.
     """
-    _check_backend(backend, address)
+    _check_backend(backend, address, workers)
     if backend != "ray":
         yield
         return
@@ -196,11 +196,14 @@ def connected(backend: str, *, workers: int | None = None, address: str | None =
             ray.shutdown()
 
 
-def _check_backend(backend: str, address: str | None) -> None:
+def _check_backend(backend: str, address: str | None, workers: int | None) -> None:
     if backend not in BACKENDS:
         raise BackendError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
     if address is not None and backend != "ray":
         raise BackendError("--address names a Ray cluster; it needs --backend ray")
+    if address and workers is not None:        # (run_ray takes the cluster's CPUs)
+        raise BackendError(f"--workers {workers}: a Ray cluster (--address) runs as many jobs at "
+                           "once as it has CPUs; leave --workers out")
 
 
 @contextlib.contextmanager
@@ -286,7 +289,7 @@ def execute(specs: Sequence[JobSpec], *, backend: str = "serial", workers: int |
         address: A Ray cluster's address (``--address``); None starts a local Ray.
         on_step: Per-step callback (serial backend only, for the progress bar).
     """
-    _check_backend(backend, address)
+    _check_backend(backend, address, workers)
     if not specs:
         return iter(())
     n = workers or default_workers()

@@ -301,6 +301,25 @@ def test_missing_file_and_bad_backend_options(tmp_path, capsys):
     assert main(["run", str(good), "--workers", "0"]) == 2
 
 
+def test_workers_with_a_ray_cluster_address_are_refused(tmp_path, capsys):
+    """With --address the Ray backend runs as many jobs at once as the cluster has CPUs, so
+    --workers was silently ignored; it is refused, in one line, before the cluster is
+    reached and before anything is written."""
+    good = tmp_path / "good.toml"
+    good.write_text(GOOD)
+    out = tmp_path / "r"
+    assert main(["run", str(good), "--backend", "ray", "--address", "127.0.0.1:1",
+                 "--workers", "2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--workers 2" in err and "--address" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+    from socialpoint.population import BackendError, run_experiment
+    with pytest.raises(BackendError, match="--workers 3"):
+        run_experiment(loads_experiment(GOOD), out, backend="ray", address="127.0.0.1:1",
+                       workers=3, progress=False)
+    assert not out.exists()
+
+
 def test_world_profiles_are_the_worlds():
     from socialpoint.population.experiment import WORLD_PROFILES
     from socialpoint.world.config import NOISE_PROFILES
