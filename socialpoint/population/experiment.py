@@ -655,7 +655,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                           f"{pname!r} is a further human's profile (table.human_profiles[{i}]), "
                           f"and {said[0]} is the caregiver's: set it on the condition's teacher")
 
-    # conditions
+    # conditions (a taught_by condition's robot teacher is a profile made for it,
+    # "robot:<condition>": one a condition may not name, as the file does not define it)
+    declared = dict(teachers)
     raw_conds = ck.list_(top["conditions"], "conditions", min_len=1)
     conditions = []
     for i, c in enumerate(raw_conds):
@@ -683,7 +685,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
                 raise ck.fail(f"{p}.taught_by", f"{taught_by!r}'s student ({by_policy!r}) "
                                                 "cannot be saved, so it cannot teach")
             if "teacher" in c:
-                noise = _noise_profile(ck, f"{p}.teacher", c["teacher"], teachers)
+                noise = _noise_profile(ck, f"{p}.teacher", c["teacher"], declared)
             teacher = f"robot:{taught_by}" + ("" if noise is None else f"+{noise}")
             if teacher not in teachers:
                 teachers[teacher] = _lineage_teacher(ck, p, teacher, table,
@@ -692,9 +694,9 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             raise ck.fail(p, "needs a teacher (a profile) or taught_by (an earlier condition)")
         else:
             teacher = ck.str_(c["teacher"], f"{p}.teacher")
-            if teacher not in teachers:
+            if teacher not in declared:
                 raise ck.fail(f"{p}.teacher", f"unknown teacher {teacher!r} (teachers: "
-                                              f"{', '.join(sorted(teachers))})")
+                                              f"{', '.join(sorted(declared))})")
             if teachers[teacher].behaviours is not None:
                 raise ck.fail(f"{p}.teacher", f"{teacher!r} takes part only in "
                                               f"{list(teachers[teacher].behaviours)}: a "

@@ -101,6 +101,21 @@ BROKEN = {
                                  "teachers.r.shuffle_words: a robot teacher answers"),
     "unknown_teacher": (GOOD.replace('teacher = "never"', 'teacher = "nobody"'),
                         "conditions[1].teacher: unknown teacher 'nobody'"),
+    # a taught_by condition's robot teacher is a profile made for it ("robot:a"), which the
+    # file never defined: naming it was accepted (as a teacher's noise, a noise-free one) or
+    # refused as "a robot profile with no agent_file", and it was listed among the teachers
+    "unknown_teacher_after_a_taught_by": (
+        GOOD.replace('name = "b"\nteacher = "never"', 'name = "b"\ntaught_by = "a"\n'
+                     '[[conditions]]\nname = "c"\nteacher = "nobody"'),
+        "conditions[2].teacher: unknown teacher 'nobody' (teachers: helpful, never)"),
+    "the_made_robot_teacher_named_as_a_teacher": (
+        GOOD.replace('name = "b"\nteacher = "never"', 'name = "b"\ntaught_by = "a"\n'
+                     '[[conditions]]\nname = "c"\nteacher = "robot:a"'),
+        "conditions[2].teacher: unknown teacher 'robot:a' (teachers: helpful, never)"),
+    "the_made_robot_teacher_named_as_a_noise": (
+        GOOD.replace('name = "b"\nteacher = "never"', 'name = "b"\ntaught_by = "a"\n'
+                     '[[conditions]]\nname = "c"\ntaught_by = "a"\nteacher = "robot:a"'),
+        "conditions[2].teacher: with taught_by the teacher is the earlier condition's robot"),
     "too_many_at_table": (GOOD.replace("steps = 100", "steps = 100\n[table]\nseats = 3\nhumans = 3"),
                           "table: 1 robots and 3 humans do not fit 3 seats"),
     "seat_taken_twice": (GOOD.replace("steps = 100", "steps = 100\n[table]\nhuman_seats = [0]\n"
