@@ -80,7 +80,10 @@ class Run:
 
     def _query(self, sql: str, params: tuple[Any, ...] = ()) -> pd.DataFrame:
         try:
-            conn = sqlite3.connect(f"file:{self._db}?mode=ro", uri=True, timeout=60)
+            # (the path as a URI, percent-encoded: a '#', '?' or '%' in a directory's name is
+            # part of the name, not the URI's fragment or query)
+            conn = sqlite3.connect(f"{self._db.resolve().as_uri()}?mode=ro", uri=True,
+                                   timeout=60)
             try:
                 return pd.read_sql_query(sql, conn, params=params)
             finally:

@@ -117,6 +117,21 @@ class _nothing:
         return False
 
 
+@pytest.mark.parametrize("name", ["r#1", "r?x", "r%41"])
+def test_a_run_directory_whose_name_has_uri_characters(name, tmp_path, capsys):
+    """The store was read through the URI file:PATH?mode=ro unquoted, so a '#' or '?' in the
+    run directory's name cut the path short (file:.../r#1/results.sqlite opened .../r,
+    making an empty database there, outside the run) and a '%' was decoded: every job was
+    trained and stored, then the run failed writing its plots ('no meta table'), exit 2."""
+    (tmp_path / "tiny.toml").write_text(tiny(STEPS).replace("seeds = [0, 1, 2]", "seeds = [0]"))
+    out = tmp_path / name
+    assert main(["run", str(tmp_path / "tiny.toml"), "--out", str(out), "--quiet"]) == 0, \
+        capsys.readouterr().err
+    assert sorted(load_run(out).jobs()["job"]) == ["helpful/seed-0", "never/seed-0"]
+    assert (out / "plots" / "final_metrics.png").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["tiny.toml", name])
+
+
 def test_a_directory_in_use_is_refused_naming_the_holder(tmp_path, capsys):
     (tmp_path / "tiny.toml").write_text(tiny(STEPS))
     out = tmp_path / "run"
