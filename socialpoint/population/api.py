@@ -81,8 +81,11 @@ class Run:
     def _query(self, sql: str, params: tuple[Any, ...] = ()) -> pd.DataFrame:
         try:
             # (the path as a URI, percent-encoded: a '#', '?' or '%' in a directory's name is
-            # part of the name, not the URI's fragment or query)
-            conn = sqlite3.connect(f"{self._db.resolve().as_uri()}?mode=ro", uri=True,
+            # part of the name, not the URI's fragment or query; mode=rw, never creating the
+            # file: a store whose run was killed while committing a job holds a hot journal,
+            # which only a connection that may write rolls back — a read-only one cannot
+            # read the store at all — and reading writes nothing else)
+            conn = sqlite3.connect(f"{self._db.resolve().as_uri()}?mode=rw", uri=True,
                                    timeout=60)
             try:
                 return pd.read_sql_query(sql, conn, params=params)

@@ -117,6 +117,27 @@ class _nothing:
         return False
 
 
+def test_a_store_killed_while_committing_a_job_is_read(finished, tmp_path):
+    """A run killed with SIGKILL while SQLite commits a job (its pages half written to the
+    store) leaves a hot journal, which the next connection that may write rolls back. The
+    loader read the store read-only, so until a --resume opened it load_run raised 'cannot
+    read the results store (attempt to write a readonly database)'; it now reads the jobs
+    that were stored, as they were."""
+    out, _ = _copy(finished, tmp_path)
+    before = load_run(out).final()
+    killed = ("import os, sqlite3, sys\n"
+              "c = sqlite3.connect(sys.argv[1]); c.execute('PRAGMA cache_size = 1')\n"
+              "c.execute('BEGIN'); c.execute('DELETE FROM timeline'); c.execute('DELETE FROM metrics')\n"
+              "c.execute(\"INSERT INTO jobs VALUES ('x/seed-0', 'x', 0, 'h', 1.0, 'serial')\")\n"
+              "os._exit(0)                     # (as a kill: no rollback, no commit)\n")
+    subprocess.run([sys.executable, "-c", killed, str(out / FILENAME)], check=True, timeout=60)
+    assert (out / f"{FILENAME}-journal").is_file()
+    run = load_run(out)
+    assert sorted(run.jobs()["job"]) == sorted(before["job"])
+    assert run.final().equals(before)
+    assert not (out / f"{FILENAME}-journal").exists()       # rolled back
+
+
 @pytest.mark.parametrize("name", ["r#1", "r?x", "r%41"])
 def test_a_run_directory_whose_name_has_uri_characters(name, tmp_path, capsys):
     """The store was read through the URI file:PATH?mode=ro unquoted, so a '#' or '?' in the
