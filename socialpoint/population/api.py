@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import io
 import json
+import numbers
 import re
 import sqlite3
 from pathlib import Path
@@ -329,9 +330,11 @@ class Run:
                     *, none: str, what: str) -> Path:
         """The file ``name`` (formatted with the stage) of ``stage`` (default: the last of
         ``stages``), refusing a stage that was not saved."""
+        if stage is not None and (isinstance(stage, bool) or not isinstance(stage, numbers.Integral)):
+            raise RunError(f"stage must be an integer, got {stage!r}")
         if not stages:
             raise RunError(f"{agent!r} of {job!r} {none}")
-        stage = stages[-1] if stage is None else stage
+        stage = stages[-1] if stage is None else int(stage)
         if stage not in stages:
             raise RunError(f"no {what} of stage {stage} for {agent!r} of {job!r} (saved: {stages})")
         return self._agent_dir(job, agent) / name.format(stage)

@@ -239,6 +239,22 @@ def test_a_metric_robot_or_event_the_run_lacks_is_refused_not_an_empty_table(sma
     assert not small.answers(job).empty and not small.metrics("reach_accuracy").empty
 
 
+def test_a_stage_that_is_not_an_integer_is_refused(small):
+    """agent_path(job, stage=True) gave memories/.../agent-stage-True.json, a file no job
+    wrote, and stage '2' or 2.0 was 'no memory of stage 2 (saved: [1, 2, 3])'; a stage is
+    now an integer (a numpy one too), else refused naming it."""
+    from socialpoint.population import RunError
+
+    job = small.jobs()["job"].iloc[0]
+    for bad in (True, "2", 2.0):
+        for read in (small.agent_path, small.memory, small.agent):
+            with pytest.raises(RunError, match=re.escape(f"stage must be an integer, got {bad!r}")):
+                read(job, stage=bad)
+    assert small.agent_path(job, stage=np.int64(2)) == small.agent_path(job, stage=2)
+    assert small.agent_path(job, stage=2).name == "agent-stage-2.json"
+    assert len(small.memory(job, stage=np.int64(2))) == len(small.memory(job, stage=2))
+
+
 def test_figure_3_has_a_colour_for_every_condition():
     """Five or more conditions (the default experiment has five) drew Fig. 3 with a palette of
     four and raised StopIteration in the development notebook."""
