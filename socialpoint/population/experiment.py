@@ -53,6 +53,9 @@ ARM_SPEED = 2.0
 #: The slowest it takes (rad/s; ``socialpoint.world.config.MIN_ARM_SPEED``, which a test
 #: holds equal: an env step holds the arm's longest move).
 MIN_ARM_SPEED = 0.8
+#: The longest an env step lasts (s; ``PhysicsConfig().max_step_time``, which a test holds
+#: equal): a teacher's ``help_delay`` must be below it, since she times a gesture within one.
+MAX_STEP_TIME = 4.0
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 #: Longest name of an experiment, condition or teacher: each names a directory or file of
 #: the run (``memories/<condition>/...``), well inside a file system's 255 bytes.
@@ -380,6 +383,15 @@ class _Checker:
         return value
 
 
+def _help_delay(ck: _Checker, value: Any, path: str) -> float:
+    """A teacher's ``help_delay`` (s): a number in [0, :data:`MAX_STEP_TIME`)."""
+    delay = ck.num(value, path, lo=0)
+    if delay >= MAX_STEP_TIME:
+        raise ck.fail(path, f"must be below {MAX_STEP_TIME:g} s (she times a gesture within "
+                            f"one env step, which lasts at most {MAX_STEP_TIME:g} s), got {value!r}")
+    return delay
+
+
 def _kind(value: Any) -> str:
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
             list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
@@ -594,7 +606,7 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
             teachers[tname] = Teacher(
                 name=tname, kind=kind, **common,
                 p_help=ck.num(t.get("p_help", 1.0), f"{p}.p_help", lo=0, hi=1),
-                help_delay=ck.num(t.get("help_delay", 0.2), f"{p}.help_delay", lo=0, hi=3600),
+                help_delay=_help_delay(ck, t.get("help_delay", 0.2), f"{p}.help_delay"),
                 p_present=ck.num(t.get("p_present", 1.0), f"{p}.p_present", lo=0, hi=1),
                 p_attending=ck.num(t.get("p_attending", 1.0), f"{p}.p_attending", lo=0, hi=1),
                 presence_every=ck.int_(t.get("presence_every", 10), f"{p}.presence_every", lo=1,

@@ -497,17 +497,25 @@ def test_a_job_that_cannot_be_configured_is_one_line_before_anything_is_written(
     assert not (tmp_path / "out").exists()
 
 
-def test_a_teacher_who_would_never_answer_is_refused_before_the_run(tmp_path):
-    """A help_delay no env step lasts (4 s or more) is taken by the file's check (a number
-    up to 3600) and refused, naming it, before anything is written: before, it failed in
-    the first job with a traceback from the world."""
-    from socialpoint.population import run_experiment
-    from socialpoint.population.jobs import JobError
+def test_a_teacher_who_would_never_answer_is_refused_on_load_naming_the_field(tmp_path):
+    """A help_delay no env step lasts (4 s or more): the file took it (a number up to 3600)
+    and the run refused it with the world's words, naming neither the file nor the field;
+    now the file's check refuses it, naming ``teachers.<name>.help_delay``, and the command
+    line's ``--help-delay`` likewise."""
+    from socialpoint.population import experiment
+    from socialpoint.world.config import PhysicsConfig
 
-    exp = loads_experiment(GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_delay = 5.0"))
-    with pytest.raises(JobError, match=r"experiment 'ok' cannot run: help_delay 5\.0 s must be "
-                                       r"below PhysicsConfig\.max_step_time"):
-        run_experiment(exp, tmp_path / "out", progress=False)
+    assert experiment.MAX_STEP_TIME == PhysicsConfig().max_step_time       # the world's
+    assert loads_experiment(GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_delay = 3.9"))
+    for delay in ("4.0", "5", "3600"):
+        with pytest.raises(ExperimentError, match=r"teachers\.never\.help_delay: must be below "
+                                                  rf"4 s .*got {delay}"):
+            loads_experiment(GOOD.replace("p_help = 0.0", f"p_help = 0.0\nhelp_delay = {delay}"))
+    r = subprocess.run([sys.executable, "-m", "socialpoint", "develop", "--help-delay", "4",
+                        "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1, r.stderr
+    assert "--help-delay must be below 4 s" in err[0] and err[0].endswith("got 4")
     assert not (tmp_path / "out").exists()
 
 
@@ -534,13 +542,14 @@ def test_an_episode_of_one_step_is_refused_on_load_in_one_line(tmp_path):
 def test_a_files_limits_are_the_commands_and_the_worlds():
     """The same quantity takes the same range in an experiment file as on the command line
     and in the world's configs (before: help_delay at most 10 s, placement_noise 0.2 m and
-    a camera 16 px in files, against 3600 s, 1 m and 8 px elsewhere)."""
-    exp = loads_experiment(GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_delay = 11.0\n"
+    a camera 16 px in files, against 3600 s, 1 m and 8 px elsewhere; help_delay is below
+    an env step's 4 s everywhere a development runs)."""
+    exp = loads_experiment(GOOD.replace("p_help = 0.0", "p_help = 0.0\nhelp_delay = 3.5\n"
                                         "placement_noise = 0.5")
                            .replace("steps = 100", "steps = 100\ncamera = [8, 8]"))
-    assert (exp.teachers["never"].help_delay, exp.teachers["never"].placement_noise) == (11.0, 0.5)
+    assert (exp.teachers["never"].help_delay, exp.teachers["never"].placement_noise) == (3.5, 0.5)
     assert exp.camera == (8, 8)
-    for setting, needle in (("help_delay = 3601", "help_delay: must be <= 3600"),
+    for setting, needle in (("help_delay = -1", "help_delay: must be >= 0"),
                             ("placement_noise = 1.5", "placement_noise: must be <= 1")):
         with pytest.raises(ExperimentError, match=needle):
             loads_experiment(GOOD.replace("p_help = 0.0", f"p_help = 0.0\n{setting}"))
