@@ -248,7 +248,8 @@ def write_checkpoints(out: Path, res: JobResult) -> list[FileRecord]:
                     else json.dumps(content, indent=2, sort_keys=True, default=json_default)
                     + "\n").encode("utf-8")
         except (TypeError, ValueError) as exc:      # a plug-in's state JSON cannot hold
-            raise TypeError(f"memories/{rel}: cannot be written as JSON: {exc}") from None
+            raise JobError(f"job {res.spec.job_id}: memories/{rel} cannot be written as JSON: "
+                           f"{exc}") from None
         write_bytes_atomic(path, data)
         records.append(FileRecord.of(str(path.relative_to(out)), data))
     return records

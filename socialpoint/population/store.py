@@ -183,6 +183,13 @@ class Store:
     def write_job(self, res: JobResult, *, backend: str, files: Iterable[FileRecord] = ()) -> None:
         """Write a finished job's rows, the records of the files it wrote, and its done marker
         in one transaction."""
+        try:
+            self._write_job(res, backend=backend, files=files)
+        except sqlite3.OperationalError as exc:     # (a full disk, a store gone read-only)
+            raise StoreError(f"{self.path}: cannot store job {res.spec.job_id} ({exc}); "
+                             f"the jobs stored before it are kept: rerun with --resume") from None
+
+    def _write_job(self, res: JobResult, *, backend: str, files: Iterable[FileRecord]) -> None:
         s = res.spec
         head = (s.run, s.job_id, s.condition, s.teacher, s.generation)
         policy = {a: p for a, p, *_ in res.agents}

@@ -294,3 +294,59 @@ def test_the_python_api_example_of_docs_populations_runs(small_run, monkeypatch)
     assert list(run.series("pointing_rate_far_play").columns) == [
         "condition", "teacher", "seed", "agent", "policy", "stage", "step", "value"]
     assert "## A. Motor babbling" in ns["printed"][0]
+
+
+class _FailingConnection:
+    """A store connection whose writes fail as a full disk's do."""
+
+    def __init__(self, conn):
+        self._conn = conn
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def execute(self, *args):
+        raise sqlite3.OperationalError("database or disk is full")
+
+    executemany = execute
+
+
+def test_a_job_the_store_cannot_take_is_a_store_error_naming_it(tmp_path):
+    """A full disk while a job was stored raised sqlite3.OperationalError, which the
+    command line does not catch (a traceback); now a StoreError naming the store and the
+    job, which it prints in one line."""
+    from types import SimpleNamespace
+
+    from socialpoint.population import StoreError
+    from socialpoint.population.store import Store
+
+    spec = SimpleNamespace(run="r", job_id="c/seed-0", condition="c", teacher="t", generation=0,
+                           seed=0)
+    res = SimpleNamespace(spec=spec, agents=[("arm_0", "developmental", {}, "robot", 0)])
+    with Store(tmp_path / "results.sqlite") as store:
+        store.conn, real = _FailingConnection(store.conn), store.conn
+        try:
+            with pytest.raises(StoreError, match=r"results\.sqlite: cannot store job c/seed-0 "
+                                                 r"\(database or disk is full\).*--resume"):
+                store.write_job(res, backend="serial")
+        finally:
+            store.conn = real
+
+
+def test_a_checkpoint_json_cannot_hold_is_a_job_error_naming_the_job_and_file(tmp_path):
+    """A plug-in policy whose state JSON cannot hold raised a TypeError, which the command
+    line does not catch (a traceback); now a JobError naming the job and the file."""
+    from types import SimpleNamespace
+
+    from socialpoint.population.jobs import JobError
+    from socialpoint.population.runner import write_checkpoints
+
+    res = SimpleNamespace(spec=SimpleNamespace(job_id="c/seed-0"),
+                          checkpoints={"c/seed-0/arm_1/policy.json": {"state": object()}})
+    with pytest.raises(JobError, match=r"job c/seed-0: memories/c/seed-0/arm_1/policy\.json "
+                                       r"cannot be written as JSON"):
+        write_checkpoints(tmp_path, res)
+    assert not (tmp_path / "memories" / "c" / "seed-0" / "arm_1" / "policy.json").exists()
