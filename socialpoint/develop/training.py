@@ -376,6 +376,10 @@ class DevelopConfig:
         integer("student", self.student, lo=0, hi=self.robots - 1)
         integer("stages", self.stages, lo=1, hi=LAST_STAGE)
         kinds = sum(n > 0 for n in (self.blocks, self.balls, self.cylinders, self.discs))
+        if self.stages >= 3 and kinds < 1:
+            raise ValueError(f"stage 3 on (reaching, pointing) needs an object on the table, "
+                             f"got none (blocks, balls, cylinders, discs all 0) with "
+                             f"stages={self.stages}")
         if self.stages >= 5 and kinds < 2:
             raise ValueError(f"words (stage 5 on) need at least two kinds of object to tell "
                              f"apart, got {kinds} (blocks, balls, cylinders, discs) with "

@@ -259,6 +259,18 @@ def test_words_need_two_kinds_in_the_config_too():
     assert DevelopConfig(stages=4, balls=0).stages == 4
 
 
+def test_stage_3_on_needs_an_object_in_the_config():
+    """A config of no object through stage 3 was taken (by the library, and from an edited
+    agent file's meta.develop by ``evaluate``), then its evaluation failed with a
+    ZeroDivisionError traceback (touch_measure: ``t % len(names)``)."""
+    none = {"blocks": 0, "balls": 0, "cylinders": 0, "discs": 0}
+    with pytest.raises(ValueError, match=r"stage 3 on .* needs an object .* stages=3"):
+        DevelopConfig(stages=3, **none)
+    with pytest.raises(ValueError, match=r"needs an object"):
+        DevelopConfig.from_dict({**DevelopConfig(stages=3).to_dict(), **none})
+    assert DevelopConfig(stages=2, **none).stages == 2       # babbling, mapping: no object
+
+
 @pytest.mark.parametrize(("kw", "needle"), [
     ({"blocks": 12, "balls": 12}, "at most 12 objects fit the table, got 24"),
     ({"robots": 4, "humans": 3, "seats": 6}, "7 participants do not fit 6 seats"),
