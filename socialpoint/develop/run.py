@@ -591,6 +591,14 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     runs += [(label, cfg.control(i)) for i, label in enumerate(names)]
     if always_present(cfg) is not None:
         runs.append(("always_present", always_present(cfg)))
+    if resume:
+        # a kept development this command does not make is another command's (say a
+        # control kept before its run, by --workers): refused, not silently thrown away
+        other = sorted(set(partial.kept_labels(out)) - {label for label, _ in runs})
+        if other:
+            raise partial.ResumeError(
+                f"{out}: the unfinished run kept a development this command does not make "
+                f"({', '.join(other)}); run it as it was, or choose another --out")
     outcomes: dict[str, DevelopmentOutcome] = {}
     todo = []
     for label, c in runs:

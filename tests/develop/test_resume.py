@@ -107,6 +107,24 @@ def test_an_unfinished_run_is_not_written_over_nor_resumed_with_other_settings(
     assert not (out / "report.json").exists()
 
 
+def test_a_kept_development_another_command_makes_is_refused(tmp_path, monkeypatch, capsys):
+    """With --workers a control may be kept before its run; resumed with a command that
+    makes no control (``--stages 2``), the kept control was never compared with anything:
+    the run went ahead afresh and then deleted it with the rest of ``.develop``."""
+    out = tmp_path / "run"
+    monkeypatch.setattr(run_module, "develop_one", _Interrupt(2))
+    assert main(["develop", *SMALL, "--out", str(out)]) == 130
+    kept = out / PARTIAL_DIR / "control.json"
+    (out / PARTIAL_DIR / "main.json").rename(kept)        # as if the control finished first
+    count = _Interrupt(None)
+    monkeypatch.setattr(run_module, "develop_one", count)
+    capsys.readouterr()
+    assert main(["develop", *SMALL, "--stages", "2", "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "(control)" in err[0] and "run it as it was" in err[0], err
+    assert count.calls == 0 and kept.exists() and not (out / "report.json").exists()
+
+
 @pytest.mark.parametrize("edit", ["metrics", "timeline", "lifts", "student"])
 def test_a_kept_development_changed_since_it_was_written_is_refused(tmp_path, monkeypatch, capsys,
                                                                    edit):
