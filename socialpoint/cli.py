@@ -106,7 +106,9 @@ def _out_dir(path: str, *, create: bool = True) -> Path:
         except OSError as exc:
             raise UsageError(f"output directory {path!r} cannot be used: {exc.strerror}") from None
         if not usable:
-            what = "is a file" if there == out else "is not writable"
+            what = ("is a file" if there == out
+                    else f"cannot be made: {str(there)!r} is a file" if not there.is_dir()
+                    else "is not writable")
             raise UsageError(f"output directory {path!r} {what}")
         return out
     try:

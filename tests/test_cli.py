@@ -90,6 +90,18 @@ def test_out_path_that_is_a_file_exits_2(tmp_path):
     assert len(lines) == 1 and str(blocker) in lines[0]
 
 
+@pytest.mark.parametrize("command", ["evaluate", "replay"])
+def test_an_out_path_inside_a_file_names_the_file(command, tmp_path, capsys):
+    """``evaluate``/``replay --out FILE/sub`` said the directory "is not writable" (checked
+    before reading the agent file), not that FILE is a file."""
+    blocker = tmp_path / "taken"
+    blocker.write_text("not a directory")
+    argv = [command, "--agent", str(tmp_path / "agent.json"), "--out", str(blocker / "sub")]
+    assert main([*argv, "--seed", "0"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and f"{str(blocker)!r} is a file" in lines[0], lines
+
+
 def test_develop_demonstrator_seats_a_second_human_who_shows_gives(tmp_path):
     out = tmp_path / "demo"
     assert main(["develop", "--steps", "12", "--eval-trials", "1", "--no-video", "--quiet",
