@@ -320,7 +320,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     out = _out_dir(args.out, create=False)        # created once the files are read
     with _saved_robot_errors(args):
         run_evaluate(args.agent, out, seed=args.seed, trials=args.trials,
-                     requester=args.requester, echo=(lambda _m: None) if args.quiet else print)
+                     requester=args.requester, progress=not args.quiet,
+                     echo=(lambda _m: None) if args.quiet else print)
     return 0
 
 
@@ -568,7 +569,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--requester", default=None, metavar="FILE",
                     help="agent file of a robot that requests by pointing, seated beside it, for "
                          "giving_success_robot_requester (stage 4; default: not measured)")
-    ev.add_argument("--quiet", action="store_true", help="no summary line")
+    ev.add_argument("--quiet", action="store_true", help="no progress, no summary line")
     ev.set_defaults(func=cmd_evaluate)
 
     rp = command("replay", "a saved robot's answers to fresh requests, each replayed with every "

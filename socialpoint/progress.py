@@ -28,6 +28,7 @@ class Progress:
         self._last_draw = 0.0
         self._last_decile = -1
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._closed = False
 
     def __enter__(self) -> Progress:
         return self
@@ -63,7 +64,48 @@ class Progress:
         self.stream.flush()
 
     def close(self) -> None:
-        """Finish the line."""
-        if self.enabled and self._tty:
+        """Finish the line (once: closing it again does nothing)."""
+        if self.enabled and self._tty and not self._closed:
             self.stream.write("\n")
             self.stream.flush()
+        self._closed = True
+
+
+class Phases:
+    """Progress over a list of phases of work, each named as it starts: a callable
+    ``(name, done, total)`` (as :func:`socialpoint.develop.evaluation.evaluate`'s
+    ``on_measure`` calls it) drawing a :class:`Progress` bar, opened at the first call.
+
+    Args:
+        label: Shown before the bar.
+        stream: Where to write (stderr by default).
+        enabled: False silences it.
+        after: The bar of the work before these phases, closed as the first starts.
+    """
+
+    def __init__(self, *, label: str, stream: TextIO | None = None, enabled: bool = True,
+                 after: Progress | None = None) -> None:
+        self.label = label
+        self.stream = stream
+        self.enabled = enabled
+        self.after = after
+        self._bar: Progress | None = None
+
+    def __call__(self, name: str, done: int, total: int) -> None:
+        if self._bar is None:
+            if self.after is not None:          # the bar of the work before: its line ends
+                self.after.close()
+            self._bar = Progress(total=total, label=self.label, stream=self.stream,
+                                 enabled=self.enabled)
+        self._bar.update(done - self._bar.done, note=name)
+
+    def __enter__(self) -> Phases:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Finish the bar's line (if it was drawn)."""
+        if self._bar is not None:
+            self._bar.close()

@@ -386,3 +386,15 @@ def test_an_arm_too_slow_for_a_step_is_refused_everywhere_it_is_set(where, tmp_p
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "arm_speed" in err.replace("-", "_") and "0.6" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_develop_shows_each_development_evaluating_after_its_training(tmp_path):
+    """After a development's training bar, its evaluation ran without a word (minutes with
+    render vision): each development now has an evaluation bar naming its measures."""
+    r = subprocess.run([sys.executable, "-m", "socialpoint", "develop", "--steps", "30",
+                        "--eval-trials", "1", "--no-video", "--out", str(tmp_path / "d")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    ends = [x for x in r.stderr.splitlines() if ": evaluating" in x and "3/3" in x]
+    assert [x.split(": evaluating")[0] for x in ends] == ["develop", "control: caregiver never fetches"]
+    assert any(x.rstrip().endswith(" reach") for x in r.stderr.splitlines()), r.stderr

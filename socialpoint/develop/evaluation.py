@@ -673,8 +673,21 @@ MEASURES: dict[str, Measure] = {
 }
 
 
+def measures_of(cfg: DevelopConfig, stages: int | None = None) -> list[Measure]:
+    """The measures :func:`evaluate` runs for stages 1..``stages`` (default ``cfg.stages``),
+    in order, each once (the presence measure and the word-echo check it may add after them
+    are not among them)."""
+    out: list[Measure] = []
+    for st in up_to(stages or cfg.stages):
+        for key in st.measures:
+            if MEASURES[key] not in out:
+                out.append(MEASURES[key])
+    return out
+
+
 def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
-             stages: int | None = None, requester: Any = None) -> dict[str, Any]:
+             stages: int | None = None, requester: Any = None,
+             on_measure: Callable[[str, int, int], None] | None = None) -> dict[str, Any]:
     """Every frozen-memory measure of stages 1..``cfg.stages`` for one trained robot.
 
     Args:
@@ -685,6 +698,9 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
             run's last stage is measured on it too).
         requester: The saved stage-3 robot of ``giving_success_robot_requester``: its agent
             document (restored afresh, frozen) or a policy (used as it is), or None.
+        on_measure: Called as each measure starts and once at the end, with the measure's
+            name (``""`` at the end), how many measures are done and how many there are
+            (progress: a measure may take minutes with ``render`` vision).
 
     Returns:
         Measure key -> value, plus ``eval_trials``.
@@ -706,18 +722,18 @@ def evaluate(policy: Any, cfg: DevelopConfig, *, agent: str | None = None,
     eval_seed = int(rng.integers(2**31))
     env.reset(seed=eval_seed, options={"human": IDLE, "layout": dict.fromkeys(session.names, "off")})
     out: dict[str, Any] = {}
-    done: list[Measure] = []
+    measures = measures_of(cfg, stages)
     try:
-        for st in up_to(stages or cfg.stages):
-            for key in st.measures:
-                measure = MEASURES[key]
-                if measure not in done:
-                    done.append(measure)
-                    out.update(measure(session))
+        for i, measure in enumerate(measures):
+            if on_measure is not None:
+                on_measure(measure.__name__.removesuffix("_measure"), i, len(measures))
+            out.update(measure(session))
         if cfg.presence and (stages or cfg.stages) >= 3:
             out.update(presence_measure(session))
         if session.asked_in_words:                # last: the other measures' trials unchanged
             out.update(word_echo_measure(session, out["word_comprehension"]))
+        if on_measure is not None:
+            on_measure("", len(measures), len(measures))
     finally:
         env.close()
     out["eval_trials"] = cfg.eval_trials

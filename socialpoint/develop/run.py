@@ -140,7 +140,8 @@ Requester = dict[str, Any] | Callable[[TrainingResult], dict[str, Any] | None] |
 
 
 def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = None,
-                measure_stages: int | None = None, requester: Requester = None
+                measure_stages: int | None = None, requester: Requester = None,
+                on_measure: Callable[[str, int, int], None] | None = None
                 ) -> DevelopmentOutcome:
     """Train the robots from a newborn state, keep the student as it is (its agent
     document), then evaluate it with its memory frozen (on stages 1..``measure_stages``,
@@ -153,13 +154,14 @@ def develop_one(cfg: DevelopConfig, *, on_step: Callable[[int], None] | None = N
         requester: The agent document of the stage-3 robot that requests of the student by
             pointing (default: the student itself as its stage 3 ended, if it did), or a
             function called with the training, once it is done, that returns one or None.
+        on_measure: The evaluation's progress (``evaluate``'s ``on_measure``).
     """
     training = train(cfg, on_step=on_step)
     if callable(requester):
         requester = requester(training)
     doc = training.agent_document(meta=agent_meta(cfg, training, measure_stages=measure_stages))
     metrics = evaluate(training.agent, cfg, stages=measure_stages,
-                       requester=requester or stage3_requester(training))
+                       requester=requester or stage3_requester(training), on_measure=on_measure)
     metrics.update(training_metrics(training.timeline, cfg))
     return DevelopmentOutcome(cfg, training, metrics, doc)
 
@@ -292,7 +294,8 @@ def saved_run(saved: SavedAgent, *, to: str = "evaluate") -> tuple[DevelopConfig
 
 
 def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
-                   requester: Any = None, run: tuple[DevelopConfig, str] | None = None
+                   requester: Any = None, run: tuple[DevelopConfig, str] | None = None,
+                   on_measure: Callable[[str, int, int], None] | None = None
                    ) -> dict[str, Any]:
     """Evaluate a saved robot on fresh episodes (no training) at the table it was trained at,
     with the evaluation seeded by ``seed``: the same keys as ``develop``'s report for the
@@ -313,7 +316,8 @@ def evaluate_saved(saved: SavedAgent, *, seed: int, trials: int | None = None,
     cfg = replace(cfg, seed=seed, eval_trials=trials or cfg.eval_trials)
     stages = meta.get("measure_stages")
     _measured_to(cfg, meta)                     # checks it
-    metrics = evaluate(saved.policy, cfg, agent=agent, requester=requester, stages=stages)
+    metrics = evaluate(saved.policy, cfg, agent=agent, requester=requester, stages=stages,
+                       on_measure=on_measure)
     report = {"seed": seed, "evaluated": "saved robot, frozen, no training",
               "vision": cfg.vision, "camera": list(cfg.camera), "stages": cfg.stages,
               "student": agent, "policy": saved.name}
@@ -567,7 +571,7 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     """
     from socialpoint.develop import resume as partial
     from socialpoint.io import write_json_atomic as write_doc
-    from socialpoint.progress import Progress
+    from socialpoint.progress import Phases, Progress
 
     if resume and not partial.kept_labels(out):
         # nothing kept (a finished run, or none): a fresh run, as `socialpoint run --resume`
@@ -615,9 +619,12 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
         # the controls are asked by the main run's stage-3 robot (the run itself: by its own)
         requester = stage3_requester(outcomes["main"].training) if "main" in outcomes else None
         for label, c in todo:
-            with Progress(total=c.steps, label=_title(label, names), enabled=progress) as bar:
+            title = _title(label, names)
+            with Progress(total=c.steps, label=title, enabled=progress) as bar, \
+                    Phases(label=f"{title}: evaluating", enabled=progress, after=bar) as measuring:
                 outcomes[label] = develop_one(c, on_step=lambda _s, b=bar: b.update(1),
-                                              measure_stages=cfg.stages, requester=requester)
+                                              measure_stages=cfg.stages, requester=requester,
+                                              on_measure=measuring)
             partial.keep(out, label, outcomes[label])
             if label == "main":
                 requester = stage3_requester(outcomes[label].training)
@@ -792,12 +799,12 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
 
 
 def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None = None,
-                 requester: str | Path | None = None,
+                 requester: str | Path | None = None, progress: bool = False,
                  echo: Callable[[str], None] = print) -> dict[str, Any]:
     """``socialpoint evaluate``: load an agent file, evaluate it, write ``report.json``.
     ``requester``: the agent file of a robot that requests by pointing (stage 4), held at
     stage 3 (:func:`held_at_stage_3`; ``develop`` writes the one it used as
-    ``requester.json``).
+    ``requester.json``). ``progress``: a bar of the measures on stderr.
 
     Raises:
         AgentFileError: A file cannot be loaded (one line naming it and the problem).
@@ -815,7 +822,11 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
         _seat_requester(asker, requester, cfg, agent)   # before any measure runs
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()
-    report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker, run=(cfg, agent))
+    from socialpoint.progress import Phases
+
+    with Phases(label=f"{Path(path).name}: evaluating", enabled=progress) as measuring:
+        report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker,
+                                run=(cfg, agent), on_measure=measuring)
     report["agent_file"] = str(path)
     if requester is not None:
         report["requester_file"] = str(requester)

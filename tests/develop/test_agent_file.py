@@ -96,6 +96,35 @@ def test_evaluating_the_saved_robot_with_its_seed_reproduces_develop(outcome, tm
     assert fresh["seed"] == SEED + 1000 and 0.0 <= fresh["pointing_rate_far"] <= 1.0
 
 
+def test_an_evaluation_reports_its_measures_as_they_start_and_changes_nothing(outcome, tmp_path):
+    """Evaluation printed nothing while it ran (118 s for one render-vision robot, after its
+    training bar had ended): ``on_measure`` names each measure as it starts, with how many
+    are done of how many, and once more at the end; the figures are those without it; the
+    ``evaluate`` command draws it on stderr (``--quiet``: nothing)."""
+    from socialpoint.develop.evaluation import measures_of
+
+    calls = []
+    saved = restore_agent(json.loads(json.dumps(outcome.agent_document)))
+    report = evaluate_saved(saved, seed=SEED, on_measure=lambda *a: calls.append(a))
+    names = [m.__name__.removesuffix("_measure") for m in measures_of(CFG)]
+    assert names[:3] == ["reach", "touch", "far"]
+    n = len(names)
+    assert calls == [*((name, i, n) for i, name in enumerate(names)), ("", n, n)]
+    assert report == evaluate_saved(restore_agent(outcome.agent_document), seed=SEED)
+    path = tmp_path / "agent.json"
+    path.write_text(json.dumps(outcome.agent_document))
+    for quiet in (False, True):
+        r = subprocess.run([sys.executable, "-m", "socialpoint", "evaluate", "--agent", str(path),
+                            "--seed", "1", "--trials", "1", "--out", str(tmp_path / "e"),
+                            *(["--quiet"] if quiet else [])], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        lines = [x for x in r.stderr.splitlines() if "evaluating" in x]
+        if quiet:
+            assert r.stderr == ""
+        else:
+            assert "agent.json: evaluating" in lines[0] and f"{n}/{n}" in lines[-1], r.stderr
+
+
 def test_baselines_round_trip_too(tmp_path):
     ctx = PolicyContext(n_motor_fields=342, image_width=390, image_height=290, utterance_slots=2)
     rng = np.random.Generator(np.random.PCG64(3))
