@@ -524,8 +524,9 @@ def _develop_job(label: str, cfg: DevelopConfig, stages: int, out: str, shared: 
     from socialpoint.develop import resume as partial
 
     def on_step(step: int) -> None:
-        if (step + 1) % _TICK == 0:
-            ticks.put(_TICK)
+        done = step + 1
+        if done % _TICK == 0 or done == cfg.steps:       # (the last few steps too)
+            ticks.put(done - _TICK * ((done - 1) // _TICK))
 
     def asks(training: TrainingResult) -> dict[str, Any] | None:
         if label == "main":                      # its own stage-3 robot, for the controls too

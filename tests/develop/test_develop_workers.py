@@ -148,3 +148,13 @@ def test_a_run_killed_with_sigkill_leaves_no_worker_behind(tmp_path, killed_run_
                             "--out", str(tmp_path / "r")], children=3)  # the manager, 2 workers
     assert left == [], f"processes of the killed run still alive: {left}"
     assert not (tmp_path / "r" / PARTIAL_DIR / "main.json").exists()   # nothing written after
+
+
+def test_the_bar_of_developments_side_by_side_reaches_their_steps(tmp_path, capsys):
+    """Workers told the bar their steps 50 at a time, so with a number of steps that is no
+    multiple of 50 the bar stopped short of its total (with 12 steps each it never moved)."""
+    outcomes = {}
+    develop_parallel(_runs(), outcomes, tmp_path, stages=3, workers=2, progress=True)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert set(outcomes) == {"main", "control"}
+    assert " 24/24 " in lines[-1], lines
