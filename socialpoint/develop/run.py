@@ -574,6 +574,10 @@ def run_develop(cfg: DevelopConfig, out: Path, *, progress: bool = True, video: 
     from socialpoint.io import write_json_atomic as write_doc
     from socialpoint.progress import Phases, Progress
 
+    kept_dir = out / partial.PARTIAL_DIR
+    if kept_dir.exists() and not kept_dir.is_dir():      # (before any work: it keeps them)
+        raise partial.ResumeError(f"{out}: {kept_dir.name} is a file, where a run keeps its "
+                                  f"finished developments; remove it or choose another --out")
     if resume and not partial.kept_labels(out):
         # nothing kept (a finished run, or none): a fresh run, as `socialpoint run --resume`
         # of a directory without finished jobs runs them all

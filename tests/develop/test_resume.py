@@ -218,3 +218,16 @@ def test_run_develop_from_python_makes_its_output_directory(tmp_path):
     run_develop(DevelopConfig(seed=3, steps=12, eval_trials=1), out, progress=False,
                 video=False, echo=lambda _m: None)
     assert (out / "report.json").is_file() and (out / "agent.json").is_file()
+
+
+def test_a_file_where_developments_are_kept_is_refused_before_any_training(tmp_path, monkeypatch,
+                                                                           capsys):
+    """A file named .develop in --out: the run trained its first development and only then
+    failed to keep it ('File exists'); now it is refused before any work, in one line."""
+    (tmp_path / PARTIAL_DIR).write_text("")
+    trained = []
+    monkeypatch.setattr(run_module, "develop_one", lambda *a, **k: trained.append(a))
+    assert main(["develop", *SMALL, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and ".develop is a file" in err[0] and trained == []
+    assert (tmp_path / PARTIAL_DIR).read_text() == ""
