@@ -739,6 +739,14 @@ def parse_experiment(data: dict[str, Any], *, where: str = "<experiment>", sourc
         conditions.append(Condition(name=cname, teacher=teacher, policy=pol, params=params,
                                     stages=cstages, taught_by=taught_by, noise=noise, held=held))
 
+    named = ({c.teacher for c in conditions} | {c.noise for c in conditions}
+             | set(table.human_profiles))
+    unused = sorted(set(declared) - named)
+    if unused:                                  # (a forgotten condition, most likely)
+        raise ck.fail(f"teachers.{unused[0]}", "no condition names it (as its teacher, or as "
+                                               "the noise of a taught_by one) and no "
+                                               "table.human_profiles: add the condition, or "
+                                               "remove the profile")
     reached = max(c.stages or stages for c in conditions)
     kinds = sum(n > 0 for n in (blocks, balls, cylinders, discs))
     if reached >= 5 and kinds < 2:

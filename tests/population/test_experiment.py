@@ -57,6 +57,9 @@ BROKEN = {
                      'human_profiles = ["never"]').replace("p_help = 0.0", "p_help = 0.0\n"
                                                            "shuffle_words = true"),
         "teachers.never.shuffle_words: 'never' is a further human's profile"),
+    "a_profile_no_condition_names": (                # (a forgotten condition: was taken)
+        GOOD.replace("[teachers.never]", "[teachers.spare]\np_help = 0.5\n[teachers.never]"),
+        "teachers.spare: no condition names it"),
     "missing_field": (GOOD.replace("steps = 100\n", ""), "steps: missing required field"),
     "unknown_top_key": (GOOD.replace("steps = 100", "steps = 100\nstpes = 3"),
                         "stpes: unknown key"),
