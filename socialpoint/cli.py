@@ -29,7 +29,7 @@ from socialpoint.validation import (
     integer_problem,
     number_problem,
 )
-from socialpoint.world.config import MIN_ARM_SPEED, NOISE_PROFILES, ArmConfig, PhysicsConfig
+from socialpoint.world.config import MIN_ARM_SPEED, NOISE_PROFILES, ArmConfig
 
 if TYPE_CHECKING:
     from socialpoint.env import SocialPointEnv
@@ -252,11 +252,6 @@ def cmd_develop(args: argparse.Namespace) -> int:
     if args.kinds < 2 and args.stages >= 5:
         raise UsageError(f"--kinds {args.kinds}: words (stage 5 on) need at least two kinds of "
                          f"object to tell apart, got --stages {args.stages}")
-    longest = PhysicsConfig().max_step_time
-    if args.help_delay >= longest:
-        raise UsageError(f"--help-delay must be below {longest:g} s (she times a gesture within "
-                         f"one env step, which lasts at most {longest:g} s), got "
-                         f"{args.help_delay:g}")
     if args.demonstrator and args.stages < 4:
         raise UsageError(f"--demonstrator: demonstrations are stage 4's (giving); use it with "
                          f"--stages 4, got --stages {args.stages}")

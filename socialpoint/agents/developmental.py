@@ -458,7 +458,6 @@ class DevelopmentalAgent(SocialValues):
         self._value_users: dict[str, dict[str, set[int]]] = {}
         self._values_dirty: set[str] = set()           # kinds whose reaches joined or were watched
         self._values_sync: list = [None, 0]            # (epoch, memory version) they are of
-        self._values_synced = False                    # synced for the decision being made
         self._heard_all: dict[str, tuple[dict[str, float], float]] | None = None  # per kind
         self._target_values = _Memo()          # per (non-motor version, map version, learning)
         self._map_version = 0                  # counts changes of the motor-vision map

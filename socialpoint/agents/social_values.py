@@ -167,11 +167,8 @@ class SocialValues:
 
     def _values_of(self, kind: str) -> dict:
         """The memo of ``kind``'s stage-4 values (its reaches' values, their pools, the
-        values near its places), kept while they hold (:meth:`_sync_values`; once for a
-        whole decision inside :meth:`_social_targets`, which changes nothing they are made
-        of)."""
-        if not self._values_synced:
-            self._sync_values()
+        values near its places), kept while they hold (:meth:`_sync_values`)."""
+        self._sync_values()
         got = self._kind_values.get(kind)
         if got is None:
             got = self._kind_values[kind] = {}
@@ -675,16 +672,6 @@ class SocialValues:
         reach's reaches alike are pulled towards what it knew of reaching there before
         others were seen; with ``"per_object"`` which object is acted on is what acting on
         it is worth as in play, and how, among the ways to act on it, by those values."""
-        self._sync_values()
-        self._values_synced = True               # the memory stays as it is meanwhile
-        try:
-            return self._social_candidates(percept, learn=learn, current=current, task=task)
-        finally:
-            self._values_synced = False
-
-    def _social_candidates(self, percept: Percept, *, learn: bool, current: int | None,
-                           task: bool) -> list[Choice]:
-        """:meth:`_social_targets`, its values synced."""
         cfg = self.cfg
         eff = percept.effector_field
         out = []

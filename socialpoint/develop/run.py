@@ -526,7 +526,7 @@ def _develop_job(label: str, cfg: DevelopConfig, stages: int, out: str, shared: 
     def on_step(step: int) -> None:
         done = step + 1
         if done % _TICK == 0 or done == cfg.steps:       # (the last few steps too)
-            ticks.put(done - _TICK * ((done - 1) // _TICK))
+            ticks.put(done % _TICK or _TICK)
 
     def asks(training: TrainingResult) -> dict[str, Any] | None:
         if label == "main":                      # its own stage-3 robot, for the controls too
@@ -814,6 +814,8 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
     Raises:
         AgentFileError: A file cannot be loaded (one line naming it and the problem).
     """
+    from socialpoint.progress import Phases
+
     saved = load_agent(path)
     cfg, agent = saved_run(saved)
     measured = _measured_to(cfg, saved.meta)      # (a control may be measured on more)
@@ -827,8 +829,6 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
         _seat_requester(asker, requester, cfg, agent)   # before any measure runs
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
     t0 = time.perf_counter()
-    from socialpoint.progress import Phases
-
     with Phases(label=f"{Path(path).name}: evaluating", enabled=progress) as measuring:
         report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker,
                                 run=(cfg, agent), on_measure=measuring)

@@ -163,7 +163,7 @@ def test_develop_command_writes_its_outputs(tmp_path):
     (["--p-help", "1.5"], "1.5"),
     (["--p-help", "nan"], "nan"),
     (["--help-delay", "-1"], "-1"),
-    (["--help-delay", "4"], "--help-delay must be below 4 s"),   # (was a traceback in training)
+    (["--help-delay", "4"], "help_delay 4.0 s must be below"),   # (was a traceback in training)
     (["--world", "moon"], "moon"),
 ])
 def test_develop_bad_options_exit_2_with_one_line(args, needle, tmp_path):

@@ -500,11 +500,11 @@ def test_a_job_that_cannot_be_configured_is_one_line_before_anything_is_written(
     assert not (tmp_path / "out").exists()
 
 
-def test_a_teacher_who_would_never_answer_is_refused_on_load_naming_the_field(tmp_path):
+def test_a_teacher_who_would_never_answer_is_refused_on_load_naming_the_field():
     """A help_delay no env step lasts (4 s or more): the file took it (a number up to 3600)
     and the run refused it with the world's words, naming neither the file nor the field;
-    now the file's check refuses it, naming ``teachers.<name>.help_delay``, and the command
-    line's ``--help-delay`` likewise."""
+    now the file's check refuses it, naming ``teachers.<name>.help_delay`` (the command
+    line's ``--help-delay``: tests/develop/test_development.py)."""
     from socialpoint.population import experiment
     from socialpoint.world.config import PhysicsConfig
 
@@ -514,12 +514,6 @@ def test_a_teacher_who_would_never_answer_is_refused_on_load_naming_the_field(tm
         with pytest.raises(ExperimentError, match=r"teachers\.never\.help_delay: must be below "
                                                   rf"4 s .*got {delay}"):
             loads_experiment(GOOD.replace("p_help = 0.0", f"p_help = 0.0\nhelp_delay = {delay}"))
-    r = subprocess.run([sys.executable, "-m", "socialpoint", "develop", "--help-delay", "4",
-                        "--out", str(tmp_path / "out")], capture_output=True, text=True)
-    err = r.stderr.strip().splitlines()
-    assert r.returncode == 2 and len(err) == 1, r.stderr
-    assert "--help-delay must be below 4 s" in err[0] and err[0].endswith("got 4")
-    assert not (tmp_path / "out").exists()
 
 
 def test_an_episode_of_one_step_is_refused_on_load_in_one_line(tmp_path):
