@@ -433,22 +433,25 @@ class SocialValues:
                           start: int = 0) -> np.ndarray:
         """:meth:`_distance_offset` of every remembered reach from the ``start``-th on (rows)
         for each field in ``gs`` (columns)."""
-        arrays = [a[start:] for a in self._approach_arrays_of(kind)]
-        out = np.empty((len(arrays[0]), len(gs)))
+        arrays = self._approach_arrays_of(kind)
+        rel = arrays[column][start:]
+        out = np.empty((len(rel), len(gs)))
         known = [j for j, g in enumerate(gs) if g is not None]
-        for j, g in enumerate(gs):
-            if g is None:
-                out[:, j] = np.where(arrays[column + 2], 0.0, np.inf)
+        if len(known) < len(gs):
+            missing = np.where(arrays[column + 2][start:], 0.0, np.inf)
+            for j, g in enumerate(gs):
+                if g is None:
+                    out[:, j] = missing
         if known:
             vf = self.memory.visual_fields
-            here = np.asarray(vf.centre(f))
-            offsets = np.array([np.asarray(vf.centre(gs[j])) - here for j in known])
-            tolerance = np.array([self.cfg.approach_similarity * self.scale
-                                  + self.cfg.approach_weber * float(np.hypot(*o))
-                                  for o in offsets])
-            with np.errstate(invalid="ignore"):
-                d = np.sqrt(np.sum((arrays[column][:, None, :] - offsets[None, :, :]) ** 2,
-                                   axis=2))
+            hu, hv = vf.centre(f)
+            centres = np.array([vf.centre(gs[j]) for j in known])
+            ou, ov = centres[:, 0] - hu, centres[:, 1] - hv
+            tolerance = (self.cfg.approach_similarity * self.scale
+                         + self.cfg.approach_weber * np.hypot(ou, ov))
+            du = rel[:, 0, None] - ou[None, :]
+            dv = rel[:, 1, None] - ov[None, :]
+            d = np.sqrt(du * du + dv * dv)               # NaN where the reach had none
             out[:, known] = np.where(np.isnan(d), np.inf, d) / tolerance
         return out
 
@@ -482,9 +485,11 @@ class SocialValues:
         """How far the object of each remembered reach for ``kind`` (from the ``start``-th on)
         was from field ``f``, in units of ``neighbour_radius``."""
         a_c = self._approach_arrays_of(kind)[0][start:]
-        here = np.asarray(self.memory.visual_fields.centre(f))
-        return np.sqrt(np.sum((a_c - here) ** 2, axis=1)) / (self.cfg.neighbour_radius
-                                                             * self.scale)
+        cu, cv = self.memory.visual_fields.centre(f)
+        du, dv = a_c[:, 0] - cu, a_c[:, 1] - cv
+        # (the squares summed as two columns: the same bytes as np.sum over axis 1, at a
+        # fraction of its cost on the few reaches joined since)
+        return np.sqrt(du * du + dv * dv) / (self.cfg.neighbour_radius * self.scale)
 
     def _distance_with(self, kind: str, f: int, g: int | None, start: int) -> np.ndarray:
         """How unlike each remembered reach for ``kind`` (from the ``start``-th on) is in
@@ -756,6 +761,14 @@ class SocialValues:
             memo["body"] = got
         return got if len(got[0]) else None
 
+    def _body_norms(self, joints: np.ndarray) -> np.ndarray:
+        """The squared norm of each row of ``joints`` (:meth:`_body_arrays`), kept with it."""
+        memo = self._body.fresh(self._map_version)
+        got = memo.get("norms")
+        if got is None or got[0] is not joints:
+            got = memo["norms"] = (joints, np.sum(joints ** 2, axis=1))
+        return got[1]
+
     def _sweeping(self, start: int | None, goals: list[int | None], f: int) -> np.ndarray:
         """For each motor field in ``goals``: whether moving the finger there from motor field
         ``start`` would, by its own body's reckoning, pass within ``sweep_radius`` px of
@@ -794,11 +807,13 @@ class SocialValues:
         valid = np.concatenate([np.repeat(lower[:, None], len(t), axis=1),
                                 np.ones((len(idx), len(t)), dtype=bool)], axis=1)
         flat = pts.reshape(-1, 3)                             # nearest motor field run
-        near = np.argmin(np.sum(joints ** 2, axis=1)[None, :] - 2.0 * flat @ joints.T,
-                         axis=1).reshape(pts.shape[:2])
-        c = np.asarray(self.memory.visual_fields.centre(f))
+        near = (self._body_norms(joints)[None, :] - 2.0 * flat @ joints.T
+                ).argmin(axis=1).reshape(pts.shape[:2])
+        cu, cv = self.memory.visual_fields.centre(f)
         r = self.cfg.sweep_radius * self.scale
-        hit = np.any(valid & (np.sum((uv[near] - c) ** 2, axis=2) <= r * r), axis=1)
+        at = uv[near]
+        du, dv = at[..., 0] - cu, at[..., 1] - cv
+        hit = (valid & (du * du + dv * dv <= r * r)).any(axis=1)
         out[idx] = hit
         out.flags.writeable = False                          # kept: read, never written
         memo[key] = out
@@ -847,10 +862,11 @@ def _extend_nearest(entry: list, d: np.ndarray, n: int, cap: int) -> None:
     reaches from its measured-th on, to ``n`` reaches measured: the (at most ``cap``) nearest
     within distance 1, ties by the order they joined (a reach beyond the ``cap`` nearest
     never enters again: reaches only join)."""
-    idx = np.flatnonzero(d <= 1.0)
+    idx = (d <= 1.0).nonzero()[0]
     if len(idx):
-        idx = idx[np.argsort(d[idx], kind="stable")][:cap]
-        items = entry[2] + [(float(d[j]), entry[0] + int(j)) for j in idx]
+        idx = idx[d[idx].argsort(kind="stable")][:cap]
+        base = entry[0]
+        items = entry[2] + list(zip(d[idx].tolist(), (idx + base).tolist(), strict=True))
         items.sort()
         entry[2] = items[:cap]
         entry[1] = [i for _, i in entry[2]]
