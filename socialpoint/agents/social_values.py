@@ -862,11 +862,16 @@ def _extend_nearest(entry: list, d: np.ndarray, n: int, cap: int) -> None:
     reaches from its measured-th on, to ``n`` reaches measured: the (at most ``cap``) nearest
     within distance 1, ties by the order they joined (a reach beyond the ``cap`` nearest
     never enters again: reaches only join)."""
-    idx = (d <= 1.0).nonzero()[0]
-    if len(idx):
+    base = entry[0]
+    if len(d) <= 32:                   # the few joined since: plain Python is the cheaper
+        new = [(x, base + j) for j, x in enumerate(d.tolist()) if x <= 1.0]
+        new.sort()
+    else:
+        idx = (d <= 1.0).nonzero()[0]
         idx = idx[d[idx].argsort(kind="stable")][:cap]
-        base = entry[0]
-        items = entry[2] + list(zip(d[idx].tolist(), (idx + base).tolist(), strict=True))
+        new = list(zip(d[idx].tolist(), (idx + base).tolist(), strict=True))
+    if new:
+        items = entry[2] + new[:cap]
         items.sort()
         entry[2] = items[:cap]
         entry[1] = [i for _, i in entry[2]]
