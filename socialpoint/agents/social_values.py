@@ -806,14 +806,18 @@ class SocialValues:
         # the way down counts only where there is one (else it is the start, where it is)
         valid = np.concatenate([np.repeat(lower[:, None], len(t), axis=1),
                                 np.ones((len(idx), len(t)), dtype=bool)], axis=1)
-        flat = pts.reshape(-1, 3)                             # nearest motor field run
-        near = (self._body_norms(joints)[None, :] - 2.0 * flat @ joints.T
-                ).argmin(axis=1).reshape(pts.shape[:2])
+        # the nearest motor field run to each point of the way that counts (not the way
+        # down where there is none: half of them from a start on the table plane)
+        counts = valid.reshape(-1)
+        flat = pts.reshape(-1, 3)[counts]
+        near = (self._body_norms(joints)[None, :] - 2.0 * flat @ joints.T).argmin(axis=1)
         cu, cv = self.memory.visual_fields.centre(f)
         r = self.cfg.sweep_radius * self.scale
         at = uv[near]
-        du, dv = at[..., 0] - cu, at[..., 1] - cv
-        hit = (valid & (du * du + dv * dv <= r * r)).any(axis=1)
+        du, dv = at[:, 0] - cu, at[:, 1] - cv
+        within = np.zeros(counts.shape, dtype=bool)
+        within[counts] = du * du + dv * dv <= r * r
+        hit = within.reshape(valid.shape).any(axis=1)
         out[idx] = hit
         out.flags.writeable = False                          # kept: read, never written
         memo[key] = out
