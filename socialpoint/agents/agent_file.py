@@ -40,6 +40,7 @@ acts as it did when it was saved.
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
@@ -183,6 +184,12 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     name, params, ctx, meta = doc["policy"], doc["params"], doc["context"], doc["meta"]
     if not isinstance(name, str) or not isinstance(params, dict) or not isinstance(meta, dict):
         raise fail("'policy' must be a string, 'params' and 'meta' objects")
+    try:
+        bad = _not_finite(meta, "meta")
+    except RecursionError:
+        raise fail("'meta' is nested too deeply") from None
+    if bad is not None:          # (Python's json reads NaN and Infinity; no strict reader does)
+        raise fail(f"{bad[0]} must be a finite number (strict JSON has no {bad[1]!r})")
     if name == "developmental" and version in ADDED_SINCE:
         params = {**ADDED_SINCE[version], **params}
     try:
@@ -209,6 +216,23 @@ def restore_agent(doc: Any, *, where: str = "<agent>") -> SavedAgent:
     except (TypeError, ValueError, AttributeError) as exc:
         raise fail(f"damaged state: {exc}") from None
     return SavedAgent(policy=policy, name=name, params=dict(params), context=context, meta=dict(meta))
+
+
+def _not_finite(x: Any, where: str) -> tuple[str, float] | None:
+    """(where, value) of the first number in ``x`` that is not finite, or None."""
+    if isinstance(x, float):
+        return None if math.isfinite(x) else (where, x)
+    if isinstance(x, dict):
+        items = ((f"{where}.{k}", v) for k, v in x.items())
+    elif isinstance(x, list):
+        items = ((f"{where}[{i}]", v) for i, v in enumerate(x))
+    else:
+        return None
+    for at, v in items:
+        got = _not_finite(v, at)
+        if got is not None:
+            return got
+    return None
 
 
 def load_agent(path: str | os.PathLike[str]) -> SavedAgent:

@@ -195,6 +195,11 @@ def _damaged_files(tmp_path, good: dict) -> dict[str, bytes]:
         "unknown-policy": json.dumps(dict(good, policy="no-such-policy")).encode(),
         "nested-too-deeply": b"[" * 200_000,
         "float-version": json.dumps(dict(good, format_version=float(good["format_version"]))).encode(),
+        # Python's json writes NaN (and reads it back); no strict reader does, and a report
+        # copying it would not be JSON
+        "nan-in-meta": json.dumps(dict(good, meta={
+            **good["meta"], "training": {**good["meta"].get("training", {}),
+                                         "wall_s": float("nan")}})).encode(),
     }
 
 
@@ -211,8 +216,16 @@ def test_damaged_agent_files_raise_one_error_naming_the_file(outcome, tmp_path):
         load_agent(tmp_path / "missing.json")
 
 
+def test_a_number_strict_json_has_not_in_the_metadata_is_refused_naming_where(outcome, tmp_path):
+    # (else evaluate copied it into report.json, which no strict reader then takes)
+    path = tmp_path / "nan.json"
+    path.write_bytes(_damaged_files(tmp_path, outcome.agent_document)["nan-in-meta"])
+    with pytest.raises(AgentFileError, match=r"meta\.training\.wall_s must be a finite number"):
+        load_agent(path)
+
+
 @pytest.mark.parametrize("case", ["truncated", "wrong-version", "not-utf8", "damaged-state",
-                                  "nested-too-deeply"])
+                                  "nested-too-deeply", "nan-in-meta"])
 def test_evaluate_command_on_a_damaged_file_exits_2_with_one_line(outcome, tmp_path, case):
     path = tmp_path / f"{case}.json"
     path.write_bytes(_damaged_files(tmp_path, outcome.agent_document)[case])
