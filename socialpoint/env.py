@@ -268,6 +268,14 @@ def env(**kwargs: Any) -> AECEnv:
     return parallel_to_aec(parallel_env(**kwargs))
 
 
+def _is_integer(value: Any) -> bool:
+    """Whether ``value`` is an integer (a numpy one, or a 0-d integer array, too; never a
+    boolean)."""
+    if isinstance(value, np.ndarray):
+        return value.ndim == 0 and value.dtype.kind in "iu"
+    return isinstance(value, int | np.integer) and not isinstance(value, bool)
+
+
 def _copy_of(seq: np.random.SeedSequence) -> np.random.SeedSequence:
     """A seed sequence in the state of ``seq`` (the same children still to spawn)."""
     return np.random.SeedSequence(seq.entropy, spawn_key=seq.spawn_key, pool_size=seq.pool_size,
@@ -511,21 +519,34 @@ class SocialPointEnv(ParallelEnv):
             values = [action, *([PAD] * n_say)]
         else:
             if isinstance(action, Sequence) and not isinstance(action, str | bytes):
-                for v in action:              # (numpy would read True among ints as 1)
-                    if isinstance(v, bool | np.bool_):
+                # each an integer, read as given: numpy would read True among ints as 1,
+                # integers beyond int64 (or an unsigned one beside a negative) as floats,
+                # and refuse a nested list in words of its own
+                for v in action:
+                    if not _is_integer(v):
                         raise TypeError(f"action for {agent} must hold integers, got {v!r} in "
                                         f"{action!r}")
-            arr = np.asarray(action)
-            if arr.dtype == object and all(isinstance(v, int) for v in arr.reshape(-1)):
-                raise ValueError(f"action for {agent} holds an integer too large for a motor "
-                                 f"field or token id: {action!r}")
-            if arr.dtype.kind not in "iu":
-                raise TypeError(f"action for {agent} must hold integers, got {action!r} "
-                                f"(dtype {arr.dtype})")
-            if arr.shape != (1 + n_say,):
-                raise ValueError(f"action for {agent} must have shape ({1 + n_say},), got "
-                                 f"shape {arr.shape}: {action!r}")
-            values = arr.tolist()
+                if len(action) != 1 + n_say:
+                    raise ValueError(f"action for {agent} must have shape ({1 + n_say},), got "
+                                     f"shape ({len(action)},): {action!r}")
+                values = [int(v) for v in action]
+                if any(not -2**63 <= v < 2**63 for v in values):
+                    raise ValueError(f"action for {agent} holds an integer too large for a "
+                                     f"motor field or token id: {action!r}")
+            else:
+                arr = np.asarray(action)
+                if arr.dtype == object:
+                    for v in arr.reshape(-1):
+                        if not _is_integer(v):
+                            raise TypeError(f"action for {agent} must hold integers, got "
+                                            f"{v!r} in {action!r}")
+                elif arr.dtype.kind not in "iu":
+                    raise TypeError(f"action for {agent} must hold integers, got {action!r} "
+                                    f"(dtype {arr.dtype})")
+                if arr.shape != (1 + n_say,):
+                    raise ValueError(f"action for {agent} must have shape ({1 + n_say},), got "
+                                     f"shape {arr.shape}: {action!r}")
+                values = [int(v) for v in arr] if arr.dtype == object else arr.tolist()
         for v in values:
             if not isinstance(v, int | np.integer) or isinstance(v, bool):
                 raise TypeError(f"action for {agent} must hold integers, got {v!r} in {action!r}")

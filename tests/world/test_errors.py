@@ -495,3 +495,27 @@ def test_a_caregiver_takes_numpy_booleans_as_the_shared_flag_check_does():
     assert HumanConfig(speak=np.True_).speak is True
     with pytest.raises(TypeError, match=r"^fetch must be true or false, got 1$"):
         HumanConfig(fetch=1)
+
+
+@pytest.mark.parametrize(("action", "error", "needle"), [
+    ([3, [0], 0], TypeError, "got [0] in [3, [0], 0]"),      # numpy: "inhomogeneous shape"
+    ([3, None, 0], TypeError, "got None in"),
+    ([3, 0, 1.5], TypeError, "got 1.5 in"),
+    ([np.uint64(5), -1, 0], ValueError, "token id -1"),        # numpy read it as floats
+    ([2**63, 0, 0], ValueError, "too large"),                  # (as floats too)
+    (np.array([3, None, 0], dtype=object), TypeError, "got None in"),
+])
+def test_an_action_list_is_read_value_by_value_and_the_bad_one_named(env, action, error,
+                                                                     needle):
+    """A nested list in an action failed with numpy's own words ("setting an array element
+    with a sequence"), naming neither the agent nor the value; integers numpy reads as
+    floats were called not integers; an object array of small integers was "too large"."""
+    with pytest.raises(error) as info:
+        env.step({"arm_0": action})
+    assert needle in str(info.value) and "arm_0" in str(info.value)
+
+
+def test_an_object_array_or_a_list_of_numpy_scalars_is_an_action(env):
+    env.step({"arm_0": np.array([5, 0, 0], dtype=object),
+              "arm_1": (np.int64(6), np.array(0), np.uint8(1))})
+    assert env.world.arms[0].current_field == 5 and env.world.arms[1].current_field == 6
