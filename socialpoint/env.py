@@ -360,7 +360,10 @@ class SocialPointEnv(ParallelEnv):
     def observation_space(self, agent: str) -> spaces.Dict:
         """The agent's observation space: the same object at every call, as PettingZoo asks
         (kept by the env, so it goes with the env)."""
-        got = self._spaces.get(("observation", agent))
+        try:
+            got = self._spaces.get(("observation", agent))
+        except TypeError:                        # (an unhashable id: named below)
+            got = None
         if got is None:
             self._check_agent_id(agent, self.possible_agents)
             got = self._spaces[("observation", agent)] = self._observation_space()
@@ -386,7 +389,10 @@ class SocialPointEnv(ParallelEnv):
 
     def action_space(self, agent: str) -> spaces.MultiDiscrete:
         """The agent's action space: the same object at every call (kept by the env)."""
-        got = self._spaces.get(("action", agent))
+        try:
+            got = self._spaces.get(("action", agent))
+        except TypeError:                        # (an unhashable id: named below)
+            got = None
         if got is None:
             self._check_agent_id(agent, self.possible_agents)
             got = self._spaces[("action", agent)] = spaces.MultiDiscrete(

@@ -519,3 +519,12 @@ def test_an_object_array_or_a_list_of_numpy_scalars_is_an_action(env):
     env.step({"arm_0": np.array([5, 0, 0], dtype=object),
               "arm_1": (np.int64(6), np.array(0), np.uint8(1))})
     assert env.world.arms[0].current_field == 5 and env.world.arms[1].current_field == 6
+
+
+@pytest.mark.parametrize("agent", [["arm_0"], {"arm_0": 1}])
+def test_a_space_asked_for_an_unhashable_agent_id_names_it(make_env, agent):
+    """``observation_space(["arm_0"])`` failed with Python's "unhashable type: 'list'"."""
+    env = make_env()
+    for space in (env.observation_space, env.action_space):
+        with pytest.raises(ValueError, match=r"unknown agent id .*arm_0.*; agents are"):
+            space(agent)
