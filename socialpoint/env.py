@@ -217,6 +217,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from typing import Any
 
 import gymnasium
@@ -513,9 +514,9 @@ class SocialPointEnv(ParallelEnv):
                 raise ValueError(f"action for {agent} must have keys 'motor' and optionally "
                                  f"'say', got {sorted(action)!r}")
             raw = action.get("say", [])
-            if isinstance(raw, str | bytes | Mapping) or not isinstance(raw, Iterable):
+            if isinstance(raw, str | bytes | Mapping | AbstractSet) or not isinstance(raw, Iterable):
                 raise TypeError(f"utterance ('say') for {agent} must be a list of token ids, "
-                                f"got {raw!r}")
+                                f"got {raw!r}")           # (a set has no order to say them in)
             say = list(raw)
             if len(say) > n_say:
                 raise ValueError(f"utterance for {agent} has {len(say)} tokens, at most "

@@ -528,3 +528,10 @@ def test_a_space_asked_for_an_unhashable_agent_id_names_it(make_env, agent):
     for space in (env.observation_space, env.action_space):
         with pytest.raises(ValueError, match=r"unknown agent id .*arm_0.*; agents are"):
             space(agent)
+
+
+@pytest.mark.parametrize("say", [{4, 1}, frozenset({2})])
+def test_an_utterance_given_as_a_set_is_refused(env, say):
+    """A set has no order: ``{"say": {4, 1}}`` was said as ``[1, 4]``, silently reordered."""
+    with pytest.raises(TypeError, match=r"utterance \('say'\) for arm_0 must be a list"):
+        env.step({"arm_0": {"motor": 3, "say": say}})
