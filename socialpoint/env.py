@@ -512,7 +512,7 @@ class SocialPointEnv(ParallelEnv):
             extra = set(action) - {"motor", "say"}
             if extra or "motor" not in action:
                 raise ValueError(f"action for {agent} must have keys 'motor' and optionally "
-                                 f"'say', got {sorted(action)!r}")
+                                 f"'say', got keys {', '.join(sorted(map(repr, action)))}")
             raw = action.get("say", [])
             if isinstance(raw, str | bytes | Mapping | AbstractSet) or not isinstance(raw, Iterable):
                 raise TypeError(f"utterance ('say') for {agent} must be a list of token ids, "

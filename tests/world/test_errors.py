@@ -535,3 +535,10 @@ def test_an_utterance_given_as_a_set_is_refused(env, say):
     """A set has no order: ``{"say": {4, 1}}`` was said as ``[1, 4]``, silently reordered."""
     with pytest.raises(TypeError, match=r"utterance \('say'\) for arm_0 must be a list"):
         env.step({"arm_0": {"motor": 3, "say": say}})
+
+
+def test_an_action_dict_with_a_key_that_is_no_string_names_it(env):
+    """``{"motor": 3, 0: 1}`` failed sorting its keys ("'<' not supported between instances
+    of 'int' and 'str'")."""
+    with pytest.raises(ValueError, match=r"optionally 'say', got keys 'motor', 0$"):
+        env.step({"arm_0": {"motor": 3, 0: 1}})
