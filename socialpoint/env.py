@@ -445,7 +445,8 @@ class SocialPointEnv(ParallelEnv):
         if layout is not None and not isinstance(layout, Mapping):
             raise TypeError(f"options['layout'] must be a dict of object name -> place, got {layout!r}")
         if options:
-            gymnasium.logger.warn(f"reset() ignores unknown options {sorted(options)}")
+            gymnasium.logger.warn(f"reset() ignores unknown options "
+                                  f"{', '.join(sorted(map(repr, options)))}")
         # every argument checked before the seed tree moves: a refused reset changes nothing
         self.world.check_episode(human=human, layout=layout)
         before = None if self._root is None else _copy_of(self._root)   # (spawning moves it)

@@ -542,3 +542,12 @@ def test_an_action_dict_with_a_key_that_is_no_string_names_it(env):
     of 'int' and 'str'")."""
     with pytest.raises(ValueError, match=r"optionally 'say', got keys 'motor', 0$"):
         env.step({"arm_0": {"motor": 3, 0: 1}})
+
+
+def test_unknown_reset_options_are_named_whatever_their_keys(make_env):
+    """Options with keys of two types ({0: 1, "x": 2}) failed sorting them for the warning
+    ("'<' not supported between instances of 'str' and 'int'") instead of warning."""
+    env = make_env()
+    with pytest.warns(UserWarning, match=r"reset\(\) ignores unknown options 'x', 0"):
+        env.reset(seed=0, options={0: 1, "x": 2})
+    assert env.agents == ["arm_0"]
