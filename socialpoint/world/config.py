@@ -2,7 +2,9 @@
 
 All lengths are in metres, angles in degrees unless a name ends in ``_rad``,
 durations in seconds of simulated time. Every config validates itself in
-``__post_init__`` and raises ``ValueError`` naming the offending value.
+``__post_init__`` and raises ``ValueError`` naming the offending value (``TypeError`` for a
+flag that is not a boolean, a part of a ``WorldConfig`` that is not its config, a seating
+that is not a list of seats).
 """
 
 from __future__ import annotations
