@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE
-from socialpoint.io import write_json_atomic, write_png_atomic
+from socialpoint.io import remove_temporaries, write_json_atomic, write_png_atomic
 from socialpoint.progress import Progress
 from socialpoint.validation import (
     MAX_EVAL_TRIALS,
@@ -161,6 +161,9 @@ def _output_errors(out: str | os.PathLike) -> Iterator[None]:
 
 # -- episode --------------------------------------------------------------------------
 
+#: What ``socialpoint episode`` writes in its ``--out``.
+EPISODE_OUTPUTS = ("table.png", "summary.json")
+
 
 def cmd_episode(args: argparse.Namespace) -> int:
     """Run a short seeded episode of random babbling; write the table picture and a summary."""
@@ -176,6 +179,8 @@ def cmd_episode(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     with _output_errors(out):
         try:
+            # (the temporaries of its files a killed earlier episode left)
+            remove_temporaries(out.glob(".*.tmp"), EPISODE_OUTPUTS.__contains__)
             _episode(env, args, out)
         finally:
             env.close()

@@ -398,3 +398,34 @@ def test_develop_shows_each_development_evaluating_after_its_training(tmp_path):
     ends = [x for x in r.stderr.splitlines() if ": evaluating" in x and "3/3" in x]
     assert [x.split(": evaluating")[0] for x in ends] == ["develop", "control: caregiver never fetches"]
     assert any(x.rstrip().endswith(" reach") for x in r.stderr.splitlines()), r.stderr
+
+
+@pytest.mark.parametrize("command", ["episode", "evaluate", "replay"])
+def test_the_temporaries_a_killed_write_left_are_removed_by_the_next_run(command, tmp_path):
+    """A kill -9 during an atomic write leaves ``.NAME.xxxxxxxx.tmp`` in --out: develop's next
+    run removed its own, episode, evaluate and replay never did (they stayed for good)."""
+    agent = tmp_path / "ctl.json"
+    if command != "episode":                    # a stage-4 run's control, measured on stage 4
+        assert main(["develop", "--stages", "4", "--steps", "6", "--eval-trials", "1",
+                     "--no-video", "--quiet", "--world", "ideal", "--width", "96", "--height",
+                     "72", "--out", str(tmp_path / "s4")]) == 0
+        control = json.loads((tmp_path / "s4" / "agent_control.json").read_text())
+        control["meta"]["measure_stages"] = 4
+        agent.write_text(json.dumps(control))
+    mine = {"episode": ["table.png", "summary.json"], "evaluate": ["report.json"],
+            "replay": ["replay.json", "replays.csv"]}[command]
+    out = tmp_path / "out"
+    out.mkdir()
+    left = [out / f".{name}.a1b2c3d4.tmp" for name in mine]
+    theirs = [out / f".{name}.a1b2c3d4.tmp" for name in ("notes.txt", "agent.json")]
+    theirs.append(out / "mine.tmp")                     # not the command's: kept
+    for p in (*left, *theirs):
+        p.write_bytes(b"half")
+    argv = {"episode": ["episode", "--steps", "2", "--width", "64", "--height", "48"],
+            "evaluate": ["evaluate", "--agent", str(agent), "--seed", "0", "--trials", "1",
+                         "--quiet"],
+            "replay": ["replay", "--agent", str(agent), "--trials", "1", "--quiet"]}[command]
+    assert main([*argv, "--out", str(out)]) == 0
+    assert all((out / name).is_file() for name in mine)
+    assert not any(p.exists() for p in left)
+    assert all(p.exists() for p in theirs)

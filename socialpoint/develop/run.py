@@ -38,13 +38,22 @@ from socialpoint.develop.training import (
     train,
 )
 from socialpoint.development_figures import fields_panels, schema_growth_png, visual_fields_png
-from socialpoint.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+from socialpoint.io import (
+    remove_temporaries,
+    write_bytes_atomic,
+    write_json_atomic,
+    write_text_atomic,
+)
 from socialpoint.world.config import HumanConfig, Placement
 
 #: What ``socialpoint develop`` and ``socialpoint evaluate`` write.
 AGENT_FILE = "agent.json"
 #: The saved stage-3 robot that asked in ``giving_success_robot_requester`` (stage-4 runs).
 REQUESTER_FILE = "requester.json"
+#: What ``socialpoint evaluate`` writes in its ``--out``.
+EVALUATE_OUTPUTS = ("report.json",)
+#: What ``socialpoint replay`` writes in its ``--out``.
+REPLAY_OUTPUTS = ("replay.json", "replays.csv")
 
 
 def develop_outputs() -> tuple[str, ...]:
@@ -551,7 +560,6 @@ def _remove_stale_temporaries(out: Path) -> None:
     nor one ``develop`` does not write): of its outputs in ``out``, and of the developments
     kept in ``out/.develop``."""
     from socialpoint.develop.resume import PARTIAL_DIR
-    from socialpoint.io import remove_temporaries
 
     remove_temporaries(out.glob(".*.tmp"), set(develop_outputs()).__contains__)
     remove_temporaries((out / PARTIAL_DIR).glob(".*.tmp"), lambda name: name.endswith(".json"))
@@ -781,6 +789,8 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
         requester_table(cfg, agent).close()
         asker = _seat_requester(_held_requester(requester), requester, cfg, agent).policy
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
+    # (the temporaries of its files a killed earlier replay left)
+    remove_temporaries(out.glob(".*.tmp"), REPLAY_OUTPUTS.__contains__)
     t0 = time.perf_counter()
     with Progress(total=trials, label="replay", enabled=progress) as bar:
         result = replay_requests(saved.policy, cfg, trials=trials, seed=seed, words=words,
@@ -828,6 +838,8 @@ def run_evaluate(path: str | Path, out: Path, *, seed: int, trials: int | None =
                              f"{cfg.stages}")
         _seat_requester(asker, requester, cfg, agent)   # before any measure runs
     out.mkdir(parents=True, exist_ok=True)     # once the files have been read
+    # (the temporaries of its report a killed earlier evaluate left)
+    remove_temporaries(out.glob(".*.tmp"), EVALUATE_OUTPUTS.__contains__)
     t0 = time.perf_counter()
     with Phases(label=f"{Path(path).name}: evaluating", enabled=progress) as measuring:
         report = evaluate_saved(saved, seed=seed, trials=trials, requester=asker,
