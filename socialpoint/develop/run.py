@@ -61,8 +61,8 @@ def develop_outputs() -> tuple[str, ...]:
     settings): a fresh run removes those an earlier run left, so that no file beside its
     report is another run's."""
     most = max(len(s.controls) for s in CURRICULUM)
+    # (the development with her always there, --presence, keeps no agent or memory file)
     labels = [("control" if i == 0 else f"control_{i + 1}") for i in range(most)]
-    labels.append("always_present")
     return ("report.json", AGENT_FILE, "memory.json", REQUESTER_FILE, "schema_growth.png",
             "teaching.png", "presence.png", "visual_fields.png", "schemas.txt", "episodes.gif",
             *(f"agent_{label}.json" for label in labels),

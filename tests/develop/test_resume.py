@@ -231,3 +231,22 @@ def test_a_file_where_developments_are_kept_is_refused_before_any_training(tmp_p
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and ".develop is a file" in err[0] and trained == []
     assert (tmp_path / PARTIAL_DIR).read_text() == ""
+
+
+def test_a_fresh_run_keeps_the_files_it_never_writes(tmp_path):
+    """The comparison with the caregiver always there (--presence) writes no agent or
+    memory file, yet a fresh run removed agent_always_present.json and
+    memory_always_present.json as "files of an earlier run" (and their temporaries)."""
+    from socialpoint.develop import DevelopConfig
+
+    never = ["agent_always_present.json", "memory_always_present.json",
+             ".agent_always_present.json.a1b2c3d4.tmp"]
+    for name in never:
+        (tmp_path / name).write_text("mine")
+    said = []
+    run_module.run_develop(DevelopConfig(steps=12, eval_trials=1), tmp_path, progress=False,
+                           video=False, echo=said.append)
+    assert all((tmp_path / n).read_text() == "mine" for n in never)
+    assert not any("removed" in line for line in said), said
+    assert set(run_module.develop_outputs()) >= {p.name for p in tmp_path.iterdir()
+                                                 if p.is_file() and p.name not in never}
