@@ -197,7 +197,7 @@ def _episode(env: SocialPointEnv, args: argparse.Namespace, out: Path) -> None:
     totals = dict.fromkeys(env.possible_agents, 0.0)
     events: dict[str, int] = {}
     pointing = dict.fromkeys(env.possible_agents, 0)
-    with Progress(total=args.steps, label="episode") as bar:
+    with Progress(total=args.steps, label="episode", enabled=not args.quiet) as bar:
         while env.agents:
             actions = {a: np.array([rng.integers(env.stay + 1)] + [0] * env.cfg.max_utterance)
                        for a in env.agents}
@@ -460,6 +460,7 @@ def build_parser() -> argparse.ArgumentParser:
     ep.add_argument("--height", type=PIXELS, default=290, help="camera height (px)")
     ep.add_argument("--world", choices=NOISE_PROFILES, default="realistic",
                     help="noise profile of the world (ideal: noise-free)")
+    ep.add_argument("--quiet", action="store_true", help="no progress bar")
     ep.set_defaults(func=cmd_episode)
 
     de = command("develop", "one robot through stages 1-3 (--stages 4: and giving; 5: and object "

@@ -429,3 +429,14 @@ def test_the_temporaries_a_killed_write_left_are_removed_by_the_next_run(command
     assert all((out / name).is_file() for name in mine)
     assert not any(p.exists() for p in left)
     assert all(p.exists() for p in theirs)
+
+
+def test_episode_shows_its_progress_and_quiet_silences_it(tmp_path, capsys):
+    """episode drew its bar on stderr (up to 100,000 steps) with no --quiet to silence it,
+    as every other command with a bar has."""
+    argv = ["episode", "--steps", "3", "--width", "64", "--height", "48"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    assert "episode [" in capsys.readouterr().err
+    assert main([*argv, "--quiet", "--out", str(tmp_path / "b")]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and "wrote" in captured.out
