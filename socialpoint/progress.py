@@ -29,6 +29,7 @@ class Progress:
         self._last_decile = -1
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self._closed = False
+        self._width = 0                         # of the line drawn last (a live bar: over it)
 
     def __enter__(self) -> Progress:
         return self
@@ -59,8 +60,10 @@ class Progress:
         elapsed = now - self._t0
         eta = elapsed * (1 - frac) / frac if frac > 0 else 0.0
         bar = "#" * filled + "-" * (width - filled)
-        self.stream.write(f"{self.label} [{bar}] {self.done}/{self.total} "
-                          f"{elapsed:5.1f}s eta {eta:5.1f}s {note}{end}")
+        line = f"{self.label} [{bar}] {self.done}/{self.total} {elapsed:5.1f}s eta {eta:5.1f}s {note}"
+        if end == "\r":                         # the rest of a longer line drawn before, blanked
+            line, self._width = line.ljust(self._width), len(line)
+        self.stream.write(line + end)
         self.stream.flush()
 
     def close(self) -> None:

@@ -440,3 +440,30 @@ def test_episode_shows_its_progress_and_quiet_silences_it(tmp_path, capsys):
     assert main([*argv, "--quiet", "--out", str(tmp_path / "b")]) == 0
     captured = capsys.readouterr()
     assert captured.err == "" and "wrote" in captured.out
+
+
+def test_a_live_bar_blanks_what_a_longer_line_before_it_left():
+    """On a terminal each draw of a bar goes back (\\r) over the last: a shorter line left
+    the end of the longer one before it, so a finished evaluation's bar still named its
+    last measure ("... 6/6 ... eta   0.0s robot_request")."""
+    import io
+
+    from socialpoint.progress import Phases
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+        def screen(self):            # what the terminal shows of the last line
+            shown = ""
+            for part in self.getvalue().rstrip("\n").split("\r"):
+                shown = part + shown[len(part):]
+            return shown
+
+    term = Terminal()
+    with Phases(label="agent.json: evaluating", stream=term) as measuring:
+        measuring("giving_success_robot_requester", 0, 2)
+        measuring("", 2, 2)
+    import re
+
+    assert re.search(r" 2/2 +[\d.]+s eta +[\d.]+s$", term.screen().rstrip()), term.screen()
