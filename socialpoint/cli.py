@@ -404,7 +404,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise UsageError("--quick makes the environment benchmark shorter; --develop runs one "
                          "development (shorten it with --steps)")
     if args.json is not None:
-        _writable_file(args.json)                    # before the work, not after
+        figures_file = _writable_file(args.json)     # before the work, not after
+        # (the temporaries of this file a killed earlier bench left beside it)
+        with _output_errors(args.json):
+            remove_temporaries(figures_file.parent.glob(".*.tmp"),
+                               {figures_file.name}.__contains__)
     if args.develop:
         from socialpoint.bench import develop, develop_config
 

@@ -467,3 +467,18 @@ def test_a_live_bar_blanks_what_a_longer_line_before_it_left():
     import re
 
     assert re.search(r" 2/2 +[\d.]+s eta +[\d.]+s$", term.screen().rstrip()), term.screen()
+
+
+def test_bench_removes_the_temporaries_a_killed_write_of_its_json_left(tmp_path, monkeypatch):
+    """A kill during ``bench --json FILE``'s atomic write left ``.FILE.xxxxxxxx.tmp`` beside
+    it, and no later bench removed it."""
+    import socialpoint.bench
+
+    monkeypatch.setattr(socialpoint.bench, "run", lambda **_kw: {"raw_steps_per_s": 1.0})
+    left = tmp_path / ".figures.json.a1b2c3d4.tmp"
+    theirs = [tmp_path / ".other.json.a1b2c3d4.tmp", tmp_path / ".figures.json.tmp"]
+    for p in (left, *theirs):
+        p.write_bytes(b"half")
+    assert main(["bench", "--quick", "--json", str(tmp_path / "figures.json")]) == 0
+    assert json.loads((tmp_path / "figures.json").read_text()) == {"raw_steps_per_s": 1.0}
+    assert not left.exists() and all(p.exists() for p in theirs)
