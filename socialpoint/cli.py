@@ -637,6 +637,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: What ``str.splitlines`` breaks a line at.
+_LINE_BREAK = re.compile("[\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]")
+
+
+def _one_line(message: str) -> str:
+    """``message`` on one line: a line break in it (from a file name, say) written as its
+    escape, ``\\n``."""
+    return _LINE_BREAK.sub(lambda m: repr(m.group())[1:-1], message)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     try:
@@ -646,7 +656,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.argv = argv
         return int(args.func(args))
     except UsageError as exc:
-        print(f"socialpoint: error: {exc}", file=sys.stderr)
+        print(f"socialpoint: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("socialpoint: interrupted", file=sys.stderr)

@@ -482,3 +482,18 @@ def test_bench_removes_the_temporaries_a_killed_write_of_its_json_left(tmp_path,
     assert main(["bench", "--quick", "--json", str(tmp_path / "figures.json")]) == 0
     assert json.loads((tmp_path / "figures.json").read_text()) == {"raw_steps_per_s": 1.0}
     assert not left.exists() and all(p.exists() for p in theirs)
+
+
+@pytest.mark.parametrize("argv", [
+    ["evaluate", "--agent", "a\nb.json", "--seed", "0"],
+    ["replay", "--agent", "a\r\nb.json"],
+    ["develop", "--stages", "5", "--vocabulary", "a\u2028b.toml"],
+    ["run", "a\nb.toml"],
+])
+def test_a_line_break_in_a_named_file_keeps_the_error_on_one_line(argv, tmp_path, capsys):
+    """A file name with a line break in it (the message names it as given) made the one
+    line of a refusal two."""
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1, err
+    assert "a\\nb" in err or "a\\r\\nb" in err or "a\\u2028b" in err, err
