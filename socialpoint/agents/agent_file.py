@@ -269,7 +269,7 @@ def read_agent_document(path: str | os.PathLike[str]) -> Any:
     except UnicodeDecodeError:
         raise AgentFileError(f"{p}: not text (not an agent file)") from None
     except json.JSONDecodeError as exc:
-        raise AgentFileError(f"{p}: truncated or damaged JSON ({exc.msg} at line {exc.lineno} "
+        raise AgentFileError(f"{p}: truncated or damaged JSON ({exc.msg}: line {exc.lineno} "
                              f"column {exc.colno})") from None
     except RecursionError:
         raise AgentFileError(f"{p}: damaged JSON (nested too deeply)") from None
