@@ -29,7 +29,7 @@ from socialpoint.validation import (
     integer_problem,
     number_problem,
 )
-from socialpoint.world.config import MIN_ARM_SPEED, NOISE_PROFILES, ArmConfig
+from socialpoint.world.config import MIN_ARM_SPEED, NOISE_PROFILES, ArmConfig, PhysicsConfig
 
 if TYPE_CHECKING:
     from socialpoint.env import SocialPointEnv
@@ -155,6 +155,8 @@ def _output_errors(out: str | os.PathLike) -> Iterator[None]:
     """A command's failed writes into ``out`` as one usage line (exit 2, no traceback)."""
     try:
         yield
+    except BrokenPipeError:
+        raise                        # (its stdout closed: nothing to do with ``out``)
     except OSError as exc:
         raise UsageError(_write_problem(exc, out)) from None
 
@@ -470,8 +472,9 @@ def build_parser() -> argparse.ArgumentParser:
     de = command("develop", "one robot through stages 1-3 (--stages 4: and giving; 5: and object "
                  "words; 6: and the request word; 7: and two-word requests) with a helpful "
                  "caregiver, and the control of its last stage (stage 3: a caregiver who never "
-                 "fetches; stage 4: 'others' never lifted; stage 5: words shuffled; stages 6-7: "
-                 "words never heeded, and for stage 7's give_comprehension words shuffled too) "
+                 "fetches; stage 4: 'others' never lifted; stage 5: words shuffled; stage 6: asking "
+                 "never heeded; stage 7: words never heeded, and for its give_comprehension "
+                 "words shuffled too) "
                  "(~1-2 min; stage 5 ~5 min; stage 6 ~7 min; stage 7 ~11 min)",
                  "DIR/report.json, DIR/agent.json and DIR/agent_control.json (the whole trained "
                  "robots, for `socialpoint evaluate`; stage 7 also DIR/agent_control_2.json, words "
@@ -499,7 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="stages 6-7: probability that the caregiver, who expects to be asked, "
                          "answers a point made without the request word (with it: --p-help; "
                          "default 0.3)")
-    de.add_argument("--help-delay", type=_float_flag(0.0, 3600.0), default=0.2, dest="help_delay",
+    de.add_argument("--help-delay", type=_float_flag(0.0, PhysicsConfig().max_step_time),
+                    default=0.2, dest="help_delay",
                     help="seconds of pointing before the caregiver reacts (below 4: she times a "
                          "gesture within one env step, which lasts at most 4 s)")
     de.add_argument("--present-every", type=_int_flag(1, 100_000), default=6, dest="present_every",
@@ -523,8 +527,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "again (the same command, else refused)")
     de.add_argument("--workers", type=WORKERS, default=1,
                     help="developments run at once (the run and its controls), each in a "
-                         "fresh process (default 1; 2 on 2 cores takes about half the time; "
-                         "the same files either way)")
+                         "fresh process (2 on 2 cores takes about half the time; the same "
+                         "files either way)")
     de.add_argument("--quiet", action="store_true", help="no progress bars")
     de.add_argument("--world", choices=NOISE_PROFILES, default="realistic",
                     help="noise profile of the world (ideal: noise-free)")
@@ -661,6 +665,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("socialpoint: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # whatever read its output has stopped reading (``| head``): stop quietly, as a
+        # program SIGPIPE ends does (Python's own flush at exit would complain again)
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141                    # (128 + SIGPIPE, as a shell reports such a program)
 
 
 if __name__ == "__main__":  # pragma: no cover

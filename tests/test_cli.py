@@ -497,3 +497,21 @@ def test_a_line_break_in_a_named_file_keeps_the_error_on_one_line(argv, tmp_path
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1, err
     assert "a\\nb" in err or "a\\r\\nb" in err or "a\\u2028b" in err, err
+
+
+def test_a_reader_that_stops_reading_ends_the_command_quietly_not_blaming_its_out(tmp_path):
+    # (`socialpoint episode ... | head -0`): the files are written, then its one line of
+    # output has nowhere to go; before, "cannot write to DIR: Broken pipe", exit 2
+    import os
+
+    read, write = os.pipe()
+    os.close(read)                                  # nobody reads its stdout
+    try:
+        proc = subprocess.run([sys.executable, "-m", "socialpoint", "episode", "--steps", "2",
+                               "--out", str(tmp_path / "ep"), "--quiet"],
+                              stdout=write, stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write)
+    assert proc.returncode == 141, proc.stderr
+    assert proc.stderr == ""
+    assert (tmp_path / "ep" / "summary.json").is_file()

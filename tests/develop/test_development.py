@@ -164,6 +164,7 @@ def test_develop_command_writes_its_outputs(tmp_path):
     (["--p-help", "nan"], "nan"),
     (["--help-delay", "-1"], "-1"),
     (["--help-delay", "4"], "help_delay 4.0 s must be below"),   # (was a traceback in training)
+    (["--help-delay", "5000"], "in [0, 4], got 5000"),     # (was said to be in [0, 3,600])
     (["--world", "moon"], "moon"),
 ])
 def test_develop_bad_options_exit_2_with_one_line(args, needle, tmp_path):
