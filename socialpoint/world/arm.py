@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialpoint.validation import integer_problem
-from socialpoint.world.config import ArmConfig
+from socialpoint.world.config import ArmConfig, joint_grid
 from socialpoint.world.sim import Sim
 
 
@@ -54,12 +54,8 @@ def motor_fields(cfg: ArmConfig) -> tuple[MotorField, ...]:
     joint1 over the same yaw grid, joint3 over ``lift_deg``.
     """
 
-    def grid(lo: float, hi: float) -> list[float]:
-        n = int(math.floor((hi - lo) / cfg.step_deg + 1e-9))
-        return [lo + i * cfg.step_deg for i in range(n + 1)]
-
-    yaws = grid(*cfg.yaw_range_deg)
-    elbows = grid(*cfg.elbow_range_deg)
+    yaws = joint_grid(*cfg.yaw_range_deg, cfg.step_deg)
+    elbows = joint_grid(*cfg.elbow_range_deg, cfg.step_deg)
     fields: list[MotorField] = []
     for y in yaws:
         for e in elbows:

@@ -27,6 +27,20 @@ from socialpoint.vocabulary import DEFAULT_VOCABULARY, REQUEST, Vocabulary
 VISION_BACKENDS = ("project", "render")
 #: The least lift (degrees) of a finger that a human judges a point (``judge_pointing``).
 POINTING_MIN_LIFT_DEG = 3.0
+#: The most motor fields an arm may have (a 0.5-degree arm has 95,665; finer ones would
+#: take minutes and gigabytes before the first step).
+MAX_MOTOR_FIELDS = 100_000
+
+
+def joint_grid_size(lo: float, hi: float, step: float) -> int:
+    """How many joint angles :func:`joint_grid` has."""
+    return int(math.floor((hi - lo) / step + 1e-9)) + 1
+
+
+def joint_grid(lo: float, hi: float, step: float) -> list[float]:
+    """Joint angles from ``lo`` to ``hi`` (degrees) in ``step`` increments (``hi`` itself
+    where the range is a whole number of steps)."""
+    return [lo + i * step for i in range(joint_grid_size(lo, hi, step))]
 
 
 def _positive(name: str, value: float) -> None:
@@ -119,6 +133,13 @@ class ArmConfig:
                              f"noise can halve a lift), got {self.lift_deg!r}")
         for name in ("yaw_range_deg", "elbow_range_deg", "lift_deg"):   # (a list: unhashable)
             object.__setattr__(self, name, tuple(getattr(self, name)))
+        # counted before any list is made: a step of 0.001 degrees would be 2e10 fields
+        yaws = joint_grid_size(*self.yaw_range_deg, self.step_deg)
+        fields = yaws * (joint_grid_size(*self.elbow_range_deg, self.step_deg)
+                         + len(self.lift_deg))
+        if fields > MAX_MOTOR_FIELDS:
+            raise ValueError(f"step_deg {self.step_deg!r} makes {fields:,} motor fields (at most "
+                             f"{MAX_MOTOR_FIELDS:,})")
 
     @property
     def reach(self) -> float:

@@ -221,3 +221,18 @@ def test_a_motor_field_command_must_be_an_index_of_the_table():
     arm.command(np.int64(3))
     assert arm.current_field == 3
     env.close()
+
+
+def test_an_arm_too_fine_to_build_is_refused_naming_its_step_and_its_fields():
+    # (0.001 degrees is 2e10 motor fields: it hung, building them, before any error)
+    from socialpoint.world.config import MAX_MOTOR_FIELDS, joint_grid
+
+    with pytest.raises(ValueError, match=r"step_deg 0.001 makes 23,401,030,005 motor fields"):
+        ArmConfig(step_deg=0.001)
+    assert len(motor_fields(ArmConfig(step_deg=0.5))) == 95_665 <= MAX_MOTOR_FIELDS
+    with pytest.raises(ValueError, match="148,830 motor fields"):
+        ArmConfig(step_deg=0.4)
+    # the count refused is the count the grid motor_fields builds from would make
+    cfg = ArmConfig()
+    yaws = joint_grid(*cfg.yaw_range_deg, 0.4)
+    assert len(yaws) * (len(joint_grid(*cfg.elbow_range_deg, 0.4)) + len(cfg.lift_deg)) == 148_830
