@@ -50,11 +50,17 @@ def _quiet_job(spec: JobSpec) -> JobResult:
 
 
 def run_serial(specs: Sequence[JobSpec], *, on_step: Callable[[int], None] | None = None,
+               on_measure: Callable[[str, str, str, int, int], None] | None = None,
                more: Release = _nothing) -> Iterator[JobResult]:
-    """Run the jobs one after the other in this process (released jobs after the rest)."""
+    """Run the jobs one after the other in this process (released jobs after the rest).
+    ``on_measure``: as each evaluation measure starts, with the job, the robot, the measure,
+    how many are done and how many there are."""
     queue = deque(specs)
     while queue:
-        res = run_job(queue.popleft(), on_step=on_step)
+        spec = queue.popleft()
+        measured = None if on_measure is None else (
+            lambda *args, _job=spec.job_id: on_measure(_job, *args))
+        res = run_job(spec, on_step=on_step, on_measure=measured)
         yield res
         queue.extend(more(res))
 
@@ -277,6 +283,7 @@ def check_reachable(address: str, *, timeout: float = CONNECT_TIMEOUT) -> None:
 
 def execute(specs: Sequence[JobSpec], *, backend: str = "serial", workers: int | None = None,
             address: str | None = None, on_step: Callable[[int], None] | None = None,
+            on_measure: Callable[[str, str, str, int, int], None] | None = None,
             more: Release = _nothing) -> Iterator[JobResult]:
     """Run ``specs`` on ``backend``; yields results as they finish (in any order).
 
@@ -288,13 +295,15 @@ def execute(specs: Sequence[JobSpec], *, backend: str = "serial", workers: int |
         workers: Parallel workers (process, local Ray); default: the usable CPUs.
         address: A Ray cluster's address (``--address``); None starts a local Ray.
         on_step: Per-step callback (serial backend only, for the progress bar).
+        on_measure: Per-measure callback of the evaluations (serial backend only; see
+            :func:`run_serial`).
     """
     _check_backend(backend, address, workers)
     if not specs:
         return iter(())
     n = workers or default_workers()
     if backend == "serial":
-        return run_serial(specs, on_step=on_step, more=more)
+        return run_serial(specs, on_step=on_step, on_measure=on_measure, more=more)
     if backend == "process":
         return run_process(specs, workers=n, more=more)
     return run_ray(specs, workers=n, address=address, more=more)

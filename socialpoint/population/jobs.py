@@ -264,8 +264,11 @@ def _policy_state(policy: Any) -> dict[str, Any]:
     return state
 
 
-def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> JobResult:
-    """Train and evaluate one job (see the module docstring)."""
+def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None,
+            on_measure: Callable[[str, str, int, int], None] | None = None) -> JobResult:
+    """Train and evaluate one job (see the module docstring). ``on_step``: called at each
+    training step; ``on_measure``: as each of a robot's measures starts, with the robot, the
+    measure (``""`` once its last is done), how many are done and how many there are."""
     from socialpoint.agents.agent_file import load_agent
     from socialpoint.develop import evaluate, train
     from socialpoint.develop.evaluation import training_metrics
@@ -308,8 +311,11 @@ def run_job(spec: JobSpec, *, on_step: Callable[[int], None] | None = None) -> J
             for metric, value in rates.items():
                 res.metrics.append((agent_id, st, step, metric, value))
         # final numbers: frozen evaluation in its own seat, and its behaviour in play
+        measured = None if on_measure is None else (
+            lambda name, done, total, _a=agent_id: on_measure(_a, name, done, total))
         metrics = {**evaluate(policy, cfg, agent=agent_id, stages=spec.measure_stages,
-                              requester=stage3_requester(training, agent_id)),
+                              requester=stage3_requester(training, agent_id),
+                              on_measure=measured),
                    **training_metrics(timeline, cfg)}
         final_step = cfg.steps
         for metric in EVAL_METRICS:

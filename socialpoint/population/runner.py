@@ -128,6 +128,10 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
         with Progress(total=max(1, steps), label=f"run {exp.name}",
                       enabled=progress and bool(todo)) as bar:
             per_step = (lambda _s: bar.update(1)) if backend == "serial" else None
+            # (a robot's evaluation, after its training: minutes with render vision)
+            per_measure = (lambda job, agent, name, done, total: bar.update(
+                0, note=f"{job} {agent}: evaluating {name} ({done}/{total})" if name else ""
+            )) if backend == "serial" else None
             # a job starts as soon as the jobs it reads have been stored: the job whose
             # student teaches it, and the first job of its lineage (whose answers its drift is
             # measured against; on a resume that one may be running again)
@@ -153,7 +157,7 @@ def run_experiment(exp: Experiment, out: str | Path, *, backend: str = "serial",
                 return [seated(s) for s in now]
 
             for res in execute(ready, backend=backend, workers=workers, address=address,
-                               on_step=per_step, more=released):
+                               on_step=per_step, on_measure=per_measure, more=released):
                 res.metrics.extend(drift_metrics(res, store))
                 store.write_job(res, backend=backend, files=write_checkpoints(out, res))
                 if per_step is None:

@@ -210,3 +210,20 @@ def test_process_workers_leave_an_interrupt_to_the_run():
         signal.signal(signal.SIGINT, before)
     assert got == [(True, "slept")] * 3
     assert after is signal.default_int_handler     # the run's own handler, back
+
+
+def test_a_serial_run_names_each_measure_of_its_evaluations_on_a_terminal(tmp_path, monkeypatch):
+    # (a job's evaluation, after its training, ran without a word: minutes with render)
+    import io
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    screen = Terminal()
+    monkeypatch.setattr(sys, "stderr", screen)
+    text = tiny(30).replace("seeds = [0, 1, 2]", "seeds = [0]")
+    run_experiment(loads_experiment(text), tmp_path, progress=True)
+    drawn = screen.getvalue()
+    assert "helpful/seed-0 arm_0: evaluating " in drawn or "never/seed-0 arm_0: evaluating " in drawn
+    assert "(0/" in drawn
