@@ -456,7 +456,7 @@ class SocialValues:
         return out
 
     def _nearest(self, store: dict, key: tuple, kind: str, cap: int,
-                 distance: Callable[[int], np.ndarray]) -> list[int]:
+                 distance: Callable[[int], np.ndarray | list[float]]) -> list[int]:
         """The (at most ``cap``) remembered reaches for ``kind`` nearest by ``distance`` (ties
         by the order they joined) among those within distance 1, as indices. ``distance(start)``
         gives the distances of the reaches from the ``start``-th on; the selection is kept
@@ -481,11 +481,17 @@ class SocialValues:
                 [got, [_plane_code(self._reach_plane(r[0])) for r in rows[len(got):]]])
         return got
 
-    def _distance_near(self, kind: str, f: int, start: int) -> np.ndarray:
+    def _distance_near(self, kind: str, f: int, start: int) -> np.ndarray | list[float]:
         """How far the object of each remembered reach for ``kind`` (from the ``start``-th on)
-        was from field ``f``, in units of ``neighbour_radius``."""
+        was from field ``f``, in units of ``neighbour_radius`` (a list for the few that
+        joined since a kept selection was extended: the same numbers, without numpy's cost
+        on one or two rows)."""
         a_c = self._approach_arrays_of(kind)[0][start:]
         cu, cv = self.memory.visual_fields.centre(f)
+        if len(a_c) <= 4:
+            unit = self.cfg.neighbour_radius * self.scale
+            return [math.sqrt((u - cu) * (u - cu) + (v - cv) * (v - cv)) / unit
+                    for u, v in a_c.tolist()]
         du, dv = a_c[:, 0] - cu, a_c[:, 1] - cv
         # (the squares summed as two columns: the same bytes as np.sum over axis 1, at a
         # fraction of its cost on the few reaches joined since)
@@ -495,7 +501,7 @@ class SocialValues:
         """How unlike each remembered reach for ``kind`` (from the ``start``-th on) is in
         where its object was (against field ``f``) and its other (against field ``g``
         relative to ``f``), whichever is further, in units of each's tolerance."""
-        return np.maximum(self._distance_near(kind, f, start),
+        return np.maximum(np.asarray(self._distance_near(kind, f, start), dtype=float),
                           self._distance_offset(kind, 2, f, g, start))
 
     def _distance_offset(self, kind: str, column: int, f: int, g: int | None, start: int
@@ -861,14 +867,15 @@ def _nearest_entry() -> list:
     return [0, [], []]
 
 
-def _extend_nearest(entry: list, d: np.ndarray, n: int, cap: int) -> None:
+def _extend_nearest(entry: list, d: np.ndarray | list[float], n: int, cap: int) -> None:
     """Extend a kept selection (:func:`_nearest_entry`) with ``d``, the distances of the
     reaches from its measured-th on, to ``n`` reaches measured: the (at most ``cap``) nearest
     within distance 1, ties by the order they joined (a reach beyond the ``cap`` nearest
     never enters again: reaches only join)."""
     base = entry[0]
-    if len(d) <= 32:                   # the few joined since: plain Python is the cheaper
-        new = [(x, base + j) for j, x in enumerate(d.tolist()) if x <= 1.0]
+    if isinstance(d, list) or len(d) <= 32:     # the few joined since: plain Python is cheaper
+        new = [(x, base + j) for j, x in enumerate(d if isinstance(d, list) else d.tolist())
+               if x <= 1.0]
         new.sort()
     else:
         idx = (d <= 1.0).nonzero()[0]
