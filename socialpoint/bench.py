@@ -142,10 +142,11 @@ def develop_config(*, seed: int, steps: int, stages: int, arm_speed: float, kind
 
 def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
             arm_speed: float = ArmConfig.max_joint_speed, kinds: int = 2,
-            echo: Callable[[str], None] = print) -> dict:
+            echo: Callable[[str], None] = print,
+            on_step: Callable[[int], None] | None = None) -> dict:
     """One development (stages 1-``stages``, ``project`` vision, one process, the arms'
     joint speed limit ``arm_speed`` rad/s, one object of each of ``kinds`` kinds): where
-    its time goes.
+    its time goes. ``on_step``: called at each training step (progress).
 
     Returns:
         ``develop.wall_s`` (training), ``develop.physics_s`` (inside ``stepSimulation``),
@@ -157,7 +158,7 @@ def develop(*, seed: int = 101, steps: int = 2500, stages: int = 3,
     from socialpoint.develop import train
 
     t = train(develop_config(seed=seed, steps=steps, stages=stages, arm_speed=arm_speed,
-                             kinds=kinds)).timing
+                             kinds=kinds), on_step=on_step).timing
     out = {"develop.seed": seed, "develop.stages": stages, "develop.arm_speed": arm_speed,
            "develop.kinds": kinds,
            "develop.wall_s": t["wall_s"],

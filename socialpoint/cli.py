@@ -387,7 +387,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 #: ``bench``'s options of ``--develop`` (flag -> argument; None when not given).
 _BENCH_DEVELOP = {"--seed": "seed", "--steps": "steps", "--stages": "stages",
-                  "--arm-speed": "arm_speed", "--kinds": "kinds"}
+                  "--arm-speed": "arm_speed", "--kinds": "kinds", "--quiet": "quiet"}
 #: Their values when not given.
 _BENCH_DEFAULTS = {"seed": 101, "steps": 2500, "stages": DEFAULT_STAGES,
                    "arm_speed": ArmConfig.max_joint_speed, "kinds": 2}
@@ -420,7 +420,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
             develop_config(**chosen)                 # a bad combination, before the work
         except ValueError as exc:
             raise UsageError(str(exc)) from None
-        figures = develop(**chosen)
+        with Progress(total=chosen["steps"], label="bench develop",
+                      enabled=not args.quiet) as bar:
+            figures = develop(**chosen, on_step=lambda _s: bar.update(1))
     else:
         figures = run(quick=args.quick)
     if args.json:
@@ -636,6 +638,8 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--kinds", type=_int_flag(1, 4), default=None,
                     help=f"kinds of object on the table, one of each (--develop; as develop's; "
                          f"default {d['kinds']})")
+    be.add_argument("--quiet", action="store_const", const=True, default=None,
+                    help="no progress bar for the development's training (--develop)")
     be.add_argument("--json", default=None, help="also write the figures to this JSON file")
     be.set_defaults(func=cmd_bench)
     return parser

@@ -178,6 +178,20 @@ def test_a_negative_number_written_any_way_is_named_as_a_value(value, shown, tmp
     assert not (tmp_path / "x").exists()
 
 
+def test_bench_develop_shows_its_training_progress_unless_quiet(tmp_path):
+    # (a development of minutes ran without a word)
+    runs = {}
+    for quiet in ([], ["--quiet"]):
+        proc = subprocess.run([sys.executable, "-m", "socialpoint", "bench", "--develop",
+                               "--steps", "12", *quiet], capture_output=True, text=True,
+                              timeout=120)
+        assert proc.returncode == 0, proc.stderr
+        runs[bool(quiet)] = proc
+    assert "bench develop [" in runs[False].stderr and "12/12" in runs[False].stderr
+    assert runs[True].stderr == ""
+    assert "wall/physics" in runs[True].stdout and "wall/physics" in runs[False].stdout
+
+
 def test_bench_develop_reports_the_arm_speed_it_ran_with(tmp_path):
     figures = {}
     for speed in ("2", "4"):
@@ -259,6 +273,7 @@ def test_a_directory_where_an_output_file_goes_is_one_line_naming_it(command, tm
     (["bench", "--quick", "--steps", "5", "--seed", "9", "--stages", "7"],
      "--seed is the development's (--develop)"),
     (["bench", "--kinds", "3"], "--kinds is the development's (--develop)"),
+    (["bench", "--quiet"], "--quiet is the development's (--develop)"),
     (["bench", "--develop", "--quick"], "--quick makes the environment benchmark shorter"),
     # (develop refused it; bench ran a stage-5 development with one kind on the table)
     (["bench", "--develop", "--kinds", "1", "--stages", "5"],
@@ -284,7 +299,8 @@ def test_the_options_refused_when_ignored_are_taken_when_they_apply(tmp_path, mo
     import socialpoint.population
 
     bench_defaults = {k: p.default for k, p in
-                      inspect.signature(socialpoint.bench.develop).parameters.items() if k != "echo"}
+                      inspect.signature(socialpoint.bench.develop).parameters.items()
+                      if k not in ("echo", "on_step")}
     got: dict[str, list] = {"develop": [], "run": [], "bench": [], "workers": []}
 
     class Done:
@@ -298,7 +314,12 @@ def test_the_options_refused_when_ignored_are_taken_when_they_apply(tmp_path, mo
     monkeypatch.setattr(socialpoint.develop, "run_develop",
                         lambda cfg, _out, **_kw: got["develop"].append(cfg))
     monkeypatch.setattr(socialpoint.bench, "run", lambda **kw: got["run"].append(kw) or {})
-    monkeypatch.setattr(socialpoint.bench, "develop", lambda **kw: got["bench"].append(kw) or {})
+    def bench_develop(*, on_step, **kw):
+        assert callable(on_step)                       # (its progress bar)
+        got["bench"].append(kw)
+        return {}
+
+    monkeypatch.setattr(socialpoint.bench, "develop", bench_develop)
     monkeypatch.setattr(socialpoint.population, "run_experiment", run_experiment)
     out = str(tmp_path / "d")
     assert main(["develop", "--out", out]) == 0                        # not given: the default
