@@ -311,6 +311,8 @@ def _saved_robot_errors(args: argparse.Namespace) -> Iterator[None]:
         raise UsageError(str(exc)) from None
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.agent}: {exc}") from None
+    except BrokenPipeError:
+        raise                        # (its stdout closed: nothing to do with ``--out``)
     except OSError as exc:
         raise UsageError(_write_problem(exc, args.out)) from None
 

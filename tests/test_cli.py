@@ -536,3 +536,26 @@ def test_a_reader_that_stops_reading_ends_the_command_quietly_not_blaming_its_ou
     assert proc.returncode == 141, proc.stderr
     assert proc.stderr == ""
     assert (tmp_path / "ep" / "summary.json").is_file()
+
+
+def test_a_reader_that_stops_reading_ends_evaluate_quietly_not_blaming_its_out(tmp_path):
+    # (`socialpoint evaluate ... | head -0`): its report is written, then its line saying so
+    # has nowhere to go; before, evaluate and replay (whose errors are read as the agent
+    # file's or --out's) said "cannot write to DIR: Broken pipe", exit 2
+    import os
+
+    assert main(["develop", "--stages", "1", "--steps", "6", "--eval-trials", "1",
+                 "--no-video", "--quiet", "--world", "ideal", "--width", "96", "--height",
+                 "72", "--out", str(tmp_path / "s1")]) == 0
+    read, write = os.pipe()
+    os.close(read)                                  # nobody reads its stdout
+    try:
+        proc = subprocess.run([sys.executable, "-m", "socialpoint", "evaluate", "--agent",
+                               str(tmp_path / "s1" / "agent.json"), "--seed", "0", "--trials",
+                               "1", "--out", str(tmp_path / "ev")],
+                              stdout=write, stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write)
+    assert proc.returncode == 141, proc.stderr
+    assert "Broken pipe" not in proc.stderr and "error" not in proc.stderr, proc.stderr
+    assert (tmp_path / "ev" / "report.json").is_file()
