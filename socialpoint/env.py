@@ -512,8 +512,9 @@ class SocialPointEnv(ParallelEnv):
         if isinstance(action, Mapping):
             extra = set(action) - {"motor", "say"}
             if extra or "motor" not in action:
+                got = f"keys {', '.join(sorted(map(repr, action)))}" if action else "no keys"
                 raise ValueError(f"action for {agent} must have keys 'motor' and optionally "
-                                 f"'say', got keys {', '.join(sorted(map(repr, action)))}")
+                                 f"'say', got {got}")
             raw = action.get("say", [])
             if isinstance(raw, str | bytes | Mapping | AbstractSet) or not isinstance(raw, Iterable):
                 raise TypeError(f"utterance ('say') for {agent} must be a list of token ids, "

@@ -544,6 +544,12 @@ def test_an_action_dict_with_a_key_that_is_no_string_names_it(env):
         env.step({"arm_0": {"motor": 3, 0: 1}})
 
 
+def test_an_empty_action_dict_is_said_to_have_no_keys(env):
+    # (the keys joined for the message were nothing: "... optionally 'say', got keys ")
+    with pytest.raises(ValueError, match=r"optionally 'say', got no keys$"):
+        env.step({"arm_0": {}})
+
+
 def test_unknown_reset_options_are_named_whatever_their_keys(make_env):
     """Options with keys of two types ({0: 1, "x": 2}) failed sorting them for the warning
     ("'<' not supported between instances of 'str' and 'int'") instead of warning."""
