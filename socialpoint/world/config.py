@@ -134,9 +134,12 @@ class ArmConfig:
         for name in ("yaw_range_deg", "elbow_range_deg", "lift_deg"):   # (a list: unhashable)
             object.__setattr__(self, name, tuple(getattr(self, name)))
         # counted before any list is made: a step of 0.001 degrees would be 2e10 fields
-        yaws = joint_grid_size(*self.yaw_range_deg, self.step_deg)
-        fields = yaws * (joint_grid_size(*self.elbow_range_deg, self.step_deg)
-                         + len(self.lift_deg))
+        try:
+            yaws = joint_grid_size(*self.yaw_range_deg, self.step_deg)
+            fields = yaws * (joint_grid_size(*self.elbow_range_deg, self.step_deg)
+                             + len(self.lift_deg))
+        except OverflowError:         # (a step so small its angles are beyond counting)
+            fields = math.inf
         if fields > MAX_MOTOR_FIELDS:
             raise ValueError(f"step_deg {self.step_deg!r} makes {fields:,} motor fields (at most "
                              f"{MAX_MOTOR_FIELDS:,})")

@@ -232,6 +232,10 @@ def test_an_arm_too_fine_to_build_is_refused_naming_its_step_and_its_fields():
     assert len(motor_fields(ArmConfig(step_deg=0.5))) == 95_665 <= MAX_MOTOR_FIELDS
     with pytest.raises(ValueError, match="148,830 motor fields"):
         ArmConfig(step_deg=0.4)
+    # (a step so small that 180 degrees over it overflows: "cannot convert float infinity
+    # to integer", an OverflowError naming nothing)
+    with pytest.raises(ValueError, match=r"step_deg 1e-310 makes inf motor fields"):
+        ArmConfig(step_deg=1e-310)
     # the count refused is the count the grid motor_fields builds from would make
     cfg = ArmConfig()
     yaws = joint_grid(*cfg.yaw_range_deg, 0.4)
