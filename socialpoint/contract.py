@@ -35,3 +35,7 @@ def _default_words() -> tuple[str, ...]:
 DEFAULT_WORDS: tuple[str, ...] = _default_words()
 #: Nominal camera width (px) of the paper's camera; visual-field radii scale from it.
 NOMINAL_WIDTH = 780
+#: The most motor fields an arm may have (``ArmConfig``), and so a policy's seat
+#: (``PolicyContext``): a 0.5-degree arm has 95,665; 0.001 degrees would be 2.3e10, which
+#: hung building them.
+MAX_MOTOR_FIELDS = 100_000

@@ -70,7 +70,7 @@ import numpy as np
 
 from socialpoint.agents.developmental import DevelopmentalAgent, DevelopmentalConfig
 from socialpoint.agents.staging import StagingConfig
-from socialpoint.contract import DEFAULT_WORDS
+from socialpoint.contract import DEFAULT_WORDS, MAX_MOTOR_FIELDS
 from socialpoint.curriculum import LAST_STAGE
 from socialpoint.validation import integer
 
@@ -92,9 +92,6 @@ class Policy(Protocol):
                         state: Any) -> None:
         """Learn from the last action of an episode."""
 
-
-#: Most motor fields a policy's seat may have.
-MAX_MOTOR_FIELDS = 100_000
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,7 +116,7 @@ class PolicyContext:
     words: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
-        # (a 1-degree grid of the arm has ~26,000 fields; more would not fit in memory)
+        # (as many as an arm may have: a 1-degree grid has 24,435)
         integer("n_motor_fields", self.n_motor_fields, lo=1, hi=MAX_MOTOR_FIELDS)
         integer("image_width", self.image_width, lo=8, hi=4096)       # a camera's bounds
         integer("image_height", self.image_height, lo=8, hi=4096)

@@ -13,7 +13,7 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
-from socialpoint.contract import OBJECT_KINDS
+from socialpoint.contract import MAX_MOTOR_FIELDS, OBJECT_KINDS
 from socialpoint.validation import (
     MAX_EPISODE_LENGTH,
     flag,
@@ -27,9 +27,6 @@ from socialpoint.vocabulary import DEFAULT_VOCABULARY, REQUEST, Vocabulary
 VISION_BACKENDS = ("project", "render")
 #: The least lift (degrees) of a finger that a human judges a point (``judge_pointing``).
 POINTING_MIN_LIFT_DEG = 3.0
-#: The most motor fields an arm may have (a 0.5-degree arm has 95,665; finer ones would
-#: take minutes and gigabytes before the first step).
-MAX_MOTOR_FIELDS = 100_000
 
 
 def joint_grid_size(lo: float, hi: float, step: float) -> int:

@@ -236,6 +236,12 @@ def test_an_arm_too_fine_to_build_is_refused_naming_its_step_and_its_fields():
     # to integer", an OverflowError naming nothing)
     with pytest.raises(ValueError, match=r"step_deg 1e-310 makes inf motor fields"):
         ArmConfig(step_deg=1e-310)
+    # the most an arm may have is the most a policy's seat may have: one number
+    import socialpoint.agents.policy
+    import socialpoint.contract
+    import socialpoint.world.config
+    assert (socialpoint.world.config.MAX_MOTOR_FIELDS is socialpoint.agents.policy.MAX_MOTOR_FIELDS
+            is socialpoint.contract.MAX_MOTOR_FIELDS)
     # the count refused is the count the grid motor_fields builds from would make
     cfg = ArmConfig()
     yaws = joint_grid(*cfg.yaw_range_deg, 0.4)
