@@ -210,7 +210,14 @@ Version history
   ``[True, 0, 0]`` as field 1); ``camera`` with ``camera_width=780, camera_height=580``
   given too is refused like any other size (the default could not be told from none);
   ``max_cycles`` takes a numpy integer; a reset refused with ``NoSpotError`` leaves the
-  seed tree where it was.
+  seed tree where it was. Since 2026-12-25: an action list is read value by value (a
+  nested list, or an integer numpy would read as a float, is refused naming it; numpy
+  integers and 0-d integer arrays in a list are taken); a ``say`` given as a set is refused
+  (it has no order); an action dict with no keys or a key that is not a string, an
+  unhashable agent id for ``observation_space``/``action_space``, and unknown reset options
+  with keys of mixed types are refused or warned about by name; ``ArmConfig`` refuses a
+  ``step_deg`` that makes more than ``contract.MAX_MOTOR_FIELDS`` motor fields. Every valid
+  action and config gives the bytes of before.
 """
 
 from __future__ import annotations
