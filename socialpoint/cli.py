@@ -306,15 +306,12 @@ def _saved_robot_errors(args: argparse.Namespace) -> Iterator[None]:
     from socialpoint.agents.agent_file import AgentFileError
 
     try:
-        yield
+        with _output_errors(args.out):           # (its failed writes, as any command's)
+            yield
     except AgentFileError as exc:
         raise UsageError(str(exc)) from None
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.agent}: {exc}") from None
-    except BrokenPipeError:
-        raise                        # (its stdout closed: nothing to do with ``--out``)
-    except OSError as exc:
-        raise UsageError(_write_problem(exc, args.out)) from None
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
