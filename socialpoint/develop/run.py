@@ -44,6 +44,7 @@ from socialpoint.io import (
     write_json_atomic,
     write_text_atomic,
 )
+from socialpoint.validation import integer
 from socialpoint.world.config import HumanConfig, Placement
 
 #: What ``socialpoint develop`` and ``socialpoint evaluate`` write.
@@ -354,11 +355,24 @@ def _fields_overlay(img: np.ndarray, agent: Any) -> np.ndarray:
 
 
 def record_episodes(agent: Any, cfg: DevelopConfig, *, episodes: int = 3,
-                    steps: int = 3, view: tuple[int, int] = (390, 290)) -> list[np.ndarray]:
+                    steps: int = 3, view: tuple[int, int] = (390, 290),
+                    frame_every: int = 8) -> list[np.ndarray]:
     """Frames of a few frozen-memory episodes with a helpful caregiver: far objects
     (the robot points, the caregiver fetches, the robot touches) and near ones; from stage 4
     on, also a request answered (the first of a few tries in which she is given the object,
-    else the last try)."""
+    else the last try).
+
+    Args:
+        agent: The robot (its memory frozen: it does not learn).
+        cfg: The run it developed in.
+        episodes: Episodes with one object, far in all but the last.
+        steps: Actions an episode lasts at most.
+        view: Each panel's size (pixels).
+        frame_every: A frame every this many of the world's checks (``PhysicsConfig.
+            check_every`` physics steps each, 8: every 0.2 s of simulated time by
+            default). Drawing never changes an episode, so fewer frames show the same one.
+    """
+    integer("frame_every", frame_every, lo=1)
     from socialpoint.develop.evaluation import GIVE_STEPS
     from socialpoint.viz import caption, draw_detections, mosaic
 
@@ -384,7 +398,7 @@ def record_episodes(agent: Any, cfg: DevelopConfig, *, episodes: int = 3,
         frames.append(caption(row, label["text"], scale=0.8))
 
     world.frame_hook = grab
-    world.hook_every = 8
+    world.hook_every = frame_every
     rng = np.random.Generator(np.random.PCG64(seeds(cfg)["eval"].spawn(1)[0]))
     for e in range(episodes):
         where = "far" if e < episodes - 1 else "in_reach"

@@ -241,3 +241,11 @@ def test_a_requester_with_no_seat_beside_the_robot_is_refused_before_anything_is
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no free seat beside arm_0 for a requesting robot" in err[0], err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("bad", [0, -8, 2.5, True, "8"])
+def test_a_frame_interval_that_is_no_positive_integer_is_refused_by_name(bad):
+    from socialpoint.develop.run import record_episodes
+
+    with pytest.raises(ValueError, match=rf"^frame_every must be an integer >= 1, got {bad!r}$"):
+        record_episodes(None, DevelopConfig(), frame_every=bad)

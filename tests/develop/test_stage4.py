@@ -157,10 +157,12 @@ def test_episodes_show_a_request_from_stage_4_on(outcome):
     from socialpoint.agents.agent_file import restore_agent
     from socialpoint.develop.run import record_episodes
 
-    # the same robot each time (its generator breaks ties between equal values in task mode)
+    # the same robot each time (its generator breaks ties between equal values in task mode);
+    # a frame every 1.2 s of simulated time (drawing changes no episode: the video's 0.2 s
+    # show the same ones, six times as dear to draw)
     doc = outcome.training.agent_document()
-    with_request = record_episodes(restore_agent(doc).policy, CFG)
-    without = record_episodes(restore_agent(doc).policy, replace(CFG, stages=3))
+    with_request = record_episodes(restore_agent(doc).policy, CFG, frame_every=48)
+    without = record_episodes(restore_agent(doc).policy, replace(CFG, stages=3), frame_every=48)
     assert len(with_request) > len(without) > 0
     assert all(np.array_equal(a, b) for a, b in zip(without, with_request, strict=False))
 
