@@ -1,10 +1,21 @@
-"""Stage 5 end to end (slow): a robot developed through the fifth stage with four kinds of
-object, in the default noisy world, lifts "words" once stage 4's surprises plateau, hears
-the caregiver name what she fetches and asks for, and comes to point at the kind a word
-names; with the words shuffled relative to objects it does not. A saved robot gives the
-same figures again."""
+"""Stages 5 and 6 end to end (slow), in words that mean nothing to anyone but the
+caregiver: a robot developed through the sixth stage with four kinds of object, in the
+default noisy world, lifts "words" once stage 4's surprises plateau, hears the caregiver
+name what she fetches and asks for, and comes to point at the kind a word names — with
+the words shuffled relative to objects it does not. Once stage 5 plateaus its voice
+lifts, and it says the request word with its points because the caregiver answers those
+better. Nothing in the robot knows a word: the default words are one vocabulary among
+others. A saved robot gives the same figures again.
+
+One development serves both stages (and its control, stage 5's): the README's protocols
+run 5,000 steps for stage 5 and 8,000 for stage 6; on this seed stage 5 begins at step
+~2,900 and stage 6 at ~3,700, so 5,000 steps leave each more than two plateau windows.
+"""
 
 from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
@@ -12,12 +23,21 @@ from socialpoint.agents.agent_file import restore_agent
 from socialpoint.agents.conditions import heard
 from socialpoint.develop import DevelopConfig, develop_one, evaluate
 from socialpoint.develop.run import stage3_requester
+from socialpoint.vocabulary import load_vocabulary
 
 pytestmark = pytest.mark.slow
 
-#: Stage 5 from step ~2,200-3,800 on the seeds measured (docs/stages.md): 5000 steps (the
-#: README's protocol) leave it 1,200 steps at least.
-CFG = DevelopConfig(seed=71, steps=5000, stages=5, eval_trials=20, cylinders=1, discs=1)
+NONSENSE = Path(__file__).parents[2] / "examples" / "vocabularies" / "nonsense.toml"
+VOCABULARY = load_vocabulary(NONSENSE)
+KINDS = ("ball", "block", "cylinder", "disc")
+CFG = DevelopConfig(seed=71, steps=5000, stages=6, eval_trials=20, cylinders=1, discs=1,
+                    vocabulary=VOCABULARY)
+
+
+def stage_5_control(cfg: DevelopConfig) -> DevelopConfig:
+    """The same run (through the same stages) with stage 5's social ingredient taken
+    away, as the curriculum takes it: the words shuffled relative to objects."""
+    return replace(replace(cfg, stages=5).control(), stages=cfg.stages)
 
 
 @pytest.fixture(scope="module")
@@ -27,23 +47,31 @@ def outcome():
 
 @pytest.fixture(scope="module")
 def control():
-    return develop_one(CFG.control())
+    return develop_one(stage_5_control(CFG))
 
 
-def test_words_lift_after_others_once_stage_4_plateaus(outcome):
+def test_the_control_is_the_run_with_its_words_shuffled():
+    ctl = stage_5_control(CFG)
+    assert ctl.shuffle_words and not CFG.shuffle_words
+    assert replace(ctl, shuffle_words=False) == CFG
+
+
+def test_words_then_the_voice_lift_each_once_the_stage_before_plateaus(outcome):
     lifts = dict(outcome.training.lifts)
-    assert list(lifts) == ["vision", "objects", "others", "words"]
-    assert lifts["others"] < lifts["words"] < CFG.steps
+    assert list(lifts) == ["vision", "objects", "others", "words", "voice"]
+    assert lifts["others"] < lifts["words"] < lifts["voice"] < CFG.steps
     window = CFG.agent.staging.plateau_window
-    # stage 4 ends at the end of one of its windows, after at least two
-    assert (lifts["words"] - lifts["others"]) % window == 0
-    assert lifts["words"] - lifts["others"] >= 2 * window
+    # stages 4 and 5 each end at the end of one of their windows, after at least two
+    for before, after in (("others", "words"), ("words", "voice")):
+        assert (lifts[after] - lifts[before]) % window == 0
+        assert lifts[after] - lifts[before] >= 2 * window
 
 
-def test_what_it_heard_is_in_its_reaches_schemas(outcome):
+def test_what_it_heard_is_the_nonsense_vocabulary_in_its_reaches_schemas(outcome):
     words = {c.condition.args[0] for s in outcome.agent.memory for c in s.post
              if c.condition.kind == "heard"}
-    assert {"ball", "block", "cylinder", "disc"} <= words
+    assert words and words <= set(VOCABULARY.tokens) - {"ball", "block", "give"}
+    assert {VOCABULARY.word(k) for k in KINDS} <= words
 
 
 def test_it_points_at_the_kind_a_word_names_and_not_with_words_shuffled(outcome, control):
@@ -55,12 +83,22 @@ def test_it_points_at_the_kind_a_word_names_and_not_with_words_shuffled(outcome,
     assert m["pointing_rate_far"] >= 0.8 and m["reach_accuracy"] >= 0.95
 
 
-def test_a_saved_stage_5_robot_understands_as_it_did(outcome):
+def test_it_asks_with_the_nonsense_request_word_when_it_points(outcome):
+    m = outcome.metrics
+    assert m["asking_trials"] >= 10 and m["asks_when_pointing"] >= 0.8
+    voice = outcome.agent.voice
+    assert sorted(voice.lexicon) == sorted(VOCABULARY.tokens[1:])
+    request = (VOCABULARY.word("request"),)
+    assert voice.best("raised", reliability=CFG.agent.word_reliability) == request
+
+
+def test_a_saved_robot_understands_and_asks_as_it_did(outcome):
     saved = restore_agent(outcome.agent_document)
+    assert saved.policy.voice.to_dict() == outcome.agent.voice.to_dict()
     # as develop evaluated it: with its stage-3 self as the robot requester (whose trials the
     # robot answers in task mode, drawing on its generator before the words are measured)
-    again = evaluate(saved.policy, CFG, stages=5, requester=stage3_requester(outcome.training))
+    again = evaluate(saved.policy, CFG, stages=6, requester=stage3_requester(outcome.training))
     assert again == {k: outcome.metrics[k] for k in again}      # every frozen measure
     b = saved.policy
-    assert b.word_goal("ball", frozenset({heard("ball")})) > b.word_goal(
-        "block", frozenset({heard("ball")}))
+    ball = frozenset({heard(VOCABULARY.word("ball"))})
+    assert b.word_goal("ball", ball) > b.word_goal("block", ball)
