@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from socialpoint.curriculum import DEFAULT_STAGES, LAST_STAGE
-from socialpoint.io import remove_temporaries, write_json_atomic, write_png_atomic
+from socialpoint.io import json_text, png_bytes, remove_temporaries, write_files_atomic, write_json_atomic
 from socialpoint.progress import Progress
 from socialpoint.validation import (
     MAX_EVAL_TRIALS,
@@ -218,7 +218,6 @@ def _episode(env: SocialPointEnv, args: argparse.Namespace, out: Path) -> None:
                              f"{agent} camera ({args.vision} detections)"))
     top = caption(env.render(), "table from above")
     picture = mosaic([*views, top], height=max(290, args.height))
-    write_png_atomic(out / "table.png", picture)
     summary = {
         "seed": args.seed, "steps": args.steps, "robots": args.robots, "humans": args.humans,
         "vision": args.vision, "camera": [args.width, args.height], "world": args.world,
@@ -228,7 +227,9 @@ def _episode(env: SocialPointEnv, args: argparse.Namespace, out: Path) -> None:
         "physics_steps": world.sim.steps_taken,
         "wall_seconds": round(time.perf_counter() - t0, 3),
     }
-    write_json_atomic(out / "summary.json", summary)
+    # one set: summary.json, last, says which table.png is beside it
+    write_files_atomic([(out / "table.png", png_bytes(picture, out / "table.png")),
+                        (out / "summary.json", json_text(summary).encode("utf-8"))])
     print(f"wrote {out / 'table.png'} and {out / 'summary.json'}")
 
 

@@ -12,7 +12,7 @@ import json
 import os
 import re
 import tempfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import IO, Any
 
@@ -78,6 +78,52 @@ def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[IO[Any]]:
         raise
 
 
+def write_files_atomic(files: Sequence[tuple[str | os.PathLike, bytes]]) -> list[Path]:
+    """Write several files as one set: a reader never finds new files beside old ones.
+
+    Every temporary is written (and synced) first, so an error leaves every old file as it
+    was and no temporary behind. Then the set's last file is removed, the others are
+    renamed into place and the last one is renamed last: a reader who finds the last file
+    finds the whole set it belongs to, and a write cut short between the renames (a kill)
+    leaves the set without its last file, never an old one beside new ones.
+
+    Args:
+        files: (path, data) in the order to rename them; the last is the set's mark (a
+            report that says what the others are). Directories must exist.
+
+    Returns:
+        The paths, in that order.
+    """
+    paths = [Path(path) for path, _ in files]
+    if len(set(paths)) != len(paths):
+        raise ValueError(f"write_files_atomic: a path is named twice in {[str(p) for p in paths]}")
+    temporaries: list[str] = []
+    try:
+        for path, (_, data) in zip(paths, files, strict=True):
+            directory = path.parent if str(path.parent) else Path(".")
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_TMP_SUFFIX,
+                                       dir=directory)
+            temporaries.append(tmp)
+            os.chmod(tmp, 0o666 & ~_UMASK)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+        if paths:
+            paths[-1].unlink(missing_ok=True)
+        while temporaries:
+            os.replace(temporaries[0], paths[len(paths) - len(temporaries)])
+            temporaries.pop(0)
+    except BaseException:
+        for tmp in temporaries:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+        raise
+    for directory in dict.fromkeys(p.parent if str(p.parent) else Path(".") for p in paths):
+        _sync_directory(directory)
+    return paths
+
+
 def _sync_directory(directory: Path) -> None:
     """fsync a directory (its entries: a rename into it), where the platform allows it."""
     try:
@@ -131,17 +177,26 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     return write_bytes_atomic(path, text.encode("utf-8"))
 
 
+def json_text(obj: Any) -> str:
+    """An object as the indented JSON :func:`write_json_atomic` writes."""
+    return json.dumps(obj, indent=2, sort_keys=True, default=json_default) + "\n"
+
+
 def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
     """Write an object as indented JSON atomically (serialised fully before writing)."""
-    return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=True,
-                                              default=json_default) + "\n")
+    return write_text_atomic(path, json_text(obj))
 
 
-def write_png_atomic(path: str | os.PathLike, rgb: np.ndarray) -> Path:
-    """Write an RGB uint8 image as PNG atomically."""
+def png_bytes(rgb: np.ndarray, path: str | os.PathLike = "the picture") -> bytes:
+    """An RGB uint8 image encoded as PNG (``path``: what an encoding error names)."""
     import cv2
 
     ok, buf = cv2.imencode(".png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
     if not ok:
         raise OSError(f"could not encode {path} as PNG")
-    return write_bytes_atomic(path, buf.tobytes())
+    return buf.tobytes()
+
+
+def write_png_atomic(path: str | os.PathLike, rgb: np.ndarray) -> Path:
+    """Write an RGB uint8 image as PNG atomically."""
+    return write_bytes_atomic(path, png_bytes(rgb, path))

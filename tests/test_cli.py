@@ -559,3 +559,28 @@ def test_a_reader_that_stops_reading_ends_evaluate_quietly_not_blaming_its_out(t
     assert proc.returncode == 141, proc.stderr
     assert "Broken pipe" not in proc.stderr and "error" not in proc.stderr, proc.stderr
     assert (tmp_path / "ev" / "report.json").is_file()
+
+
+def test_an_episode_cut_short_writing_leaves_no_old_summary_beside_a_new_picture(
+        tmp_path, monkeypatch):
+    """summary.json says what table.png is: a kill between the two files' renames left the
+    new picture beside the last episode's summary."""
+    import socialpoint.io as io
+
+    out = tmp_path / "ep"
+    args = ["episode", "--seed", "3", "--out", str(out), "--steps", "2", "--width", "96",
+            "--height", "72", "--quiet"]
+    assert main(args) == 0
+    real, calls = io.os.replace, []
+
+    def replace(src, dst):
+        calls.append(Path(dst).name)
+        if Path(dst).name == "summary.json":
+            raise KeyboardInterrupt
+        real(src, dst)
+
+    monkeypatch.setattr(io.os, "replace", replace)
+    assert main([*args[:2], "4", *args[3:]]) == 130            # "socialpoint: interrupted"
+    assert calls == ["table.png", "summary.json"]
+    assert not (out / "summary.json").exists()
+    assert sorted(p.name for p in out.iterdir()) == ["table.png"]

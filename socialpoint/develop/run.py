@@ -39,8 +39,10 @@ from socialpoint.develop.training import (
 )
 from socialpoint.development_figures import fields_panels, schema_growth_png, visual_fields_png
 from socialpoint.io import (
+    json_text,
     remove_temporaries,
     write_bytes_atomic,
+    write_files_atomic,
     write_json_atomic,
     write_text_atomic,
 )
@@ -817,8 +819,9 @@ def run_replay(path: str | Path, out: Path, *, seed: int, trials: int, words: bo
     lines = [",".join(COLUMNS)]
     lines += [",".join(str(int(r[c]) if isinstance(r[c], bool) else r[c]) for c in COLUMNS)
               for r in result.rows]
-    write_text_atomic(out / "replays.csv", "\n".join(lines) + "\n")
-    write_json_atomic(out / "replay.json", report)
+    # one set: replay.json, last, says which replays.csv is beside it
+    write_files_atomic([(out / "replays.csv", ("\n".join(lines) + "\n").encode("utf-8")),
+                        (out / "replay.json", json_text(report).encode("utf-8"))])
     how = " in words" if words else (" by a robot" if requester is not None else "")
     echo(f"{path}: {result.trials} requests{how}, answered "
          f"{result.own:.3f}, by some first action {result.hindsight:.3f} "
