@@ -17,6 +17,36 @@ import socialpoint
 
 SMALL = {"camera_width": 156, "camera_height": 116}
 
+#: The slow suite's longest files, longest first (one worker's seconds, 2026-12-25: 200, 130,
+#: 105, 104, 69, 65, 65, 57; the others 35 at most). ``-m slow`` hands them to the workers
+#: first, so that the two finish together: xdist's ``--dist loadfile`` gives out files in
+#: the order they are collected (and by default reorders them by how many tests each has,
+#: which put the longest, with few tests, last).
+SLOW_LONGEST_FIRST = (
+    "tests/develop/test_stages_5_6.py", "tests/develop/test_stage4.py",
+    "tests/population/test_backends_resume.py", "tests/develop/test_development.py",
+    "tests/develop/test_develop_workers.py", "tests/population/test_notebooks.py",
+    "tests/develop/test_resume.py", "tests/develop/test_presence_development.py",
+)
+
+
+def _slow_run(config: pytest.Config) -> bool:
+    return (config.getoption("markexpr", default="") or "").strip() == "slow"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    if _slow_run(config) and hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False     # (xdist: keep the order collected)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """In the slow suite, :data:`SLOW_LONGEST_FIRST` first, in that order; the rest after
+    them as collected."""
+    if not _slow_run(config):
+        return
+    rank = {name: i for i, name in enumerate(SLOW_LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::")[0], len(rank)))
+
 
 @pytest.fixture
 def make_env():

@@ -47,3 +47,12 @@ def test_importing_every_world_module_loads_no_agent():
     out = subprocess.run([sys.executable, "-c", _WORLD_ALONE, json.dumps(ABOVE_THE_WORLD)],
                          capture_output=True, text=True, timeout=120, cwd=ROOT, check=True)
     assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+
+
+def test_the_slow_files_scheduled_first_exist():
+    """tests/conftest.py hands the slow suite's longest files out first; a file renamed
+    there would silently lose its place."""
+    from conftest import SLOW_LONGEST_FIRST
+
+    root = Path(__file__).resolve().parents[1]
+    assert [f for f in SLOW_LONGEST_FIRST if not (root / f).is_file()] == []
