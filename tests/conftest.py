@@ -17,7 +17,7 @@ import socialpoint
 
 SMALL = {"camera_width": 156, "camera_height": 116}
 
-#: The slow suite's longest files, longest first (one worker's seconds, 2026-12-25: 200, 130,
+#: The slow suite's longest files, longest first (one worker's seconds, 2026-12-25: 245, 143,
 #: 105, 104, 69, 65, 65, 57; the others 35 at most). ``-m slow`` hands them to the workers
 #: first, so that the two finish together: xdist's ``--dist loadfile`` gives out files in
 #: the order they are collected (and by default reorders them by how many tests each has,

@@ -8,8 +8,10 @@ better. Nothing in the robot knows a word: the default words are one vocabulary 
 others. A saved robot gives the same figures again.
 
 One development serves both stages (and its control, stage 5's): the README's protocols
-run 5,000 steps for stage 5 and 8,000 for stage 6; on this seed stage 5 begins at step
-~2,900 and stage 6 at ~3,700, so 5,000 steps leave each more than two plateau windows.
+run 5,000 steps for stage 5 and 8,000 for stage 6. On this seed stage 5 begins at step
+~2,900 and stage 6 at ~3,700; 6,000 steps leave stage 6 2,300. (Measured with this
+configuration on seeds 71-73: every assertion below holds on each at 6,000 steps; at 5,000
+seed 73, its voice lifted at step 4,402, had not yet learnt to ask.)
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ pytestmark = pytest.mark.slow
 NONSENSE = Path(__file__).parents[2] / "examples" / "vocabularies" / "nonsense.toml"
 VOCABULARY = load_vocabulary(NONSENSE)
 KINDS = ("ball", "block", "cylinder", "disc")
-CFG = DevelopConfig(seed=71, steps=5000, stages=6, eval_trials=20, cylinders=1, discs=1,
+CFG = DevelopConfig(seed=71, steps=6000, stages=6, eval_trials=20, cylinders=1, discs=1,
                     vocabulary=VOCABULARY)
 
 
