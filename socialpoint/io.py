@@ -109,7 +109,7 @@ def write_files_atomic(files: Sequence[tuple[str | os.PathLike, bytes]]) -> list
                 fh.write(data)
                 fh.flush()
                 os.fsync(fh.fileno())
-        if paths:
+        if len(paths) > 1:              # (one file alone is simply replaced, as ever)
             paths[-1].unlink(missing_ok=True)
         while temporaries:
             os.replace(temporaries[0], paths[len(paths) - len(temporaries)])

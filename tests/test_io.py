@@ -64,3 +64,15 @@ def test_a_path_named_twice_is_refused_naming_it(tmp_path):
     with pytest.raises(ValueError, match="named twice"):
         io.write_files_atomic([(tmp_path / "a", b"1"), (tmp_path / "a", b"2")])
     assert not list(tmp_path.iterdir())
+
+
+def test_a_set_of_one_file_replaces_it_without_removing_it_first(tmp_path, monkeypatch):
+    """With nothing beside it to mark, a lone file is replaced atomically: a reader never
+    finds it missing."""
+    (tmp_path / "a.json").write_text("old")
+    removed = []
+    real = os.unlink
+    monkeypatch.setattr(io.os, "unlink", lambda p, *a, **k: (removed.append(str(p)),
+                                                            real(p, *a, **k))[1])
+    io.write_files_atomic([(tmp_path / "a.json", b"new")])
+    assert (tmp_path / "a.json").read_text() == "new" and removed == []
