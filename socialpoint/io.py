@@ -61,21 +61,32 @@ def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[IO[Any]]:
     if mode not in ("w", "wb"):
         raise ValueError(f"atomic_open mode must be 'w' or 'wb', got {mode!r}")
     path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_TMP_SUFFIX, dir=directory)
+    fd, tmp = _temporary(path)
     try:
-        os.chmod(tmp, 0o666 & ~_UMASK)       # mkstemp makes 0600; give the usual mode
         kwargs = {"encoding": "utf-8"} if mode == "w" else {}
         with os.fdopen(fd, mode, **kwargs) as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-        _sync_directory(directory)              # the rename itself survives a crash too
+        _sync_directory(path.parent)            # the rename itself survives a crash too
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _temporary(path: Path) -> tuple[int, str]:
+    """A new temporary file beside ``path`` (``.NAME.xxxxxxxx.tmp``, the usual mode): its
+    descriptor, open for writing, and its name."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_TMP_SUFFIX, dir=path.parent)
+    try:
+        os.chmod(tmp, 0o666 & ~_UMASK)        # mkstemp makes 0600; give the usual mode
+    except BaseException:
+        os.close(fd)
+        os.unlink(tmp)
+        raise
+    return fd, tmp
 
 
 def write_files_atomic(files: Sequence[tuple[str | os.PathLike, bytes]]) -> list[Path]:
@@ -98,28 +109,26 @@ def write_files_atomic(files: Sequence[tuple[str | os.PathLike, bytes]]) -> list
     if len(set(paths)) != len(paths):
         raise ValueError(f"write_files_atomic: a path is named twice in {[str(p) for p in paths]}")
     temporaries: list[str] = []
+    renamed = 0
     try:
         for path, (_, data) in zip(paths, files, strict=True):
-            directory = path.parent if str(path.parent) else Path(".")
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_TMP_SUFFIX,
-                                       dir=directory)
+            fd, tmp = _temporary(path)
             temporaries.append(tmp)
-            os.chmod(tmp, 0o666 & ~_UMASK)
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
                 fh.flush()
                 os.fsync(fh.fileno())
         if len(paths) > 1:              # (one file alone is simply replaced, as ever)
             paths[-1].unlink(missing_ok=True)
-        while temporaries:
-            os.replace(temporaries[0], paths[len(paths) - len(temporaries)])
-            temporaries.pop(0)
+        for tmp, path in zip(temporaries, paths, strict=True):
+            os.replace(tmp, path)
+            renamed += 1
     except BaseException:
-        for tmp in temporaries:
+        for tmp in temporaries[renamed:]:
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(tmp)
         raise
-    for directory in dict.fromkeys(p.parent if str(p.parent) else Path(".") for p in paths):
+    for directory in dict.fromkeys(p.parent for p in paths):
         _sync_directory(directory)
     return paths
 
