@@ -458,6 +458,15 @@ class DevelopmentalAgent(SocialValues):
         self._value_users: dict[str, dict[str, set[int]]] = {}
         self._values_dirty: set[str] = set()           # kinds whose reaches joined or were watched
         self._values_sync: list = [None, 0]            # (epoch, memory version) they are of
+        #: ... and, kept across the changes that leave them alone: values near places
+        #: ((kind, field) -> (clock, the reaches nearest, value)) and reaches' values
+        #: ((kind, reach) -> (clock, what they read near places, value)), valid while no
+        #: reach they used was stamped after them (reach -> clock of its last change)
+        self._near_kept: dict[tuple[str, int], tuple[int, list[int], float | None]] = {}
+        self._row_kept: dict[tuple[str, int], tuple[int, list, tuple[float, int] | None]] = {}
+        self._row_stamp: dict[tuple[str, int], int] = {}
+        self._value_clock = 0
+        self._values_held = False                  # synced for the decision being made
         self._heard_all: dict[str, tuple[dict[str, float], float]] | None = None  # per kind
         self._target_values = _Memo()          # per (non-motor version, map version, learning)
         self._map_version = 0                  # counts changes of the motor-vision map

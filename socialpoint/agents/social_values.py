@@ -123,6 +123,7 @@ class SocialValues:
             got[0] += w * (2.0 if gone else 1.0)
             got[1] += w
             self._values_dirty.add(kind)
+            self._stamp_row(kind, i)
         if after.touching:
             return
         for kind, a in before.objects:
@@ -167,8 +168,10 @@ class SocialValues:
 
     def _values_of(self, kind: str) -> dict:
         """The memo of ``kind``'s stage-4 values (its reaches' values, their pools, the
-        values near its places), kept while they hold (:meth:`_sync_values`)."""
-        self._sync_values()
+        values near its places), kept while they hold (:meth:`_sync_values`; synced once
+        for a whole decision, :meth:`_social_targets`)."""
+        if not self._values_held:
+            self._sync_values()
         got = self._kind_values.get(kind)
         if got is None:
             got = self._kind_values[kind] = {}
@@ -211,6 +214,7 @@ class SocialValues:
                 every = True
             elif kind is not None:
                 dirty.add(kind)
+                self._stamp_changed(kind, mem[sid])
                 row = self._row_by_id.get(sid)          # its reach's words to count again
                 if row is not None and row[0] in self._heard_kept:
                     self._heard_kept[row[0]].stale.add(row[1])
@@ -250,6 +254,34 @@ class SocialValues:
         self._kind_values.clear()
         self._value_users.clear()
         self._values_dirty.clear()
+        self._near_kept.clear()
+        self._row_kept.clear()
+        self._row_stamp.clear()
+
+    def _stamp_row(self, kind: str, i: int) -> None:
+        """Mark the ``i``-th reach remembered for ``kind`` as changed now (its schema, or
+        what was watched of it): its values and those near its object kept before are not
+        taken again (:meth:`_reward_near`, :meth:`_row_stats`)."""
+        self._value_clock += 1
+        self._row_stamp[(kind, i)] = self._value_clock
+
+    def _stamp_changed(self, kind: str, s: Schema) -> None:
+        """Stamp the reach whose schema ``s`` (a changed stage-4 schema of ``kind``) is, if
+        it is one the robot remembers (:meth:`_stamp_row`): by its id once found, else by its
+        context (a schema made for a reach remembered before it had one)."""
+        row = self._row_by_id.get(s.id)
+        if row is None:
+            if not isinstance(s.action, TargetAction) or len(s.action.conditions) != 1:
+                return
+            _, f, eff, other = _social_parts(s.pre)
+            (target,) = s.action.conditions
+            if target.kind != "effector" or int(target.args[0]) != f:
+                return                                  # a move beside, not a reach
+            i = self._approach_seen.get((kind, (f, -1 if eff is None else eff, other)))
+            if i is None:
+                return
+            row = (kind, i)
+        self._stamp_row(*row)
 
     def approach_value(self, kind: str, f: int, eff: int | None, other: Condition | None) -> float:
         """Predicted (chained) reward of reaching for an object of ``kind`` in field ``f`` with
@@ -287,11 +319,13 @@ class SocialValues:
         memo[key] = got = (value, familiar, evidence)
         return got
 
-    def _social_value(self, s: Schema, owner: str | None = None) -> float:
+    def _social_value(self, s: Schema, owner: str | None = None,
+                      read: list[tuple[str, int, float]] | None = None) -> float:
         """A stage-4 schema's value: its mean reward, or the discounted value of reaching
         again for the objects it moved, where they went (from what the robot's reaches for
         objects near there have brought since others were seen). ``owner``: the kind whose
-        kept values this one joins (they then hold only while the moved kinds' do)."""
+        kept values this one joins (they then hold only while the moved kinds' do);
+        ``read``: where to note each value near a place it read (kind, field, value)."""
         r = s.mean_reward
         chain = 0.0
         for st in s.post:
@@ -300,7 +334,10 @@ class SocialValues:
                 moved, where = str(c.args[0]), int(c.args[1])
                 if owner is not None and moved != owner:
                     self._value_users.setdefault(moved, {}).setdefault(owner, set()).add(where)
-                chain += st.probability * self._reward_near(moved, where)
+                near = self._reward_near(moved, where)
+                if read is not None:
+                    read.append((moved, where, near))
+                chain += st.probability * near
         return max(r, self.cfg.discount * min(1.0, chain))
 
     def _reward_near(self, kind: str, f: int) -> float:
@@ -314,15 +351,24 @@ class SocialValues:
             return hit
         value = None
         if self._approaches.get(kind):
-            total = acts = 0.0
-            for i in self._nearest(self._near_rows, (kind, f), kind, self.cfg.neighbours,
-                                   lambda start: self._distance_near(kind, f, start)):
-                n = self._row_schema(kind, i)
-                if n is not None:
-                    total += n.total_reward
-                    acts += n.activations
-            if acts:
-                value = total / acts
+            rows = self._nearest(self._near_rows, (kind, f), kind, self.cfg.neighbours,
+                                 lambda start: self._distance_near(kind, f, start))
+            # kept from before while the same reaches are nearest and none has changed
+            kept = self._near_kept.get((kind, f))
+            stamp = self._row_stamp
+            if (kept is not None and (kept[1] is rows or kept[1] == rows)
+                    and all(stamp.get((kind, i), 0) <= kept[0] for i in rows)):
+                value = kept[2]
+            else:
+                total = acts = 0.0
+                for i in rows:
+                    n = self._row_schema(kind, i)
+                    if n is not None:
+                        total += n.total_reward
+                        acts += n.activations
+                if acts:
+                    value = total / acts
+                self._near_kept[(kind, f)] = (self._value_clock, rows, value)
         if value is None:
             value = self.target_value(kind, f, 0)
         memo[key] = value
@@ -410,7 +456,12 @@ class SocialValues:
         if got is not None and got[0] == n:
             return got[1]
         effs = [eff, *(e for e in self._beside(f) if e != eff)]
-        kept = [store.setdefault((kind, f, g, e), _nearest_entry()) for e in effs]
+        kept = []
+        for e in effs:
+            x = store.get((kind, f, g, e))
+            if x is None:
+                x = store[(kind, f, g, e)] = _nearest_entry()
+            kept.append(x)
         stale = [j for j, x in enumerate(kept) if x[0] < n]
         effs, kept = [effs[j] for j in stale], [kept[j] for j in stale]
         start = min(x[0] for x in kept)                 # measure the reaches joined since
@@ -425,8 +476,7 @@ class SocialValues:
                 more = self._distance_with(kind, f, g, done)
             seen = store[(kind, f, g)] = more if seen is None else np.concatenate([seen, more])
         dist = np.maximum(seen[start:, None], self._distance_offsets(kind, 1, f, effs, start))
-        for j, x in enumerate(kept):
-            _extend_nearest(x, dist[x[0] - start:, j], n, self.cfg.neighbours + 1)
+        _extend_nearest_columns(kept, dist, start, n, self.cfg.neighbours + 1)
         return store[key][1]
 
     def _distance_offsets(self, kind: str, column: int, f: int, gs: list[int | None],
@@ -537,14 +587,26 @@ class SocialValues:
         key = ("row", i)
         if key in memo:
             return memo[key]
+        # kept from before while its reach has not changed and what it read near places
+        # is the same now (those reads joined to ``kind``'s values again, as when valued)
+        kept = self._row_kept.get((kind, i))
+        if (kept is not None and self._row_stamp.get((kind, i), 0) <= kept[0]
+                and all(self._reward_near(m, w) == v for m, w, v in kept[1])):
+            for m, w, _ in kept[1]:
+                if m != kind:
+                    self._value_users.setdefault(m, {}).setdefault(kind, set()).add(w)
+            memo[key] = kept[2]
+            return kept[2]
         n = self._row_schema(kind, i)
-        got = None if n is None else (self._social_value(n, kind), n.activations)
+        read: list[tuple[str, int, float]] = []
+        got = None if n is None else (self._social_value(n, kind, read), n.activations)
         seen = self._watched.get((kind, i))
         if seen is not None:                       # watched, valued by its outcome
             own_v, own_n = got if got is not None else (0.0, 0)
             total = own_v * own_n + seen[0]
             got = (total / (own_n + seen[1]), own_n + seen[1])
         memo[key] = got
+        self._row_kept[(kind, i)] = (self._value_clock, read, got)
         return got
 
     def _row_schema(self, kind: str, i: int) -> Schema | None:
@@ -673,6 +735,17 @@ class SocialValues:
 
     def _social_targets(self, percept: Percept, *, learn: bool, current: int | None,
                         task: bool = False) -> list[Choice]:
+        """See :meth:`_social_candidates`: the kept values are synced once for the whole
+        decision (nothing it does changes the memory, the map or what is dirty)."""
+        self._sync_values()
+        self._values_held = True
+        try:
+            return self._social_candidates(percept, learn=learn, current=current, task=task)
+        finally:
+            self._values_held = False
+
+    def _social_candidates(self, percept: Percept, *, learn: bool, current: int | None,
+                           task: bool = False) -> list[Choice]:
         """Once others are seen: for each object, reaching for it from where the finger is, or
         first moving the finger beside it (valued by the reach it leads to, discounted; not
         where the way there would pass through the object, :meth:`_sweeping`). In
@@ -804,30 +877,45 @@ class SocialValues:
                 out.flags.writeable = False
                 memo[key] = out
                 return out
-        q2 = np.array([self.joints[goals[i]] for i in idx])
-        t = np.linspace(0.0, 1.0, 9)[1:]
+        # where each way puts the effector, kept per start and goal (the same ways recur
+        # from one decision to the next; only the field they must keep clear of changes)
+        ways = memo.setdefault(("ways", start, len(self.joints)), {})
+        new = [goals[i] for i in idx if goals[i] not in ways]
+        if new:
+            ways.update(zip(new, self._way_points(q1, new, joints, uv), strict=True))
+        at = [ways[goals[i]] for i in idx]
+        flat = np.concatenate(at)
+        cu, cv = self.memory.visual_fields.centre(f)
+        r = self.cfg.sweep_radius * self.scale
+        du, dv = flat[:, 0] - cu, flat[:, 1] - cv
+        within = du * du + dv * dv <= r * r
+        starts = np.cumsum([0, *(len(a) for a in at[:-1])])   # (every way has points)
+        out[idx] = np.logical_or.reduceat(within, starts)
+        out.flags.writeable = False                          # kept: read, never written
+        memo[key] = out
+        return out
+
+    def _way_points(self, q1: np.ndarray, goals: list[int], joints: np.ndarray, uv: np.ndarray
+                    ) -> list[np.ndarray]:
+        """For each motor field in ``goals``: the image points (px) of moving the finger there
+        from joint angles ``q1`` by the body's reckoning (:meth:`_sweeping`): for each point
+        of the way that counts, where the nearest motor field it ran (``joints``) put its
+        effector (``uv``)."""
+        q2 = np.array([self.joints[g] for g in goals])
+        t = _WAY_FRACTIONS
         lower = (q1[2] > LIFT_FELT) & (q2[:, 2] <= LIFT_FELT)
         via = np.where(lower[:, None], np.array([q1[0], 0.0, 0.0]), q1)
         pts = np.concatenate([_leg(q1, via, t), _leg(via, q2, t)], axis=1)   # (goals, points, 3)
         # the way down counts only where there is one (else it is the start, where it is)
         valid = np.concatenate([np.repeat(lower[:, None], len(t), axis=1),
-                                np.ones((len(idx), len(t)), dtype=bool)], axis=1)
+                                np.ones((len(goals), len(t)), dtype=bool)], axis=1)
         # the nearest motor field run to each point of the way that counts (not the way
         # down where there is none: half of them from a start on the table plane)
         counts = valid.reshape(-1)
         flat = pts.reshape(-1, 3)[counts]
         near = (self._body_norms(joints)[None, :] - 2.0 * flat @ joints.T).argmin(axis=1)
-        cu, cv = self.memory.visual_fields.centre(f)
-        r = self.cfg.sweep_radius * self.scale
         at = uv[near]
-        du, dv = at[:, 0] - cu, at[:, 1] - cv
-        within = np.zeros(counts.shape, dtype=bool)
-        within[counts] = du * du + dv * dv <= r * r
-        hit = within.reshape(valid.shape).any(axis=1)
-        out[idx] = hit
-        out.flags.writeable = False                          # kept: read, never written
-        memo[key] = out
-        return out
+        return np.split(at, np.cumsum(valid.sum(axis=1))[:-1])
 
     def _straight_sweeping(self, start: int, goals: list[int], f: int) -> np.ndarray | None:
         """:meth:`_sweeping` for a body whose moves over the table keep to a straight line
@@ -848,6 +936,11 @@ class SocialValues:
         nearest = a + u[:, None] * d
         r = self.cfg.sweep_radius * self.scale
         return seen & (np.sum((nearest - c) ** 2, axis=1) <= r * r)
+
+
+#: The fractions of a way's longest joint change at which :meth:`SocialValues._sweeping`
+#: looks at each of its legs.
+_WAY_FRACTIONS = np.linspace(0.0, 1.0, 9)[1:]
 
 
 def _leg(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -887,6 +980,39 @@ def _extend_nearest(entry: list, d: np.ndarray | list[float], n: int, cap: int) 
         entry[2] = items[:cap]
         entry[1] = [i for _, i in entry[2]]
     entry[0] = n
+
+
+def _extend_nearest_columns(entries: list[list], dist: np.ndarray, start: int, n: int, cap: int
+                            ) -> None:
+    """:func:`_extend_nearest` for each of ``entries`` with the distances in its column of
+    ``dist`` (rows: the reaches from the ``start``-th on, of which each entry takes those
+    from its measured-th on): the same selections, the many rows of new entries selected
+    in one pass over the matrix."""
+    bulk = [j for j, x in enumerate(entries) if len(dist) - (x[0] - start) > 32]
+    if len(bulk) > 1:
+        sub = dist[:, bulk]
+        offsets = np.array([entries[j][0] - start for j in bulk])
+        rows = np.arange(len(dist))
+        mask = (sub <= 1.0) & (rows[:, None] >= offsets[None, :])
+        r, c = mask.nonzero()
+        d = sub[r, c]
+        order = np.lexsort((r, d, c))          # by column, then distance, then the order joined
+        r, c, d = r[order], c[order], d[order]
+        firsts = np.searchsorted(c, np.arange(len(bulk) + 1))
+        r_l, d_l = (r + start).tolist(), d.tolist()
+        for col, j in enumerate(bulk):
+            a, b = firsts[col], min(firsts[col + 1], firsts[col] + cap)
+            x = entries[j]
+            if b > a:
+                items = x[2] + list(zip(d_l[a:b], r_l[a:b], strict=True))
+                items.sort()
+                x[2] = items[:cap]
+                x[1] = [i for _, i in x[2]]
+            x[0] = n
+    done = set(bulk) if len(bulk) > 1 else set()
+    for j, x in enumerate(entries):
+        if j not in done:
+            _extend_nearest(x, dist[x[0] - start:, j], n, cap)
 
 
 def _plane_code(plane: bool | None) -> float:

@@ -151,3 +151,20 @@ def test_a_body_whose_moves_keep_to_a_line_reckons_the_way_as_that_line():
     # from the raised plane the arm lowers first: the joints' reckoning, as without
     raised, f = _robot(25.0, straight=True)
     assert raised._sweeping(4, [3], f).tolist() == [True]
+
+
+def test_ways_kept_from_one_object_answer_for_another_as_a_fresh_reckoning_does():
+    """The image points of each way are kept per start and goal, and only the field they
+    must keep clear of changes: after the ways from a start were reckoned against one
+    object, asking about another gives what a robot that never reckoned them gives."""
+    agent, f = _robot(25.0)
+    assert agent._sweeping(0, [2, 3, 1], f).tolist() == [True, False, True]
+    for uv in [(100, 200), (300, 440), (500, 400), (200, 300)]:
+        g = agent.memory.visual_fields.observe(*uv)
+        fresh, _ = _robot(25.0)
+        g_fresh = fresh.memory.visual_fields.observe(*uv)
+        assert fresh.memory.visual_fields.centre(g_fresh) == agent.memory.visual_fields.centre(g)
+        assert agent._sweeping(0, [1, 3, 2], g).tolist() == fresh._sweeping(0, [1, 3, 2],
+                                                                            g_fresh).tolist()
+    # and the kept answer is read-only (kept: a caller must not change it)
+    assert not agent._sweeping(0, [2, 3, 1], f).flags.writeable

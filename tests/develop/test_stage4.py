@@ -373,16 +373,24 @@ def test_kept_stage_4_values_decide_as_values_taken_afresh(outcome):
     """Stage-4 values are kept per kind of object across memory changes that leave them
     alone (``SocialValues._sync_values``): a robot keeping them acts, learns and ends in the
     same state as its clone taking every value afresh at every step — and it did keep
-    values across changes."""
+    values across changes: a kind's values, and the values near places and of reaches that
+    outlive their kind's (kept while the reaches they read are unchanged)."""
     doc = outcome.training.agent_document()
     keeping, afresh = restore_agent(doc).policy, restore_agent(doc).policy
-    kept = []
+    kept, outlived = [], []
     step = keeping.step
 
     def counting(*args, **kwargs):
         before = dict(keeping._kind_values)
+        near, rows = dict(keeping._near_kept), dict(keeping._row_kept)
         got = step(*args, **kwargs)
         kept.append(sum(keeping._kind_values.get(k) is v for k, v in before.items()))
+        # kept values of a kind whose values were forgotten in this step
+        forgotten = {k for k, v in before.items() if keeping._kind_values.get(k) is not v}
+        outlived.append(sum(keeping._near_kept.get(k) is v for k, v in near.items()
+                            if k[0] in forgotten)
+                        + sum(keeping._row_kept.get(k) is v for k, v in rows.items()
+                              if k[0] in forgotten))
         return got
 
     keeping.step = counting
@@ -391,6 +399,7 @@ def test_kept_stage_4_values_decide_as_values_taken_afresh(outcome):
     assert differ == 0
     assert keeping.state_dict() == afresh.state_dict()
     assert sum(kept) > 50                   # values of some kinds outlived a step
+    assert sum(outlived) > 5000             # ... and values of reaches their kind's
 
 
 def test_a_stage_4_robot_names_its_first_actions_and_is_replayed_with_them(outcome, tmp_path):
