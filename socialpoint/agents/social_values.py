@@ -475,20 +475,23 @@ class SocialValues:
             else:
                 more = self._distance_with(kind, f, g, done)
             seen = store[(kind, f, g)] = more if seen is None else np.concatenate([seen, more])
-        dist = np.maximum(seen[start:, None], self._distance_offsets(kind, 1, f, effs, start))
-        _extend_nearest_columns(kept, dist, start, n, self.cfg.neighbours + 1)
+        # only reaches alike in their object's place and the other's can be alike at all
+        rows = np.flatnonzero(seen[start:] <= 1.0) + start
+        dist = np.maximum(seen[rows, None], self._distance_offsets(kind, 1, f, effs, rows=rows))
+        _extend_nearest_many(kept, rows, dist, n, self.cfg.neighbours + 1)
         return store[key][1]
 
     def _distance_offsets(self, kind: str, column: int, f: int, gs: list[int | None],
-                          start: int = 0) -> np.ndarray:
-        """:meth:`_distance_offset` of every remembered reach from the ``start``-th on (rows)
-        for each field in ``gs`` (columns)."""
+                          start: int = 0, *, rows: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`_distance_offset` of every remembered reach from the ``start``-th on (or of
+        the reaches ``rows``, by index) for each field in ``gs`` (columns)."""
         arrays = self._approach_arrays_of(kind)
-        rel = arrays[column][start:]
+        pick = slice(start, None) if rows is None else rows
+        rel = arrays[column][pick]
         out = np.empty((len(rel), len(gs)))
         known = [j for j, g in enumerate(gs) if g is not None]
         if len(known) < len(gs):
-            missing = np.where(arrays[column + 2][start:], 0.0, np.inf)
+            missing = np.where(arrays[column + 2][pick], 0.0, np.inf)
             for j, g in enumerate(gs):
                 if g is None:
                     out[:, j] = missing
@@ -783,30 +786,32 @@ class SocialValues:
             said = cfg.word_goal * self.word_goal(kind, heard_now) if heard_now else 0.0
             h = self._nearest_other(percept, f)
             pre = self.social_context(kind, f, eff, h)
-            # the reach from where the finger is, then each move beside the object first:
-            # (goal field, value, novel, discount, the way's value before others or None)
-            moves = []
-            for g, start_at in ((f, eff), *((g, g) for g in self._beside(f))):
+            # the reach from where the finger is, then each move beside the object first
+            # (goal field, where the finger starts the reach), each with its motor field;
+            # those not offered (below) are not valued
+            ways = [(f, eff), *((g, g) for g in self._beside(f))]
+            reach = self.resolve(f)
+            ks = [reach, *(self.resolve(g) for g, _ in ways[1:])]
+            swept = np.zeros(len(ks), dtype=bool)     # (ways[0] is the reach itself)
+            if cfg.sweep_radius > 0 and len(ks) > 1:
+                swept[1:] = self._sweeping(start, ks[1:], f)
+            mine = []
+            for (g, start_at), k, through in zip(ways, ks, swept, strict=True):
+                if k is None or k == current or (g != f and k == reach):
+                    continue                  # (a "move beside" that is the reach itself)
+                if g != f and through:
+                    continue                  # its way would pass through the object
                 v, familiar, evidence = self._approach(kind, f, start_at, h,
                                                        before_others=rule == "before_others")
                 way = None
                 if rule == "per_object":
                     way, _, way_evidence = self._approach(kind, f, start_at, h, before_others=True)
+                discount = 1.0
                 if g != f:                    # a detour counts for its lower bound
                     v = sure(v, evidence)
                     way = None if way is None else sure(way, way_evidence)
-                moves.append((g, v, learn and not familiar, 1.0 if g == f else cfg.discount, way))
-            reach = self.resolve(f)
-            ks = [reach, *(self.resolve(m[0]) for m in moves[1:])]
-            swept = np.zeros(len(ks), dtype=bool)     # (moves[0] is the reach itself)
-            if cfg.sweep_radius > 0 and len(ks) > 1:
-                swept[1:] = self._sweeping(start, ks[1:], f)
-            mine = []
-            for (g, v, novel, discount, way), k, through in zip(moves, ks, swept, strict=True):
-                if k is None or k == current or (g != f and k == reach):
-                    continue                  # (a "move beside" that is the reach itself)
-                if g != f and through:
-                    continue                  # its way would pass through the object
+                    discount = cfg.discount
+                novel = learn and not familiar
                 act = self._goto(g)
                 s = self.memory.find(pre, act)
                 own = self._social_value(s) if s is not None and g != f else None
@@ -882,7 +887,7 @@ class SocialValues:
         ways = memo.setdefault(("ways", start, len(self.joints)), {})
         new = [goals[i] for i in idx if goals[i] not in ways]
         if new:
-            ways.update(zip(new, self._way_points(q1, new, joints, uv), strict=True))
+            ways.update(zip(new, self._way_seen(q1, new, joints, uv), strict=True))
         at = [ways[goals[i]] for i in idx]
         flat = np.concatenate(at)
         cu, cv = self.memory.visual_fields.centre(f)
@@ -895,7 +900,7 @@ class SocialValues:
         memo[key] = out
         return out
 
-    def _way_points(self, q1: np.ndarray, goals: list[int], joints: np.ndarray, uv: np.ndarray
+    def _way_seen(self, q1: np.ndarray, goals: list[int], joints: np.ndarray, uv: np.ndarray
                     ) -> list[np.ndarray]:
         """For each motor field in ``goals``: the image points (px) of moving the finger there
         from joint angles ``q1`` by the body's reckoning (:meth:`_sweeping`): for each point
@@ -982,37 +987,31 @@ def _extend_nearest(entry: list, d: np.ndarray | list[float], n: int, cap: int) 
     entry[0] = n
 
 
-def _extend_nearest_columns(entries: list[list], dist: np.ndarray, start: int, n: int, cap: int
-                            ) -> None:
-    """:func:`_extend_nearest` for each of ``entries`` with the distances in its column of
-    ``dist`` (rows: the reaches from the ``start``-th on, of which each entry takes those
-    from its measured-th on): the same selections, the many rows of new entries selected
-    in one pass over the matrix."""
-    bulk = [j for j, x in enumerate(entries) if len(dist) - (x[0] - start) > 32]
-    if len(bulk) > 1:
-        sub = dist[:, bulk]
-        offsets = np.array([entries[j][0] - start for j in bulk])
-        rows = np.arange(len(dist))
-        mask = (sub <= 1.0) & (rows[:, None] >= offsets[None, :])
-        r, c = mask.nonzero()
-        d = sub[r, c]
-        order = np.lexsort((r, d, c))          # by column, then distance, then the order joined
-        r, c, d = r[order], c[order], d[order]
-        firsts = np.searchsorted(c, np.arange(len(bulk) + 1))
-        r_l, d_l = (r + start).tolist(), d.tolist()
-        for col, j in enumerate(bulk):
-            a, b = firsts[col], min(firsts[col + 1], firsts[col] + cap)
-            x = entries[j]
-            if b > a:
-                items = x[2] + list(zip(d_l[a:b], r_l[a:b], strict=True))
-                items.sort()
-                x[2] = items[:cap]
-                x[1] = [i for _, i in x[2]]
-            x[0] = n
-    done = set(bulk) if len(bulk) > 1 else set()
+def _extend_nearest_many(entries: list[list], rows: np.ndarray, dist: np.ndarray, n: int,
+                         cap: int) -> None:
+    """:func:`_extend_nearest` for each of ``entries`` at once, to ``n`` reaches measured:
+    ``rows`` are the indices (ascending) of the reaches that may be within distance 1 of
+    any of them (every other reach is not), ``dist`` their distances (a column per entry);
+    each entry takes those from its measured-th on. The same selections as extending each
+    alone, in one pass over the matrix."""
+    firsts = r_l = d_l = None
+    if len(rows):
+        measured = np.array([x[0] for x in entries])
+        r, c = ((dist <= 1.0) & (rows[:, None] >= measured[None, :])).nonzero()
+        if len(r):
+            d = dist[r, c]
+            order = np.lexsort((r, d, c))          # by entry, then distance, then the order joined
+            r, c, d = r[order], c[order], d[order]
+            firsts = np.searchsorted(c, np.arange(len(entries) + 1)).tolist()
+            r_l, d_l = rows[r].tolist(), d.tolist()
     for j, x in enumerate(entries):
-        if j not in done:
-            _extend_nearest(x, dist[x[0] - start:, j], n, cap)
+        if firsts is not None and firsts[j + 1] > firsts[j]:
+            a, b = firsts[j], min(firsts[j + 1], firsts[j] + cap)
+            items = x[2] + list(zip(d_l[a:b], r_l[a:b], strict=True))
+            items.sort()
+            x[2] = items[:cap]
+            x[1] = [i for _, i in x[2]]
+        x[0] = n
 
 
 def _plane_code(plane: bool | None) -> float:

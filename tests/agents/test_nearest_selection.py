@@ -1,7 +1,8 @@
 """Stage 4's kept selections of the remembered reaches nearest a candidate
 (``social_values._extend_nearest``): extended as reaches join, and for many candidates at
-once in one pass over their distances (``_extend_nearest_columns``) — the same selections,
-ties broken by the order the reaches joined."""
+once in one pass over the distances of the reaches that may be near any of them
+(``_extend_nearest_many``) — the same selections, ties broken by the order the reaches
+joined."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 
 from socialpoint.agents.social_values import (
     _extend_nearest,
-    _extend_nearest_columns,
+    _extend_nearest_many,
     _nearest_entry,
 )
 
@@ -38,8 +39,19 @@ def test_many_columns_at_once_select_what_each_column_alone_selects(seed):
     start = min(x[0] for x in many)
     for j, x in enumerate(one):
         _extend_nearest(x, d[x[0]:, j], n, cap)
-    _extend_nearest_columns(many, d[start:], start, n, cap)
+    # only the reaches some entry may take (within 1 in some column), as the caller passes
+    rows = np.flatnonzero((d[start:] <= 1.0).any(axis=1)) + start
+    _extend_nearest_many(many, rows, d[rows], n, cap)
     assert many == one
     for j in range(cols):
         assert many[j][1] == _by_sorting(d[:, j], cap)
         assert many[j][0] == n
+
+
+def test_reaches_none_of_which_may_be_near_leave_the_selections_and_count_as_measured():
+    entries = [[3, [1, 2], [(0.2, 1), (0.5, 2)]], _nearest_entry()]
+    _extend_nearest_many(entries, np.zeros(0, dtype=np.int64), np.zeros((0, 2)), 10, 4)
+    assert entries == [[10, [1, 2], [(0.2, 1), (0.5, 2)]], [10, [], []]]
+    # a reach the caller passed that is beyond 1 for both is not taken either
+    _extend_nearest_many(entries, np.array([10]), np.array([[1.5, np.inf]]), 11, 4)
+    assert entries == [[11, [1, 2], [(0.2, 1), (0.5, 2)]], [11, [], []]]
