@@ -467,6 +467,7 @@ class DevelopmentalAgent(SocialValues):
         self._row_stamp: dict[tuple[str, int], int] = {}
         self._value_clock = 0
         self._values_held = False                  # synced for the decision being made
+        self._way_buffer: np.ndarray | None = None     # scratch of SocialValues._way_seen
         self._heard_all: dict[str, tuple[dict[str, float], float]] | None = None  # per kind
         self._target_values = _Memo()          # per (non-motor version, map version, learning)
         self._map_version = 0                  # counts changes of the motor-vision map

@@ -918,8 +918,16 @@ class SocialValues:
         # down where there is none: half of them from a start on the table plane)
         counts = valid.reshape(-1)
         flat = pts.reshape(-1, 3)[counts]
-        near = (self._body_norms(joints)[None, :] - 2.0 * flat @ joints.T).argmin(axis=1)
-        at = uv[near]
+        # (norms - 2 x.y, written into a kept buffer: the same numbers as the expression,
+        # without a fresh array of a few hundred kB each time, which costs page faults)
+        d = self._way_buffer
+        if d is None or d.shape[0] < len(flat) or d.shape[1] != len(joints):
+            d = self._way_buffer = np.empty((max(len(flat), 256), len(joints)))
+        d = d[:len(flat)]
+        np.matmul(flat, joints.T, out=d)
+        d *= -2.0
+        d += self._body_norms(joints)[None, :]
+        at = uv[d.argmin(axis=1)]
         return np.split(at, np.cumsum(valid.sum(axis=1))[:-1])
 
     def _straight_sweeping(self, start: int, goals: list[int], f: int) -> np.ndarray | None:
