@@ -459,10 +459,12 @@ class DevelopmentalAgent(SocialValues):
         self._values_dirty: set[str] = set()           # kinds whose reaches joined or were watched
         self._values_sync: list = [None, 0]            # (epoch, memory version) they are of
         #: ... and, kept across the changes that leave them alone: values near places
-        #: ((kind, field) -> (clock, the reaches nearest, value)) and reaches' values
-        #: ((kind, reach) -> (clock, what they read near places, value)), valid while no
-        #: reach they used was stamped after them (reach -> clock of its last change)
-        self._near_kept: dict[tuple[str, int], tuple[int, list[int], float | None]] = {}
+        #: ((kind, field) -> (the reaches nearest, value); forgotten when one of them is
+        #: stamped: (kind, reach) -> the fields whose kept values read it) and reaches'
+        #: values ((kind, reach) -> (clock, what they read near places, value)), valid while
+        #: the reach was not stamped after them (reach -> clock of its last change)
+        self._near_kept: dict[tuple[str, int], tuple[list[int], float | None]] = {}
+        self._near_readers: dict[tuple[str, int], set[int]] = {}
         self._row_kept: dict[tuple[str, int], tuple[int, list, tuple[float, int] | None]] = {}
         self._row_stamp: dict[tuple[str, int], int] = {}
         self._value_clock = 0

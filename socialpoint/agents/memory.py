@@ -297,6 +297,14 @@ class SchemaMemory:
         sid = self._by_key.get((pre_s, act))
         return None if sid is None else self._schemas[sid]
 
+    def lookup(self, pre: frozenset[Condition], action: MotorAction | TargetAction) -> Schema | None:
+        """:meth:`find` for a context the caller made itself — a frozenset of ground
+        conditions and an action (not a perceptual context) — without checking them: the
+        hot path of a controller valuing many candidates a step. Anything else gives a
+        wrong answer, not an error; use :meth:`find`."""
+        sid = self._by_key.get((pre, action))
+        return None if sid is None else self._schemas[sid]
+
     def counter_examples(self, general_id: int) -> list[Schema]:
         """Counter-examples recorded against general schema ``general_id``, in id order.
 

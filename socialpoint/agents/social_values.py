@@ -255,6 +255,7 @@ class SocialValues:
         self._value_users.clear()
         self._values_dirty.clear()
         self._near_kept.clear()
+        self._near_readers.clear()
         self._row_kept.clear()
         self._row_stamp.clear()
 
@@ -264,6 +265,8 @@ class SocialValues:
         taken again (:meth:`_reward_near`, :meth:`_row_stats`)."""
         self._value_clock += 1
         self._row_stamp[(kind, i)] = self._value_clock
+        for f in self._near_readers.pop((kind, i), ()):
+            self._near_kept.pop((kind, f), None)
 
     def _stamp_changed(self, kind: str, s: Schema) -> None:
         """Stamp the reach whose schema ``s`` (a changed stage-4 schema of ``kind``) is, if
@@ -308,7 +311,7 @@ class SocialValues:
             return hit
         prior, familiar, evidence = self._approach_prior(kind, f, eff, other,
                                                          before_others=before_others)
-        s = self.memory.find(self.social_context(kind, f, eff, other), self._goto(f))
+        s = self.memory.lookup(self.social_context(kind, f, eff, other), self._goto(f))
         if s is None:
             value = prior
         else:
@@ -355,9 +358,7 @@ class SocialValues:
                                  lambda start: self._distance_near(kind, f, start))
             # kept from before while the same reaches are nearest and none has changed
             kept = self._near_kept.get((kind, f))
-            stamp = self._row_stamp
-            if (kept is not None and (kept[1] is rows or kept[1] == rows)
-                    and all(stamp.get((kind, i), 0) <= kept[0] for i in rows)):
+            if kept is not None and (kept[1] is rows or kept[1] == rows):
                 value = kept[2]
             else:
                 total = acts = 0.0
@@ -368,7 +369,14 @@ class SocialValues:
                         acts += n.activations
                 if acts:
                     value = total / acts
-                self._near_kept[(kind, f)] = (self._value_clock, rows, value)
+                self._near_kept[(kind, f)] = (rows, value)
+                readers = self._near_readers
+                for i in rows:                 # a change of any of them forgets it
+                    got = readers.get((kind, i))
+                    if got is None:
+                        readers[(kind, i)] = {f}
+                    else:
+                        got.add(f)
         if value is None:
             value = self.target_value(kind, f, 0)
         memo[key] = value
@@ -623,7 +631,7 @@ class SocialValues:
         key = keys[i]
         if isinstance(key, int):
             return self.memory[key]
-        s = self.memory.find(*key)
+        s = self.memory.lookup(*key)
         if s is not None:
             keys[i] = s.id
             self._row_by_id[s.id] = (kind, i)
@@ -813,7 +821,7 @@ class SocialValues:
                     discount = cfg.discount
                 novel = learn and not familiar
                 act = self._goto(g)
-                s = self.memory.find(pre, act)
+                s = self.memory.lookup(pre, act)
                 own = self._social_value(s) if s is not None and g != f else None
                 # a move beside the object is as exciting as the reach it leads to, one step
                 # later: its novelty is that reach's

@@ -191,6 +191,20 @@ def test_changed_since_names_each_change_in_order():
             m.changed_since(bad)
 
 
+def test_lookup_finds_what_find_finds_for_a_context_made_as_a_frozenset():
+    """``lookup``, the unchecked hot path, answers as ``find`` for a frozenset context and
+    an action: the same schema, the newest version of it, None for an unknown one."""
+    m = SchemaMemory()
+    goto = TargetAction({effector(4)})
+    s = m.record([obj("block", 4), effector(2)], goto, [obj("block", 5)]).schema
+    pre = frozenset({obj("block", 4), effector(2)})
+    assert m.lookup(pre, goto) is m.find(pre, goto) is s
+    again = m.record([obj("block", 4), effector(2)], goto, [obj("block", 5)], reward=1.0).schema
+    assert again.id == s.id and m.lookup(pre, goto) is again and again.total_reward == 1.0
+    assert m.lookup(frozenset({obj("block", 4)}), goto) is None
+    assert m.lookup(pre, TargetAction({effector(5)})) is None
+
+
 def test_find_reads_a_perceptual_context_as_it_is_stored():
     """A watched scene whose pre names a touch sensor is stored with ``touching()`` implied;
     ``find`` with the same context finds it, as ``would_be_new`` says."""
