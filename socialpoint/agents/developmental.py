@@ -454,20 +454,18 @@ class DevelopmentalAgent(SocialValues):
         self._near: dict[tuple[str, int], tuple[int, ...]] = {}
         #: per kind: its stage-4 values, kept while they hold (``SocialValues._sync_values``)
         self._kind_values: dict[str, dict] = {}
-        #: kind -> the kinds whose values read its values near places -> those places
-        self._value_users: dict[str, dict[str, set[int]]] = {}
         self._values_dirty: set[str] = set()           # kinds whose reaches joined or were watched
         self._values_sync: list = [None, 0]            # (epoch, memory version) they are of
-        #: ... and, kept across the changes that leave them alone: values near places
-        #: ((kind, field) -> (the reaches nearest, value); forgotten when one of them is
-        #: stamped: (kind, reach) -> the fields whose kept values read it) and reaches'
-        #: values ((kind, reach) -> (clock, what they read near places, value)), valid while
-        #: the reach was not stamped after them (reach -> clock of its last change)
-        self._near_kept: dict[tuple[str, int], tuple[list[int], float | None]] = {}
+        #: ... and, kept apart until what they read changes: values near places ((kind,
+        #: field) -> (value,), and where that field is), reaches' values ((kind, reach) ->
+        #: (value,)), which values near places read each reach ((kind, reach) -> fields) and
+        #: what read each value near a place ((kind, field) -> (kind, reach or -1 for a
+        #: value of that kind's))
+        self._near_kept: dict[tuple[str, int], tuple[float]] = {}
+        self._near_at: dict[str, dict[int, tuple[float, float]]] = {}
         self._near_readers: dict[tuple[str, int], set[int]] = {}
-        self._row_kept: dict[tuple[str, int], tuple[int, list, tuple[float, int] | None]] = {}
-        self._row_stamp: dict[tuple[str, int], int] = {}
-        self._value_clock = 0
+        self._near_users: dict[tuple[str, int], set[tuple[str, int]]] = {}
+        self._row_kept: dict[tuple[str, int], tuple[tuple[float, int] | None]] = {}
         self._values_held = False                  # synced for the decision being made
         self._way_buffer: np.ndarray | None = None     # scratch of SocialValues._way_seen
         self._heard_all: dict[str, tuple[dict[str, float], float]] | None = None  # per kind

@@ -104,6 +104,7 @@ class SocialValues:
             i = self._approach_seen[(kind, row)] = len(rows)
             rows.append(row)
             self._values_dirty.add(kind)
+            self._join_near(kind, row[0])
         return i
 
     def watch_outcome(self, before: Percept, after: Percept) -> None:
@@ -123,7 +124,7 @@ class SocialValues:
             got[0] += w * (2.0 if gone else 1.0)
             got[1] += w
             self._values_dirty.add(kind)
-            self._stamp_row(kind, i)
+            self._forget_row(kind, i)
         if after.touching:
             return
         for kind, a in before.objects:
@@ -186,8 +187,10 @@ class SocialValues:
         (:func:`_is_social`), the values near the places of the kinds its reaches moved, and
         the target values of the stages before (made of plain reaches and general schemas,
         and of the pool of a plane, refreshed every ``plane_every`` steps while learning).
-        So a changed stage-4 schema forgets its object's kind's values, and those of every
-        kind whose values read a value near a place of it that is not the same now; motor
+        So a changed stage-4 schema forgets its object's kind's values (and, kept apart, the
+        values of that reach and near the places whose reaches it is among, and what read
+        those: :meth:`_stamp_row`), as a reach joining does (and the values near the places
+        it would be among the nearest reaches of: :meth:`_join_near`); motor
         schemas and perceptual ones forget nothing; any other change, the motor-vision map
         changing, a constraint lifting, a new ``plane_every`` epoch or learning starting or
         stopping forgets them all. The words heard after a kind's reaches
@@ -229,44 +232,64 @@ class SocialValues:
             return
         if not dirty:
             return
-        changed = set(dirty)
+        for k in dirty:
+            self._kind_values.pop(k, None)
         dirty.clear()
-        was = {}                               # the values near places they had
-        for k in changed:
-            memo = self._kind_values.pop(k, None) or {}
-            was[k] = {key[1]: v for key, v in memo.items() if key[0] == "near"}
-        # a kind whose values read values near places of a changed kind keeps them if
-        # those are the same now
-        for k in changed:
-            users = self._value_users.get(k)
-            if not users:
-                continue
-            for user in list(users):
-                if user in changed:
-                    del users[user]
-                    continue
-                if any(was[k].get(f) != self._reward_near(k, f) for f in users[user]):
-                    self._kind_values.pop(user, None)
-                    del users[user]
 
     def _forget_values(self) -> None:
         """Forget every kept stage-4 value."""
         self._kind_values.clear()
-        self._value_users.clear()
         self._values_dirty.clear()
         self._near_kept.clear()
+        self._near_at.clear()
         self._near_readers.clear()
+        self._near_users.clear()
         self._row_kept.clear()
-        self._row_stamp.clear()
+
+    def _forget_row(self, kind: str, i: int) -> None:
+        """Forget the kept value of the ``i``-th reach remembered for ``kind``, and so the
+        values of ``kind`` made from it."""
+        if self._row_kept.pop((kind, i), None) is not None:
+            self._values_dirty.add(kind)
+
+    def _forget_near(self, kind: str, f: int) -> None:
+        """Forget the kept value near field ``f`` for ``kind``, and what read it (reaches'
+        values, and values of kinds made from it)."""
+        if self._near_kept.pop((kind, f), None) is None:
+            return
+        self._near_at[kind].pop(f, None)
+        for user, i in self._near_users.pop((kind, f), ()):
+            if i < 0:
+                self._values_dirty.add(user)
+            else:
+                self._forget_row(user, i)
 
     def _stamp_row(self, kind: str, i: int) -> None:
-        """Mark the ``i``-th reach remembered for ``kind`` as changed now (its schema, or
-        what was watched of it): its values and those near its object kept before are not
-        taken again (:meth:`_reward_near`, :meth:`_row_stats`)."""
-        self._value_clock += 1
-        self._row_stamp[(kind, i)] = self._value_clock
+        """The schema of the ``i``-th reach remembered for ``kind`` changed: forget its kept
+        value and the values near places that read it (:meth:`_forget_near`)."""
+        self._forget_row(kind, i)
         for f in self._near_readers.pop((kind, i), ()):
-            self._near_kept.pop((kind, f), None)
+            self._forget_near(kind, f)
+
+    def _join_near(self, kind: str, a: int) -> None:
+        """A reach for ``kind`` with its object in field ``a`` joined: forget the kept values
+        near the places whose nearest reaches it may now be among (within
+        ``neighbour_radius``, and nearer than the farthest of a full selection; a hair's
+        breadth wider, so that a tie can only forget)."""
+        at = self._near_at.get(kind)
+        if not at:
+            return
+        u, v = self.memory.visual_fields.centre(a)
+        unit = self.cfg.neighbour_radius * self.scale
+        cap, slack = self.cfg.neighbours, 1e-9
+        for f, (cu, cv) in list(at.items()):
+            d = math.sqrt((u - cu) * (u - cu) + (v - cv) * (v - cv)) / unit
+            if d > 1.0 + slack:
+                continue
+            sel = self._near_rows.get((kind, f))
+            if sel is not None and len(sel[2]) >= cap and d > sel[2][-1][0] + slack:
+                continue
+            self._forget_near(kind, f)
 
     def _stamp_changed(self, kind: str, s: Schema) -> None:
         """Stamp the reach whose schema ``s`` (a changed stage-4 schema of ``kind``) is, if
@@ -316,70 +339,69 @@ class SocialValues:
             value = prior
         else:
             n, n0 = s.activations, self.cfg.prior_weight
-            value = (n * self._social_value(s, kind) + n0 * prior) / (n + n0)
+            value = (n * self._social_value(s, (kind, -1)) + n0 * prior) / (n + n0)
             familiar = True
             evidence += n
         memo[key] = got = (value, familiar, evidence)
         return got
 
-    def _social_value(self, s: Schema, owner: str | None = None,
-                      read: list[tuple[str, int, float]] | None = None) -> float:
+    def _social_value(self, s: Schema, owner: tuple[str, int] | None = None) -> float:
         """A stage-4 schema's value: its mean reward, or the discounted value of reaching
         again for the objects it moved, where they went (from what the robot's reaches for
-        objects near there have brought since others were seen). ``owner``: the kind whose
-        kept values this one joins (they then hold only while the moved kinds' do);
-        ``read``: where to note each value near a place it read (kind, field, value)."""
+        objects near there have brought since others were seen). ``owner``: whose kept value
+        this one is ((kind, reach), or (kind, -1) for a value of that kind's): it then holds
+        only while the values near places it read do (:meth:`_forget_near`)."""
         r = s.mean_reward
         chain = 0.0
         for st in s.post:
             c = st.condition
             if c.kind == "object" and c not in s.pre:
                 moved, where = str(c.args[0]), int(c.args[1])
-                if owner is not None and moved != owner:
-                    self._value_users.setdefault(moved, {}).setdefault(owner, set()).add(where)
-                near = self._reward_near(moved, where)
-                if read is not None:
-                    read.append((moved, where, near))
-                chain += st.probability * near
+                if owner is not None:
+                    users = self._near_users.get((moved, where))
+                    if users is None:
+                        self._near_users[(moved, where)] = {owner}
+                    else:
+                        users.add(owner)
+                chain += st.probability * self._reward_near(moved, where)
         return max(r, self.cfg.discount * min(1.0, chain))
 
     def _reward_near(self, kind: str, f: int) -> float:
         """Mean reward of the robot's reaches (since others were seen) for objects of ``kind``
         within ``neighbour_radius`` of field ``f``, activation-weighted over the nearest
-        ``neighbours``; with none, what it knew of reaching there before (unchained)."""
-        memo = self._values_of(kind)
-        key = ("near", f)
-        hit = memo.get(key)
-        if hit is not None:
-            return hit
+        ``neighbours``; with none, what it knew of reaching there before (unchained). Kept
+        until one of those reaches changes or another joins them (:meth:`_stamp_row`,
+        :meth:`_join_near`)."""
+        if not self._values_held:
+            self._sync_values()
+        kept = self._near_kept.get((kind, f))
+        if kept is not None:
+            return kept[0]
         value = None
         if self._approaches.get(kind):
             rows = self._nearest(self._near_rows, (kind, f), kind, self.cfg.neighbours,
                                  lambda start: self._distance_near(kind, f, start))
-            # kept from before while the same reaches are nearest and none has changed
-            kept = self._near_kept.get((kind, f))
-            if kept is not None and (kept[1] is rows or kept[1] == rows):
-                value = kept[2]
-            else:
-                total = acts = 0.0
-                for i in rows:
-                    n = self._row_schema(kind, i)
-                    if n is not None:
-                        total += n.total_reward
-                        acts += n.activations
-                if acts:
-                    value = total / acts
-                self._near_kept[(kind, f)] = (rows, value)
-                readers = self._near_readers
-                for i in rows:                 # a change of any of them forgets it
-                    got = readers.get((kind, i))
-                    if got is None:
-                        readers[(kind, i)] = {f}
-                    else:
-                        got.add(f)
+            total = acts = 0.0
+            readers = self._near_readers
+            for i in rows:
+                n = self._row_schema(kind, i)
+                if n is not None:
+                    total += n.total_reward
+                    acts += n.activations
+                got = readers.get((kind, i))    # a change of any of them forgets it
+                if got is None:
+                    readers[(kind, i)] = {f}
+                else:
+                    got.add(f)
+            if acts:
+                value = total / acts
         if value is None:
             value = self.target_value(kind, f, 0)
-        memo[key] = value
+        self._near_kept[(kind, f)] = (value,)
+        at = self._near_at.get(kind)
+        if at is None:
+            at = self._near_at[kind] = {}
+        at[f] = self.memory.visual_fields.centre(f)
         return value
 
     def _approach_prior(self, kind: str, f: int, eff: int | None, other: Condition | None, *,
@@ -442,12 +464,13 @@ class SocialValues:
     def _valued(self, kind: str, nearest: list[int]) -> list[tuple[int, float, int]]:
         """(index, value, activations) of each of the ``nearest`` reaches for ``kind`` whose
         schema is there (:meth:`_row_stats`), in order."""
-        memo = self._values_of(kind)
+        if not self._values_held:
+            self._sync_values()
+        kept = self._row_kept
         out = []
         for i in nearest:
-            stats = memo.get(("row", i), _UNKNOWN)
-            if stats is _UNKNOWN:
-                stats = self._row_stats(kind, i)
+            got = kept.get((kind, i))
+            stats = self._row_stats(kind, i) if got is None else got[0]
             if stats is not None:
                 out.append((i, stats[0], stats[1]))
         return out
@@ -592,32 +615,22 @@ class SocialValues:
         return (total, acts) if found else None
 
     def _row_stats(self, kind: str, i: int) -> tuple[float, int] | None:
-        """(value, activations) of the ``i``-th reach remembered for ``kind`` (memoised until
-        ``kind``'s values next change), or None if its schema is gone."""
-        memo = self._values_of(kind)
-        key = ("row", i)
-        if key in memo:
-            return memo[key]
-        # kept from before while its reach has not changed and what it read near places
-        # is the same now (those reads joined to ``kind``'s values again, as when valued)
+        """(value, activations) of the ``i``-th reach remembered for ``kind``, or None if its
+        schema is gone; kept until its schema or what was watched of it changes, or a value
+        near a place it read does (:meth:`_forget_row`, :meth:`_forget_near`)."""
+        if not self._values_held:
+            self._sync_values()
         kept = self._row_kept.get((kind, i))
-        if (kept is not None and self._row_stamp.get((kind, i), 0) <= kept[0]
-                and all(self._reward_near(m, w) == v for m, w, v in kept[1])):
-            for m, w, _ in kept[1]:
-                if m != kind:
-                    self._value_users.setdefault(m, {}).setdefault(kind, set()).add(w)
-            memo[key] = kept[2]
-            return kept[2]
+        if kept is not None:
+            return kept[0]
         n = self._row_schema(kind, i)
-        read: list[tuple[str, int, float]] = []
-        got = None if n is None else (self._social_value(n, kind, read), n.activations)
+        got = None if n is None else (self._social_value(n, (kind, i)), n.activations)
         seen = self._watched.get((kind, i))
         if seen is not None:                       # watched, valued by its outcome
             own_v, own_n = got if got is not None else (0.0, 0)
             total = own_v * own_n + seen[0]
             got = (total / (own_n + seen[1]), own_n + seen[1])
-        memo[key] = got
-        self._row_kept[(kind, i)] = (self._value_clock, read, got)
+        self._row_kept[(kind, i)] = (got,)
         return got
 
     def _row_schema(self, kind: str, i: int) -> Schema | None:
@@ -1062,8 +1075,6 @@ class _HeardCount:
         self.n = max(self.n, n)
 
 
-#: Not yet known (a memo's miss, where None is a value).
-_UNKNOWN = object()
 #: :func:`_kind_changed` of a change that may move every kind's values.
 _EVERY_KIND = "<every kind>"
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from socialpoint.agents.agent_file import restore_agent
+from socialpoint.agents.conditions import hand, obj
 from socialpoint.agents.persistence import memory_to_dict
 from socialpoint.cli import main
 from socialpoint.curriculum import stage
@@ -400,6 +401,36 @@ def test_kept_stage_4_values_decide_as_values_taken_afresh(outcome):
     assert keeping.state_dict() == afresh.state_dict()
     assert sum(kept) > 50                   # values of some kinds outlived a step
     assert sum(outlived) > 5000             # ... and values of reaches their kind's
+
+
+def test_a_reach_joining_forgets_the_kept_values_near_places_it_may_be_among_the_nearest_of(
+        outcome):
+    """A value near a place is kept until its nearest reaches change: a reach that joins
+    forgets those near its object's place (within ``neighbour_radius``) that it may now be
+    among the nearest of, and leaves the rest, which are what a robot that kept nothing
+    works out afresh (and some of those forgotten are not what they were)."""
+    doc = outcome.training.agent_document()
+    agent, fresh = restore_agent(doc).policy, restore_agent(doc).policy
+    kind, rows = max(agent._approaches.items(), key=lambda kv: len(kv[1]))
+    places = sorted({r[0] for r in rows})
+    for f in places:
+        agent._reward_near(kind, f)
+    a = places[len(places) // 2]
+    g = next(g for g in places if (kind, (a, -1, hand(g))) not in agent._approach_seen)
+    for robot in (agent, fresh):              # a reach made from a new context, rewarded
+        robot._remember_approach(kind, (a, -1, hand(g)))
+        robot.memory.record(robot.social_context(kind, a, None, hand(g)), robot._goto(a),
+                            [obj(kind, a)], reward=2.0)
+    vf, unit = agent.memory.visual_fields, agent.cfg.neighbour_radius * agent.scale
+    forgotten = [f for f in places if (kind, f) not in agent._near_kept]
+    assert forgotten and len(forgotten) < len(places)
+    for f in forgotten:
+        assert np.hypot(*np.subtract(vf.centre(f), vf.centre(a))) <= unit
+    untouched = restore_agent(doc).policy
+    before = {f: untouched._reward_near(kind, f) for f in forgotten}
+    for f in places:
+        assert agent._reward_near(kind, f) == fresh._reward_near(kind, f)
+    assert any(agent._reward_near(kind, f) != before[f] for f in forgotten)
 
 
 def test_a_stage_4_robot_names_its_first_actions_and_is_replayed_with_them(outcome, tmp_path):
