@@ -425,6 +425,25 @@ def test_a_watched_slide_is_valued_as_a_reach_from_where_the_hand_was(then, valu
     assert other._row_stats("block", rows.index(row)) == (value, 1.0)
 
 
+@pytest.mark.parametrize("then, value", [(TAKEN, 2.0), (KEPT, 1.0)], ids=["given", "kept"])
+def test_a_reach_valued_before_its_watched_outcome_is_valued_again_after_it(then, value):
+    """A reach's value is kept until what it is made of changes: one valued while the
+    watched slide's outcome was still to come is valued again once it is seen."""
+    agent = _robot_in_stage_4(watch_weight=1.0)
+    _watch(agent, [SHOWN, SLID])
+    vf = agent.memory.visual_fields
+    row = (vf.field_of(300, 300), vf.field_of(250, 340), hand(vf.field_of(420, 200)))
+    i = agent._approaches["block"].index(row)
+    before = agent._row_stats("block", i)
+
+    def seen(o):
+        return agent.perception.perceive(o, constrained=agent.staging.constrained, learn=False)
+
+    agent.watch_outcome(seen(SLID), seen(then))      # the outcome, and nothing else new
+    assert before != (value, 1.0)
+    assert agent._row_stats("block", i) == (value, 1.0)
+
+
 def test_nothing_is_valued_from_watching_when_off_or_with_one_hand():
     off = _robot_in_stage_4()                        # watch_weight 0, the default
     _watch(off, [SHOWN, SLID, TAKEN])
