@@ -457,12 +457,12 @@ class DevelopmentalAgent(SocialValues):
         self._values_dirty: set[str] = set()           # kinds whose reaches joined or were watched
         self._values_sync: list = [None, 0]            # (epoch, memory version) they are of
         #: ... and, kept apart until what they read changes: values near places ((kind,
-        #: field) -> (value,), and where that field is), reaches' values ((kind, reach) ->
+        #: field) -> (value,); per kind, the fields kept), reaches' values ((kind, reach) ->
         #: (value,)), which values near places read each reach ((kind, reach) -> fields) and
         #: what read each value near a place ((kind, field) -> (kind, reach or -1 for a
         #: value of that kind's))
         self._near_kept: dict[tuple[str, int], tuple[float]] = {}
-        self._near_at: dict[str, dict[int, tuple[float, float]]] = {}
+        self._near_at: dict[str, set[int]] = {}
         self._near_readers: dict[tuple[str, int], set[int]] = {}
         self._near_users: dict[tuple[str, int], set[tuple[str, int]]] = {}
         self._row_kept: dict[tuple[str, int], tuple[tuple[float, int] | None]] = {}

@@ -294,14 +294,13 @@ class SchemaMemory:
         act = _check_action(action, perceptual=True)
         if act is None:
             pre_s = normalise_state(pre_s)
-        sid = self._by_key.get((pre_s, act))
-        return None if sid is None else self._schemas[sid]
+        return self.lookup(pre_s, act)
 
-    def lookup(self, pre: frozenset[Condition], action: MotorAction | TargetAction) -> Schema | None:
+    def lookup(self, pre: frozenset[Condition], action: Action | None) -> Schema | None:
         """:meth:`find` for a context the caller made itself — a frozenset of ground
-        conditions and an action (not a perceptual context) — without checking them: the
-        hot path of a controller valuing many candidates a step. Anything else gives a
-        wrong answer, not an error; use :meth:`find`."""
+        conditions and an action (a perceptual context as it is stored) — without checking
+        them: the hot path of a controller valuing many candidates a step. Anything else
+        gives a wrong answer, not an error; use :meth:`find`."""
         sid = self._by_key.get((pre, action))
         return None if sid is None else self._schemas[sid]
 

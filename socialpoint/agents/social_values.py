@@ -168,9 +168,10 @@ class SocialValues:
         return got
 
     def _values_of(self, kind: str) -> dict:
-        """The memo of ``kind``'s stage-4 values (its reaches' values, their pools, the
-        values near its places), kept while they hold (:meth:`_sync_values`; synced once
-        for a whole decision, :meth:`_social_targets`)."""
+        """The memo of ``kind``'s stage-4 values made from its reaches' (their pools, the
+        values of its candidates; the reaches' own values and those near places are kept
+        apart: :meth:`_row_stats`, :meth:`_reward_near`), kept while they hold
+        (:meth:`_sync_values`; synced once for a whole decision, :meth:`_social_targets`)."""
         if not self._values_held:
             self._sync_values()
         got = self._kind_values.get(kind)
@@ -257,7 +258,7 @@ class SocialValues:
         values, and values of kinds made from it)."""
         if self._near_kept.pop((kind, f), None) is None:
             return
-        self._near_at[kind].pop(f, None)
+        self._near_at[kind].discard(f)
         for user, i in self._near_users.pop((kind, f), ()):
             if i < 0:
                 self._values_dirty.add(user)
@@ -279,10 +280,12 @@ class SocialValues:
         at = self._near_at.get(kind)
         if not at:
             return
-        u, v = self.memory.visual_fields.centre(a)
+        vf = self.memory.visual_fields
+        u, v = vf.centre(a)
         unit = self.cfg.neighbour_radius * self.scale
         cap, slack = self.cfg.neighbours, 1e-9
-        for f, (cu, cv) in list(at.items()):
+        for f in list(at):
+            cu, cv = vf.centre(f)
             d = math.sqrt((u - cu) * (u - cu) + (v - cv) * (v - cv)) / unit
             if d > 1.0 + slack:
                 continue
@@ -400,8 +403,9 @@ class SocialValues:
         self._near_kept[(kind, f)] = (value,)
         at = self._near_at.get(kind)
         if at is None:
-            at = self._near_at[kind] = {}
-        at[f] = self.memory.visual_fields.centre(f)
+            self._near_at[kind] = {f}
+        else:
+            at.add(f)
         return value
 
     def _approach_prior(self, kind: str, f: int, eff: int | None, other: Condition | None, *,
@@ -1008,8 +1012,14 @@ def _extend_nearest(entry: list, d: np.ndarray | list[float], n: int, cap: int) 
         idx = (d <= 1.0).nonzero()[0]
         idx = idx[d[idx].argsort(kind="stable")][:cap]
         new = list(zip(d[idx].tolist(), (idx + base).tolist(), strict=True))
+    _merge_nearest(entry, new[:cap], n, cap)
+
+
+def _merge_nearest(entry: list, new: list[tuple[float, int]], n: int, cap: int) -> None:
+    """Merge ``new`` (distance, index) pairs into a kept selection, keep the ``cap``
+    nearest (ties by the order they joined) and mark ``n`` reaches measured."""
     if new:
-        items = entry[2] + new[:cap]
+        items = entry[2] + new
         items.sort()
         entry[2] = items[:cap]
         entry[1] = [i for _, i in entry[2]]
@@ -1034,13 +1044,11 @@ def _extend_nearest_many(entries: list[list], rows: np.ndarray, dist: np.ndarray
             firsts = np.searchsorted(c, np.arange(len(entries) + 1)).tolist()
             r_l, d_l = rows[r].tolist(), d.tolist()
     for j, x in enumerate(entries):
-        if firsts is not None and firsts[j + 1] > firsts[j]:
+        new = []
+        if firsts is not None:
             a, b = firsts[j], min(firsts[j + 1], firsts[j] + cap)
-            items = x[2] + list(zip(d_l[a:b], r_l[a:b], strict=True))
-            items.sort()
-            x[2] = items[:cap]
-            x[1] = [i for _, i in x[2]]
-        x[0] = n
+            new = list(zip(d_l[a:b], r_l[a:b], strict=True))
+        _merge_nearest(x, new, n, cap)
 
 
 def _plane_code(plane: bool | None) -> float:
